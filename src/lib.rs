@@ -1,0 +1,4 @@
+//! pedirl: a pedestrian navigation simulator that learns walking behaviour
+//! from real trajectories with inverse reinforcement learning.
+
+pub mod trajectory;
