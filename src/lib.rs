@@ -1,4 +1,5 @@
 //! pedirl: a pedestrian navigation simulator that learns walking behaviour
 //! from real trajectories with inverse reinforcement learning.
 
+pub mod scenario;
 pub mod trajectory;

@@ -1,0 +1,3 @@
+//! Scenarios: the walls, start region, goal and parameters of one task.
+
+pub mod geometry;
