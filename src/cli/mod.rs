@@ -1,0 +1,65 @@
+//! Command definitions and dispatch.
+
+mod rollout;
+mod scenario;
+mod train;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use pedirl::scenario::Scenario;
+
+/// pedirl: learn trustworthy pedestrian walking behaviour from real
+/// trajectories with inverse reinforcement learning.
+#[derive(Debug, Parser)]
+#[command(name = "pedirl", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Train a learner (Sarsa(lambda) baseline) on a scenario.
+    Train(train::TrainArgs),
+    /// Run a trained policy and record its episodes into MCAP.
+    Rollout(rollout::RolloutArgs),
+    /// Scenario tools.
+    #[command(subcommand)]
+    Scenario(scenario::ScenarioCommand),
+}
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Train(args) => train::run(args),
+        Command::Rollout(args) => rollout::run(args),
+        Command::Scenario(cmd) => scenario::run(cmd),
+    }
+}
+
+/// Loads `--scenario FILE`, or the embedded default maze without it.
+fn load_scenario(path: Option<&Path>) -> anyhow::Result<Scenario> {
+    match path {
+        Some(p) => Scenario::load(p).map_err(anyhow::Error::from),
+        None => Scenario::default_maze().context("the embedded default scenario is invalid"),
+    }
+}
+
+/// A progress bar for `total` units (hidden when stderr is not a terminal).
+fn progress_bar(total: u64, unit: &str) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    let template = format!("{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}} left) {{msg}}");
+    if let Ok(style) = ProgressStyle::with_template(&template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Default output directory under `runs/`.
+fn default_out(name: &str) -> PathBuf {
+    PathBuf::from("runs").join(name)
+}

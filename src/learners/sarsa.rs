@@ -1,0 +1,269 @@
+//! Sarsa(lambda) with replacing eligibility traces on the tile-coded
+//! Q-function: the classic RL baseline, rewarded only for reaching the goal.
+
+use std::collections::VecDeque;
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use rustc_hash::FxHashMap;
+use serde::{Deserialize, Serialize};
+
+use super::policy::{EpsilonGreedy, Policy};
+use super::rollout::EpisodeRecorder;
+use super::{EpisodeStats, Learner};
+use crate::actions::NUM_ACTIONS;
+use crate::qfunction::QFunction;
+use crate::scenario::routes::Route;
+use crate::world::{Env, Termination};
+
+/// Sarsa(lambda) settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SarsaConfig {
+    /// Discount per control step.
+    pub gamma: f64,
+    /// Trace decay.
+    pub lambda: f64,
+    /// Total step size, shared by the tilings: each tiling's weight moves
+    /// by `alpha / tilings` (0.15 / 64 = 0.002344 as in the study).
+    pub alpha: f64,
+    /// Exploration rate of the first episode.
+    pub epsilon_start: f64,
+    /// Exploration rate after the decay.
+    pub epsilon_end: f64,
+    /// Share of the run over which epsilon decays linearly from start to
+    /// end; it stays at `epsilon_end` afterwards.
+    pub epsilon_decay_share: f64,
+    /// Traces below this value are dropped, which keeps them sparse:
+    /// with gamma * lambda = 0.81 a trace lives for 22 steps.
+    pub trace_min: f64,
+}
+
+impl Default for SarsaConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.9,
+            lambda: 0.9,
+            alpha: 0.15,
+            epsilon_start: 0.1,
+            epsilon_end: 0.0,
+            epsilon_decay_share: 0.8,
+            trace_min: 0.01,
+        }
+    }
+}
+
+impl SarsaConfig {
+    /// Exploration rate for episode `episode` of `total`.
+    pub fn epsilon(&self, episode: u64, total: u64) -> f64 {
+        let decay_episodes = (self.epsilon_decay_share * total as f64).max(1.0);
+        let progress = (episode as f64 / decay_episodes).min(1.0);
+        self.epsilon_start + (self.epsilon_end - self.epsilon_start) * progress
+    }
+
+    /// Checks the settings; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let unit = |name: &str, v: f64| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("sarsa.{name} must lie in [0, 1], got {v}"))
+            }
+        };
+        unit("gamma", self.gamma)?;
+        unit("lambda", self.lambda)?;
+        unit("epsilon_start", self.epsilon_start)?;
+        unit("epsilon_end", self.epsilon_end)?;
+        unit("epsilon_decay_share", self.epsilon_decay_share)?;
+        if !(self.alpha.is_finite() && self.alpha > 0.0) {
+            return Err(format!("sarsa.alpha must be positive, got {}", self.alpha));
+        }
+        if !(self.trace_min > 0.0 && self.trace_min < 1.0) {
+            return Err(format!("sarsa.trace_min must lie in (0, 1), got {}", self.trace_min));
+        }
+        Ok(())
+    }
+}
+
+/// Sparse replacing traces. Entries are kept in the order they were last
+/// set, so their values decrease along the queue and expired ones are
+/// popped from the front; `slot` maps a weight to its live entry.
+#[derive(Debug, Default)]
+struct Traces {
+    entries: VecDeque<TraceEntry>,
+    slot: FxHashMap<u32, u64>,
+    // Sequence number of entries[0].
+    front_seq: u64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct TraceEntry {
+    weight: u32,
+    value: f32,
+}
+
+impl Traces {
+    fn clear(&mut self) {
+        self.entries.clear();
+        self.slot.clear();
+        self.front_seq = 0;
+    }
+
+    /// Sets the trace of `weight` to 1 (replacing trace).
+    fn replace(&mut self, weight: u32) {
+        let seq = self.front_seq + self.entries.len() as u64;
+        if let Some(old) = self.slot.insert(weight, seq) {
+            // Retire the old entry in place; it is popped when it expires.
+            if let Some(e) = self.entries.get_mut((old - self.front_seq) as usize) {
+                e.value = 0.0;
+            }
+        }
+        self.entries.push_back(TraceEntry { weight, value: 1.0 });
+    }
+
+    /// w += step * z, then z *= decay, dropping traces below `min`.
+    fn update_and_decay(&mut self, q: &mut QFunction, step: f32, decay: f32, min: f32) {
+        let table = q.table_mut();
+        for e in self.entries.iter_mut() {
+            if e.value > 0.0 {
+                table.add_flat(e.weight, step * e.value);
+                e.value *= decay;
+            }
+        }
+        while let Some(front) = self.entries.front() {
+            if front.value >= min {
+                break;
+            }
+            if front.value > 0.0 && self.slot.get(&front.weight) == Some(&self.front_seq) {
+                self.slot.remove(&front.weight);
+            }
+            self.entries.pop_front();
+            self.front_seq += 1;
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.slot.len()
+    }
+}
+
+/// The Sarsa(lambda) learner.
+pub struct SarsaLambda {
+    config: SarsaConfig,
+    q: QFunction,
+    traces: Traces,
+    routes: Vec<Route>,
+    tiles: Vec<u32>,
+    next_tiles: Vec<u32>,
+    recorder: EpisodeRecorder,
+    peak_traces: usize,
+}
+
+impl SarsaLambda {
+    /// A learner starting from `q` (usually zero) for a scenario with
+    /// `routes` (used to label episodes).
+    pub fn new(config: SarsaConfig, q: QFunction, routes: Vec<Route>) -> Self {
+        let tilings = q.coder().tilings();
+        Self {
+            config,
+            q,
+            traces: Traces::default(),
+            routes,
+            tiles: Vec::with_capacity(tilings),
+            next_tiles: Vec::with_capacity(tilings),
+            recorder: EpisodeRecorder::path_only(),
+            peak_traces: 0,
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &SarsaConfig {
+        &self.config
+    }
+
+    /// Takes the learned Q-function out.
+    pub fn into_q_function(self) -> QFunction {
+        self.q
+    }
+
+    /// Largest number of live traces seen (a measure of sparsity).
+    pub fn peak_traces(&self) -> usize {
+        self.peak_traces
+    }
+}
+
+impl Learner for SarsaLambda {
+    fn name(&self) -> &'static str {
+        "sarsa"
+    }
+
+    fn q_function(&self) -> &QFunction {
+        &self.q
+    }
+
+    fn run_episode(&mut self, env: &mut Env, episode: u64, total: u64, seed: u64) -> EpisodeStats {
+        let epsilon = self.config.epsilon(episode, total);
+        let policy = EpsilonGreedy { epsilon };
+        // The start draw uses `seed` itself; the policy its own stream.
+        let mut rng = Pcg64::seed_from_u64(crate::qfunction::hash::mix64(seed ^ POLICY_STREAM));
+        let gamma = self.config.gamma as f32;
+        let decay = (self.config.gamma * self.config.lambda) as f32;
+        let step_size = (self.config.alpha / self.q.coder().tilings() as f64) as f32;
+        let trace_min = self.config.trace_min as f32;
+        let dt = env.scenario().simulation.dt;
+
+        self.traces.clear();
+        let state = env.reset(seed);
+        self.recorder.start(env.agent().position, env.agent().heading);
+        self.q.tiles_into(&state, &mut self.tiles);
+        let mut action = policy.choose(&self.q.table().action_values(&self.tiles), &mut rng);
+        let mut q_sa = self.q.table().value(&self.tiles, action.index());
+        let (mut total_reward, mut wall_contacts) = (0.0, 0u32);
+
+        let termination = loop {
+            let outcome = env.step(action);
+            self.recorder.record(&outcome, action, dt);
+            total_reward += outcome.reward;
+            wall_contacts += u32::from(outcome.info.wall_contact);
+
+            let mut delta = outcome.reward as f32 - q_sa;
+            for &row in &self.tiles {
+                self.traces.replace(row * NUM_ACTIONS as u32 + action.index() as u32);
+            }
+            self.peak_traces = self.peak_traces.max(self.traces.len());
+            // Reaching the goal ends the task: no bootstrap. Hitting the
+            // step limit only truncates it, so the TD target still
+            // bootstraps from the next state.
+            let mut next_action = action;
+            if outcome.done != Some(Termination::Goal) {
+                self.q.tiles_into(&outcome.state, &mut self.next_tiles);
+                let q_next = self.q.table().action_values(&self.next_tiles);
+                next_action = policy.choose(&q_next, &mut rng);
+                delta += gamma * q_next[next_action.index()];
+            }
+            self.traces.update_and_decay(&mut self.q, step_size * delta, decay, trace_min);
+            if let Some(termination) = outcome.done {
+                break termination;
+            }
+
+            std::mem::swap(&mut self.tiles, &mut self.next_tiles);
+            action = next_action;
+            // The weights just changed, so Q(s', a') is re-read for the next
+            // TD error, as Sarsa(lambda) prescribes.
+            q_sa = self.q.table().value(&self.tiles, action.index());
+        };
+        EpisodeStats {
+            episode,
+            steps: env.steps(),
+            total_reward,
+            termination,
+            wall_contacts,
+            path_length: self.recorder.path_length(),
+            route: self.recorder.route(&self.routes),
+            epsilon,
+        }
+    }
+}
+
+/// Salt separating the policy's random stream from the start draw.
+const POLICY_STREAM: u64 = 0x5eed_0f_a11_ac7;

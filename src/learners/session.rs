@@ -1,0 +1,396 @@
+//! A training run as the CLI performs it: episodes with a learning curve,
+//! checkpoints that resume exactly, a final greedy evaluation and a summary.
+//!
+//! Files in the run directory:
+//! - `q.bin`: the learned Q-function (see [`crate::qfunction`] for the format);
+//! - `curve.csv`: the learning curve, one row per window;
+//! - `summary.json`: [`TrainingSummary`];
+//! - `checkpoint.json` + `checkpoint-q-<episodes>.bin`: the state to resume
+//!   from (removed when the run completes).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::rollout::{evaluate, EpisodeRecorder, Evaluation};
+use super::{train, EpisodeStats, Greedy, Learner, LearningCurve, SarsaConfig, SarsaLambda};
+use crate::output::atomic::write_bytes_atomically;
+use crate::qfunction::{QFunction, QFunctionError};
+use crate::scenario::Scenario;
+use crate::world::Env;
+
+/// Version of `checkpoint.json`; bumped when its meaning changes.
+const CHECKPOINT_VERSION: u32 = 1;
+
+/// Errors of a training run.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// Writing or reading a run file failed.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A Q-function file problem.
+    #[error(transparent)]
+    QFunction(#[from] QFunctionError),
+    /// Bad settings.
+    #[error("invalid training settings: {0}")]
+    Config(String),
+    /// A checkpoint that cannot be resumed here.
+    #[error("cannot resume from {file}: {reason}")]
+    Checkpoint {
+        /// The checkpoint file.
+        file: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Settings of one training run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingOptions {
+    /// Episodes to train.
+    pub episodes: u64,
+    /// Master seed.
+    pub seed: u64,
+    /// Episodes per learning-curve window.
+    pub window: u64,
+    /// Checkpoint interval in episodes (rounded up to whole windows);
+    /// 0 disables checkpoints.
+    pub checkpoint_every: u64,
+    /// Greedy evaluation episodes after training.
+    pub eval_episodes: u64,
+    /// Episodes summarised as "last window" in the summary.
+    pub last_episodes: u64,
+    /// Sarsa(lambda) settings.
+    pub sarsa: SarsaConfig,
+}
+
+impl Default for TrainingOptions {
+    fn default() -> Self {
+        Self {
+            episodes: 20_000,
+            seed: 0,
+            window: 100,
+            checkpoint_every: 2_000,
+            eval_episodes: 200,
+            last_episodes: 1_000,
+            sarsa: SarsaConfig::default(),
+        }
+    }
+}
+
+/// What `summary.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainingSummary {
+    /// Algorithm name.
+    pub algo: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario fingerprint (hex).
+    pub scenario_fingerprint: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Episodes trained in total.
+    pub episodes: u64,
+    /// Episode the run resumed from (0 for a fresh run).
+    pub resumed_from: u64,
+    /// Wall time of this invocation's training, seconds.
+    pub wall_time_s: f64,
+    /// Environment steps of this invocation's training.
+    pub env_steps: u64,
+    /// Training steps per second (this invocation).
+    pub steps_per_second: f64,
+    /// Statistics of the last `last_episodes` training episodes.
+    pub last_window: Evaluation,
+    /// Greedy evaluation after training.
+    pub greedy_evaluation: Evaluation,
+    /// Mean path length of successful last-window episodes, metres.
+    pub mean_path_length: f64,
+    /// Settings used.
+    pub options: TrainingOptions,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Checkpoint {
+    version: u32,
+    scenario_fingerprint: u64,
+    options: TrainingOptions,
+    next_episode: u64,
+    curve: LearningCurve,
+    recent: Vec<EpisodeRecord>,
+}
+
+/// The per-episode facts the summary needs, kept for the last episodes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct EpisodeRecord {
+    episode: u64,
+    steps: u32,
+    total_reward: f64,
+    goal: bool,
+    wall_contacts: u32,
+    path_length: f64,
+    route: Option<String>,
+    epsilon: f64,
+}
+
+impl From<&EpisodeStats> for EpisodeRecord {
+    fn from(s: &EpisodeStats) -> Self {
+        Self {
+            episode: s.episode,
+            steps: s.steps,
+            total_reward: s.total_reward,
+            goal: s.reached_goal(),
+            wall_contacts: s.wall_contacts,
+            path_length: s.path_length,
+            route: s.route.clone(),
+            epsilon: s.epsilon,
+        }
+    }
+}
+
+impl From<&EpisodeRecord> for EpisodeStats {
+    fn from(r: &EpisodeRecord) -> Self {
+        Self {
+            episode: r.episode,
+            steps: r.steps,
+            total_reward: r.total_reward,
+            termination: if r.goal { crate::world::Termination::Goal } else { crate::world::Termination::StepLimit },
+            wall_contacts: r.wall_contacts,
+            path_length: r.path_length,
+            route: r.route.clone(),
+            epsilon: r.epsilon,
+        }
+    }
+}
+
+/// Paths of the files in a run directory.
+#[derive(Debug, Clone)]
+pub struct RunFiles {
+    /// The directory.
+    pub dir: PathBuf,
+}
+
+impl RunFiles {
+    /// Files under `dir`.
+    pub fn new(dir: &Path) -> Self {
+        Self { dir: dir.to_path_buf() }
+    }
+    /// Learned Q-function.
+    pub fn q(&self) -> PathBuf {
+        self.dir.join("q.bin")
+    }
+    /// Learning curve.
+    pub fn curve(&self) -> PathBuf {
+        self.dir.join("curve.csv")
+    }
+    /// Summary.
+    pub fn summary(&self) -> PathBuf {
+        self.dir.join("summary.json")
+    }
+    /// Checkpoint state.
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.json")
+    }
+    /// Checkpoint Q-function taken after `episodes` episodes. The episode
+    /// count is in the name so the state file always points at a complete
+    /// Q file, whenever a kill strikes.
+    pub fn checkpoint_q(&self, episodes: u64) -> PathBuf {
+        self.dir.join(format!("checkpoint-q-{episodes}.bin"))
+    }
+
+    /// Checkpoint Q files present in the directory.
+    fn checkpoint_q_files(&self) -> Vec<PathBuf> {
+        std::fs::read_dir(&self.dir)
+            .map(|entries| {
+                entries
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| {
+                        p.file_name()
+                            .and_then(|n| n.to_str())
+                            .is_some_and(|n| n.starts_with("checkpoint-q-") && n.ends_with(".bin"))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+}
+
+/// Progress callback: (episodes done, total, stats of the last episode).
+pub type ProgressFn<'a> = dyn FnMut(u64, u64, &EpisodeStats) + 'a;
+
+/// Trains Sarsa(lambda) on `scenario` into `dir`; with `resume`, continues
+/// from the checkpoint there (the result equals an uninterrupted run).
+pub fn train_sarsa(
+    scenario: &Scenario,
+    options: &TrainingOptions,
+    dir: &Path,
+    resume: bool,
+    progress: &mut ProgressFn<'_>,
+) -> Result<TrainingSummary, SessionError> {
+    options.sarsa.validate().map_err(SessionError::Config)?;
+    if options.episodes == 0 {
+        return Err(SessionError::Config("episodes must be at least 1".into()));
+    }
+    let files = RunFiles::new(dir);
+    let io = |file: &Path| {
+        let file = file.display().to_string();
+        move |source| SessionError::Io { file, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+
+    let (q, mut curve, first, mut recent) = if resume {
+        let cp = load_checkpoint(&files, scenario, options)?;
+        let q_path = files.checkpoint_q(cp.next_episode);
+        let q = QFunction::load(&q_path)?;
+        q.check_fits(scenario, &q_path.display().to_string())?;
+        (q, cp.curve, cp.next_episode, cp.recent)
+    } else {
+        (QFunction::for_scenario(scenario), LearningCurve::new(options.window), 0, Vec::new())
+    };
+    let mut learner = SarsaLambda::new(options.sarsa.clone(), q, scenario.routes());
+    let mut env = Env::new(scenario);
+    let checkpoint_every = round_up(options.checkpoint_every, options.window);
+
+    let started = Instant::now();
+    let mut env_steps = 0u64;
+    let mut failure: Option<SessionError> = None;
+    let keep = options.last_episodes.max(1) as usize;
+    train(&mut learner, &mut env, first, options.episodes, options.seed, |learner, stats| {
+        env_steps += u64::from(stats.steps);
+        curve.push(stats);
+        recent.push(EpisodeRecord::from(stats));
+        if recent.len() > keep {
+            recent.drain(..recent.len() - keep);
+        }
+        let done = stats.episode + 1;
+        progress(done, options.episodes, stats);
+        if failure.is_none() && checkpoint_every > 0 && done % checkpoint_every == 0 && done < options.episodes {
+            if let Err(e) = save_checkpoint(&files, scenario, options, done, &curve, &recent, learner.q_function()) {
+                failure = Some(e);
+            }
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let wall_time_s = started.elapsed().as_secs_f64();
+    curve.finish();
+
+    let routes = scenario.routes();
+    let recent_stats: Vec<EpisodeStats> = recent.iter().map(EpisodeStats::from).collect();
+    let last_window = Evaluation::from_stats(&recent_stats, &routes);
+    let mut recorder = EpisodeRecorder::path_only();
+    let greedy_evaluation = evaluate(
+        &mut env,
+        learner.q_function(),
+        &Greedy,
+        options.eval_episodes,
+        crate::qfunction::hash::mix64(options.seed ^ EVALUATION_STREAM),
+        &mut recorder,
+        |_, _| {},
+    );
+
+    learner.q_function().save(&files.q())?;
+    curve.write_csv(&files.curve()).map_err(io(&files.curve()))?;
+    let summary = TrainingSummary {
+        algo: learner.name().into(),
+        scenario: scenario.name.clone(),
+        scenario_fingerprint: format!("{:016x}", scenario.fingerprint()),
+        seed: options.seed,
+        episodes: options.episodes,
+        resumed_from: first,
+        wall_time_s,
+        env_steps,
+        steps_per_second: env_steps as f64 / wall_time_s.max(f64::MIN_POSITIVE),
+        mean_path_length: last_window.mean_success_path_length,
+        last_window,
+        greedy_evaluation,
+        options: options.clone(),
+    };
+    let json = serde_json::to_vec_pretty(&summary).map_err(|e| SessionError::Config(e.to_string()))?;
+    write_bytes_atomically(&files.summary(), &json).map_err(io(&files.summary()))?;
+    // A finished run needs no checkpoint; remove it so `--resume` cannot
+    // pick up a stale one.
+    let mut stale_files = files.checkpoint_q_files();
+    stale_files.push(files.checkpoint());
+    for stale in stale_files {
+        if stale.exists() {
+            std::fs::remove_file(&stale).map_err(io(&stale))?;
+        }
+    }
+    Ok(summary)
+}
+
+/// Salt of the evaluation's seed stream.
+const EVALUATION_STREAM: u64 = 0xe7a1_0a7e;
+
+fn round_up(value: u64, multiple: u64) -> u64 {
+    if value == 0 {
+        0
+    } else {
+        value.div_ceil(multiple.max(1)) * multiple.max(1)
+    }
+}
+
+fn save_checkpoint(
+    files: &RunFiles,
+    scenario: &Scenario,
+    options: &TrainingOptions,
+    next_episode: u64,
+    curve: &LearningCurve,
+    recent: &[EpisodeRecord],
+    q: &QFunction,
+) -> Result<(), SessionError> {
+    // Q first, then the state that points at it, then the old Q goes: a
+    // kill at any point leaves a state whose Q file is complete.
+    let q_path = files.checkpoint_q(next_episode);
+    q.save(&q_path)?;
+    let cp = Checkpoint {
+        version: CHECKPOINT_VERSION,
+        scenario_fingerprint: scenario.fingerprint(),
+        options: options.clone(),
+        next_episode,
+        curve: curve.clone(),
+        recent: recent.to_vec(),
+    };
+    let json = serde_json::to_vec(&cp).map_err(|e| SessionError::Config(e.to_string()))?;
+    write_bytes_atomically(&files.checkpoint(), &json).map_err(|source| SessionError::Io {
+        file: files.checkpoint().display().to_string(),
+        source,
+    })?;
+    for old in files.checkpoint_q_files() {
+        if old != q_path {
+            std::fs::remove_file(&old).map_err(|source| SessionError::Io { file: old.display().to_string(), source })?;
+        }
+    }
+    Ok(())
+}
+
+fn load_checkpoint(files: &RunFiles, scenario: &Scenario, options: &TrainingOptions) -> Result<Checkpoint, SessionError> {
+    let path = files.checkpoint();
+    let file = path.display().to_string();
+    let refuse = |reason: String| SessionError::Checkpoint { file: file.clone(), reason };
+    let bytes = std::fs::read(&path).map_err(|e| refuse(format!("{e} (was the run started with checkpoints?)")))?;
+    let cp: Checkpoint = serde_json::from_slice(&bytes).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
+    if cp.version != CHECKPOINT_VERSION {
+        return Err(refuse(format!(
+            "checkpoint version {} is not supported (this build writes {CHECKPOINT_VERSION})",
+            cp.version
+        )));
+    }
+    if cp.scenario_fingerprint != scenario.fingerprint() {
+        return Err(refuse(format!("it belongs to another scenario than `{}`", scenario.name)));
+    }
+    if cp.options != *options {
+        return Err(refuse(
+            "the training options differ from the checkpointed run's (same --episodes, --seed and settings are needed)"
+                .into(),
+        ));
+    }
+    Ok(cp)
+}

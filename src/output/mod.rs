@@ -1,0 +1,3 @@
+//! Outputs: files a run leaves behind.
+
+pub mod atomic;

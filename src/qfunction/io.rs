@@ -1,0 +1,169 @@
+//! The Q-function file format (`q.bin`), little-endian, version 1:
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 8 | magic `PEDIRLQ\0` |
+//! | 4 | format version (u32) |
+//! | 4 | actions (u32, 81) |
+//! | 4 | tilings (u32) |
+//! | 4 | state dimensions `d` (u32) |
+//! | 4 | table rows `n` (u32) |
+//! | 8 | scenario fingerprint (u64) |
+//! | 4 d | tile widths (f32) |
+//! | 4 n 81 | weights, row-major (f32) |
+//! | 8 | FNV-1a 64 of every byte before it (u64) |
+//!
+//! Files are written to a temporary file and renamed into place, so a
+//! reader never sees a half-written one.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use super::hash::fingerprint_bytes;
+use super::{QFunction, QTable, TileCoder};
+use crate::actions::NUM_ACTIONS;
+use crate::world::state::MAX_STATE_LEN;
+
+const MAGIC: &[u8; 8] = b"PEDIRLQ\0";
+const VERSION: u32 = 1;
+const HEADER_LEN: usize = 8 + 4 * 5 + 8;
+const CHECKSUM_LEN: usize = 8;
+
+/// Errors reading or writing a Q-function file.
+#[derive(Debug, thiserror::Error)]
+pub enum QFunctionError {
+    /// I/O failure.
+    #[error("Q-function file {file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// The file is not a pedirl Q-function or is damaged.
+    #[error("Q-function file {file}: {reason}")]
+    Format {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The file belongs to another scenario or tile coding.
+    #[error("Q-function file {file} does not fit this scenario: {reason}")]
+    Mismatch {
+        /// The file.
+        file: String,
+        /// What differs.
+        reason: String,
+    },
+}
+
+impl QFunction {
+    /// Writes the Q-function to `path` atomically.
+    pub fn save(&self, path: &Path) -> Result<(), QFunctionError> {
+        let file = path.display().to_string();
+        let io_err = |source| QFunctionError::Io { file: file.clone(), source };
+        let mut bytes = Vec::with_capacity(HEADER_LEN + self.table.weights().len() * 4 + CHECKSUM_LEN);
+        bytes.extend_from_slice(MAGIC);
+        for v in [
+            VERSION,
+            NUM_ACTIONS as u32,
+            self.coder.tilings() as u32,
+            self.coder.dims() as u32,
+            self.table.rows() as u32,
+        ] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.extend_from_slice(&self.scenario_fingerprint.to_le_bytes());
+        for w in self.coder.widths() {
+            bytes.extend_from_slice(&w.to_le_bytes());
+        }
+        for w in self.table.weights() {
+            bytes.extend_from_slice(&w.to_le_bytes());
+        }
+        let checksum = fingerprint_bytes(&bytes);
+        bytes.extend_from_slice(&checksum.to_le_bytes());
+        crate::output::atomic::write_atomically(path, |out| {
+            let mut out = BufWriter::new(out);
+            out.write_all(&bytes)?;
+            out.flush()
+        })
+        .map_err(io_err)
+    }
+
+    /// Reads a Q-function written by [`QFunction::save`].
+    pub fn load(path: &Path) -> Result<Self, QFunctionError> {
+        let file = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| QFunctionError::Io { file: file.clone(), source })?;
+        let format = |reason: String| QFunctionError::Format { file: file.clone(), reason };
+        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            return Err(format("not a pedirl Q-function (wrong magic bytes)".into()));
+        }
+        if bytes.len() < HEADER_LEN + CHECKSUM_LEN {
+            return Err(format(format!("truncated: {} bytes, shorter than the header", bytes.len())));
+        }
+        let u32_at = |at: usize| u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+        let version = u32_at(8);
+        if version != VERSION {
+            return Err(format(format!("format version {version} is not supported (this build reads {VERSION})")));
+        }
+        let (actions, tilings, dims, rows) = (u32_at(12), u32_at(16), u32_at(20), u32_at(24));
+        if actions as usize != NUM_ACTIONS {
+            return Err(format(format!("holds {actions} actions, expected {NUM_ACTIONS}")));
+        }
+        if dims as usize > MAX_STATE_LEN || tilings == 0 || rows == 0 {
+            return Err(format(format!("implausible shape: {tilings} tilings, {dims} dimensions, {rows} rows")));
+        }
+        let fingerprint = u64::from_le_bytes(bytes[28..36].try_into().unwrap_or_default());
+        let weights_len = rows as usize * NUM_ACTIONS;
+        let expected = HEADER_LEN + 4 * dims as usize + 4 * weights_len + CHECKSUM_LEN;
+        if bytes.len() != expected {
+            return Err(format(format!(
+                "truncated or padded: {} bytes, the header implies {expected}",
+                bytes.len()
+            )));
+        }
+        let body_end = expected - CHECKSUM_LEN;
+        let stored = u64::from_le_bytes(bytes[body_end..].try_into().unwrap_or_default());
+        if fingerprint_bytes(&bytes[..body_end]) != stored {
+            return Err(format("checksum mismatch: the file is corrupt".into()));
+        }
+        let f32s = |from: usize, count: usize| -> Vec<f32> {
+            bytes[from..from + 4 * count]
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect()
+        };
+        let widths = f32s(HEADER_LEN, dims as usize);
+        if widths.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(format(format!("tile widths must be positive, got {widths:?}")));
+        }
+        let weights = f32s(HEADER_LEN + 4 * dims as usize, weights_len);
+        let table = QTable::from_weights(rows as usize, weights)
+            .ok_or_else(|| format("weight count does not match the header".into()))?;
+        Ok(QFunction::from_parts(TileCoder::new(tilings as usize, &widths, rows), table, fingerprint))
+    }
+
+    /// Checks that this Q-function was made for `scenario`.
+    pub fn check_fits(&self, scenario: &crate::scenario::Scenario, file: &str) -> Result<(), QFunctionError> {
+        let expected = QFunction::for_scenario_shape(scenario);
+        let mismatch = |reason: String| QFunctionError::Mismatch { file: file.to_string(), reason };
+        if self.scenario_fingerprint != scenario.fingerprint() {
+            return Err(mismatch(format!(
+                "it was trained on another scenario (fingerprint {:016x}, this scenario `{}` is {:016x})",
+                self.scenario_fingerprint,
+                scenario.name,
+                scenario.fingerprint()
+            )));
+        }
+        if self.coder != expected {
+            return Err(mismatch("its tile coding differs from the scenario's".into()));
+        }
+        Ok(())
+    }
+
+    fn for_scenario_shape(scenario: &crate::scenario::Scenario) -> TileCoder {
+        let tc = &scenario.tile_coding;
+        TileCoder::new(tc.tilings, &super::tile_widths(scenario), tc.table_rows as u32)
+    }
+}

@@ -1,0 +1,407 @@
+//! Scenario validation: everything that would make a run meaningless is
+//! rejected here with the field that causes it.
+
+use std::collections::VecDeque;
+
+use parry2d::math::{Pose, Vector};
+use parry2d::query;
+use parry2d::shape::{Ball, Capsule, Cuboid, Shape};
+use serde::Serialize;
+
+use super::{Disc, Point, Region, Scenario, ScenarioError, Wall};
+
+/// Smallest wall segment length accepted, metres.
+const MIN_SEGMENT_LENGTH: f64 = 1e-6;
+/// Occupancy grid cell, as a fraction of the agent radius.
+const GRID_CELL_PER_RADIUS: f64 = 0.5;
+/// Margin around the walls' bounding box, metres, so that a leak out of
+/// an unenclosed arena reaches the grid border.
+const GRID_MARGIN: f64 = 1.0;
+/// Largest occupancy grid accepted (cells), to keep validation instant.
+const MAX_GRID_CELLS: usize = 4_000_000;
+
+/// What `pedirl scenario check` prints about a valid scenario.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioSummary {
+    /// Scenario name.
+    pub name: String,
+    /// Wall polylines.
+    pub wall_polylines: usize,
+    /// Wall segments (the sensed walls).
+    pub wall_segments: usize,
+    /// Bounding box of the walls, metres: [min_x, min_y, max_x, max_y].
+    pub extent: [f64; 4],
+    /// Area the agent's centre can reach from the start, m^2.
+    pub reachable_area: f64,
+    /// Length of the shortest grid path from start to goal, metres.
+    pub shortest_path: f64,
+    /// State vector length.
+    pub state_len: usize,
+    /// Q-table memory, bytes.
+    pub q_table_bytes: usize,
+}
+
+impl Scenario {
+    /// Checks the scenario; `origin` names the file in errors.
+    pub fn validate(&self, origin: &str) -> Result<(), ScenarioError> {
+        self.check(origin).map(|_| ())
+    }
+
+    /// Validates and summarises the scenario.
+    pub fn summary(&self, origin: &str) -> Result<ScenarioSummary, ScenarioError> {
+        self.check(origin)
+    }
+
+    fn check(&self, origin: &str) -> Result<ScenarioSummary, ScenarioError> {
+        let invalid = |field: &str, reason: String| ScenarioError::Invalid {
+            file: origin.to_string(),
+            field: field.to_string(),
+            reason,
+        };
+        let positive = |field: &str, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(field, format!("must be a positive finite number, got {value}")))
+            }
+        };
+
+        positive("agent.radius", self.agent.radius)?;
+        positive("agent.max_speed", self.agent.max_speed)?;
+        if !(0.0..=self.agent.max_speed).contains(&self.agent.initial_speed) {
+            return Err(invalid(
+                "agent.initial_speed",
+                format!("must lie in [0, max_speed = {}]", self.agent.max_speed),
+            ));
+        }
+        positive("simulation.dt", self.simulation.dt)?;
+        if self.simulation.substeps == 0 {
+            return Err(invalid("simulation.substeps", "must be at least 1".into()));
+        }
+        if self.simulation.max_steps == 0 {
+            return Err(invalid("simulation.max_steps", "must be at least 1".into()));
+        }
+        positive("goal.radius", self.goal.radius)?;
+        check_point("goal.center", self.goal.center).map_err(|r| invalid("goal.center", r))?;
+        if !(self.reward.goal.is_finite() && self.reward.wall_contact.is_finite()) {
+            return Err(invalid("reward", "rewards must be finite".into()));
+        }
+
+        let tc = &self.tile_coding;
+        if tc.tilings == 0 {
+            return Err(invalid("tile_coding.tilings", "must be at least 1".into()));
+        }
+        if tc.table_rows == 0 {
+            return Err(invalid("tile_coding.table_rows", "must be at least 1".into()));
+        }
+        if u32::try_from(tc.table_rows).is_err() {
+            return Err(invalid("tile_coding.table_rows", "must fit in 32 bits".into()));
+        }
+        let w = &tc.widths;
+        positive("tile_coding.widths.speed", w.speed)?;
+        positive("tile_coding.widths.goal_angle", w.goal_angle)?;
+        positive("tile_coding.widths.goal_distance", w.goal_distance)?;
+        positive("tile_coding.widths.wall_distance", w.wall_distance)?;
+        positive("tile_coding.widths.wall_angle", w.wall_angle)?;
+
+        if self.walls.is_empty() {
+            return Err(invalid("walls", "a scenario needs walls that enclose the arena".into()));
+        }
+        for (i, spec) in self.walls.iter().enumerate() {
+            let field = format!("walls[{i}]");
+            positive(&format!("{field}.thickness"), spec.thickness)?;
+            if spec.points.len() < 2 {
+                return Err(invalid(&format!("{field}.points"), "needs at least two points".into()));
+            }
+            for (j, p) in spec.points.iter().enumerate() {
+                check_point(&format!("{field}.points[{j}]"), *p)
+                    .map_err(|r| invalid(&format!("{field}.points[{j}]"), r))?;
+            }
+            for (j, pair) in spec.points.windows(2).enumerate() {
+                let len = (pair[1][0] - pair[0][0]).hypot(pair[1][1] - pair[0][1]);
+                if len < MIN_SEGMENT_LENGTH {
+                    return Err(invalid(
+                        &format!("{field}.points[{j}..{}]", j + 2),
+                        "degenerate wall segment: its two end points coincide".into(),
+                    ));
+                }
+            }
+        }
+        let walls = self.wall_segments();
+        if self.simulation.nearest_walls == 0 || self.simulation.nearest_walls > walls.len() {
+            return Err(invalid(
+                "simulation.nearest_walls",
+                format!("must lie in [1, {}] (the number of wall segments)", walls.len()),
+            ));
+        }
+
+        for (i, route) in self.routes.iter().enumerate() {
+            if route.gates.is_empty() {
+                return Err(invalid(&format!("routes[{i}].gates"), "a route needs at least one gate".into()));
+            }
+            for (j, [a, b]) in route.gates.iter().enumerate() {
+                let field = format!("routes[{i}].gates[{j}]");
+                check_point(&field, *a).and(check_point(&field, *b)).map_err(|r| invalid(&field, r))?;
+                if (b[0] - a[0]).hypot(b[1] - a[1]) < MIN_SEGMENT_LENGTH {
+                    return Err(invalid(&field, "degenerate gate: its end points coincide".into()));
+                }
+            }
+        }
+
+        let r = self.agent.radius;
+        // The goal disc must be clear of every wall.
+        for (i, wall) in walls.iter().enumerate() {
+            if wall.surface_distance(self.goal.center) < self.goal.radius {
+                return Err(invalid(
+                    "goal",
+                    format!("the goal disc overlaps wall segment {i} ({:?} -> {:?})", wall.a, wall.b),
+                ));
+            }
+        }
+        // Every start position must leave room for the agent's body.
+        let start_shape = start_region_shape(&self.start.region).map_err(|r| invalid("start.region", r))?;
+        for (i, wall) in walls.iter().enumerate() {
+            let clearance = region_wall_distance(&start_shape, wall);
+            if clearance < r {
+                return Err(invalid(
+                    "start.region",
+                    format!(
+                        "the start region lies within the agent radius ({r} m) of wall segment {i} \
+                         ({:?} -> {:?}): clearance {clearance:.3} m",
+                        wall.a, wall.b
+                    ),
+                ));
+            }
+        }
+        if let super::HeadingRule::TowardsGoal { jitter } | super::HeadingRule::Fixed { angle: jitter } =
+            self.start.heading
+        {
+            if !jitter.is_finite() {
+                return Err(invalid("start.heading", "angles must be finite".into()));
+            }
+        }
+
+        let grid = OccupancyGrid::build(&walls, r, &self.start.region, &self.goal)
+            .map_err(|reason| invalid("walls", reason))?;
+        let reach = grid.flood_from(start_point(&self.start.region));
+        if reach.leaked {
+            return Err(invalid(
+                "walls",
+                "the arena is not enclosed: an agent can walk from the start out of the walls' bounding box"
+                    .into(),
+            ));
+        }
+        let shortest_path = grid
+            .goal_distance(&reach, &self.goal)
+            .ok_or_else(|| {
+                invalid(
+                    "goal",
+                    format!("the goal cannot be reached from the start by a disc of radius {r} m"),
+                )
+            })?;
+
+        let extent = walls.iter().fold(
+            [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY],
+            |e, w| {
+                [
+                    e[0].min(w.a[0]).min(w.b[0]),
+                    e[1].min(w.a[1]).min(w.b[1]),
+                    e[2].max(w.a[0]).max(w.b[0]),
+                    e[3].max(w.a[1]).max(w.b[1]),
+                ]
+            },
+        );
+        Ok(ScenarioSummary {
+            name: self.name.clone(),
+            wall_polylines: self.walls.len(),
+            wall_segments: walls.len(),
+            extent,
+            reachable_area: reach.cells as f64 * grid.cell * grid.cell,
+            shortest_path,
+            state_len: self.state_len(),
+            q_table_bytes: crate::qfunction::QTable::bytes_for(tc.table_rows),
+        })
+    }
+}
+
+fn check_point(field: &str, p: Point) -> Result<(), String> {
+    if p.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!("{field} has a non-finite coordinate {p:?}"))
+    }
+}
+
+/// The start region as a parry shape with its pose.
+fn start_region_shape(region: &Region) -> Result<(Pose, Box<dyn Shape>), String> {
+    match *region {
+        Region::Point { at } => {
+            check_point("at", at)?;
+            Ok((pose_at(at), Box::new(Ball::new(0.0))))
+        }
+        Region::Disc { center, radius } => {
+            check_point("center", center)?;
+            if !(radius.is_finite() && radius >= 0.0) {
+                return Err(format!("disc radius must be non-negative, got {radius}"));
+            }
+            Ok((pose_at(center), Box::new(Ball::new(radius as f32))))
+        }
+        Region::Box { min, max } => {
+            check_point("min", min)?;
+            check_point("max", max)?;
+            if !(min[0] <= max[0] && min[1] <= max[1]) {
+                return Err(format!("box min {min:?} must not exceed max {max:?}"));
+            }
+            let center = [(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0];
+            let half = Vector::new(((max[0] - min[0]) / 2.0) as f32, ((max[1] - min[1]) / 2.0) as f32);
+            Ok((pose_at(center), Box::new(Cuboid::new(half))))
+        }
+    }
+}
+
+fn pose_at(p: Point) -> Pose {
+    Pose::from_translation(Vector::new(p[0] as f32, p[1] as f32))
+}
+
+/// Distance between the start region and the wall's solid, metres (0 when
+/// they overlap).
+fn region_wall_distance(region: &(Pose, Box<dyn Shape>), wall: &Wall) -> f64 {
+    let capsule = Capsule::new(
+        Vector::new(wall.a[0] as f32, wall.a[1] as f32),
+        Vector::new(wall.b[0] as f32, wall.b[1] as f32),
+        (wall.thickness / 2.0) as f32,
+    );
+    query::distance(&region.0, region.1.as_ref(), &Pose::IDENTITY, &capsule)
+        .map(|d| f64::from(d.distance))
+        .unwrap_or(0.0)
+}
+
+/// Representative start point for the reachability flood fill.
+fn start_point(region: &Region) -> Point {
+    match *region {
+        Region::Point { at } => at,
+        Region::Disc { center, .. } => center,
+        Region::Box { min, max } => [(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0],
+    }
+}
+
+/// A coarse grid of where the agent's centre fits.
+struct OccupancyGrid {
+    origin: Point,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    free: Vec<bool>,
+}
+
+struct Reach {
+    /// BFS distance in cells (8-connected, diagonal steps cost sqrt 2),
+    /// infinite where not reached.
+    distance: Vec<f64>,
+    cells: usize,
+    leaked: bool,
+}
+
+impl OccupancyGrid {
+    fn build(walls: &[Wall], radius: f64, start: &Region, goal: &Disc) -> Result<Self, String> {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        let mut include = |p: Point| {
+            for d in 0..2 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        };
+        for w in walls {
+            include(w.a);
+            include(w.b);
+        }
+        include(start_point(start));
+        include(goal.center);
+        let cell = radius * GRID_CELL_PER_RADIUS;
+        let origin = [lo[0] - GRID_MARGIN, lo[1] - GRID_MARGIN];
+        let nx = ((hi[0] - lo[0] + 2.0 * GRID_MARGIN) / cell).ceil() as usize + 1;
+        let ny = ((hi[1] - lo[1] + 2.0 * GRID_MARGIN) / cell).ceil() as usize + 1;
+        if nx.saturating_mul(ny) > MAX_GRID_CELLS {
+            return Err(format!(
+                "the arena is too large for the reachability check at this agent radius ({nx} x {ny} cells)"
+            ));
+        }
+        let mut free = vec![false; nx * ny];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let p = [origin[0] + ix as f64 * cell, origin[1] + iy as f64 * cell];
+                free[iy * nx + ix] = walls.iter().all(|w| w.surface_distance(p) >= radius);
+            }
+        }
+        Ok(Self { origin, cell, nx, ny, free })
+    }
+
+    fn index_of(&self, p: Point) -> Option<usize> {
+        let ix = ((p[0] - self.origin[0]) / self.cell).round();
+        let iy = ((p[1] - self.origin[1]) / self.cell).round();
+        if ix < 0.0 || iy < 0.0 || ix as usize >= self.nx || iy as usize >= self.ny {
+            return None;
+        }
+        Some(iy as usize * self.nx + ix as usize)
+    }
+
+    fn flood_from(&self, start: Point) -> Reach {
+        let mut distance = vec![f64::INFINITY; self.free.len()];
+        let mut reach = Reach { distance: Vec::new(), cells: 0, leaked: false };
+        let Some(s) = self.index_of(start).filter(|&i| self.free[i]) else {
+            reach.distance = distance;
+            return reach;
+        };
+        // Dijkstra on a uniform-cost 8-connected grid; a deque suffices
+        // because costs are 1 and sqrt 2 and we only need them roughly.
+        let mut queue = VecDeque::from([s]);
+        distance[s] = 0.0;
+        while let Some(i) = queue.pop_front() {
+            let (ix, iy) = ((i % self.nx) as i64, (i / self.nx) as i64);
+            if ix == 0 || iy == 0 || ix as usize == self.nx - 1 || iy as usize == self.ny - 1 {
+                reach.leaked = true;
+            }
+            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+                let (jx, jy) = (ix + dx, iy + dy);
+                if jx < 0 || jy < 0 || jx as usize >= self.nx || jy as usize >= self.ny {
+                    continue;
+                }
+                let j = jy as usize * self.nx + jx as usize;
+                // Diagonal moves need both side cells free, so the path
+                // never cuts a wall corner.
+                let side_a = iy as usize * self.nx + jx as usize;
+                let side_b = jy as usize * self.nx + ix as usize;
+                if !self.free[j] || (dx != 0 && dy != 0 && !(self.free[side_a] && self.free[side_b])) {
+                    continue;
+                }
+                let step = if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 };
+                if distance[i] + step < distance[j] {
+                    distance[j] = distance[i] + step;
+                    queue.push_back(j);
+                }
+            }
+        }
+        reach.cells = distance.iter().filter(|d| d.is_finite()).count();
+        reach.distance = distance;
+        reach
+    }
+
+    /// Grid path length to the nearest reached cell inside the goal.
+    fn goal_distance(&self, reach: &Reach, goal: &Disc) -> Option<f64> {
+        let mut best: Option<f64> = None;
+        for (i, d) in reach.distance.iter().enumerate() {
+            if !d.is_finite() {
+                continue;
+            }
+            let p = [
+                self.origin[0] + (i % self.nx) as f64 * self.cell,
+                self.origin[1] + (i / self.nx) as f64 * self.cell,
+            ];
+            if goal.contains(p) {
+                best = Some(best.map_or(*d, |b: f64| b.min(*d)));
+            }
+        }
+        best.map(|cells| cells * self.cell)
+    }
+}

@@ -1,0 +1,171 @@
+//! The simulated world: rapier2d physics, the agent's senses and a
+//! gymnasium-like `reset` / `step` interface that learners and tests share.
+
+pub mod physics;
+pub mod sensing;
+pub mod state;
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+pub use physics::{Physics, PhysicsStep};
+pub use sensing::{Sensor, WallReading};
+pub use state::{feature_names, state_len, AgentState, StateVector, MAX_SENSED_WALLS};
+
+use crate::actions::{wrap_angle, Action};
+use crate::scenario::{HeadingRule, Region, Scenario};
+
+/// Why an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// The agent's centre entered the goal disc.
+    Goal,
+    /// The step limit was reached.
+    StepLimit,
+}
+
+/// What happened during one step besides the observation and reward.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// Steps taken in this episode, including this one.
+    pub step: u32,
+    /// The agent after the step.
+    pub agent: AgentState,
+    /// Velocity after contact resolution, m/s.
+    pub velocity: [f64; 2],
+    /// True when the step ended with the agent touching a wall.
+    pub wall_contact: bool,
+}
+
+/// The result of [`Env::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    /// State features after the step.
+    pub state: StateVector,
+    /// The baseline reward: goal reward on arrival, plus the per-contact
+    /// reward when the step ended touching a wall.
+    pub reward: f64,
+    /// `Some` when the episode is over.
+    pub done: Option<Termination>,
+    /// Details.
+    pub info: StepInfo,
+}
+
+/// One episode-based environment for one agent in one scenario.
+pub struct Env {
+    scenario: Scenario,
+    physics: Physics,
+    sensor: Sensor,
+    agent: AgentState,
+    steps: u32,
+}
+
+impl Env {
+    /// Builds the world for a validated scenario.
+    pub fn new(scenario: &Scenario) -> Self {
+        let walls = scenario.wall_segments();
+        let substep_dt = scenario.simulation.dt / f64::from(scenario.simulation.substeps);
+        let physics = Physics::new(&walls, scenario.agent.radius, substep_dt);
+        let sensor = Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
+        let agent = AgentState { position: scenario.goal.center, speed: 0.0, heading: 0.0 };
+        Self { scenario: scenario.clone(), physics, sensor, agent, steps: 0 }
+    }
+
+    /// The scenario this world simulates.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The agent now.
+    pub fn agent(&self) -> &AgentState {
+        &self.agent
+    }
+
+    /// Steps taken in the current episode.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// The sensor, for queries such as wall readings.
+    pub fn sensor_mut(&mut self) -> &mut Sensor {
+        &mut self.sensor
+    }
+
+    /// Starts an episode: draws the start position and heading from the
+    /// scenario's start rule with an RNG seeded by `seed`.
+    pub fn reset(&mut self, seed: u64) -> StateVector {
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let position = sample_region(&self.scenario.start.region, &mut rng);
+        let heading = match self.scenario.start.heading {
+            HeadingRule::TowardsGoal { jitter } => {
+                let towards = self.sensor.goal_direction(position);
+                let noise = if jitter > 0.0 { rng.random_range(-jitter..=jitter) } else { 0.0 };
+                wrap_angle(towards + noise)
+            }
+            HeadingRule::Fixed { angle } => wrap_angle(angle),
+            HeadingRule::Uniform => wrap_angle(rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)),
+        };
+        self.reset_to(AgentState { position, speed: self.scenario.agent.initial_speed, heading })
+    }
+
+    /// Starts an episode from a given agent state (tests, replays).
+    pub fn reset_to(&mut self, agent: AgentState) -> StateVector {
+        self.physics.place(agent.position);
+        self.agent = agent;
+        self.steps = 0;
+        self.sensor.observe(&self.agent)
+    }
+
+    /// Applies `action` for one control step.
+    pub fn step(&mut self, action: Action) -> StepOutcome {
+        let (speed, heading) = action.apply(self.agent.speed, self.agent.heading, self.scenario.agent.max_speed);
+        self.agent.speed = speed;
+        self.agent.heading = heading;
+        let moved = self.physics.drive(self.agent.desired_velocity(), self.scenario.simulation.substeps);
+        self.agent.position = moved.position;
+        self.steps += 1;
+
+        let wall_contact = moved.contact_substeps > 0;
+        let reached = self.scenario.goal.contains(self.agent.position);
+        let mut reward = if reached { self.scenario.reward.goal } else { 0.0 };
+        if wall_contact {
+            reward += self.scenario.reward.wall_contact;
+        }
+        let done = if reached {
+            Some(Termination::Goal)
+        } else if self.steps >= self.scenario.simulation.max_steps {
+            Some(Termination::StepLimit)
+        } else {
+            None
+        };
+        StepOutcome {
+            state: self.sensor.observe(&self.agent),
+            reward,
+            done,
+            info: StepInfo { step: self.steps, agent: self.agent, velocity: moved.velocity, wall_contact },
+        }
+    }
+}
+
+/// Draws a point from a start region.
+fn sample_region(region: &Region, rng: &mut Pcg64) -> [f64; 2] {
+    match *region {
+        Region::Point { at } => at,
+        Region::Box { min, max } => [sample_interval(rng, min[0], max[0]), sample_interval(rng, min[1], max[1])],
+        Region::Disc { center, radius } => {
+            // Square root of a uniform variate makes the draw uniform by area.
+            let r = radius * rng.random::<f64>().sqrt();
+            let phi = rng.random_range(0.0..std::f64::consts::TAU);
+            [center[0] + r * phi.cos(), center[1] + r * phi.sin()]
+        }
+    }
+}
+
+fn sample_interval(rng: &mut Pcg64, lo: f64, hi: f64) -> f64 {
+    if hi > lo {
+        rng.random_range(lo..=hi)
+    } else {
+        lo
+    }
+}

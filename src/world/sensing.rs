@@ -1,0 +1,120 @@
+//! What the agent senses: the state features of the reference study,
+//! computed with parry2d point queries against the wall shapes.
+
+use parry2d::math::{Pose, Vector};
+use parry2d::query::PointQuery;
+use parry2d::shape::Capsule;
+
+use super::state::{AgentState, StateVector, MAX_SENSED_WALLS};
+use crate::actions::wrap_angle;
+use crate::scenario::{Disc, Wall};
+
+/// One sensed wall: distance from the agent's edge to the wall's surface
+/// and the angle of the wall's nearest point relative to the goal line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallReading {
+    /// Index of the wall segment in scenario order.
+    pub wall: usize,
+    /// Edge-to-surface distance, metres (negative when penetrating).
+    pub distance: f64,
+    /// Angle of the nearest point, radians in (-pi, pi], relative to the
+    /// line from the agent to the goal (positive = left of it).
+    pub angle: f64,
+}
+
+/// Computes state vectors for an agent in a fixed set of walls.
+#[derive(Debug, Clone)]
+pub struct Sensor {
+    walls: Vec<Capsule>,
+    goal: Disc,
+    agent_radius: f64,
+    nearest: usize,
+    // Reused per call so sensing never allocates.
+    scratch: Vec<WallReading>,
+}
+
+impl Sensor {
+    /// A sensor for `walls`, reporting the `nearest` closest ones.
+    pub fn new(walls: &[Wall], goal: Disc, agent_radius: f64, nearest: usize) -> Self {
+        let shapes = walls
+            .iter()
+            .map(|w| {
+                Capsule::new(
+                    Vector::new(w.a[0] as f32, w.a[1] as f32),
+                    Vector::new(w.b[0] as f32, w.b[1] as f32),
+                    (w.thickness / 2.0) as f32,
+                )
+            })
+            .collect::<Vec<_>>();
+        Self {
+            scratch: Vec::with_capacity(shapes.len()),
+            walls: shapes,
+            goal,
+            agent_radius,
+            nearest: nearest.min(MAX_SENSED_WALLS),
+        }
+    }
+
+    /// Number of walls reported.
+    pub fn nearest(&self) -> usize {
+        self.nearest
+    }
+
+    /// Angle of the line from `position` to the goal centre.
+    pub fn goal_direction(&self, position: [f64; 2]) -> f64 {
+        (self.goal.center[1] - position[1]).atan2(self.goal.center[0] - position[0])
+    }
+
+    /// Distance from `position` to the goal centre, metres.
+    pub fn goal_distance(&self, position: [f64; 2]) -> f64 {
+        (self.goal.center[0] - position[0]).hypot(self.goal.center[1] - position[1])
+    }
+
+    /// Readings of all walls, nearest first (ties by wall index).
+    pub fn wall_readings(&mut self, position: [f64; 2]) -> &[WallReading] {
+        let goal_dir = self.goal_direction(position);
+        let p = Vector::new(position[0] as f32, position[1] as f32);
+        self.scratch.clear();
+        for (i, wall) in self.walls.iter().enumerate() {
+            let proj = wall.project_point(&Pose::IDENTITY, p, false);
+            let offset = proj.point - p;
+            let centre_distance = f64::from(offset.length());
+            let surface = if proj.is_inside { -centre_distance } else { centre_distance };
+            self.scratch.push(WallReading {
+                wall: i,
+                distance: surface - self.agent_radius,
+                angle: wrap_angle(f64::from(offset.y).atan2(f64::from(offset.x)) - goal_dir),
+            });
+        }
+        let k = self.nearest.min(self.scratch.len());
+        let by_distance =
+            |a: &WallReading, b: &WallReading| a.distance.total_cmp(&b.distance).then(a.wall.cmp(&b.wall));
+        if k < self.scratch.len() {
+            self.scratch.select_nth_unstable_by(k, by_distance);
+        }
+        self.scratch[..k].sort_unstable_by(by_distance);
+        &self.scratch[..k]
+    }
+
+    /// The state vector: speed, heading relative to the goal line, goal
+    /// distance, then (distance, angle) of each of the k nearest walls.
+    pub fn observe(&mut self, agent: &AgentState) -> StateVector {
+        let goal_angle = wrap_angle(agent.heading - self.goal_direction(agent.position));
+        let goal_distance = self.goal_distance(agent.position);
+        let mut state = StateVector::new(agent.speed, goal_angle, goal_distance);
+        for r in self.wall_readings(agent.position) {
+            // Contact reads as distance 0: penetration depth is not a
+            // feature a pedestrian perceives.
+            state.push_wall(r.distance.max(0.0), r.angle);
+        }
+        state
+    }
+
+    /// The deepest penetration of the agent's body into any wall, metres
+    /// (positive when the body overlaps a wall, otherwise 0).
+    pub fn penetration(&mut self, position: [f64; 2]) -> f64 {
+        self.wall_readings(position)
+            .first()
+            .map_or(0.0, |r| (-r.distance).max(0.0))
+    }
+}

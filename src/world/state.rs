@@ -1,0 +1,115 @@
+//! The agent's kinematic state and the feature vector it senses.
+
+use serde::{Deserialize, Serialize};
+
+/// Most walls a state vector can hold (k in the scenario is at most this).
+pub const MAX_SENSED_WALLS: usize = 8;
+/// Features before the wall pairs: speed, goal angle, goal distance.
+pub const OWN_FEATURES: usize = 3;
+/// Longest state vector.
+pub const MAX_STATE_LEN: usize = OWN_FEATURES + 2 * MAX_SENSED_WALLS;
+
+/// State vector length for `nearest_walls` sensed walls.
+pub fn state_len(nearest_walls: usize) -> usize {
+    OWN_FEATURES + 2 * nearest_walls
+}
+
+/// Where the agent is and how it walks.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AgentState {
+    /// Centre of the body, metres.
+    pub position: [f64; 2],
+    /// Walking speed the agent commands, m/s.
+    pub speed: f64,
+    /// Walking direction, radians in (-pi, pi].
+    pub heading: f64,
+}
+
+impl AgentState {
+    /// Desired velocity from speed and heading.
+    pub fn desired_velocity(&self) -> [f64; 2] {
+        [self.speed * self.heading.cos(), self.speed * self.heading.sin()]
+    }
+}
+
+/// The real-valued state features, stored inline so that sensing and
+/// learning never allocate per step.
+///
+/// Layout: `[speed, goal_angle, goal_distance, wall_distance_1,
+/// wall_angle_1, ..., wall_distance_k, wall_angle_k]`, nearest wall first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateVector {
+    values: [f32; MAX_STATE_LEN],
+    len: usize,
+}
+
+impl StateVector {
+    /// A vector holding the agent's own features and no walls yet.
+    pub fn new(speed: f64, goal_angle: f64, goal_distance: f64) -> Self {
+        let mut values = [0.0; MAX_STATE_LEN];
+        values[0] = speed as f32;
+        values[1] = goal_angle as f32;
+        values[2] = goal_distance as f32;
+        Self { values, len: OWN_FEATURES }
+    }
+
+    /// Builds a vector from raw values (e.g. read back from a file); `None`
+    /// if the length is not `3 + 2k` with k in 0..=MAX_SENSED_WALLS.
+    pub fn from_slice(values: &[f32]) -> Option<Self> {
+        if values.len() < OWN_FEATURES || values.len() > MAX_STATE_LEN || (values.len() - OWN_FEATURES) % 2 != 0 {
+            return None;
+        }
+        let mut v = [0.0; MAX_STATE_LEN];
+        v[..values.len()].copy_from_slice(values);
+        Some(Self { values: v, len: values.len() })
+    }
+
+    /// Appends one sensed wall; ignored past MAX_SENSED_WALLS.
+    pub fn push_wall(&mut self, distance: f64, angle: f64) {
+        if self.len + 2 <= MAX_STATE_LEN {
+            self.values[self.len] = distance as f32;
+            self.values[self.len + 1] = angle as f32;
+            self.len += 2;
+        }
+    }
+
+    /// The features as a slice.
+    pub fn as_slice(&self) -> &[f32] {
+        &self.values[..self.len]
+    }
+
+    /// Own speed, m/s.
+    pub fn speed(&self) -> f32 {
+        self.values[0]
+    }
+
+    /// Heading relative to the goal line, radians.
+    pub fn goal_angle(&self) -> f32 {
+        self.values[1]
+    }
+
+    /// Distance to the goal centre, metres.
+    pub fn goal_distance(&self) -> f32 {
+        self.values[2]
+    }
+
+    /// Number of features.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Always false: a state has at least the agent's own features.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+/// Names of the features, in layout order, for reports and CSV headers.
+pub fn feature_names(nearest_walls: usize) -> Vec<String> {
+    let mut names = vec!["speed".to_string(), "goal_angle".into(), "goal_distance".into()];
+    for i in 1..=nearest_walls {
+        names.push(format!("wall{i}_distance"));
+        names.push(format!("wall{i}_angle"));
+    }
+    names
+}
