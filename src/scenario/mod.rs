@@ -95,6 +95,10 @@ pub struct SimulationConfig {
     /// Number of nearest walls the agent senses (k).
     #[serde(default = "defaults::nearest_walls")]
     pub nearest_walls: usize,
+    /// A step ends in wall contact when the body's edge is within this
+    /// distance of a wall, metres.
+    #[serde(default = "defaults::contact_distance")]
+    pub contact_distance: f64,
 }
 
 /// The baseline's reward: only reaching the goal pays.
@@ -323,6 +327,10 @@ pub mod defaults {
     /// Sensed walls.
     pub fn nearest_walls() -> usize {
         3
+    }
+    /// Wall contact distance, metres.
+    pub fn contact_distance() -> f64 {
+        0.01
     }
     /// Goal reward of the baseline.
     pub fn goal_reward() -> f64 {

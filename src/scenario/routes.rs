@@ -49,8 +49,14 @@ impl Route {
     pub fn taken_by(&self, path: &[Point]) -> bool {
         let mut next_gate = 0;
         for w in path.windows(2) {
-            // One path segment may cross several consecutive gates.
-            while next_gate < self.gates.len() && self.gates[next_gate].crossed_by(w[0], w[1]) {
+            // One path segment may cross several consecutive gates, but
+            // only in order along the segment.
+            let mut along = f64::NEG_INFINITY;
+            while let Some(t) = self.gates.get(next_gate).and_then(|g| g.crossing(w[0], w[1])) {
+                if t < along {
+                    break;
+                }
+                along = t;
                 next_gate += 1;
             }
             if next_gate == self.gates.len() {
@@ -65,6 +71,21 @@ impl Gate {
     /// True when the segment `p`-`q` intersects the gate (touching counts).
     pub fn crossed_by(&self, p: Point, q: Point) -> bool {
         segments_intersect(self.a, self.b, p, q)
+    }
+
+    /// Where along `p`-`q` (0 at p, 1 at q) the segment meets the gate.
+    fn crossing(&self, p: Point, q: Point) -> Option<f64> {
+        if !self.crossed_by(p, q) {
+            return None;
+        }
+        let d = [q[0] - p[0], q[1] - p[1]];
+        let e = [self.b[0] - self.a[0], self.b[1] - self.a[1]];
+        let denom = d[0] * e[1] - d[1] * e[0];
+        if denom == 0.0 {
+            // Collinear overlap: count it at the segment's start.
+            return Some(0.0);
+        }
+        Some(((self.a[0] - p[0]) * e[1] - (self.a[1] - p[1]) * e[0]) / denom)
     }
 }
 

@@ -75,6 +75,9 @@ impl Scenario {
             ));
         }
         positive("simulation.dt", self.simulation.dt)?;
+        if !(self.simulation.contact_distance.is_finite() && self.simulation.contact_distance >= 0.0) {
+            return Err(invalid("simulation.contact_distance", "must be a non-negative distance".into()));
+        }
         if self.simulation.substeps == 0 {
             return Err(invalid("simulation.substeps", "must be at least 1".into()));
         }
@@ -128,10 +131,15 @@ impl Scenario {
             }
         }
         let walls = self.wall_segments();
-        if self.simulation.nearest_walls == 0 || self.simulation.nearest_walls > walls.len() {
+        let most = walls.len().min(crate::world::MAX_SENSED_WALLS);
+        if self.simulation.nearest_walls == 0 || self.simulation.nearest_walls > most {
             return Err(invalid(
                 "simulation.nearest_walls",
-                format!("must lie in [1, {}] (the number of wall segments)", walls.len()),
+                format!(
+                    "must lie in [1, {most}] (at most the {} wall segments and at most {})",
+                    walls.len(),
+                    crate::world::MAX_SENSED_WALLS
+                ),
             ));
         }
 

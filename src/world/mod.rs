@@ -126,7 +126,8 @@ impl Env {
         self.agent.position = moved.position;
         self.steps += 1;
 
-        let wall_contact = moved.contact_substeps > 0;
+        let state = self.sensor.observe(&self.agent);
+        let wall_contact = self.sensor.clearance() <= self.scenario.simulation.contact_distance;
         let reached = self.scenario.goal.contains(self.agent.position);
         let mut reward = if reached { self.scenario.reward.goal } else { 0.0 };
         if wall_contact {
@@ -140,7 +141,7 @@ impl Env {
             None
         };
         StepOutcome {
-            state: self.sensor.observe(&self.agent),
+            state,
             reward,
             done,
             info: StepInfo { step: self.steps, agent: self.agent, velocity: moved.velocity, wall_contact },

@@ -12,15 +12,12 @@ pub struct PhysicsStep {
     pub position: [f64; 2],
     /// Velocity after the step (after contact resolution), m/s.
     pub velocity: [f64; 2],
-    /// Physics sub-steps that ended with the agent touching a wall.
-    pub contact_substeps: u32,
 }
 
 /// A rapier2d world holding the walls and the agent's body.
 pub struct Physics {
     world: PhysicsWorld,
     agent: RigidBodyHandle,
-    agent_collider: ColliderHandle,
 }
 
 impl Physics {
@@ -52,8 +49,8 @@ impl Physics {
             .restitution(0.0)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .restitution_combine_rule(CoefficientCombineRule::Min);
-        let agent_collider = world.insert_collider(collider, Some(agent));
-        Self { world, agent, agent_collider }
+        world.insert_collider(collider, Some(agent));
+        Self { world, agent }
     }
 
     /// Teleports the agent to `position` at rest.
@@ -69,29 +66,21 @@ impl Physics {
 
     /// Drives the agent at `velocity` for `substeps` physics steps; rapier
     /// resolves wall contacts (the agent slides, it never passes through).
+    /// Contacts are judged by the sensor from the resulting clearance, not
+    /// from rapier's contact pairs, which include speculative contacts
+    /// several centimetres before touching.
     pub fn drive(&mut self, velocity: [f64; 2], substeps: u32) -> PhysicsStep {
-        let mut contact_substeps = 0;
         for _ in 0..substeps {
             if let Some(body) = self.world.bodies.get_mut(self.agent) {
                 body.set_linvel(to_vector(velocity), true);
             }
             self.world.step();
-            if self.touching_wall() {
-                contact_substeps += 1;
-            }
         }
         let (position, velocity) = match self.world.bodies.get(self.agent) {
             Some(body) => (from_vector(body.translation()), from_vector(body.linvel())),
             None => ([f64::NAN; 2], [f64::NAN; 2]),
         };
-        PhysicsStep { position, velocity, contact_substeps }
-    }
-
-    fn touching_wall(&self) -> bool {
-        self.world
-            .narrow_phase
-            .contact_pairs_with(self.agent_collider)
-            .any(|pair| pair.has_any_active_contact())
+        PhysicsStep { position, velocity }
     }
 }
 

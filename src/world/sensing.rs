@@ -31,6 +31,8 @@ pub struct Sensor {
     nearest: usize,
     // Reused per call so sensing never allocates.
     scratch: Vec<WallReading>,
+    // Edge-to-surface distance of the nearest wall at the last reading.
+    clearance: f64,
 }
 
 impl Sensor {
@@ -52,6 +54,7 @@ impl Sensor {
             goal,
             agent_radius,
             nearest: nearest.min(MAX_SENSED_WALLS),
+            clearance: f64::INFINITY,
         }
     }
 
@@ -93,6 +96,7 @@ impl Sensor {
             self.scratch.select_nth_unstable_by(k, by_distance);
         }
         self.scratch[..k].sort_unstable_by(by_distance);
+        self.clearance = self.scratch.first().map_or(f64::INFINITY, |r| r.distance);
         &self.scratch[..k]
     }
 
@@ -108,6 +112,12 @@ impl Sensor {
             state.push_wall(r.distance.max(0.0), r.angle);
         }
         state
+    }
+
+    /// Edge-to-surface distance of the nearest wall at the last reading
+    /// (`observe` or `wall_readings`), metres; negative when penetrating.
+    pub fn clearance(&self) -> f64 {
+        self.clearance
     }
 
     /// The deepest penetration of the agent's body into any wall, metres
