@@ -1,0 +1,3 @@
+//! Writers (and matching readers) for the files pedirl produces.
+
+pub mod mcap;
