@@ -1,20 +1,25 @@
 //! pedirl: a pedestrian navigation simulator that learns walking behaviour
 //! from real trajectories with inverse reinforcement learning.
 //!
-//! The modules follow the pipeline:
-//!
-//! 1. [`scenario`]: walls, start, goal and parameters, read from TOML;
-//! 2. [`world`]: rapier2d physics, the agent's senses, `reset` / `step`;
-//! 3. [`actions`]: the 81 speed x heading changes;
-//! 4. [`qfunction`]: tile coding and the hashed linear Q-function;
-//! 5. [`learners`]: Sarsa(lambda), policies, rollouts, learning curves;
-//! 6. [`trajectory`]: walked paths, real or simulated;
-//! 7. [`output`]: files a run writes (atomic writes, MCAP, summaries).
+//! The modules follow the pipeline, in this order.
 
-pub mod actions;
-pub mod learners;
-pub mod output;
-pub mod qfunction;
+/// Walls, start, goal and parameters of a task, read from TOML.
 pub mod scenario;
-pub mod trajectory;
+
+/// rapier2d physics, the agent's senses and the `reset` / `step` interface.
 pub mod world;
+
+/// The 81 speed x heading changes.
+pub mod actions;
+
+/// Tile coding and the hashed linear Q-function.
+pub mod qfunction;
+
+/// Sarsa(lambda), policies, rollouts, learning curves, training runs.
+pub mod learners;
+
+/// Walked paths, real or simulated.
+pub mod trajectory;
+
+/// Files a run writes: atomic writes, MCAP trajectories.
+pub mod output;

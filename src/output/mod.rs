@@ -1,3 +1,4 @@
-//! Outputs: files a run leaves behind.
+//! Writers (and matching readers) for the files pedirl produces.
 
 pub mod atomic;
+pub mod mcap;
