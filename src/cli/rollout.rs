@@ -2,7 +2,21 @@
 
 use std::path::PathBuf;
 
-use clap::Args;
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+
+use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
+use pedirl::learners::{Greedy, Policy, Softmax};
+use pedirl::output::mcap::{Scene, TrajectorySetMeta, TrajectoryWriter};
+use pedirl::qfunction::QFunction;
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum PolicyKind {
+    /// Always the best action (ties broken at random).
+    Greedy,
+    /// pi(a|s) proportional to exp(Q(s,a) / temperature).
+    Soft,
+}
 
 #[derive(Debug, Args)]
 pub struct RolloutArgs {
@@ -12,6 +26,12 @@ pub struct RolloutArgs {
     /// Q-function file written by `pedirl train` (DIR/q.bin).
     #[arg(long)]
     policy: PathBuf,
+    /// How actions are chosen from the Q-values.
+    #[arg(long, value_enum, default_value = "greedy")]
+    kind: PolicyKind,
+    /// Temperature of the soft policy.
+    #[arg(long, default_value_t = 1.0)]
+    temperature: f64,
     /// Episodes to run.
     #[arg(long, default_value_t = 100)]
     episodes: u64,
@@ -21,8 +41,75 @@ pub struct RolloutArgs {
     /// Output MCAP file.
     #[arg(long)]
     out: PathBuf,
+    /// Print the evaluation as JSON on stdout.
+    #[arg(long)]
+    json: bool,
 }
 
-pub fn run(_args: RolloutArgs) -> anyhow::Result<()> {
-    anyhow::bail!("rollout needs the MCAP writer")
+pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
+    let scenario = super::load_scenario(args.scenario.as_deref())?;
+    let q = QFunction::load(&args.policy)?;
+    q.check_fits(&scenario, &args.policy.display().to_string())?;
+    if !(args.temperature.is_finite() && args.temperature > 0.0) {
+        anyhow::bail!("--temperature must be positive, got {}", args.temperature);
+    }
+    let policy: Box<dyn Policy> = match args.kind {
+        PolicyKind::Greedy => Box::new(Greedy),
+        PolicyKind::Soft => Box::new(Softmax { temperature: args.temperature }),
+    };
+
+    let walls = scenario.wall_segments();
+    let scene = Scene { walls: &walls, goal: Some(scenario.goal), agent_radius: scenario.agent.radius };
+    let meta = TrajectorySetMeta {
+        frame_rate: Some(1.0 / scenario.simulation.dt),
+        description: format!(
+            "pedirl rollout of {} on scenario `{}` ({:?} policy, seed {})",
+            args.policy.display(),
+            scenario.name,
+            args.kind,
+            args.seed
+        ),
+    };
+    let mut writer = TrajectoryWriter::create(&args.out, meta, Some(&scene))?;
+    let mut env = pedirl::world::Env::new(&scenario);
+    let mut recorder = EpisodeRecorder::full();
+    let origin = args.policy.display().to_string();
+    let bar = super::progress_bar(args.episodes, "episodes");
+    let mut write_error = None;
+    let evaluation = evaluate(&mut env, &q, policy.as_ref(), args.episodes, args.seed, &mut recorder, |stats, rec| {
+        bar.inc(1);
+        if write_error.is_some() {
+            return;
+        }
+        if let Some(trajectory) = rec.take_trajectory(stats.episode, &origin) {
+            if let Err(e) = writer.write_trajectory(&trajectory) {
+                write_error = Some(e);
+            }
+        }
+    });
+    bar.finish_and_clear();
+    if let Some(e) = write_error {
+        // Dropping the writer removes its temporary file: no partial output.
+        return Err(e).context("writing the rollout MCAP");
+    }
+    writer.finish()?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&evaluation)?);
+    } else {
+        let routes = evaluation
+            .route_shares
+            .iter()
+            .map(|(n, s)| format!("{n} {:.0}%", 100.0 * s))
+            .collect::<Vec<_>>()
+            .join(", ");
+        println!(
+            "{} episodes: success {:.1}%, mean path {:.2} m, wall contacts {:.2}/episode, routes: {routes}",
+            evaluation.episodes,
+            100.0 * evaluation.success_rate,
+            evaluation.mean_success_path_length,
+            evaluation.mean_wall_contacts
+        );
+        println!("wrote {}", args.out.display());
+    }
+    Ok(())
 }
