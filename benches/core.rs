@@ -1,12 +1,16 @@
 //! Criterion benches of the hot path on the default maze: one environment
-//! step, Q(s, .) for all actions, one Sarsa(lambda) episode's update cost
-//! per step, and whole episodes.
+//! step, Q(s, .) for all actions (with and without log-sum-exp), and one
+//! Sarsa(lambda) training step (environment step + policy + update) early
+//! and late in training.
+//!
+//! Run: `cargo bench --bench core`.
 
-use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use std::time::{Duration, Instant};
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
-use pedirl::actions::Action;
 use pedirl::learners::policy::random_action;
 use pedirl::learners::{Learner, SarsaConfig, SarsaLambda};
 use pedirl::qfunction::QFunction;
@@ -66,46 +70,44 @@ fn q_row_sum(c: &mut Criterion) {
     });
 }
 
+/// Runs Sarsa(lambda) episodes until `steps` training steps are done and
+/// returns the time scaled to exactly `steps`, so criterion reports the
+/// cost of one training step whatever the episode lengths.
+fn time_training_steps(learner: &mut SarsaLambda, env: &mut Env, next_episode: &mut u64, steps: u64) -> Duration {
+    let started = Instant::now();
+    let mut done = 0u64;
+    while done < steps {
+        *next_episode += 1;
+        done += u64::from(learner.run_episode(env, *next_episode, 20_000, *next_episode).steps);
+    }
+    started.elapsed().mul_f64(steps as f64 / done as f64)
+}
+
 fn sarsa(c: &mut Criterion) {
     let scenario = maze();
-    // A learner that has already learned for a while, so episodes have a
-    // realistic length and the traces a realistic size.
-    let mut learner = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(&scenario), scenario.routes());
     let mut env = Env::new(&scenario);
-    for e in 0..300 {
-        learner.run_episode(&mut env, e, 20_000, e);
+    let mut group = c.benchmark_group("sarsa_step");
+    group.throughput(Throughput::Elements(1));
+
+    // The start of training: long random-walk episodes, full traces.
+    let mut early = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(&scenario), vec![]);
+    let mut episode = 0;
+    group.bench_function("untrained", |b| {
+        b.iter_custom(|steps| time_training_steps(&mut early, &mut env, &mut episode, steps))
+    });
+
+    // After 3,000 episodes: short goal-directed episodes, as in most of a run.
+    let mut late = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(&scenario), scenario.routes());
+    let mut episode = 0;
+    time_training_steps(&mut late, &mut env, &mut episode, 0);
+    while episode < 3_000 {
+        episode += 1;
+        late.run_episode(&mut env, episode, 20_000, episode);
     }
-    let mut group = c.benchmark_group("sarsa");
-    let mut e = 1_000u64;
-    // Steps per episode vary, so report the per-step cost via throughput
-    // of a fixed-length budget: episodes are capped by the scenario limit.
-    let probe_steps: u64 = (0..20).map(|k| u64::from(learner.run_episode(&mut env, 500 + k, 20_000, 500 + k).steps)).sum();
-    group.throughput(Throughput::Elements(probe_steps / 20));
-    group.sample_size(20);
-    group.bench_function("episode", |b| {
-        b.iter(|| {
-            e += 1;
-            black_box(learner.run_episode(&mut env, e, 20_000, e))
-        })
+    group.bench_function("trained_3000_episodes", |b| {
+        b.iter_custom(|steps| time_training_steps(&mut late, &mut env, &mut episode, steps))
     });
     group.finish();
-
-    c.bench_function("sarsa_update_single_step", |b| {
-        let mut fresh = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(&maze()), vec![]);
-        let mut env = Env::new(&scenario);
-        b.iter_batched(
-            || (),
-            |_| {
-                // One-step episodes isolate a single update's cost.
-                let mut s = maze();
-                s.simulation.max_steps = 1;
-                black_box(&s);
-                black_box(fresh.run_episode(&mut env, 0, 1, 0))
-            },
-            BatchSize::SmallInput,
-        )
-    });
-    let _ = Action::KEEP;
 }
 
 criterion_group!(benches, env_step, q_row_sum, sarsa);

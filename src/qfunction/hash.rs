@@ -22,12 +22,18 @@ pub fn mix64(mut x: u64) -> u64 {
     x ^ (x >> 31)
 }
 
-/// Hashes a tiling index and integer tile coordinates into one word.
+/// Multiplier of the per-coordinate combining step (FxHash's constant).
+const COMBINE: u64 = 0x51_7c_c1_b7_27_22_0a_95;
+
+/// Hashes a tiling index and integer tile coordinates into one word: a
+/// cheap FxHash-style combine per coordinate, then one full SplitMix64
+/// finaliser so that every output bit depends on every input bit.
 #[inline]
 pub fn hash_coords(tiling: u32, coords: &[i64]) -> u64 {
-    coords
-        .iter()
-        .fold(mix64(u64::from(tiling) ^ FNV_OFFSET), |h, &c| mix64(h ^ (c as u64).wrapping_mul(FNV_PRIME)))
+    let h = coords.iter().fold(u64::from(tiling).wrapping_add(FNV_OFFSET), |h, &c| {
+        (h.rotate_left(5) ^ c as u64).wrapping_mul(COMBINE)
+    });
+    mix64(h)
 }
 
 /// Seed for episode `index` of a run with master seed `seed`: independent

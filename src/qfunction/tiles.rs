@@ -16,6 +16,10 @@ pub struct TileCoder {
     scale: [f32; MAX_STATE_LEN],
     widths: Vec<f32>,
     rows: u32,
+    // log2(tilings) when tilings is a power of two: floor division by it
+    // is then an arithmetic shift instead of a 64-bit division (576 of
+    // them per state at 64 tilings and 9 features).
+    shift: Option<u32>,
 }
 
 impl TileCoder {
@@ -28,7 +32,8 @@ impl TileCoder {
         for (s, w) in scale.iter_mut().zip(widths) {
             *s = tilings as f32 / *w;
         }
-        Self { tilings, dims, scale, widths: widths[..dims].to_vec(), rows: rows.max(1) }
+        let shift = tilings.is_power_of_two().then(|| tilings.trailing_zeros());
+        Self { tilings, dims, scale, widths: widths[..dims].to_vec(), rows: rows.max(1), shift }
     }
 
     /// Number of tilings (= active tiles per state).
@@ -66,7 +71,10 @@ impl TileCoder {
         for t in 0..self.tilings {
             let mut offset = t as i64;
             for d in 0..dims {
-                coords[d] = (q[d] + offset).div_euclid(n);
+                coords[d] = match self.shift {
+                    Some(shift) => (q[d] + offset) >> shift,
+                    None => (q[d] + offset).div_euclid(n),
+                };
                 offset += 2 * t as i64;
             }
             let h = hash_coords(t as u32, &coords[..dims]);
@@ -116,6 +124,22 @@ mod tests {
             let f = i as f32 * 0.37 - 300.0;
             c.tiles_into(&StateVector::from_slice(&[f, -f, f * 3.0]).unwrap(), &mut out);
             assert!(out.iter().all(|&r| r < 1000));
+        }
+    }
+
+    #[test]
+    fn shift_and_division_paths_agree() {
+        // 64 tilings take the shift path; the same offsets computed by
+        // division must give the same tiles for negative and positive states.
+        let pow2 = TileCoder::new(64, &[0.3, 0.7], 1 << 16);
+        let mut by_division = pow2.clone();
+        by_division.shift = None;
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for i in -200..200 {
+            let s = StateVector::from_slice(&[i as f32 * 0.013, -(i as f32) * 0.29, 0.0]).unwrap();
+            pow2.tiles_into(&s, &mut a);
+            by_division.tiles_into(&s, &mut b);
+            assert_eq!(a, b);
         }
     }
 
