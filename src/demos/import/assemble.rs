@@ -1,0 +1,299 @@
+//! The format-independent half of an import: group rows by pedestrian,
+//! check order, repair duplicates and short gaps, convert frames to
+//! seconds, check speeds, and build the set and its report.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use super::error::{ImportError, Stamp};
+use super::options::{DuplicatePolicy, ImportOptions};
+use super::report::{ImportReport, RepairKind, RepairLog};
+use super::TraceFormat;
+use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
+
+/// One data row, already in scenario metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Row {
+    /// Pedestrian id.
+    pub id: u64,
+    /// Frame or time as written.
+    pub stamp: Stamp,
+    /// Position, metres, transformed.
+    pub position: [f64; 2],
+    /// Velocity, metres per second, transformed, when the file has one.
+    pub velocity: Option<[f64; 2]>,
+    /// The row's other numeric fields (height, vertical speed; 0 when
+    /// absent), so that "exact duplicate" covers the whole row.
+    pub extra: [f64; 2],
+    /// Line number, 1-based.
+    pub line: usize,
+}
+
+/// How stamps become seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Timing {
+    /// Frame numbers; `rate` recorded frames per second, `step` frame
+    /// numbers per recorded frame.
+    Frames { rate: f64, step: i64 },
+    /// Times in seconds.
+    Seconds,
+}
+
+/// What a format parser hands to [`assemble`].
+#[derive(Debug)]
+pub(crate) struct Parsed {
+    /// Data rows in file order.
+    pub rows: Vec<Row>,
+    /// Column layout found, for the report.
+    pub layout: String,
+    /// Blank and comment lines skipped.
+    pub lines_ignored: usize,
+    /// How to turn stamps into seconds.
+    pub timing: Timing,
+    /// Metres per file unit applied.
+    pub unit_scale: f64,
+}
+
+/// Rows of one pedestrian, in file order, without duplicates.
+struct Track {
+    id: u64,
+    rows: Vec<Row>,
+    /// Stamp key -> index in `rows`, to find repeats anywhere in the track.
+    seen: HashMap<u64, usize>,
+}
+
+/// Hashable identity of a stamp (all stamps of a file are of one kind).
+fn stamp_key(stamp: Stamp) -> u64 {
+    match stamp {
+        // Bit pattern, not value: only equality matters here.
+        Stamp::Frame(frame) => frame as u64,
+        // Adding 0.0 turns -0.0 into 0.0 so both are the same time.
+        Stamp::Time(time) => (time + 0.0).to_bits(),
+    }
+}
+
+fn is_before(a: Stamp, b: Stamp) -> bool {
+    match (a, b) {
+        (Stamp::Frame(a), Stamp::Frame(b)) => a < b,
+        (Stamp::Time(a), Stamp::Time(b)) => a < b,
+        (Stamp::Frame(a), Stamp::Time(b)) => (a as f64) < b,
+        (Stamp::Time(a), Stamp::Frame(b)) => a < b as f64,
+    }
+}
+
+fn seconds(stamp: Stamp, timing: Timing) -> f64 {
+    match (stamp, timing) {
+        (Stamp::Frame(frame), Timing::Frames { rate, step }) => frame as f64 / (rate * step as f64),
+        (Stamp::Frame(frame), Timing::Seconds) => frame as f64,
+        (Stamp::Time(time), _) => time,
+    }
+}
+
+fn lerp(a: [f64; 2], b: [f64; 2], s: f64) -> [f64; 2] {
+    [a[0] + (b[0] - a[0]) * s, a[1] + (b[1] - a[1]) * s]
+}
+
+/// Groups, checks and repairs `parsed` and builds the set and report.
+pub(crate) fn assemble(
+    path: &Path,
+    format: TraceFormat,
+    parsed: Parsed,
+    options: &ImportOptions,
+) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    let samples_read = parsed.rows.len();
+    let mut log = RepairLog::default();
+    let tracks = group(path, parsed.rows, options.repair.duplicates, &mut log)?;
+    let pedestrians_read = tracks.len();
+
+    let source = TrajectorySource {
+        origin: path.display().to_string(),
+        kind: format.name().to_string(),
+    };
+    let mut trajectories = Vec::with_capacity(tracks.len());
+    for track in tracks {
+        if track.rows.len() < 2 {
+            log.record(RepairKind::SingleSampleDropped, track.id, track.rows.len());
+            continue;
+        }
+        let samples = samples_of(path, &track, parsed.timing, options, &mut log)?;
+        trajectories.push(Trajectory {
+            id: track.id,
+            samples,
+            source: source.clone(),
+        });
+    }
+
+    let (frame_rate, frame_step) = match parsed.timing {
+        Timing::Frames { rate, step } => (Some(rate), Some(step)),
+        Timing::Seconds => (None, None),
+    };
+    let set = TrajectorySet {
+        trajectories,
+        frame_rate,
+        description: format!("{} recording {}", format.name(), path.display()),
+    };
+    let report = ImportReport {
+        file: path.to_path_buf(),
+        format,
+        layout: parsed.layout,
+        lines_ignored: parsed.lines_ignored,
+        pedestrians_read,
+        samples_read,
+        pedestrians_kept: set.trajectories.len(),
+        samples_kept: set.sample_count(),
+        frame_rate,
+        frame_step,
+        unit_scale: parsed.unit_scale,
+        repairs: log.finish(),
+    };
+    Ok((set, report))
+}
+
+/// Groups rows by id (first appearance order), removing exact repeats and
+/// rejecting conflicting repeats and backward steps within a pedestrian.
+fn group(
+    path: &Path,
+    rows: Vec<Row>,
+    duplicates: DuplicatePolicy,
+    log: &mut RepairLog,
+) -> Result<Vec<Track>, ImportError> {
+    let mut tracks: Vec<Track> = Vec::new();
+    let mut index: HashMap<u64, usize> = HashMap::new();
+    for row in rows {
+        let slot = *index.entry(row.id).or_insert_with(|| {
+            tracks.push(Track {
+                id: row.id,
+                rows: Vec::new(),
+                seen: HashMap::new(),
+            });
+            tracks.len() - 1
+        });
+        let track = &mut tracks[slot];
+        let key = stamp_key(row.stamp);
+        if let Some(&first) = track.seen.get(&key) {
+            let first = track.rows[first];
+            let same = first.position == row.position
+                && first.velocity == row.velocity
+                && first.extra == row.extra;
+            if !same {
+                return Err(ImportError::ConflictingDuplicate {
+                    path: path.to_path_buf(),
+                    line: row.line,
+                    first_line: first.line,
+                    pedestrian: row.id,
+                    stamp: row.stamp,
+                });
+            }
+            match duplicates {
+                DuplicatePolicy::RemoveExact => {
+                    log.record(RepairKind::DuplicateRemoved, row.id, 1);
+                    continue;
+                }
+                DuplicatePolicy::Error => {
+                    return Err(ImportError::DuplicateSample {
+                        path: path.to_path_buf(),
+                        line: row.line,
+                        first_line: first.line,
+                        pedestrian: row.id,
+                        stamp: row.stamp,
+                    });
+                }
+            }
+        }
+        if let Some(last) = track.rows.last() {
+            if is_before(row.stamp, last.stamp) {
+                return Err(ImportError::FramesBackwards {
+                    path: path.to_path_buf(),
+                    line: row.line,
+                    pedestrian: row.id,
+                    previous: last.stamp,
+                    previous_line: last.line,
+                    current: row.stamp,
+                });
+            }
+        }
+        track.seen.insert(key, track.rows.len());
+        track.rows.push(row);
+    }
+    Ok(tracks)
+}
+
+/// The samples of one track (at least two rows): gaps filled, stamps in
+/// seconds, speeds checked.
+fn samples_of(
+    path: &Path,
+    track: &Track,
+    timing: Timing,
+    options: &ImportOptions,
+    log: &mut RepairLog,
+) -> Result<Vec<TrajectorySample>, ImportError> {
+    let sample = |row: &Row| TrajectorySample {
+        velocity: row.velocity,
+        ..TrajectorySample::at(seconds(row.stamp, timing), row.position)
+    };
+    let mut samples = Vec::with_capacity(track.rows.len());
+    samples.push(sample(&track.rows[0]));
+    for pair in track.rows.windows(2) {
+        let [a, b] = [pair[0], pair[1]];
+        let [ta, tb] = [seconds(a.stamp, timing), seconds(b.stamp, timing)];
+        let distance = (b.position[0] - a.position[0]).hypot(b.position[1] - a.position[1]);
+        let speed = distance / (tb - ta);
+        if speed > options.max_speed {
+            return Err(ImportError::ImplausibleSpeed {
+                path: path.to_path_buf(),
+                line: b.line,
+                pedestrian: track.id,
+                speed,
+                limit: options.max_speed,
+            });
+        }
+        if let (Stamp::Frame(fa), Stamp::Frame(fb), Timing::Frames { step, .. }) =
+            (a.stamp, b.stamp, timing)
+        {
+            let diff = fb - fa;
+            if diff % step != 0 {
+                return Err(ImportError::OffGrid {
+                    path: path.to_path_buf(),
+                    line: b.line,
+                    pedestrian: track.id,
+                    previous: fa,
+                    frame: fb,
+                    step,
+                });
+            }
+            let missing = diff / step - 1;
+            if missing > i64::from(options.repair.max_gap_frames) {
+                return Err(ImportError::GapTooLarge {
+                    path: path.to_path_buf(),
+                    line: b.line,
+                    pedestrian: track.id,
+                    from_frame: fa,
+                    to_frame: fb,
+                    missing,
+                    limit: options.repair.max_gap_frames,
+                });
+            }
+            if missing > 0 {
+                for k in 1..=missing {
+                    let s = k as f64 / (missing + 1) as f64;
+                    let frame = fa + k * step;
+                    let velocity = match (a.velocity, b.velocity) {
+                        (Some(va), Some(vb)) => Some(lerp(va, vb, s)),
+                        _ => None,
+                    };
+                    samples.push(TrajectorySample {
+                        velocity,
+                        ..TrajectorySample::at(
+                            seconds(Stamp::Frame(frame), timing),
+                            lerp(a.position, b.position, s),
+                        )
+                    });
+                }
+                // `missing` is at most the u32 gap limit, so it fits.
+                log.record(RepairKind::GapInterpolated, track.id, missing as usize);
+            }
+        }
+        samples.push(sample(&b));
+    }
+    Ok(samples)
+}

@@ -1,0 +1,236 @@
+//! Errors of the importers. Every variant names the file, and every variant
+//! about content names the line (1-based) it was found on.
+
+use std::fmt;
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+use super::options::OptionsError;
+
+/// Position of a sample in a recording: a frame number for frame-based
+/// formats, a time in seconds for CSV files with a time column.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stamp {
+    /// Frame number as written in the file.
+    Frame(i64),
+    /// Time in seconds as written in the file.
+    Time(f64),
+}
+
+impl fmt::Display for Stamp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Stamp::Frame(frame) => write!(f, "frame {frame}"),
+            Stamp::Time(time) => write!(f, "time {time} s"),
+        }
+    }
+}
+
+/// Why a recording could not be imported.
+#[derive(Debug, Error)]
+pub enum ImportError {
+    /// The options are unusable (checked before the file is read).
+    #[error("{}: invalid import options: {source}", .path.display())]
+    InvalidOptions {
+        /// File that was to be imported.
+        path: PathBuf,
+        /// What is wrong with the options.
+        #[source]
+        source: OptionsError,
+    },
+    /// The file could not be read.
+    #[error("{}: cannot read file: {source}", .path.display())]
+    Io {
+        /// File.
+        path: PathBuf,
+        /// Underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file holds no data rows (empty, only comments, or only a header).
+    #[error("{}: no data rows ({detail})", .path.display())]
+    Empty {
+        /// File.
+        path: PathBuf,
+        /// What the file held instead, e.g. "header only".
+        detail: &'static str,
+    },
+    /// A line is not valid UTF-8.
+    #[error("{}: line {line}: not valid UTF-8 text", .path.display())]
+    InvalidUtf8 {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+    },
+    /// A row has the wrong number of fields.
+    #[error("{}: line {line}: expected {expected} columns, found {found}", .path.display())]
+    WrongColumnCount {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// The accepted column counts, e.g. "4 or 5" or "8 (as on line 1)".
+        expected: String,
+        /// Number of fields on the line.
+        found: usize,
+    },
+    /// A CSV header lacks a required column.
+    #[error("{}: line {line}: header has no column {column:?} (header: {header})", .path.display())]
+    MissingColumn {
+        /// File.
+        path: PathBuf,
+        /// Line number of the header.
+        line: usize,
+        /// The required column, e.g. "x" or "time or frame".
+        column: String,
+        /// The header as read.
+        header: String,
+    },
+    /// A field is not a number.
+    #[error("{}: line {line}: field {field} is not a number: {text:?}", .path.display())]
+    NotNumeric {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// Column name, e.g. "X".
+        field: String,
+        /// The text found.
+        text: String,
+    },
+    /// A field is NaN or infinite.
+    #[error("{}: line {line}: field {field} is not finite: {text:?}", .path.display())]
+    NotFinite {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// Column name.
+        field: String,
+        /// The text found.
+        text: String,
+    },
+    /// An id or frame field is not a whole number (or an id is negative).
+    #[error("{}: line {line}: field {field} must be {expected}: {text:?}", .path.display())]
+    NotInteger {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// Column name.
+        field: String,
+        /// The text found.
+        text: String,
+        /// What was expected, e.g. "a whole number >= 0".
+        expected: &'static str,
+    },
+    /// Within one pedestrian, a row's frame (or time) is earlier than the
+    /// previous row's, in file order.
+    #[error("{}: line {line}: pedestrian {pedestrian} goes back from {previous} (line {previous_line}) to {current}", .path.display())]
+    FramesBackwards {
+        /// File.
+        path: PathBuf,
+        /// Line of the offending row.
+        line: usize,
+        /// Pedestrian id.
+        pedestrian: u64,
+        /// Stamp of the previous row of this pedestrian.
+        previous: Stamp,
+        /// Line of that previous row.
+        previous_line: usize,
+        /// Stamp of the offending row.
+        current: Stamp,
+    },
+    /// The same (pedestrian, frame) appears twice with identical values and
+    /// the repair policy forbids removing duplicates.
+    #[error("{}: line {line}: pedestrian {pedestrian} repeats {stamp} of line {first_line} (exact duplicate; the repair policy forbids removing it)", .path.display())]
+    DuplicateSample {
+        /// File.
+        path: PathBuf,
+        /// Line of the repeated row.
+        line: usize,
+        /// Line of the first occurrence.
+        first_line: usize,
+        /// Pedestrian id.
+        pedestrian: u64,
+        /// The repeated stamp.
+        stamp: Stamp,
+    },
+    /// The same (pedestrian, frame) appears twice with different values.
+    #[error("{}: line {line}: pedestrian {pedestrian} has {stamp} twice with different values (first on line {first_line})", .path.display())]
+    ConflictingDuplicate {
+        /// File.
+        path: PathBuf,
+        /// Line of the second occurrence.
+        line: usize,
+        /// Line of the first occurrence.
+        first_line: usize,
+        /// Pedestrian id.
+        pedestrian: u64,
+        /// The repeated stamp.
+        stamp: Stamp,
+    },
+    /// A frame number is not on the file's frame grid (first frame plus a
+    /// multiple of the frame step) relative to the pedestrian's previous row.
+    #[error("{}: line {line}: pedestrian {pedestrian}: frame {frame} is not a whole number of frame steps ({step}) after frame {previous}", .path.display())]
+    OffGrid {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// Pedestrian id.
+        pedestrian: u64,
+        /// Previous frame of this pedestrian.
+        previous: i64,
+        /// The offending frame.
+        frame: i64,
+        /// The frame step in use.
+        step: i64,
+    },
+    /// More frames are missing than the repair policy interpolates.
+    #[error("{}: line {line}: pedestrian {pedestrian} has a gap from frame {from_frame} to frame {to_frame} ({missing} missing frames, at most {limit} are interpolated)", .path.display())]
+    GapTooLarge {
+        /// File.
+        path: PathBuf,
+        /// Line of the row after the gap.
+        line: usize,
+        /// Pedestrian id.
+        pedestrian: u64,
+        /// Last frame before the gap.
+        from_frame: i64,
+        /// First frame after the gap.
+        to_frame: i64,
+        /// Number of missing frames.
+        missing: i64,
+        /// The policy's limit.
+        limit: u32,
+    },
+    /// Two consecutive samples of a pedestrian imply a speed no walker
+    /// reaches, which usually means the unit scale or frame rate is wrong.
+    #[error("{}: line {line}: pedestrian {pedestrian} moves at {speed:.1} m/s (limit {limit} m/s); check the unit scale (0.01 for centimetres, 0.001 for millimetres) and the frame rate", .path.display())]
+    ImplausibleSpeed {
+        /// File.
+        path: PathBuf,
+        /// Line of the later sample.
+        line: usize,
+        /// Pedestrian id.
+        pedestrian: u64,
+        /// The speed found, metres per second after scaling.
+        speed: f64,
+        /// The limit, metres per second.
+        limit: f64,
+    },
+    /// The CSV reader failed for another reason.
+    #[error("{}: line {line}: {source}", .path.display())]
+    Csv {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based (0 when the reader gave none).
+        line: usize,
+        /// Underlying error.
+        #[source]
+        source: csv::Error,
+    },
+}

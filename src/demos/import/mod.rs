@@ -1,0 +1,115 @@
+//! Importing recorded pedestrian trajectories.
+//!
+//! [`import_file`] reads one file in one of the [`TraceFormat`]s and returns
+//! a [`TrajectorySet`] in metres and seconds, transformed into the scenario
+//! frame by the options' [`DatasetTransform`](crate::demos::DatasetTransform),
+//! together with an [`ImportReport`] that counts everything read, repaired
+//! and dropped. Nothing is dropped or changed without being counted there.
+//!
+//! Every importer works in two halves: a format parser turns lines into rows
+//! (one per sample, in file order), then a shared assembler groups rows by
+//! pedestrian (rows of different pedestrians may interleave, as in the
+//! frame-ordered ETH files), checks that each pedestrian's frames go
+//! forward in file order, removes exact duplicates, fills short gaps,
+//! converts frames to seconds, rejects implausible speeds and drops
+//! pedestrians with a single sample.
+
+mod assemble;
+mod csv;
+mod error;
+mod eth;
+mod juelich;
+mod options;
+mod report;
+mod text;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use error::{ImportError, Stamp};
+pub use options::{
+    CsvOptions, DuplicatePolicy, ImportOptions, OptionsError, RepairPolicy, DEFAULT_MAX_GAP_FRAMES,
+    MAX_PLAUSIBLE_SPEED,
+};
+pub use report::{ImportReport, Repair, RepairKind};
+
+use crate::trajectory::TrajectorySet;
+
+/// Frames per second of the Juelich PeTrack recordings.
+pub const JUELICH_FRAME_RATE: f64 = 16.0;
+/// Annotated frames per second of the ETH/UCY sets.
+pub const ETH_FRAME_RATE: f64 = 2.5;
+/// Metres per centimetre, the Juelich files' unit.
+pub const CENTIMETRE: f64 = 0.01;
+/// Metres per metre, the unit of CSV and ETH files.
+pub const METRE: f64 = 1.0;
+
+/// File formats [`import_file`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum TraceFormat {
+    /// PeTrack text of the Juelich archive: `ID FRAME X Y [Z]`, centimetres,
+    /// 16 fps.
+    Juelich,
+    /// CSV with a header naming id, time or frame, x and y; metres.
+    Csv,
+    /// ETH/UCY: obsmat `frame id x z y vx vz vy` or `frame id x y`; metres,
+    /// 2.5 annotated frames per second.
+    Eth,
+}
+
+impl TraceFormat {
+    /// Lower-case name, as used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            TraceFormat::Juelich => "juelich",
+            TraceFormat::Csv => "csv",
+            TraceFormat::Eth => "eth",
+        }
+    }
+
+    /// Metres per file unit when the transform does not say otherwise.
+    pub fn native_unit_scale(self) -> f64 {
+        match self {
+            TraceFormat::Juelich => CENTIMETRE,
+            TraceFormat::Csv | TraceFormat::Eth => METRE,
+        }
+    }
+
+    /// Frame rate when the options do not say otherwise (CSV has none: a
+    /// CSV file with frames needs the rate given).
+    pub fn default_frame_rate(self) -> Option<f64> {
+        match self {
+            TraceFormat::Juelich => Some(JUELICH_FRAME_RATE),
+            TraceFormat::Eth => Some(ETH_FRAME_RATE),
+            TraceFormat::Csv => None,
+        }
+    }
+}
+
+/// Reads `path` as `format` and returns the trajectories (metres, seconds,
+/// scenario frame) and a report of what was read and repaired.
+///
+/// Rows are grouped by pedestrian id; the set lists pedestrians in order of
+/// first appearance. See [`ImportError`] for what is rejected and
+/// [`RepairPolicy`] for what is repaired.
+pub fn import_file(
+    path: &Path,
+    format: TraceFormat,
+    options: &ImportOptions,
+) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    options
+        .validate()
+        .map_err(|source| ImportError::InvalidOptions {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    let bytes = text::read_bytes(path)?;
+    let parsed = match format {
+        TraceFormat::Juelich => juelich::parse(path, &bytes, options)?,
+        TraceFormat::Csv => csv::parse(path, &bytes, options)?,
+        TraceFormat::Eth => eth::parse(path, &bytes, options)?,
+    };
+    assemble::assemble(path, format, parsed, options)
+}

@@ -1,0 +1,133 @@
+//! What an import read, kept and repaired.
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::TraceFormat;
+
+/// Kind of repair or drop the importer made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RepairKind {
+    /// An exact repeat of a (pedestrian, frame) row was removed.
+    DuplicateRemoved,
+    /// Missing frames inside a pedestrian's track were filled linearly.
+    GapInterpolated,
+    /// A pedestrian with a single sample was dropped: one sample has no
+    /// direction or speed, so it cannot serve as a demonstration.
+    SingleSampleDropped,
+}
+
+impl RepairKind {
+    /// A sentence saying why this repair is made.
+    pub fn reason(self) -> &'static str {
+        match self {
+            RepairKind::DuplicateRemoved => {
+                "exact repeat of a pedestrian's frame; the first occurrence is kept"
+            }
+            RepairKind::GapInterpolated => {
+                "missing frames within the gap limit, filled by linear interpolation"
+            }
+            RepairKind::SingleSampleDropped => {
+                "pedestrian with one sample has no direction or speed to imitate"
+            }
+        }
+    }
+}
+
+/// One kind of repair, counted over the file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Repair {
+    /// What was done.
+    pub kind: RepairKind,
+    /// Why it was done.
+    pub reason: &'static str,
+    /// How often: rows removed, gaps filled or pedestrians dropped.
+    pub count: usize,
+    /// Samples removed (duplicates, dropped pedestrians) or inserted (gaps).
+    pub samples: usize,
+    /// The pedestrians affected, ascending.
+    pub pedestrians: Vec<u64>,
+}
+
+/// What [`import_file`](super::import_file) read and did.
+///
+/// The counts add up: `samples_kept = samples_read - removed + inserted`,
+/// where removed and inserted are the `samples` of the repairs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ImportReport {
+    /// The file read.
+    pub file: PathBuf,
+    /// Its format.
+    pub format: TraceFormat,
+    /// The column layout found, e.g. "ID FRAME X Y Z".
+    pub layout: String,
+    /// Comment and blank lines skipped.
+    pub lines_ignored: usize,
+    /// Distinct pedestrian ids in the file.
+    pub pedestrians_read: usize,
+    /// Data rows in the file.
+    pub samples_read: usize,
+    /// Trajectories in the imported set.
+    pub pedestrians_kept: usize,
+    /// Samples in the imported set.
+    pub samples_kept: usize,
+    /// Recorded frames per second, for frame-based input.
+    pub frame_rate: Option<f64>,
+    /// Frame numbers per recorded frame, for frame-based input.
+    pub frame_step: Option<i64>,
+    /// Metres per file unit that were applied.
+    pub unit_scale: f64,
+    /// Every repair and drop, one entry per kind that occurred.
+    pub repairs: Vec<Repair>,
+}
+
+impl ImportReport {
+    /// The entry for `kind`, if that repair occurred.
+    pub fn repair(&self, kind: RepairKind) -> Option<&Repair> {
+        self.repairs.iter().find(|r| r.kind == kind)
+    }
+
+    /// How often `kind` occurred (0 when it did not).
+    pub fn count(&self, kind: RepairKind) -> usize {
+        self.repair(kind).map_or(0, |r| r.count)
+    }
+}
+
+/// Collects repairs while a file is assembled.
+#[derive(Debug, Default)]
+pub(crate) struct RepairLog {
+    entries: Vec<Repair>,
+}
+
+impl RepairLog {
+    /// Counts one occurrence of `kind` for `pedestrian`, touching `samples`.
+    pub(crate) fn record(&mut self, kind: RepairKind, pedestrian: u64, samples: usize) {
+        let index = match self.entries.iter().position(|r| r.kind == kind) {
+            Some(i) => i,
+            None => {
+                self.entries.push(Repair {
+                    kind,
+                    reason: kind.reason(),
+                    count: 0,
+                    samples: 0,
+                    pedestrians: Vec::new(),
+                });
+                self.entries.len() - 1
+            }
+        };
+        let entry = &mut self.entries[index];
+        entry.count += 1;
+        entry.samples += samples;
+        if let Err(at) = entry.pedestrians.binary_search(&pedestrian) {
+            entry.pedestrians.insert(at, pedestrian);
+        }
+    }
+
+    /// The entries, ordered by kind.
+    pub(crate) fn finish(mut self) -> Vec<Repair> {
+        self.entries.sort_by_key(|r| r.kind);
+        self.entries
+    }
+}

@@ -1,0 +1,591 @@
+//! Importing, selecting and resampling recorded trajectories: small
+//! fixtures for every format and error class, and the real HERMES files
+//! when they are present.
+
+use std::path::{Path, PathBuf};
+
+use pedirl::demos::import::{
+    import_file, CsvOptions, DuplicatePolicy, ImportError, ImportOptions, ImportReport,
+    OptionsError, RepairKind, RepairPolicy, Stamp, TraceFormat,
+};
+use pedirl::demos::DatasetTransform;
+use pedirl::trajectory::{Trajectory, TrajectorySet};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/import")
+        .join(name)
+}
+
+fn import(name: &str, format: TraceFormat) -> (TrajectorySet, ImportReport) {
+    import_with(name, format, &ImportOptions::default())
+}
+
+fn import_with(
+    name: &str,
+    format: TraceFormat,
+    options: &ImportOptions,
+) -> (TrajectorySet, ImportReport) {
+    import_file(&fixture(name), format, options)
+        .unwrap_or_else(|e| panic!("importing {name} failed: {e}"))
+}
+
+/// Imports a malformed fixture and checks that the message names the file
+/// and, when given, the line.
+fn error_of(
+    name: &str,
+    format: TraceFormat,
+    options: &ImportOptions,
+    line: Option<usize>,
+) -> ImportError {
+    let err = match import_file(&fixture(name), format, options) {
+        Ok(_) => panic!("{name} imported without error"),
+        Err(e) => e,
+    };
+    let message = err.to_string();
+    assert!(
+        message.contains(name),
+        "message does not name the file: {message}"
+    );
+    if let Some(line) = line {
+        assert!(
+            message.contains(&format!("line {line}:")),
+            "message does not name line {line}: {message}"
+        );
+    }
+    err
+}
+
+fn assert_close(a: f64, b: f64, tolerance: f64, what: &str) {
+    assert!(
+        (a - b).abs() <= tolerance,
+        "{what}: {a} vs {b} (tolerance {tolerance})"
+    );
+}
+
+mod formats {
+    use super::*;
+
+    #[test]
+    fn juelich_repairs_are_counted() {
+        let (set, report) = import("juelich_good.txt", TraceFormat::Juelich);
+        assert_eq!(report.pedestrians_read, 3);
+        assert_eq!(report.samples_read, 10);
+        assert_eq!(report.lines_ignored, 4);
+        assert_eq!(report.layout, "ID FRAME X Y Z");
+        assert_eq!(report.count(RepairKind::DuplicateRemoved), 1);
+        let gaps = report.repair(RepairKind::GapInterpolated).unwrap();
+        assert_eq!(
+            (gaps.count, gaps.samples, gaps.pedestrians.clone()),
+            (1, 2, vec![1])
+        );
+        let single = report.repair(RepairKind::SingleSampleDropped).unwrap();
+        assert_eq!(single.pedestrians, vec![3]);
+        assert_eq!(report.pedestrians_kept, 2);
+        assert_eq!(report.samples_kept, 10 - 1 - 1 + 2);
+        assert_eq!(set.sample_count(), report.samples_kept);
+        assert_eq!(set.frame_rate, Some(16.0));
+
+        let p1 = &set.trajectories[0];
+        assert_eq!(p1.id, 1);
+        assert_eq!(p1.source.kind, "juelich");
+        let times: Vec<f64> = p1.samples.iter().map(|s| s.time * 16.0).collect();
+        assert_eq!(times, vec![10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 16.0]);
+        // Frame 13 lies a third of the way from frame 12 to frame 15.
+        assert_close(
+            p1.samples[3].position[0],
+            1.005 + 0.005 / 3.0,
+            1e-12,
+            "x at frame 13",
+        );
+        assert_close(p1.samples[3].position[1], 4.70, 1e-12, "y at frame 13");
+        assert_eq!(set.trajectories[1].len(), 3);
+    }
+
+    #[test]
+    fn juelich_four_columns() {
+        let (set, report) = import("juelich_4col.txt", TraceFormat::Juelich);
+        assert_eq!(report.layout, "ID FRAME X Y");
+        assert_eq!(set.trajectories.len(), 2);
+        assert_eq!(set.trajectories[0].samples[2].position, [0.2, 0.0]);
+        assert!(report.repairs.is_empty());
+    }
+
+    #[test]
+    fn csv_with_time_column_and_interleaved_rows() {
+        let (set, report) = import("tracks.csv", TraceFormat::Csv);
+        assert_eq!(report.layout, "id,time,x,y");
+        assert_eq!(report.lines_ignored, 1);
+        assert_eq!((report.pedestrians_read, report.samples_read), (2, 5));
+        assert_eq!(set.frame_rate, None);
+        let p1 = &set.trajectories[0];
+        assert_eq!(
+            p1.samples.iter().map(|s| s.time).collect::<Vec<_>>(),
+            vec![0.0, 0.5, 1.0]
+        );
+        assert_eq!(p1.samples[2].position, [1.2, 0.1]);
+    }
+
+    #[test]
+    fn csv_with_custom_columns_delimiter_and_frames() {
+        let options = ImportOptions::default()
+            .with_frame_rate(10.0)
+            .with_csv(CsvOptions {
+                delimiter: ';',
+                id: "person".into(),
+                frame: "frame_no".into(),
+                x: "pos_x".into(),
+                y: "pos_y".into(),
+                ..CsvOptions::default()
+            });
+        let (set, report) = import_with("tracks_custom.csv", TraceFormat::Csv, &options);
+        assert_eq!(report.layout, "person,frame_no,pos_x,pos_y");
+        assert_eq!(set.trajectories[0].id, 7);
+        assert_close(set.trajectories[0].samples[2].time, 10.2, 1e-12, "time");
+    }
+
+    #[test]
+    fn csv_frames_fill_gaps_when_given_a_rate() {
+        let options = ImportOptions::default().with_frame_rate(10.0);
+        let (set, report) = import_with("frames.csv", TraceFormat::Csv, &options);
+        assert_eq!(report.count(RepairKind::GapInterpolated), 1);
+        assert_eq!(set.trajectories[0].len(), 4);
+        assert_close(
+            set.trajectories[0].samples[2].position[0],
+            0.2,
+            1e-12,
+            "x at frame 2",
+        );
+    }
+
+    #[test]
+    fn eth_obsmat_keeps_velocities_and_detects_the_frame_step() {
+        let (set, report) = import("eth_obsmat.txt", TraceFormat::Eth);
+        assert!(report.layout.starts_with("obsmat"));
+        assert_eq!(report.frame_step, Some(6));
+        assert_eq!(report.frame_rate, Some(2.5));
+        assert_eq!(report.count(RepairKind::GapInterpolated), 1);
+        let p1 = &set.trajectories[0];
+        assert_eq!(p1.len(), 5);
+        assert_close(p1.samples[0].time, 780.0 / 15.0, 1e-9, "time of frame 780");
+        assert_close(
+            p1.samples[1].time - p1.samples[0].time,
+            0.4,
+            1e-9,
+            "annotation step",
+        );
+        assert_eq!(p1.samples[0].velocity, Some([1.25, 0.0]));
+        assert_close(p1.samples[3].position[0], 2.5, 1e-12, "interpolated x");
+        let p2 = &set.trajectories[1];
+        assert_eq!(p2.samples[0].position, [8.0, 5.0]);
+        assert_eq!(p2.samples[0].velocity, Some([0.0, -1.0]));
+    }
+
+    #[test]
+    fn eth_four_columns() {
+        let (set, report) = import("eth_plain.txt", TraceFormat::Eth);
+        assert_eq!(report.layout, "frame id x y");
+        assert_eq!(report.frame_step, Some(10));
+        assert_eq!(set.trajectories.len(), 2);
+        assert_eq!(set.trajectories[0].samples[1].position, [8.0, 3.6]);
+        assert_eq!(set.trajectories[0].samples[1].velocity, None);
+    }
+
+    #[test]
+    fn transform_applies_scale_swap_flip_and_offset() {
+        let transform = DatasetTransform {
+            unit_scale: Some(0.02),
+            swap_xy: true,
+            flip_x: false,
+            flip_y: true,
+            offset: [1.0, 0.0],
+        };
+        let options = ImportOptions::default().with_transform(transform);
+        let (set, report) = import_with("juelich_4col.txt", TraceFormat::Juelich, &options);
+        assert_eq!(report.unit_scale, 0.02);
+        // Pedestrian 1, frame 2: (20, 0) -> (0.4, 0) m -> swap (0, 0.4) -> flip y -> +offset.
+        assert_eq!(set.trajectories[0].samples[2].position, [1.0, -0.4]);
+    }
+
+    #[test]
+    fn options_come_from_toml() {
+        let options: ImportOptions = toml::from_str(
+            "frame_rate = 25.0\n\
+             [transform]\nunit_scale = 0.001\nflip_x = true\n\
+             [repair]\nmax_gap_frames = 3\nduplicates = \"error\"\n",
+        )
+        .unwrap();
+        assert_eq!(options.frame_rate, Some(25.0));
+        assert_eq!(options.repair.max_gap_frames, 3);
+        assert_eq!(options.repair.duplicates, DuplicatePolicy::Error);
+        assert!(toml::from_str::<ImportOptions>("framerate = 25.0").is_err());
+    }
+
+    #[test]
+    fn report_serialises_to_json() {
+        let (_, report) = import("juelich_good.txt", TraceFormat::Juelich);
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(json["format"], "juelich");
+        assert_eq!(json["repairs"][0]["kind"], "duplicate_removed");
+        assert!(json["repairs"][0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("exact"));
+    }
+}
+
+mod errors {
+    use super::*;
+
+    fn default() -> ImportOptions {
+        ImportOptions::default()
+    }
+
+    #[test]
+    fn unreadable_file() {
+        let err = error_of("no_such_file.txt", TraceFormat::Juelich, &default(), None);
+        assert!(matches!(err, ImportError::Io { .. }), "{err}");
+    }
+
+    #[test]
+    fn empty_comment_only_and_header_only() {
+        for (name, format) in [
+            ("empty.txt", TraceFormat::Juelich),
+            ("comments_only.txt", TraceFormat::Eth),
+            ("empty.txt", TraceFormat::Csv),
+            ("header_only.csv", TraceFormat::Csv),
+        ] {
+            let err = error_of(name, format, &default(), None);
+            assert!(matches!(err, ImportError::Empty { .. }), "{name}: {err}");
+        }
+    }
+
+    #[test]
+    fn invalid_utf8_names_the_line() {
+        let err = error_of("bad_utf8.txt", TraceFormat::Juelich, &default(), Some(3));
+        assert!(
+            matches!(err, ImportError::InvalidUtf8 { line: 3, .. }),
+            "{err}"
+        );
+        let err = error_of("bad_utf8.csv", TraceFormat::Csv, &default(), Some(4));
+        assert!(
+            matches!(err, ImportError::InvalidUtf8 { line: 4, .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn wrong_column_counts() {
+        let err = error_of(
+            "wrong_columns.txt",
+            TraceFormat::Juelich,
+            &default(),
+            Some(3),
+        );
+        assert!(
+            matches!(err, ImportError::WrongColumnCount { found: 3, .. }),
+            "{err}"
+        );
+        let err = error_of(
+            "eth_mixed_columns.txt",
+            TraceFormat::Eth,
+            &default(),
+            Some(3),
+        );
+        assert!(
+            matches!(err, ImportError::WrongColumnCount { found: 4, .. }),
+            "{err}"
+        );
+        let err = error_of("ragged.csv", TraceFormat::Csv, &default(), Some(3));
+        assert!(
+            matches!(err, ImportError::WrongColumnCount { found: 5, .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn missing_csv_column() {
+        let err = error_of("missing_column.csv", TraceFormat::Csv, &default(), Some(1));
+        assert!(
+            matches!(&err, ImportError::MissingColumn { column, .. } if column == "y"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn bad_fields_name_their_column() {
+        let err = error_of("not_numeric.txt", TraceFormat::Juelich, &default(), Some(2));
+        assert!(
+            matches!(&err, ImportError::NotNumeric { field, .. } if field == "X"),
+            "{err}"
+        );
+        let err = error_of("not_finite.txt", TraceFormat::Juelich, &default(), Some(2));
+        assert!(
+            matches!(&err, ImportError::NotFinite { field, .. } if field == "Y"),
+            "{err}"
+        );
+        let err = error_of(
+            "frame_not_integer.txt",
+            TraceFormat::Juelich,
+            &default(),
+            Some(2),
+        );
+        assert!(
+            matches!(&err, ImportError::NotInteger { field, .. } if field == "FRAME"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn frames_going_backwards() {
+        let err = error_of("backwards.txt", TraceFormat::Juelich, &default(), Some(3));
+        assert!(
+            matches!(
+                err,
+                ImportError::FramesBackwards {
+                    pedestrian: 1,
+                    previous: Stamp::Frame(11),
+                    current: Stamp::Frame(9),
+                    previous_line: 2,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn duplicates() {
+        let err = error_of(
+            "conflicting_duplicate.txt",
+            TraceFormat::Juelich,
+            &default(),
+            Some(4),
+        );
+        assert!(
+            matches!(
+                err,
+                ImportError::ConflictingDuplicate {
+                    first_line: 2,
+                    pedestrian: 1,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        let strict = default().with_repair(RepairPolicy {
+            duplicates: DuplicatePolicy::Error,
+            ..RepairPolicy::default()
+        });
+        let err = error_of("juelich_good.txt", TraceFormat::Juelich, &strict, Some(7));
+        assert!(
+            matches!(err, ImportError::DuplicateSample { first_line: 6, .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn gaps_beyond_the_limit() {
+        let err = error_of(
+            "gap_too_large.txt",
+            TraceFormat::Juelich,
+            &default(),
+            Some(3),
+        );
+        assert!(
+            matches!(
+                err,
+                ImportError::GapTooLarge {
+                    pedestrian: 1,
+                    from_frame: 11,
+                    to_frame: 21,
+                    missing: 9,
+                    limit: 8,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        let no_repair = default().with_repair(RepairPolicy {
+            max_gap_frames: 0,
+            ..RepairPolicy::default()
+        });
+        let err = error_of(
+            "juelich_good.txt",
+            TraceFormat::Juelich,
+            &no_repair,
+            Some(9),
+        );
+        assert!(
+            matches!(err, ImportError::GapTooLarge { missing: 2, .. }),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn frames_off_the_eth_grid() {
+        let err = error_of("eth_off_grid.txt", TraceFormat::Eth, &default(), Some(7));
+        assert!(
+            matches!(
+                err,
+                ImportError::OffGrid {
+                    frame: 33,
+                    step: 10,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn implausible_speed_hints_at_units() {
+        let err = error_of(
+            "speed_in_centimetres.csv",
+            TraceFormat::Csv,
+            &default(),
+            Some(3),
+        );
+        assert!(matches!(err, ImportError::ImplausibleSpeed { .. }), "{err}");
+        assert!(err.to_string().contains("unit scale"));
+        // The same file with the right unit imports.
+        let options = default().with_unit_scale(0.01);
+        assert!(import_file(
+            &fixture("speed_in_centimetres.csv"),
+            TraceFormat::Csv,
+            &options
+        )
+        .is_ok());
+    }
+
+    #[test]
+    fn invalid_options() {
+        let err = error_of("frames.csv", TraceFormat::Csv, &default(), None);
+        assert!(
+            matches!(
+                err,
+                ImportError::InvalidOptions {
+                    source: OptionsError::FrameRateRequired { .. },
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        let err = error_of(
+            "juelich_4col.txt",
+            TraceFormat::Juelich,
+            &default().with_unit_scale(0.0),
+            None,
+        );
+        assert!(matches!(err, ImportError::InvalidOptions { .. }), "{err}");
+        let err = error_of(
+            "juelich_4col.txt",
+            TraceFormat::Juelich,
+            &default().with_frame_rate(-1.0),
+            None,
+        );
+        assert!(matches!(err, ImportError::InvalidOptions { .. }), "{err}");
+    }
+}
+
+/// The HERMES recordings of the Juelich archive, read from
+/// `PEDIRL_HERMES_DIR` (default `../shared/data/hermes` from the package).
+mod hermes {
+    use super::*;
+
+    const UO: &str = "uo-050-180-180.txt";
+    const BO: &str = "bo-360-050-050.txt";
+
+    fn hermes_file(name: &str) -> Option<PathBuf> {
+        let dir = std::env::var_os("PEDIRL_HERMES_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hermes"));
+        let path = dir.join(name);
+        if path.is_file() {
+            Some(path)
+        } else {
+            println!(
+                "skipping: HERMES file {} not found (set PEDIRL_HERMES_DIR)",
+                path.display()
+            );
+            None
+        }
+    }
+
+    fn load(name: &str) -> Option<(TrajectorySet, ImportReport)> {
+        let path = hermes_file(name)?;
+        let imported = import_file(&path, TraceFormat::Juelich, &ImportOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        println!(
+            "{name}: {}",
+            serde_json::to_string(&imported.1).unwrap_or_default()
+        );
+        Some(imported)
+    }
+
+    /// (min x, max x, min y, max y) over all samples, metres.
+    fn extent(set: &TrajectorySet) -> [f64; 4] {
+        let mut e = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for s in set.trajectories.iter().flat_map(|t| &t.samples) {
+            e[0] = e[0].min(s.position[0]);
+            e[1] = e[1].max(s.position[0]);
+            e[2] = e[2].min(s.position[1]);
+            e[3] = e[3].max(s.position[1]);
+        }
+        e
+    }
+
+    /// The README gives extents in whole centimetres.
+    fn assert_extent(set: &TrajectorySet, cm: [f64; 4]) {
+        let got = extent(set);
+        for (g, c) in got.iter().zip(cm) {
+            assert_close(*g, c * 0.01, 0.01, "extent");
+        }
+    }
+
+    fn net_y(t: &Trajectory) -> f64 {
+        t.samples[t.len() - 1].position[1] - t.samples[0].position[1]
+    }
+
+    #[test]
+    fn uo_counts_extent_and_direction() {
+        let Some((set, report)) = load(UO) else {
+            return;
+        };
+        assert_eq!((report.pedestrians_read, report.samples_read), (61, 9_712));
+        assert_eq!((report.pedestrians_kept, report.samples_kept), (61, 9_712));
+        assert!(report.repairs.is_empty(), "{:?}", report.repairs);
+        assert_extent(&set, [0.0, 210.0, -617.0, 797.0]);
+        assert_close(
+            set.trajectories[0].samples[0].position[1],
+            7.74,
+            0.005,
+            "pedestrian 1 start y",
+        );
+        assert!(set.trajectories.iter().all(|t| net_y(t) < 0.0));
+    }
+
+    #[test]
+    fn bo_counts_and_extent() {
+        let Some((set, report)) = load(BO) else {
+            return;
+        };
+        assert_eq!(
+            (report.pedestrians_read, report.samples_read),
+            (118, 18_261)
+        );
+        assert_eq!(
+            (report.pedestrians_kept, report.samples_kept),
+            (118, 18_261)
+        );
+        assert!(report.repairs.is_empty(), "{:?}", report.repairs);
+        assert_extent(&set, [-136.0, 485.0, -715.0, 701.0]);
+        let north = set.trajectories.iter().filter(|t| net_y(t) > 0.0).count();
+        assert_eq!((north, set.trajectories.len() - north), (61, 57));
+    }
+}
