@@ -8,6 +8,7 @@ use pedirl::demos::import::{
     import_file, CsvOptions, DuplicatePolicy, ImportError, ImportOptions, ImportReport,
     OptionsError, RepairKind, RepairPolicy, Stamp, TraceFormat,
 };
+use pedirl::demos::select::{Aabb, Region, Rejection, TrajectoryFilter};
 use pedirl::demos::DatasetTransform;
 use pedirl::trajectory::{Trajectory, TrajectorySet};
 
@@ -571,6 +572,16 @@ mod hermes {
     }
 
     #[test]
+    fn uo_filter_selects_every_walker() {
+        let Some((set, _)) = load(UO) else { return };
+        let south = TrajectoryFilter::new()
+            .towards([0.0, -1.0], 0.9)
+            .select(&set)
+            .unwrap();
+        assert_eq!(south.set.trajectories.len(), 61);
+    }
+
+    #[test]
     fn bo_counts_and_extent() {
         let Some((set, report)) = load(BO) else {
             return;
@@ -587,5 +598,66 @@ mod hermes {
         assert_extent(&set, [-136.0, 485.0, -715.0, 701.0]);
         let north = set.trajectories.iter().filter(|t| net_y(t) > 0.0).count();
         assert_eq!((north, set.trajectories.len() - north), (61, 57));
+    }
+
+    #[test]
+    fn bo_filters_select_the_two_flows() {
+        let Some((set, _)) = load(BO) else { return };
+
+        let north = TrajectoryFilter::new()
+            .towards([0.0, 1.0], 0.7)
+            .select(&set)
+            .unwrap();
+        let south = TrajectoryFilter::new()
+            .towards([0.0, -1.0], 0.7)
+            .select(&set)
+            .unwrap();
+        assert_eq!(north.set.trajectories.len(), 61);
+        assert_eq!(south.set.trajectories.len(), 57);
+        assert_eq!(north.rejected_for(Rejection::Direction), 57);
+
+        // Mean start and end x of each flow, as in the README (cm).
+        let mean_x = |s: &TrajectorySet, last: bool| {
+            let xs = s.trajectories.iter().map(|t| {
+                let i = if last { t.len() - 1 } else { 0 };
+                t.samples[i].position[0]
+            });
+            xs.sum::<f64>() / s.trajectories.len() as f64
+        };
+        assert_close(mean_x(&north.set, false), 1.93, 0.05, "north start x");
+        assert_close(mean_x(&north.set, true), 4.62, 0.05, "north end x");
+        assert_close(mean_x(&south.set, false), 1.63, 0.05, "south start x");
+        assert_close(mean_x(&south.set, true), -1.08, 0.05, "south end x");
+    }
+
+    #[test]
+    fn bo_regions_split_the_flows() {
+        let Some((set, _)) = load(BO) else { return };
+        // Entering from the far negative-y end means walking towards +y.
+        let low_end = Region::Box(Aabb {
+            min: [-2.0, -8.0],
+            max: [6.0, -5.0],
+        });
+        let from_low = TrajectoryFilter::new()
+            .starting_in(low_end)
+            .select(&set)
+            .unwrap();
+        let north = TrajectoryFilter::new()
+            .towards([0.0, 1.0], 0.7)
+            .select(&from_low.set)
+            .unwrap();
+        assert_eq!(
+            north.set.trajectories.len(),
+            from_low.set.trajectories.len()
+        );
+        assert!(
+            from_low.set.trajectories.len() > 40,
+            "{}",
+            from_low.set.trajectories.len()
+        );
+        assert_eq!(
+            from_low.rejected_total() + from_low.set.trajectories.len(),
+            118
+        );
     }
 }

@@ -15,6 +15,7 @@
 //!    demonstrations and of the simulated episodes are comparable.
 
 pub mod import;
+pub mod select;
 pub mod transform;
 
 pub use transform::DatasetTransform;
