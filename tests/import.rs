@@ -8,9 +8,10 @@ use pedirl::demos::import::{
     import_file, CsvOptions, DuplicatePolicy, ImportError, ImportOptions, ImportReport,
     OptionsError, RepairKind, RepairPolicy, Stamp, TraceFormat,
 };
+use pedirl::demos::resample::{resample, ResampleOptions, Smoothing};
 use pedirl::demos::select::{Aabb, Region, Rejection, TrajectoryFilter};
 use pedirl::demos::DatasetTransform;
-use pedirl::trajectory::{Trajectory, TrajectorySet};
+use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -659,5 +660,85 @@ mod hermes {
             from_low.rejected_total() + from_low.set.trajectories.len(),
             118
         );
+    }
+
+    /// Path length of the recorded samples up to time `end`.
+    fn length_until(t: &Trajectory, end: f64) -> f64 {
+        let covered: Vec<&TrajectorySample> = t
+            .samples
+            .iter()
+            .take_while(|s| s.time <= end + 1e-9)
+            .collect();
+        covered
+            .windows(2)
+            .map(|w| {
+                (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1])
+            })
+            .sum()
+    }
+
+    #[test]
+    fn resampling_keeps_path_length_of_real_walks() {
+        for name in [UO, BO] {
+            let Some((set, _)) = load(name) else { return };
+            // Whole walks at 8 Hz: smoothing, chords and the dropped
+            // remainder (< dt) together stay within 2 %.
+            let fine = ResampleOptions::new(0.125);
+            // At the 0.25 s control step the remainder alone can reach 2 %
+            // of a 14 m walk, so compare over the time span covered.
+            let control = ResampleOptions::new(0.25);
+            let (mut worst_whole, mut worst_covered): (f64, f64) = (0.0, 0.0);
+            for t in &set.trajectories {
+                let r = resample(t, &fine).unwrap();
+                worst_whole = worst_whole.max((r.path_length() / t.path_length() - 1.0).abs());
+                let r = resample(t, &control).unwrap();
+                assert!(r
+                    .samples
+                    .windows(2)
+                    .all(|w| (w[1].time - w[0].time - 0.25).abs() < 1e-9));
+                let end = r.samples[r.len() - 1].time;
+                assert!(t.samples[t.len() - 1].time - end < 0.25);
+                let covered = length_until(t, end);
+                worst_covered = worst_covered.max((r.path_length() / covered - 1.0).abs());
+            }
+            println!(
+                "{name}: worst relative path-length change {worst_whole:.4} (whole walk, dt 0.125 s), \
+                 {worst_covered:.4} (covered span, dt 0.25 s)"
+            );
+            assert!(worst_whole < 0.02, "{name}: {worst_whole}");
+            assert!(worst_covered < 0.02, "{name}: {worst_covered}");
+        }
+    }
+}
+
+mod resampling {
+    use super::*;
+
+    #[test]
+    fn straight_line_length_is_exact_with_uneven_input() {
+        // Constant speed along a diagonal, sampled at uneven times over 4 s.
+        let times = [
+            0.0, 0.05, 0.1, 0.2, 0.26, 0.3, 0.41, 0.5, 0.6, 0.75, 0.8, 1.0, 1.5, 2.0, 2.2, 2.5,
+            3.0, 3.3, 3.5, 4.0,
+        ];
+        let t = Trajectory {
+            id: 1,
+            samples: times
+                .iter()
+                .map(|&time| TrajectorySample::at(time, [1.0 + 0.9 * time, -2.0 + 1.2 * time]))
+                .collect(),
+            source: TrajectorySource::default(),
+        };
+        for smoothing in [Smoothing::None, Smoothing::default()] {
+            let r = resample(&t, &ResampleOptions::new(0.25).with_smoothing(smoothing)).unwrap();
+            assert_eq!(r.len(), 17);
+            assert_close(r.path_length(), t.path_length(), 1e-9, "path length");
+            assert_close(r.path_length(), 1.5 * 4.0, 1e-9, "speed times duration");
+            for s in &r.samples {
+                let v = s.velocity.unwrap();
+                assert_close(v[0], 0.9, 1e-9, "vx");
+                assert_close(v[1], 1.2, 1e-9, "vy");
+            }
+        }
     }
 }

@@ -15,6 +15,7 @@
 //!    demonstrations and of the simulated episodes are comparable.
 
 pub mod import;
+pub mod resample;
 pub mod select;
 pub mod transform;
 
