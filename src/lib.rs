@@ -21,5 +21,8 @@ pub mod learners;
 /// Walked paths, real or simulated.
 pub mod trajectory;
 
+/// Demonstrations: importing recorded traces, selecting and resampling them.
+pub mod demos;
+
 /// Files a run writes: atomic writes, MCAP trajectories.
 pub mod output;
