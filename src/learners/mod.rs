@@ -4,12 +4,14 @@ pub mod curve;
 pub mod policy;
 pub mod rollout;
 pub mod sarsa;
+pub mod soft_q;
 pub mod session;
 
 pub use curve::{CurveWindow, LearningCurve};
 pub use policy::{EpsilonGreedy, Greedy, Policy, Softmax};
 pub use rollout::{evaluate, Evaluation, EpisodeRecorder};
 pub use sarsa::{SarsaConfig, SarsaLambda};
+pub use soft_q::{Behaviour, SoftQConfig, SoftQLearning, StateReward};
 
 use serde::Serialize;
 

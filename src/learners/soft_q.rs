@@ -1,0 +1,344 @@
+//! Soft Q-learning: the soft-max Bellman backup of maximum causal entropy,
+//! `Q(s,a) += alpha [R(s) + gamma V(s') - Q(s,a)]` with the soft value
+//! `V(s') = T log sum_a' exp(Q(s',a') / T)`, on the tile-coded Q-function.
+//! Its policy is `pi(a|s) ~ exp(Q(s,a) / T)` ([`super::Softmax`]).
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+use super::policy::{random_action, Policy, Softmax};
+use super::rollout::EpisodeRecorder;
+use super::{EpisodeStats, Learner};
+use crate::qfunction::{ActionValues, QFunction};
+use crate::scenario::routes::Route;
+use crate::world::{Env, StateVector, Termination};
+
+/// A reward that depends on the state only (IRL's `R_theta(s)`).
+pub trait StateReward: Sync {
+    /// Reward for being in `state` (paid for the step taken from it).
+    fn reward(&self, state: &StateVector) -> f64;
+}
+
+/// Which policy generates the experience Soft Q-learning learns from (it
+/// is off-policy, so any behaviour with full support converges).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Behaviour {
+    /// Uniformly random actions, as in the reference study's Algorithm 2.
+    Uniform,
+    /// The current soft policy itself.
+    Soft,
+    /// The soft policy, replaced by a uniform action with probability
+    /// `epsilon`.
+    Mixture {
+        /// Probability of a uniform action.
+        epsilon: f64,
+    },
+}
+
+/// Soft Q-learning settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SoftQConfig {
+    /// Discount per control step.
+    pub gamma: f64,
+    /// Total step size shared by the tilings (0.15 / tilings per weight).
+    pub alpha: f64,
+    /// Temperature T of the soft-max (1 = maximum causal entropy).
+    pub temperature: f64,
+    /// Reward paid on the step that reaches the goal, on top of R(s).
+    pub goal_bonus: f64,
+    /// Behaviour policy.
+    pub behaviour: Behaviour,
+}
+
+impl Default for SoftQConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.9,
+            alpha: 0.15,
+            temperature: 1.0,
+            goal_bonus: 0.0,
+            behaviour: Behaviour::Mixture { epsilon: 0.2 },
+        }
+    }
+}
+
+impl SoftQConfig {
+    /// Checks the settings; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(0.0..1.0).contains(&self.gamma) {
+            return Err(format!("soft_q.gamma must lie in [0, 1), got {}", self.gamma));
+        }
+        if !(self.alpha.is_finite() && self.alpha > 0.0) {
+            return Err(format!("soft_q.alpha must be positive, got {}", self.alpha));
+        }
+        if !(self.temperature.is_finite() && self.temperature > 0.0) {
+            return Err(format!("soft_q.temperature must be positive, got {}", self.temperature));
+        }
+        if !self.goal_bonus.is_finite() {
+            return Err("soft_q.goal_bonus must be finite".into());
+        }
+        if let Behaviour::Mixture { epsilon } = self.behaviour {
+            if !(0.0..=1.0).contains(&epsilon) {
+                return Err(format!("soft_q.behaviour.epsilon must lie in [0, 1], got {epsilon}"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The soft backup these settings define.
+    pub fn backup(&self) -> SoftBackup {
+        SoftBackup { gamma: self.gamma, temperature: self.temperature }
+    }
+}
+
+/// The soft Bellman backup, separated from the environment loop so that
+/// it can be checked against exact soft value iteration on small MDPs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SoftBackup {
+    /// Discount.
+    pub gamma: f64,
+    /// Temperature.
+    pub temperature: f64,
+}
+
+impl SoftBackup {
+    /// `T log sum exp(q / T)`, computed stably (shifted by the maximum).
+    pub fn soft_value(&self, q: &[f32]) -> f64 {
+        log_sum_exp(q, self.temperature)
+    }
+
+    /// The TD target `r + gamma V(s')`, or `r` at a terminal state.
+    pub fn target(&self, reward: f64, next: Option<&[f32]>) -> f64 {
+        match next {
+            Some(q) => reward + self.gamma * self.soft_value(q),
+            None => reward,
+        }
+    }
+}
+
+/// `T log sum_i exp(x_i / T)`, stable for any magnitudes (NaN only if an
+/// input is NaN).
+pub fn log_sum_exp(x: &[f32], temperature: f64) -> f64 {
+    let max = x.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    if !max.is_finite() {
+        return f64::from(max);
+    }
+    let t = temperature as f32;
+    let sum: f32 = x.iter().map(|&v| ((v - max) / t).exp()).sum();
+    f64::from(max) + temperature * f64::from(sum.ln())
+}
+
+/// The Soft Q-learning learner for a given reward.
+pub struct SoftQLearning<'r> {
+    config: SoftQConfig,
+    q: QFunction,
+    reward: &'r dyn StateReward,
+    routes: Vec<Route>,
+    tiles: Vec<u32>,
+    next_tiles: Vec<u32>,
+    recorder: EpisodeRecorder,
+}
+
+impl<'r> SoftQLearning<'r> {
+    /// A learner starting from `q` (zero, or the previous IRL iteration's).
+    pub fn new(config: SoftQConfig, q: QFunction, reward: &'r dyn StateReward, routes: Vec<Route>) -> Self {
+        let tilings = q.coder().tilings();
+        Self {
+            config,
+            q,
+            reward,
+            routes,
+            tiles: Vec::with_capacity(tilings),
+            next_tiles: Vec::with_capacity(tilings),
+            recorder: EpisodeRecorder::path_only(),
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &SoftQConfig {
+        &self.config
+    }
+
+    /// Takes the learned Q-function out.
+    pub fn into_q_function(self) -> QFunction {
+        self.q
+    }
+
+    fn behave(&self, q: &ActionValues, rng: &mut Pcg64) -> crate::actions::Action {
+        let soft = Softmax { temperature: self.config.temperature };
+        match self.config.behaviour {
+            Behaviour::Uniform => random_action(rng),
+            Behaviour::Soft => soft.choose(q, rng),
+            Behaviour::Mixture { epsilon } => {
+                if rng.random::<f64>() < epsilon {
+                    random_action(rng)
+                } else {
+                    soft.choose(q, rng)
+                }
+            }
+        }
+    }
+}
+
+impl Learner for SoftQLearning<'_> {
+    fn name(&self) -> &'static str {
+        "soft_q"
+    }
+
+    fn q_function(&self) -> &QFunction {
+        &self.q
+    }
+
+    fn run_episode(&mut self, env: &mut Env, episode: u64, _total: u64, seed: u64) -> EpisodeStats {
+        let mut rng = Pcg64::seed_from_u64(crate::qfunction::hash::mix64(seed ^ POLICY_STREAM));
+        let backup = self.config.backup();
+        let step_size = self.config.alpha / self.q.coder().tilings() as f64;
+        let dt = env.scenario().simulation.dt;
+
+        let mut state = env.reset(seed);
+        self.recorder.start(env.agent().position, env.agent().heading);
+        self.q.tiles_into(&state, &mut self.tiles);
+        let mut q_now = self.q.table().action_values(&self.tiles);
+        let (mut total_reward, mut wall_contacts) = (0.0, 0u32);
+
+        let termination = loop {
+            let action = self.behave(&q_now, &mut rng);
+            let outcome = env.step(action);
+            self.recorder.record(&outcome, action, dt);
+            wall_contacts += u32::from(outcome.info.wall_contact);
+            let mut reward = self.reward.reward(&state);
+            let target = if outcome.done == Some(Termination::Goal) {
+                reward += self.config.goal_bonus;
+                backup.target(reward, None)
+            } else {
+                // The step limit truncates: still bootstrap from s'.
+                self.q.tiles_into(&outcome.state, &mut self.next_tiles);
+                q_now = self.q.table().action_values(&self.next_tiles);
+                backup.target(reward, Some(&q_now))
+            };
+            total_reward += reward;
+            let delta = target - f64::from(self.q.table().value(&self.tiles, action.index()));
+            self.q.table_mut().add(&self.tiles, action.index(), (step_size * delta) as f32);
+            if let Some(t) = outcome.done {
+                break t;
+            }
+            // Q(s', .) was read before this update; the update touched
+            // only Q(s, a), so the behaviour's next choice may see a value
+            // one step stale, which an off-policy learner tolerates.
+            std::mem::swap(&mut self.tiles, &mut self.next_tiles);
+            state = outcome.state;
+        };
+        EpisodeStats {
+            episode,
+            steps: env.steps(),
+            total_reward,
+            termination,
+            wall_contacts,
+            path_length: self.recorder.path_length(),
+            route: self.recorder.route(&self.routes),
+            epsilon: match self.config.behaviour {
+                Behaviour::Uniform => 1.0,
+                Behaviour::Soft => 0.0,
+                Behaviour::Mixture { epsilon } => epsilon,
+            },
+        }
+    }
+}
+
+/// Salt separating the behaviour's random stream from the start draw.
+const POLICY_STREAM: u64 = 0x50f7_0a11_ac7;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actions::NUM_ACTIONS;
+    use crate::qfunction::QTable;
+
+    #[test]
+    fn log_sum_exp_is_stable_and_exact() {
+        let big = [1000.0f32, 1000.0];
+        assert!((log_sum_exp(&big, 1.0) - (1000.0 + 2f64.ln())).abs() < 1e-3);
+        let small = [-1000.0f32, -1000.0];
+        assert!((log_sum_exp(&small, 1.0) - (-1000.0 + 2f64.ln())).abs() < 1e-3);
+        let mixed = [0.0f32, (3.0f32).ln()];
+        assert!((log_sum_exp(&mixed, 1.0) - 4f64.ln()).abs() < 1e-6);
+        // Temperature scales: T log sum exp(x / T).
+        assert!((log_sum_exp(&[0.0, 0.0], 2.0) - 2.0 * 2f64.ln()).abs() < 1e-6);
+    }
+
+    /// A tiny MDP: a ring of `n` states; action k moves (k mod 3) - 1
+    /// steps around the ring (so each of the 81 actions stays, moves left
+    /// or moves right), with probability `slip` of staying put instead.
+    /// The reward is state-dependent. Discounted, no terminal states.
+    struct Ring {
+        rewards: Vec<f64>,
+        slip: f64,
+    }
+
+    fn ring_next(n: usize, s: usize, a: usize) -> usize {
+        // move = -1, 0, +1 for a % 3 = 0, 1, 2
+        (s + n + (a % 3) - 1) % n
+    }
+
+    /// Exact soft value iteration: Q(s,a) = R(s) + gamma E[V(s')].
+    fn soft_value_iteration(ring: &Ring, backup: SoftBackup) -> Vec<[f64; NUM_ACTIONS]> {
+        let n = ring.rewards.len();
+        let mut q = vec![[0.0f64; NUM_ACTIONS]; n];
+        for _ in 0..2000 {
+            let v: Vec<f64> = q
+                .iter()
+                .map(|row| {
+                    let row32: Vec<f32> = row.iter().map(|&x| x as f32).collect();
+                    backup.soft_value(&row32)
+                })
+                .collect();
+            for s in 0..n {
+                for a in 0..NUM_ACTIONS {
+                    let moved = ring_next(n, s, a);
+                    let ev = ring.slip * v[s] + (1.0 - ring.slip) * v[moved];
+                    q[s][a] = ring.rewards[s] + backup.gamma * ev;
+                }
+            }
+        }
+        q
+    }
+
+    #[test]
+    fn soft_q_learning_converges_to_the_soft_value_iteration_fixed_point() {
+        let ring = Ring { rewards: vec![0.0, 0.5, -0.3, 1.0, 0.2], slip: 0.2 };
+        let n = ring.rewards.len();
+        let backup = SoftBackup { gamma: 0.7, temperature: 1.0 };
+        let exact = soft_value_iteration(&ring, backup);
+
+        // One tile per state: the tile-coded table degenerates to a
+        // lookup table, and the update is exactly the learner's.
+        let mut table = QTable::new(n, 0.0);
+        let mut rng = Pcg64::seed_from_u64(5);
+        let mut s = 0usize;
+        let steps = 3_000_000u64;
+        for t in 0..steps {
+            let a = rng.random_range(0..NUM_ACTIONS);
+            let stay = rng.random::<f64>() < ring.slip;
+            let s2 = if stay { s } else { ring_next(n, s, a) };
+            let next = table.action_values(&[s2 as u32]);
+            let target = backup.target(ring.rewards[s], Some(&next));
+            let delta = target - f64::from(table.value(&[s as u32], a));
+            // Robbins-Monro step size, decaying per visit on average.
+            let alpha = 0.5 / (1.0 + t as f64 / 20_000.0);
+            table.add(&[s as u32], a, (alpha * delta) as f32);
+            s = s2;
+        }
+        let mut worst = 0.0f64;
+        for s in 0..n {
+            let learned = table.action_values(&[s as u32]);
+            for a in 0..NUM_ACTIONS {
+                worst = worst.max((f64::from(learned[a]) - exact[s][a]).abs());
+            }
+        }
+        let scale = exact.iter().flat_map(|r| r.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(worst < 0.02 * scale, "max error {worst} against values up to {scale}");
+    }
+}
