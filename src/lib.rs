@@ -15,8 +15,11 @@ pub mod actions;
 /// Tile coding and the hashed linear Q-function.
 pub mod qfunction;
 
-/// Sarsa(lambda), policies, rollouts, learning curves, training runs.
+/// Sarsa(lambda), Soft Q-learning, policies, rollouts, learning curves.
 pub mod learners;
+
+/// Inverse RL: prototypes, RBF reward features, feature expectations, loop.
+pub mod irl;
 
 /// Walked paths, real or simulated.
 pub mod trajectory;

@@ -87,7 +87,9 @@ impl EpisodeRecorder {
     }
 }
 
-/// Runs one episode of a fixed policy without learning.
+/// Runs one episode of a fixed policy without learning; `observe` sees
+/// every state an action is taken in (s_0 .. s_{T-1}).
+#[allow(clippy::too_many_arguments)]
 pub fn run_policy_episode(
     env: &mut Env,
     q: &QFunction,
@@ -96,6 +98,7 @@ pub fn run_policy_episode(
     seed: u64,
     routes: &[Route],
     recorder: &mut EpisodeRecorder,
+    observe: &mut dyn FnMut(&crate::world::StateVector),
 ) -> EpisodeStats {
     // Separate streams for the start draw and the policy's choices.
     let mut rng = Pcg64::seed_from_u64(episode_seed(seed, u64::MAX));
@@ -105,6 +108,7 @@ pub fn run_policy_episode(
     let mut tiles = Vec::with_capacity(q.coder().tilings());
     let (mut total_reward, mut wall_contacts) = (0.0, 0);
     let termination = loop {
+        observe(&state);
         q.tiles_into(&state, &mut tiles);
         let action = policy.choose(&q.table().action_values(&tiles), &mut rng);
         let outcome = env.step(action);
@@ -194,7 +198,8 @@ pub fn evaluate(
     let routes = env.scenario().routes();
     let mut all = Vec::with_capacity(episodes as usize);
     for episode in 0..episodes {
-        let stats = run_policy_episode(env, q, policy, episode, episode_seed(seed, episode), &routes, recorder);
+        let stats =
+            run_policy_episode(env, q, policy, episode, episode_seed(seed, episode), &routes, recorder, &mut |_| {});
         on_episode(&stats, recorder);
         all.push(stats);
     }

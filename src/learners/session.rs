@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use super::rollout::{evaluate, EpisodeRecorder, Evaluation};
 use super::{train, EpisodeStats, Greedy, Learner, LearningCurve, SarsaConfig, SarsaLambda};
 use crate::output::atomic::write_bytes_atomically;
+use crate::output::checkpoint::{Checkpoint, CheckpointError};
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
 use crate::world::Env;
@@ -40,14 +41,9 @@ pub enum SessionError {
     /// Bad settings.
     #[error("invalid training settings: {0}")]
     Config(String),
-    /// A checkpoint that cannot be resumed here.
-    #[error("cannot resume from {file}: {reason}")]
-    Checkpoint {
-        /// The checkpoint file.
-        file: String,
-        /// Why.
-        reason: String,
-    },
+    /// A checkpoint that cannot be written or resumed.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
 }
 
 /// Settings of one training run.
@@ -115,12 +111,10 @@ pub struct TrainingSummary {
     pub options: TrainingOptions,
 }
 
+/// What a training checkpoint holds besides the Q-function.
 #[derive(Debug, Serialize, Deserialize)]
-struct Checkpoint {
-    version: u32,
-    scenario_fingerprint: u64,
+struct TrainingState {
     options: TrainingOptions,
-    next_episode: u64,
     curve: LearningCurve,
     recent: Vec<EpisodeRecord>,
 }
@@ -192,31 +186,9 @@ impl RunFiles {
     pub fn summary(&self) -> PathBuf {
         self.dir.join("summary.json")
     }
-    /// Checkpoint state.
-    pub fn checkpoint(&self) -> PathBuf {
-        self.dir.join("checkpoint.json")
-    }
-    /// Checkpoint Q-function taken after `episodes` episodes. The episode
-    /// count is in the name so the state file always points at a complete
-    /// Q file, whenever a kill strikes.
-    pub fn checkpoint_q(&self, episodes: u64) -> PathBuf {
-        self.dir.join(format!("checkpoint-q-{episodes}.bin"))
-    }
-
-    /// Checkpoint Q files present in the directory.
-    fn checkpoint_q_files(&self) -> Vec<PathBuf> {
-        std::fs::read_dir(&self.dir)
-            .map(|entries| {
-                entries
-                    .filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| {
-                        p.file_name()
-                            .and_then(|n| n.to_str())
-                            .is_some_and(|n| n.starts_with("checkpoint-q-") && n.ends_with(".bin"))
-                    })
-                    .collect()
-            })
-            .unwrap_or_default()
+    /// Checkpoints of the run.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint::new(&self.dir, "train", CHECKPOINT_VERSION)
     }
 }
 
@@ -243,12 +215,19 @@ pub fn train_sarsa(
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
 
+    let checkpoint = files.checkpoint();
     let (q, mut curve, first, mut recent) = if resume {
-        let cp = load_checkpoint(&files, scenario, options)?;
-        let q_path = files.checkpoint_q(cp.next_episode);
-        let q = QFunction::load(&q_path)?;
-        q.check_fits(scenario, &q_path.display().to_string())?;
-        (q, cp.curve, cp.next_episode, cp.recent)
+        let (next_episode, state, q): (u64, TrainingState, QFunction) = checkpoint.load(scenario.fingerprint())?;
+        if state.options != *options {
+            return Err(SessionError::Checkpoint(CheckpointError::Refused {
+                file: checkpoint.state_path().display().to_string(),
+                reason: "the training options differ from the checkpointed run's (same --episodes, --seed \
+                         and settings are needed)"
+                    .into(),
+            }));
+        }
+        q.check_fits(scenario, &checkpoint.q_path(next_episode).display().to_string())?;
+        (q, state.curve, next_episode, state.recent)
     } else {
         (QFunction::for_scenario(scenario), LearningCurve::new(options.window), 0, Vec::new())
     };
@@ -270,8 +249,9 @@ pub fn train_sarsa(
         let done = stats.episode + 1;
         progress(done, options.episodes, stats);
         if failure.is_none() && checkpoint_every > 0 && done % checkpoint_every == 0 && done < options.episodes {
-            if let Err(e) = save_checkpoint(&files, scenario, options, done, &curve, &recent, learner.q_function()) {
-                failure = Some(e);
+            let state = TrainingState { options: options.clone(), curve: curve.clone(), recent: recent.clone() };
+            if let Err(e) = checkpoint.save(done, scenario.fingerprint(), &state, learner.q_function()) {
+                failure = Some(e.into());
             }
         }
     });
@@ -316,13 +296,7 @@ pub fn train_sarsa(
     write_bytes_atomically(&files.summary(), &json).map_err(io(&files.summary()))?;
     // A finished run needs no checkpoint; remove it so `--resume` cannot
     // pick up a stale one.
-    let mut stale_files = files.checkpoint_q_files();
-    stale_files.push(files.checkpoint());
-    for stale in stale_files {
-        if stale.exists() {
-            std::fs::remove_file(&stale).map_err(io(&stale))?;
-        }
-    }
+    checkpoint.remove()?;
     Ok(summary)
 }
 
@@ -335,62 +309,4 @@ fn round_up(value: u64, multiple: u64) -> u64 {
     } else {
         value.div_ceil(multiple.max(1)) * multiple.max(1)
     }
-}
-
-fn save_checkpoint(
-    files: &RunFiles,
-    scenario: &Scenario,
-    options: &TrainingOptions,
-    next_episode: u64,
-    curve: &LearningCurve,
-    recent: &[EpisodeRecord],
-    q: &QFunction,
-) -> Result<(), SessionError> {
-    // Q first, then the state that points at it, then the old Q goes: a
-    // kill at any point leaves a state whose Q file is complete.
-    let q_path = files.checkpoint_q(next_episode);
-    q.save(&q_path)?;
-    let cp = Checkpoint {
-        version: CHECKPOINT_VERSION,
-        scenario_fingerprint: scenario.fingerprint(),
-        options: options.clone(),
-        next_episode,
-        curve: curve.clone(),
-        recent: recent.to_vec(),
-    };
-    let json = serde_json::to_vec(&cp).map_err(|e| SessionError::Config(e.to_string()))?;
-    write_bytes_atomically(&files.checkpoint(), &json).map_err(|source| SessionError::Io {
-        file: files.checkpoint().display().to_string(),
-        source,
-    })?;
-    for old in files.checkpoint_q_files() {
-        if old != q_path {
-            std::fs::remove_file(&old).map_err(|source| SessionError::Io { file: old.display().to_string(), source })?;
-        }
-    }
-    Ok(())
-}
-
-fn load_checkpoint(files: &RunFiles, scenario: &Scenario, options: &TrainingOptions) -> Result<Checkpoint, SessionError> {
-    let path = files.checkpoint();
-    let file = path.display().to_string();
-    let refuse = |reason: String| SessionError::Checkpoint { file: file.clone(), reason };
-    let bytes = std::fs::read(&path).map_err(|e| refuse(format!("{e} (was the run started with checkpoints?)")))?;
-    let cp: Checkpoint = serde_json::from_slice(&bytes).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
-    if cp.version != CHECKPOINT_VERSION {
-        return Err(refuse(format!(
-            "checkpoint version {} is not supported (this build writes {CHECKPOINT_VERSION})",
-            cp.version
-        )));
-    }
-    if cp.scenario_fingerprint != scenario.fingerprint() {
-        return Err(refuse(format!("it belongs to another scenario than `{}`", scenario.name)));
-    }
-    if cp.options != *options {
-        return Err(refuse(
-            "the training options differ from the checkpointed run's (same --episodes, --seed and settings are needed)"
-                .into(),
-        ));
-    }
-    Ok(cp)
 }

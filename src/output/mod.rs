@@ -1,4 +1,5 @@
 //! Writers (and matching readers) for the files pedirl produces.
 
 pub mod atomic;
+pub mod checkpoint;
 pub mod mcap;

@@ -1,0 +1,155 @@
+//! Discounted feature expectations `f = E[sum_t gamma^t phi(s_t)]`: of the
+//! demonstrations (averaged over demonstrations) and of a policy
+//! (Monte-Carlo over rollouts from the start distribution, in parallel).
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::features::RbfFeatures;
+use crate::learners::policy::Softmax;
+use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
+use crate::learners::{EpisodeStats, Evaluation};
+use crate::qfunction::hash::episode_seed;
+use crate::qfunction::QFunction;
+use crate::scenario::Scenario;
+use crate::world::{Env, StateVector};
+
+/// Discount weight below which further states add nothing measurable to an
+/// expectation; rollouts stop computing features there (they still run to
+/// the end for success and route statistics).
+pub const DISCOUNT_CUTOFF: f64 = 1e-6;
+
+/// Mean discounted feature vector with its standard error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FeatureExpectations {
+    /// Mean over samples, per feature.
+    pub mean: Vec<f64>,
+    /// Standard error of the mean, per feature.
+    pub std_error: Vec<f64>,
+    /// Number of samples (demonstrations or rollouts).
+    pub samples: usize,
+}
+
+impl FeatureExpectations {
+    /// Mean and standard error of per-episode vectors.
+    pub fn from_episodes(per_episode: &[Vec<f64>]) -> Self {
+        let n = per_episode.len();
+        let dims = per_episode.first().map_or(0, Vec::len);
+        let mut mean = vec![0.0; dims];
+        for f in per_episode {
+            for (m, v) in mean.iter_mut().zip(f) {
+                *m += v / n as f64;
+            }
+        }
+        let mut std_error = vec![0.0; dims];
+        if n > 1 {
+            for f in per_episode {
+                for ((s, v), m) in std_error.iter_mut().zip(f).zip(&mean) {
+                    *s += (v - m).powi(2) / (n - 1) as f64;
+                }
+            }
+            for s in std_error.iter_mut() {
+                *s = (*s / n as f64).sqrt();
+            }
+        }
+        Self { mean, std_error, samples: n }
+    }
+
+    /// f_demo: the discounted feature sums of each demonstration's states,
+    /// averaged over demonstrations.
+    pub fn of_demonstrations(demos: &[Vec<StateVector>], features: &RbfFeatures, gamma: f64) -> Self {
+        let per: Vec<Vec<f64>> = demos.iter().map(|d| discounted_sum(d.iter(), features, gamma)).collect();
+        Self::from_episodes(&per)
+    }
+
+    /// Euclidean norm of `self.mean - other.mean`.
+    pub fn distance(&self, other: &Self) -> f64 {
+        self.mean.iter().zip(&other.mean).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()
+    }
+
+    /// Norm of the standard-error vector (the Monte-Carlo noise of the
+    /// gradient f_demo - f_pi).
+    pub fn std_error_norm(&self) -> f64 {
+        self.std_error.iter().map(|s| s * s).sum::<f64>().sqrt()
+    }
+}
+
+/// `sum_t gamma^t phi(s_t)` over a sequence of states.
+pub fn discounted_sum<'a>(states: impl Iterator<Item = &'a StateVector>, features: &RbfFeatures, gamma: f64) -> Vec<f64> {
+    let mut sum = vec![0.0; features.len()];
+    let mut phi = vec![0.0; features.len()];
+    let mut weight = 1.0;
+    for s in states {
+        if weight < DISCOUNT_CUTOFF {
+            break;
+        }
+        features.phi_into(s, &mut phi);
+        for (acc, p) in sum.iter_mut().zip(&phi) {
+            *acc += weight * p;
+        }
+        weight *= gamma;
+    }
+    sum
+}
+
+/// A policy's feature expectations and its behaviour statistics, from the
+/// same rollouts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PolicyEstimate {
+    /// f_pi with its standard error.
+    pub expectations: FeatureExpectations,
+    /// Success, path, wall contacts and route shares of the rollouts.
+    pub evaluation: Evaluation,
+}
+
+/// Runs `rollouts` episodes of the soft policy of `q` (temperature
+/// `temperature`) from the scenario's start distribution, in parallel
+/// over rayon's threads. Rollout `i` uses its own seed derived from
+/// `seed` and `i`, and results are combined in index order, so the
+/// estimate is the same whatever the number of threads.
+pub fn estimate_policy(
+    scenario: &Scenario,
+    q: &QFunction,
+    temperature: f64,
+    features: &RbfFeatures,
+    gamma: f64,
+    rollouts: u64,
+    seed: u64,
+) -> PolicyEstimate {
+    let routes = scenario.routes();
+    let policy = Softmax { temperature };
+    let results: Vec<(EpisodeStats, Vec<f64>)> = (0..rollouts)
+        .into_par_iter()
+        .map_init(
+            || (Env::new(scenario), EpisodeRecorder::path_only(), vec![0.0; features.len()]),
+            |(env, recorder, phi), i| {
+                let mut sum = vec![0.0; features.len()];
+                let mut weight = 1.0;
+                let stats = run_policy_episode(
+                    env,
+                    q,
+                    &policy,
+                    i,
+                    episode_seed(seed, i),
+                    &routes,
+                    recorder,
+                    &mut |state| {
+                        if weight >= DISCOUNT_CUTOFF {
+                            features.phi_into(state, phi);
+                            for (acc, p) in sum.iter_mut().zip(phi.iter()) {
+                                *acc += weight * p;
+                            }
+                            weight *= gamma;
+                        }
+                    },
+                );
+                (stats, sum)
+            },
+        )
+        .collect();
+    let (stats, sums): (Vec<EpisodeStats>, Vec<Vec<f64>>) = results.into_iter().unzip();
+    PolicyEstimate {
+        expectations: FeatureExpectations::from_episodes(&sums),
+        evaluation: Evaluation::from_stats(&stats, &routes),
+    }
+}

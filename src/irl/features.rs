@@ -1,0 +1,110 @@
+//! Reward features and the linear reward on them: Gaussian RBFs
+//! `phi_i(s) = exp(-||z(s) - p_i||^2 / sigma^2)` on the prototypes `p_i`
+//! of the normalised state `z(s)`, and `R_theta(s) = theta . phi(s)`.
+
+use serde::{Deserialize, Serialize};
+
+use super::prototypes::Prototypes;
+use crate::learners::StateReward;
+use crate::world::state::{StateVector, MAX_STATE_LEN};
+
+/// Default RBF width as a multiple of the mean nearest-prototype distance:
+/// at 1, a state halfway between two neighbouring prototypes has feature
+/// value exp(-1/4) = 0.78 for both, so neighbouring features overlap
+/// without merging.
+pub const DEFAULT_SIGMA_PER_SPACING: f64 = 1.0;
+
+/// RBF features on fixed prototypes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RbfFeatures {
+    /// Prototypes and the state normalisation.
+    pub prototypes: Prototypes,
+    /// RBF width sigma (normalised units).
+    pub sigma: f64,
+    #[serde(skip)]
+    flat: Vec<f64>,
+}
+
+impl RbfFeatures {
+    /// Features with width `sigma`, or the default derived from the
+    /// prototype spacing when `None`.
+    pub fn new(prototypes: Prototypes, sigma: Option<f64>) -> Self {
+        let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
+        let flat = prototypes.centres.iter().flatten().copied().collect();
+        Self { prototypes, sigma, flat }
+    }
+
+    /// Rebuilds the cached layout after deserialisation.
+    pub fn rebuilt(self) -> Self {
+        Self::new(self.prototypes, Some(self.sigma))
+    }
+
+    /// Number of features (= prototypes).
+    pub fn len(&self) -> usize {
+        self.prototypes.len()
+    }
+
+    /// True without prototypes.
+    pub fn is_empty(&self) -> bool {
+        self.prototypes.is_empty()
+    }
+
+    /// Calls `f(i, phi_i(s))` for every feature, in order.
+    #[inline]
+    pub fn visit(&self, state: &StateVector, mut f: impl FnMut(usize, f64)) {
+        let dims = self.prototypes.normaliser.dims();
+        let mut z = [0.0f64; MAX_STATE_LEN];
+        self.prototypes.normaliser.normalise_into(state, &mut z[..dims]);
+        let inv = 1.0 / (self.sigma * self.sigma);
+        for (i, centre) in self.flat.chunks_exact(dims.max(1)).enumerate() {
+            let d2: f64 = centre.iter().zip(&z[..dims]).map(|(c, x)| (c - x) * (c - x)).sum();
+            f(i, (-d2 * inv).exp());
+        }
+    }
+
+    /// phi(s) into `out` (length = number of features).
+    #[inline]
+    pub fn phi_into(&self, state: &StateVector, out: &mut [f64]) {
+        self.visit(state, |i, phi| out[i] = phi);
+    }
+
+    /// phi(s) as a new vector.
+    pub fn phi(&self, state: &StateVector) -> Vec<f64> {
+        let mut out = vec![0.0; self.len()];
+        self.phi_into(state, &mut out);
+        out
+    }
+}
+
+/// The reward weights theta.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RewardWeights(pub Vec<f64>);
+
+impl RewardWeights {
+    /// All-zero weights for `n` features.
+    pub fn zeros(n: usize) -> Self {
+        Self(vec![0.0; n])
+    }
+
+    /// True when every weight is finite.
+    pub fn all_finite(&self) -> bool {
+        self.0.iter().all(|w| w.is_finite())
+    }
+}
+
+/// `R_theta(s) = theta . phi(s)`.
+#[derive(Debug, Clone)]
+pub struct LinearReward<'a> {
+    /// Features.
+    pub features: &'a RbfFeatures,
+    /// Weights.
+    pub weights: &'a RewardWeights,
+}
+
+impl StateReward for LinearReward<'_> {
+    fn reward(&self, state: &StateVector) -> f64 {
+        let mut total = 0.0;
+        self.features.visit(state, |i, phi| total += self.weights.0[i] * phi);
+        total
+    }
+}
