@@ -21,6 +21,14 @@ pub struct RbfFeatures {
     pub prototypes: Prototypes,
     /// RBF width sigma (normalised units).
     pub sigma: f64,
+    /// Append a constant feature 1 after the RBFs. Its weight is a reward
+    /// per step that IRL tunes like any other: f_demo and f_pi differ in it
+    /// exactly by how much longer (discounted) the policy's episodes are
+    /// than the demonstrations', which RBFs alone cannot express (they
+    /// vanish far from every prototype, so states no demonstration visits
+    /// would otherwise keep reward 0 whatever the gradient says).
+    #[serde(default)]
+    pub bias: bool,
     #[serde(skip)]
     flat: Vec<f64>,
 }
@@ -28,20 +36,20 @@ pub struct RbfFeatures {
 impl RbfFeatures {
     /// Features with width `sigma`, or the default derived from the
     /// prototype spacing when `None`.
-    pub fn new(prototypes: Prototypes, sigma: Option<f64>) -> Self {
+    pub fn new(prototypes: Prototypes, sigma: Option<f64>, bias: bool) -> Self {
         let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
         let flat = prototypes.centres.iter().flatten().copied().collect();
-        Self { prototypes, sigma, flat }
+        Self { prototypes, sigma, bias, flat }
     }
 
     /// Rebuilds the cached layout after deserialisation.
     pub fn rebuilt(self) -> Self {
-        Self::new(self.prototypes, Some(self.sigma))
+        Self::new(self.prototypes, Some(self.sigma), self.bias)
     }
 
-    /// Number of features (= prototypes).
+    /// Number of features (prototypes, plus one with the bias feature).
     pub fn len(&self) -> usize {
-        self.prototypes.len()
+        self.prototypes.len() + usize::from(self.bias)
     }
 
     /// True without prototypes.
@@ -59,6 +67,9 @@ impl RbfFeatures {
         for (i, centre) in self.flat.chunks_exact(dims.max(1)).enumerate() {
             let d2: f64 = centre.iter().zip(&z[..dims]).map(|(c, x)| (c - x) * (c - x)).sum();
             f(i, (-d2 * inv).exp());
+        }
+        if self.bias {
+            f(self.prototypes.len(), 1.0);
         }
     }
 

@@ -10,10 +10,12 @@
 pub mod expectations;
 pub mod features;
 pub mod prototypes;
+pub mod run;
 
 pub use expectations::{estimate_policy, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RbfFeatures, RewardWeights};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
+pub use run::{run_irl, Demonstrations, IrlConfig, IrlModel, IrlRunError, IrlSummary, IterationRecord};
 
 /// Errors of the IRL pipeline.
 #[derive(Debug, thiserror::Error)]

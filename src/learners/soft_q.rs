@@ -49,6 +49,12 @@ pub struct SoftQConfig {
     pub temperature: f64,
     /// Reward paid on the step that reaches the goal, on top of R(s).
     pub goal_bonus: f64,
+    /// Treat the goal as an absorbing state that keeps the soft value of
+    /// acting uniformly forever, `T ln 81 / (1 - gamma)`, instead of 0.
+    /// Without it, every step outside the goal earns the policy's entropy
+    /// (`T ln 81` at most, 4.4 at T = 1) and reaching the goal forfeits
+    /// it, so a maximum-entropy agent learns to avoid the goal.
+    pub absorbing_goal: bool,
     /// Behaviour policy.
     pub behaviour: Behaviour,
 }
@@ -60,6 +66,7 @@ impl Default for SoftQConfig {
             alpha: 0.15,
             temperature: 1.0,
             goal_bonus: 0.0,
+            absorbing_goal: true,
             behaviour: Behaviour::Mixture { epsilon: 0.2 },
         }
     }
@@ -91,6 +98,17 @@ impl SoftQConfig {
     /// The soft backup these settings define.
     pub fn backup(&self) -> SoftBackup {
         SoftBackup { gamma: self.gamma, temperature: self.temperature }
+    }
+
+    /// Value of reaching the goal beyond R(s): the bonus plus, for an
+    /// absorbing goal, the discounted soft value of staying there.
+    pub fn goal_value(&self) -> f64 {
+        let absorbing = if self.absorbing_goal {
+            self.gamma * self.temperature * (crate::actions::NUM_ACTIONS as f64).ln() / (1.0 - self.gamma)
+        } else {
+            0.0
+        };
+        self.goal_bonus + absorbing
     }
 }
 
@@ -197,6 +215,8 @@ impl Learner for SoftQLearning<'_> {
         let backup = self.config.backup();
         let step_size = self.config.alpha / self.q.coder().tilings() as f64;
         let dt = env.scenario().simulation.dt;
+        // The goal's value beyond the bonus (already counted in the reward).
+        let goal_extra = self.config.goal_value() - self.config.goal_bonus;
 
         let mut state = env.reset(seed);
         self.recorder.start(env.agent().position, env.agent().heading);
@@ -212,7 +232,7 @@ impl Learner for SoftQLearning<'_> {
             let mut reward = self.reward.reward(&state);
             let target = if outcome.done == Some(Termination::Goal) {
                 reward += self.config.goal_bonus;
-                backup.target(reward, None)
+                backup.target(reward + goal_extra, None)
             } else {
                 // The step limit truncates: still bootstrap from s'.
                 self.q.tiles_into(&outcome.state, &mut self.next_tiles);
