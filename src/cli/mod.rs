@@ -1,5 +1,6 @@
 //! Command definitions and dispatch.
 
+mod bench;
 mod rollout;
 mod scenario;
 mod train;
@@ -30,6 +31,8 @@ enum Command {
     /// Scenario tools.
     #[command(subcommand)]
     Scenario(scenario::ScenarioCommand),
+    /// Measure steps per second of the hot loops and peak memory.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs the parsed command.
@@ -38,6 +41,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => train::run(args),
         Command::Rollout(args) => rollout::run(args),
         Command::Scenario(cmd) => scenario::run(cmd),
+        Command::Bench(args) => bench::run(args),
     }
 }
 
