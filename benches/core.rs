@@ -74,6 +74,9 @@ fn q_row_sum(c: &mut Criterion) {
 /// returns the time scaled to exactly `steps`, so criterion reports the
 /// cost of one training step whatever the episode lengths.
 fn time_training_steps(learner: &mut SarsaLambda, env: &mut Env, next_episode: &mut u64, steps: u64) -> Duration {
+    if steps == 0 {
+        return Duration::ZERO;
+    }
     let started = Instant::now();
     let mut done = 0u64;
     while done < steps {
@@ -99,7 +102,6 @@ fn sarsa(c: &mut Criterion) {
     // After 3,000 episodes: short goal-directed episodes, as in most of a run.
     let mut late = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(&scenario), scenario.routes());
     let mut episode = 0;
-    time_training_steps(&mut late, &mut env, &mut episode, 0);
     while episode < 3_000 {
         episode += 1;
         late.run_episode(&mut env, episode, 20_000, episode);
