@@ -13,10 +13,18 @@
 //! 3. [`resample`] smooths tracking noise and puts each trajectory on the
 //!    simulator's control step, so per-step feature expectations of the
 //!    demonstrations and of the simulated episodes are comparable.
+//! 4. [`replay`] places the agent on each resampled sample and records what
+//!    it senses and which action explains each step, checking that no walk
+//!    passes through a wall.
+//!
+//! [`synth`] generates seeded, human-like reference walks for the default
+//! maze (synthetic, for tests and examples; real studies import real traces).
 
 pub mod import;
+pub mod replay;
 pub mod resample;
 pub mod select;
+pub mod synth;
 pub mod transform;
 
 pub use transform::DatasetTransform;

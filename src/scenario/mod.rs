@@ -13,6 +13,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::demos::select::TrajectoryFilter;
+use crate::demos::DatasetTransform;
+
 pub use geometry::{Disc, Point, Wall};
 pub use routes::{Gate, Route, RouteSpec};
 pub use validate::ScenarioSummary;
@@ -247,6 +250,23 @@ pub struct Scenario {
     /// crosses in order is the route it took.
     #[serde(default)]
     pub routes: Vec<RouteSpec>,
+    /// How recorded traces map into this scenario's frame (unit scale,
+    /// axis swaps and flips, offset); `pedirl import --scenario` applies
+    /// it. Absent: the identity (the format's native unit, no offset).
+    // Left out of the serialised form when it is the identity, so that
+    // fingerprints of scenarios without it (and the models saved against
+    // them) stay what they were.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub demo_transform: DatasetTransform,
+    /// Which imported trajectories demonstrate this scenario's task
+    /// (direction of travel, start and end regions, ...); `pedirl replay`
+    /// applies it unless told otherwise. Absent: every trajectory.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub demo_selection: TrajectoryFilter,
+}
+
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
 }
 
 impl Scenario {

@@ -156,6 +156,13 @@ impl Scenario {
             }
         }
 
+        self.demo_transform
+            .validate()
+            .map_err(|e| invalid("demo_transform", e.to_string()))?;
+        self.demo_selection
+            .validate()
+            .map_err(|e| invalid("demo_selection", e.to_string()))?;
+
         let r = self.agent.radius;
         // The goal disc must be clear of every wall.
         for (i, wall) in walls.iter().enumerate() {

@@ -222,6 +222,11 @@ pub enum ImportError {
         /// The limit, metres per second.
         limit: f64,
     },
+    /// An MCAP input file could not be read (its message names the file
+    /// and what is damaged).
+    /// Boxed because it is large; it names the file itself.
+    #[error(transparent)]
+    Mcap(Box<crate::output::mcap::McapError>),
     /// The CSV reader failed for another reason.
     #[error("{}: line {line}: {source}", .path.display())]
     Csv {

@@ -19,6 +19,7 @@ mod csv;
 mod error;
 mod eth;
 mod juelich;
+mod mcap;
 mod options;
 mod report;
 mod text;
@@ -57,6 +58,10 @@ pub enum TraceFormat {
     /// ETH/UCY: obsmat `frame id x z y vx vz vy` or `frame id x y`; metres,
     /// 2.5 annotated frames per second.
     Eth,
+    /// A pedirl MCAP trajectory file (as written by `pedirl import`,
+    /// `rollout` or `demos synth`): metres and seconds, read as written and
+    /// then transformed.
+    Mcap,
 }
 
 impl TraceFormat {
@@ -66,6 +71,7 @@ impl TraceFormat {
             TraceFormat::Juelich => "juelich",
             TraceFormat::Csv => "csv",
             TraceFormat::Eth => "eth",
+            TraceFormat::Mcap => "mcap",
         }
     }
 
@@ -73,17 +79,17 @@ impl TraceFormat {
     pub fn native_unit_scale(self) -> f64 {
         match self {
             TraceFormat::Juelich => CENTIMETRE,
-            TraceFormat::Csv | TraceFormat::Eth => METRE,
+            TraceFormat::Csv | TraceFormat::Eth | TraceFormat::Mcap => METRE,
         }
     }
 
     /// Frame rate when the options do not say otherwise (CSV has none: a
-    /// CSV file with frames needs the rate given).
+    /// CSV file with frames needs the rate given; MCAP files hold seconds).
     pub fn default_frame_rate(self) -> Option<f64> {
         match self {
             TraceFormat::Juelich => Some(JUELICH_FRAME_RATE),
             TraceFormat::Eth => Some(ETH_FRAME_RATE),
-            TraceFormat::Csv => None,
+            TraceFormat::Csv | TraceFormat::Mcap => None,
         }
     }
 }
@@ -105,11 +111,14 @@ pub fn import_file(
             path: path.to_path_buf(),
             source,
         })?;
-    let bytes = text::read_bytes(path)?;
-    let parsed = match format {
-        TraceFormat::Juelich => juelich::parse(path, &bytes, options)?,
-        TraceFormat::Csv => csv::parse(path, &bytes, options)?,
-        TraceFormat::Eth => eth::parse(path, &bytes, options)?,
+    let parse = match format {
+        TraceFormat::Juelich => juelich::parse,
+        TraceFormat::Csv => csv::parse,
+        TraceFormat::Eth => eth::parse,
+        // Already trajectories: no rows to group or repair.
+        TraceFormat::Mcap => return mcap::import(path, options),
     };
+    let bytes = text::read_bytes(path)?;
+    let parsed = parse(path, &bytes, options)?;
     assemble::assemble(path, format, parsed, options)
 }

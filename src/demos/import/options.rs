@@ -212,6 +212,14 @@ pub enum OptionsError {
     /// Delimiter is not a single ASCII character.
     #[error("csv delimiter must be one ASCII character, got {0:?}")]
     Delimiter(char),
+    /// An option was given that means nothing for the file's format.
+    #[error("{option} does not apply to {format} files")]
+    NotForFormat {
+        /// The option(s), as named in the options file.
+        option: &'static str,
+        /// The format's name.
+        format: &'static str,
+    },
     /// A CSV file numbers frames but no frame rate was given.
     #[error("the file has a frame column ({column:?}) but no time column; set frame_rate")]
     FrameRateRequired {

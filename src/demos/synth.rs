@@ -1,0 +1,1 @@
+//! Synthetic reference walks (placeholder).
