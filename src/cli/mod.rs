@@ -1,5 +1,8 @@
 //! Command definitions and dispatch.
 
+mod demos;
+mod import;
+mod replay;
 mod rollout;
 mod scenario;
 mod train;
@@ -30,6 +33,14 @@ enum Command {
     /// Scenario tools.
     #[command(subcommand)]
     Scenario(scenario::ScenarioCommand),
+    /// Import a recording (Juelich, CSV, ETH, or pedirl MCAP) into pedirl MCAP.
+    Import(import::ImportArgs),
+    /// Replay trajectories in a scenario: sensed states, fitted actions,
+    /// wall penetration.
+    Replay(replay::ReplayArgs),
+    /// Demonstration tools.
+    #[command(subcommand)]
+    Demos(demos::DemosCommand),
 }
 
 /// Runs the parsed command.
@@ -38,6 +49,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => train::run(args),
         Command::Rollout(args) => rollout::run(args),
         Command::Scenario(cmd) => scenario::run(cmd),
+        Command::Import(args) => import::run(args),
+        Command::Replay(args) => replay::run(args),
+        Command::Demos(cmd) => demos::run(cmd),
     }
 }
 

@@ -149,8 +149,8 @@ impl Env {
     }
 }
 
-/// Draws a point from a start region.
-fn sample_region(region: &Region, rng: &mut Pcg64) -> [f64; 2] {
+/// Draws a point from a start region (uniform by area).
+pub(crate) fn sample_region(region: &Region, rng: &mut Pcg64) -> [f64; 2] {
     match *region {
         Region::Point { at } => at,
         Region::Box { min, max } => [sample_interval(rng, min[0], max[0]), sample_interval(rng, min[1], max[1])],
