@@ -92,3 +92,151 @@ fn rollout_refuses_a_policy_from_another_scenario_and_writes_nothing() {
     assert!(err.contains("q.bin") && err.contains("another scenario"), "{err}");
     assert!(!mcap.exists());
 }
+
+#[test]
+fn import_writes_a_readable_mcap_and_reports_repairs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("good.mcap");
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/juelich_good.txt", "--out"])
+        .arg(&mcap)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(text.contains("pedestrians: 3 read, 2 kept"), "{text}");
+    assert!(text.contains("duplicate_removed") && text.contains("gap_interpolated"), "{text}");
+    let set = pedirl::output::mcap::read_trajectories(&mcap).unwrap();
+    assert_eq!(set.trajectories.len(), 2);
+
+    // --json prints the report itself.
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/juelich_good.txt", "--json", "--out"])
+        .arg(&mcap)
+        .assert()
+        .success();
+    let report: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(report["pedestrians_kept"], 2);
+    assert_eq!(report["format"], "juelich");
+}
+
+#[test]
+fn import_applies_the_scenarios_transform_and_round_trips_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("shifted.toml");
+    let text = std::fs::read_to_string(common::fixture("scenarios/open.toml")).unwrap();
+    std::fs::write(&scenario, format!("{text}\n[demo_transform]\noffset = [3.0, 1.0]\n")).unwrap();
+    let (plain, shifted) = (dir.path().join("plain.mcap"), dir.path().join("shifted.mcap"));
+    for (out, with_scenario) in [(&plain, false), (&shifted, true)] {
+        let mut cmd = pedirl();
+        cmd.args(["import", "--format", "juelich", "tests/fixtures/import/juelich_4col.txt", "--out"]).arg(out);
+        if with_scenario {
+            cmd.arg("--scenario").arg(&scenario);
+        }
+        cmd.assert().success();
+    }
+    let (a, b) = (
+        pedirl::output::mcap::read_trajectories(&plain).unwrap(),
+        pedirl::output::mcap::read_trajectories(&shifted).unwrap(),
+    );
+    let (p, q) = (a.trajectories[0].samples[0].position, b.trajectories[0].samples[0].position);
+    assert!((q[0] - p[0] - 3.0).abs() < 1e-12 && (q[1] - p[1] - 1.0).abs() < 1e-12, "{p:?} {q:?}");
+
+    // MCAP in, MCAP out: the same trajectories.
+    let again = dir.path().join("again.mcap");
+    pedirl().args(["import", "--format", "mcap"]).arg(&shifted).arg("--out").arg(&again).assert().success();
+    assert_eq!(pedirl::output::mcap::read_trajectories(&again).unwrap(), b);
+}
+
+#[test]
+fn import_of_a_malformed_file_fails_naming_file_and_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("bad.mcap");
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/not_numeric.txt", "--out"])
+        .arg(&mcap)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("not_numeric.txt") && err.contains("line 2"), "{err}");
+    assert!(!mcap.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file left");
+
+    // A broken options file names itself.
+    let options = dir.path().join("options.toml");
+    std::fs::write(&options, "frame_rate = 16.0\nframe_rat = 2\n").unwrap();
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/juelich_4col.txt", "--options"])
+        .arg(&options)
+        .arg("--out")
+        .arg(&mcap)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("options.toml") && err.contains("frame_rat"), "{err}");
+    assert!(!mcap.exists());
+}
+
+#[test]
+fn replay_writes_its_files_and_warns_about_walks_through_walls() {
+    use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("replay");
+    let run = pedirl()
+        .args(["replay", "--scenario", "assets/maze.toml", "--traces", "data/maze-demos.mcap", "--json", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let summary: serde_json::Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+    assert_eq!(summary["replayed"], 30);
+    assert_eq!(summary["penetration_free_share"], 1.0);
+    assert!(out.join("summary.json").exists());
+    let replay = pedirl::demos::replay::ReplaySet::load(&out).unwrap();
+    assert_eq!(replay.demos.len(), 30);
+
+    // A walk straight up through the corridor's walls.
+    let through = Trajectory {
+        id: 42,
+        samples: (0..=56).map(|i| TrajectorySample::at(i as f64 / 16.0, [5.0, 3.0 + i as f64 / 16.0])).collect(),
+        source: TrajectorySource { origin: "test".into(), kind: "test".into() },
+    };
+    let traces = dir.path().join("through.mcap");
+    let set = TrajectorySet { trajectories: vec![through], frame_rate: Some(16.0), description: "test".into() };
+    pedirl::output::mcap::write_trajectories(&traces, &set, None).unwrap();
+    let run = pedirl()
+        .args(["replay", "--all", "--traces"])
+        .arg(&traces)
+        .arg("--out")
+        .arg(dir.path().join("through"))
+        .assert()
+        .success();
+    let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
+    assert!(err.contains("warning: trajectory 42") && err.contains("t = 1.00 s"), "{err}");
+    let text = String::from_utf8_lossy(&run.get_output().stdout).to_string();
+    assert!(text.contains("0 of 1 (0.0%)"), "{text}");
+}
+
+#[test]
+fn demos_synth_is_seeded_and_writes_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+    for out in [&a, &b] {
+        pedirl()
+            .args(["demos", "synth", "--scenario", "assets/maze.toml", "--walkers", "3", "--seed", "9", "--out"])
+            .arg(out)
+            .assert()
+            .success();
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let set = pedirl::output::mcap::read_trajectories(&a).unwrap();
+    assert_eq!(set.trajectories.len(), 3);
+    // A scenario without a route is refused, and nothing is written.
+    let c = dir.path().join("c.mcap");
+    let out = pedirl()
+        .args(["demos", "synth", "--scenario", "tests/fixtures/scenarios/open.toml", "--out"])
+        .arg(&c)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("routes"), "{err}");
+    assert!(!c.exists());
+}

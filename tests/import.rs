@@ -2,6 +2,8 @@
 //! fixtures for every format and error class, and the real HERMES files
 //! when they are present.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use pedirl::demos::import::{
@@ -495,24 +497,7 @@ mod errors {
 mod hermes {
     use super::*;
 
-    const UO: &str = "uo-050-180-180.txt";
-    const BO: &str = "bo-360-050-050.txt";
-
-    fn hermes_file(name: &str) -> Option<PathBuf> {
-        let dir = std::env::var_os("PEDIRL_HERMES_DIR")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/hermes"));
-        let path = dir.join(name);
-        if path.is_file() {
-            Some(path)
-        } else {
-            println!(
-                "skipping: HERMES file {} not found (set PEDIRL_HERMES_DIR)",
-                path.display()
-            );
-            None
-        }
-    }
+    use crate::common::{hermes_file, HERMES_BO as BO, HERMES_UO as UO};
 
     fn load(name: &str) -> Option<(TrajectorySet, ImportReport)> {
         let path = hermes_file(name)?;

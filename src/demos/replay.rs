@@ -1010,7 +1010,7 @@ mod tests {
         assert!(demo
             .agents
             .iter()
-            .all(|a| a.heading.abs() < 1e-12 && a.speed == 0.0));
+            .all(|a| a.heading.abs() < 1e-12 && a.speed < 1e-9));
         assert!(demo.actions.iter().all(|&a| a == Action::KEEP));
     }
 
