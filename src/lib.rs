@@ -21,7 +21,8 @@ pub mod learners;
 /// Walked paths, real or simulated.
 pub mod trajectory;
 
-/// Demonstrations: importing recorded traces, selecting and resampling them.
+/// Demonstrations: importing recorded traces, selecting, resampling and
+/// replaying them in a scenario; synthetic reference walks.
 pub mod demos;
 
 /// Files a run writes: atomic writes, MCAP trajectories.

@@ -89,7 +89,7 @@ mod straight_walks {
         let stats = &replay.demos[0].stats;
         // Centre on the wall's centre line: body radius 0.3 + half the 0.2 m wall.
         assert!((stats.max_penetration - 0.4).abs() < 1e-5, "{}", stats.max_penetration);
-        assert!((stats.max_penetration_time - 1.0).abs() < 1e-9, "{}", stats.max_penetration_time);
+        assert_eq!(stats.max_penetration_time, Some(1.0));
         assert!(stats.min_clearance < -0.39);
         let summary = replay.summary();
         assert_eq!((summary.replayed, summary.penetration_free), (2, 1));
@@ -263,17 +263,17 @@ mod synth {
     fn speeds_follow_free_walking_and_every_walk_is_clear_of_walls() {
         let maze = common::maze();
         let config = WalkerConfig::default();
-        let walkers = 400;
+        let walkers = 2000;
         let out = synthesize(&maze, walkers, 7, &config).unwrap();
         let s = &out.summary;
         println!(
             "{walkers} walkers: preferred speed mean {:.4} sd {:.4}, walked mean {:.4} m/s, min clearance {:.3} m",
             s.mean_preferred_speed, s.sd_preferred_speed, s.mean_speed, s.min_clearance
         );
-        // Standard error of the mean 0.26 / 20 = 0.013; clipping to
-        // [0.7, 1.8] lowers the mean by about 0.004.
-        assert!((s.mean_preferred_speed - 1.34).abs() < 0.04, "{}", s.mean_preferred_speed);
-        assert!((s.sd_preferred_speed - 0.26).abs() < 0.04, "{}", s.sd_preferred_speed);
+        // Standard error of the mean 0.26 / sqrt(2000) = 0.006; clipping to
+        // [0.7, 1.8] lowers the mean by about 0.004 and the spread a little.
+        assert!((s.mean_preferred_speed - 1.34).abs() < 0.02, "{}", s.mean_preferred_speed);
+        assert!((s.sd_preferred_speed - 0.26).abs() < 0.02, "{}", s.sd_preferred_speed);
         assert!(s.per_walker.iter().all(|w| (config.speed_min..=config.speed_max).contains(&w.preferred_speed)));
         // Starting from rest, turning and stopping cost some speed.
         assert!(s.mean_speed > 1.0 && s.mean_speed < s.mean_preferred_speed, "{}", s.mean_speed);

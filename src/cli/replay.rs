@@ -84,7 +84,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
             demo.trajectory_id,
             demo.source.origin,
             demo.stats.max_penetration,
-            demo.stats.max_penetration_time,
+            demo.stats.max_penetration_time.unwrap_or(0.0),
             options.penetration_tolerance
         );
     }

@@ -239,8 +239,9 @@ pub struct DemoStats {
     pub steps_above_max_speed: usize,
     /// Deepest penetration of the body into a wall, metres (0: none).
     pub max_penetration: f64,
-    /// Time of the deepest penetration, seconds on the trajectory's clock.
-    pub max_penetration_time: f64,
+    /// Time of the deepest penetration, seconds on the trajectory's clock
+    /// (`None` when the body never touches a wall).
+    pub max_penetration_time: Option<f64>,
     /// Smallest distance from the body's edge to a wall, metres (negative
     /// when penetrating).
     pub min_clearance: f64,
@@ -709,7 +710,11 @@ impl<'a> Replayer<'a> {
             max_speed: largest(&mut agents.iter().map(|a| a.speed)),
             steps_above_max_speed: agents.iter().filter(|a| a.speed > max_speed_limit).count(),
             max_penetration,
-            max_penetration_time: times.get(deepest_index).copied().unwrap_or(0.0),
+            max_penetration_time: if max_penetration > 0.0 {
+                times.get(deepest_index).copied()
+            } else {
+                None
+            },
             min_clearance,
             flagged: max_penetration > self.options.penetration_tolerance,
             samples_outside_walls: path
@@ -780,7 +785,7 @@ impl ReplaySet {
                 .map(|d| FlaggedTrajectory {
                     trajectory_id: d.trajectory_id,
                     max_penetration: d.stats.max_penetration,
-                    time: d.stats.max_penetration_time,
+                    time: d.stats.max_penetration_time.unwrap_or(0.0),
                 })
                 .collect(),
             max_penetration: self
