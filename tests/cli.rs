@@ -240,3 +240,35 @@ fn demos_synth_is_seeded_and_writes_mcap() {
     assert!(err.contains("routes"), "{err}");
     assert!(!c.exists());
 }
+
+#[test]
+fn import_takes_csv_columns_and_frame_rate_from_flags_or_an_options_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let by_flags = dir.path().join("flags.mcap");
+    pedirl()
+        .args(["import", "--format", "csv", "tests/fixtures/import/tracks_custom.csv", "--frame-rate", "10"])
+        .args(["--csv-delimiter", ";", "--csv-id", "person", "--csv-frame", "frame_no", "--csv-x", "pos_x"])
+        .args(["--csv-y", "pos_y", "--out"])
+        .arg(&by_flags)
+        .assert()
+        .success();
+    let options = dir.path().join("options.toml");
+    std::fs::write(
+        &options,
+        "frame_rate = 10.0\n[csv]\ndelimiter = ';'\nid = 'person'\nframe = 'frame_no'\nx = 'pos_x'\ny = 'pos_y'\n",
+    )
+    .unwrap();
+    let by_file = dir.path().join("file.mcap");
+    pedirl()
+        .args(["import", "--format", "csv", "tests/fixtures/import/tracks_custom.csv", "--options"])
+        .arg(&options)
+        .arg("--out")
+        .arg(&by_file)
+        .assert()
+        .success();
+    let a = pedirl::output::mcap::read_trajectories(&by_flags).unwrap();
+    let b = pedirl::output::mcap::read_trajectories(&by_file).unwrap();
+    assert_eq!(a.trajectories, b.trajectories);
+    assert_eq!(a.trajectories[0].id, 7);
+    assert!((a.trajectories[0].samples[2].time - 10.2).abs() < 1e-12);
+}

@@ -7,7 +7,9 @@ use pedirl::scenario::Scenario;
 
 /// Path of a file under tests/fixtures.
 pub fn fixture(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(rel)
 }
 
 /// The small open room scenario.
@@ -36,7 +38,10 @@ pub fn hermes_file(name: &str) -> Option<PathBuf> {
     if path.is_file() {
         Some(path)
     } else {
-        println!("skipping: HERMES file {} not found (set PEDIRL_HERMES_DIR)", path.display());
+        println!(
+            "skipping: HERMES file {} not found (set PEDIRL_HERMES_DIR)",
+            path.display()
+        );
         None
     }
 }
