@@ -1,6 +1,10 @@
 //! Command definitions and dispatch.
 
 mod bench;
+mod demos;
+mod import;
+mod irl;
+mod replay;
 mod rollout;
 mod scenario;
 mod train;
@@ -24,13 +28,23 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Scenario tools.
+    #[command(subcommand)]
+    Scenario(scenario::ScenarioCommand),
+    /// Import a recording (Juelich, CSV, ETH, or pedirl MCAP) into pedirl MCAP.
+    Import(import::ImportArgs),
+    /// Replay trajectories in a scenario: sensed states, fitted actions,
+    /// wall penetration.
+    Replay(replay::ReplayArgs),
+    /// Demonstration tools.
+    #[command(subcommand)]
+    Demos(demos::DemosCommand),
     /// Train a learner (Sarsa(lambda) baseline) on a scenario.
     Train(train::TrainArgs),
     /// Run a trained policy and record its episodes into MCAP.
     Rollout(rollout::RolloutArgs),
-    /// Scenario tools.
-    #[command(subcommand)]
-    Scenario(scenario::ScenarioCommand),
+    /// Inverse RL from demonstrations, compared with the Sarsa baseline.
+    Irl(irl::IrlArgs),
     /// Measure steps per second of the hot loops and peak memory.
     Bench(bench::BenchArgs),
 }
@@ -38,9 +52,13 @@ enum Command {
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Scenario(cmd) => scenario::run(cmd),
+        Command::Import(args) => import::run(args),
+        Command::Replay(args) => replay::run(args),
+        Command::Demos(cmd) => demos::run(cmd),
         Command::Train(args) => train::run(args),
         Command::Rollout(args) => rollout::run(args),
-        Command::Scenario(cmd) => scenario::run(cmd),
+        Command::Irl(args) => irl::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

@@ -152,6 +152,24 @@ pub struct Demonstrations {
 }
 
 impl Demonstrations {
+    /// The states of replayed demonstrations, each cut where it first
+    /// enters the goal (a simulated episode ends there, so later states
+    /// have no counterpart in the policy's feature expectations).
+    pub fn from_replay(replay: &crate::demos::replay::ReplaySet, scenario: &Scenario) -> Self {
+        let mut demos = Self::default();
+        for demo in &replay.demos {
+            let states: Vec<StateVector> = (0..demo.len())
+                .take_while(|&k| demo.agents.get(k).is_some_and(|a| !scenario.goal.contains(a.position)))
+                .filter_map(|k| demo.state_vector(k))
+                .collect();
+            if !states.is_empty() {
+                demos.states.push(states);
+                demos.routes.push(demo.stats.route.clone());
+            }
+        }
+        demos
+    }
+
     /// The route most demonstrations take, if any takes one.
     pub fn main_route(&self) -> Option<String> {
         let mut counts: Vec<(String, usize)> = Vec::new();
