@@ -65,8 +65,9 @@ mod straight_walks {
             assert!(replay.skipped.is_empty());
             let demo = &replay.demos[0];
             let speed = velocity[0].hypot(velocity[1]);
-            assert_eq!(demo.len(), 17, "4 s at dt 0.25");
-            assert_eq!(demo.actions.len(), 16);
+            let steps = (4.0 / maze.simulation.dt).round() as usize;
+            assert_eq!(demo.len(), steps + 1, "4 s at dt {}", maze.simulation.dt);
+            assert_eq!(demo.actions.len(), steps);
             for a in &demo.agents {
                 assert!((a.speed - speed).abs() < 1e-9, "{}", a.speed);
                 assert!((a.heading - heading).abs() < 1e-9, "{}", a.heading);
