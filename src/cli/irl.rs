@@ -291,8 +291,8 @@ fn print_summary(s: &StudySummary, out: &Path) {
     );
     for (name, e) in [("baseline (Sarsa, greedy)", &s.baseline), ("IRL best (soft policy)", &s.irl_best)] {
         println!(
-            "  {name}: route `{route}` {:.0}% of {} rollouts, success {:.0}%, wall contacts {:.2}/episode, mean path {:.2} m",
-            100.0 * e.route_share(route),
+            "  {name}: route `{route}` to the goal {:.0}% of {} rollouts, success {:.0}%, wall contacts {:.2}/episode, mean path {:.2} m",
+            100.0 * e.route_goal_share(route),
             e.episodes,
             100.0 * e.success_rate,
             e.mean_wall_contacts,

@@ -8,11 +8,16 @@ use super::prototypes::Prototypes;
 use crate::learners::StateReward;
 use crate::world::state::{StateVector, MAX_STATE_LEN};
 
-/// Default RBF width as a multiple of the mean nearest-prototype distance:
-/// at 1, a state halfway between two neighbouring prototypes has feature
-/// value exp(-1/4) = 0.78 for both, so neighbouring features overlap
-/// without merging.
-pub const DEFAULT_SIGMA_PER_SPACING: f64 = 1.0;
+/// Default RBF width as a multiple of the mean nearest-prototype distance.
+///
+/// Measured on the default maze (128 prototypes, mean spacing 0.68 in
+/// normalised units, fast protocol, seed 0): sigma = 0.68 left the reward
+/// too local for the soft policy to find the corridor (12% corridor
+/// route); 1.0 gave 100% corridor route and goal with 15 m paths; 1.5
+/// also reached 100% but with ever longer paths; 2.0 made the corridor so
+/// rewarding that the agent stayed in it (0% goal); 3.0 failed. 1.5 x the
+/// spacing (sigma = 1.0 there) is the default.
+pub const DEFAULT_SIGMA_PER_SPACING: f64 = 1.5;
 
 /// RBF features on fixed prototypes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -242,7 +242,8 @@ pub struct IterationRecord {
     pub f_pi_std_error_norm: f64,
     /// Share of rollouts that reached the goal.
     pub success_rate: f64,
-    /// Share of rollouts that took the demonstrated route.
+    /// Share of rollouts that took the demonstrated route and reached the
+    /// goal ("rational" trajectories in the reference study's sense).
     pub route_share: f64,
     /// Mean wall-contact steps per rollout.
     pub mean_wall_contacts: f64,
@@ -259,9 +260,9 @@ pub struct IterationRecord {
 }
 
 /// The best iteration by the documented criterion: the highest share of
-/// rollouts on the demonstrated route, ties broken by the smaller
-/// ||f_demo - f_pi|| (without a demonstrated route, the smallest
-/// ||f_demo - f_pi||).
+/// rollouts that take the demonstrated route and reach the goal, ties
+/// broken by the smaller ||f_demo - f_pi|| (without a demonstrated route,
+/// the smallest ||f_demo - f_pi||).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BestIteration {
     /// Iteration index.
@@ -482,7 +483,7 @@ pub fn run_irl(
             gradient_norm: state.model.f_demo.distance(f_pi),
             f_pi_std_error_norm: f_pi.std_error_norm(),
             success_rate: estimate.evaluation.success_rate,
-            route_share: route.as_deref().map_or(0.0, |r| estimate.evaluation.route_share(r)),
+            route_share: route.as_deref().map_or(0.0, |r| estimate.evaluation.route_goal_share(r)),
             mean_wall_contacts: estimate.evaluation.mean_wall_contacts,
             mean_path_length: estimate.evaluation.mean_success_path_length,
             theta_norm: state.theta.0.iter().map(|t| t * t).sum::<f64>().sqrt(),

@@ -5,6 +5,7 @@ pub mod policy;
 pub mod rollout;
 pub mod sarsa;
 pub mod soft_q;
+mod traces;
 pub mod session;
 
 pub use curve::{CurveWindow, LearningCurve};

@@ -147,6 +147,9 @@ pub struct Evaluation {
     pub mean_wall_contacts: f64,
     /// Share of episodes per route name ("none" for no route).
     pub route_shares: Vec<(String, f64)>,
+    /// Share of episodes per route that took the route and reached the
+    /// goal.
+    pub route_goal_shares: Vec<(String, f64)>,
 }
 
 impl Evaluation {
@@ -163,6 +166,16 @@ impl Evaluation {
             .collect();
         let none = stats.iter().filter(|s| s.route.is_none()).count();
         route_shares.push(("none".into(), none as f64 / n));
+        let route_goal_shares = routes
+            .iter()
+            .map(|r| {
+                let count = stats
+                    .iter()
+                    .filter(|s| s.reached_goal() && s.route.as_deref() == Some(r.name.as_str()))
+                    .count();
+                (r.name.clone(), count as f64 / n)
+            })
+            .collect();
         Self {
             episodes: stats.len() as u64,
             success_rate: successes.len() as f64 / n,
@@ -174,12 +187,18 @@ impl Evaluation {
             },
             mean_wall_contacts: stats.iter().map(|s| f64::from(s.wall_contacts)).sum::<f64>() / n,
             route_shares,
+            route_goal_shares,
         }
     }
 
     /// Share of the named route (0 when absent).
     pub fn route_share(&self, name: &str) -> f64 {
         self.route_shares.iter().find(|(n, _)| n == name).map_or(0.0, |(_, s)| *s)
+    }
+
+    /// Share of episodes that took the named route and reached the goal.
+    pub fn route_goal_share(&self, name: &str) -> f64 {
+        self.route_goal_shares.iter().find(|(n, _)| n == name).map_or(0.0, |(_, s)| *s)
     }
 }
 

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::policy::{random_action, Policy, Softmax};
 use super::rollout::EpisodeRecorder;
+use super::traces::Traces;
 use super::{EpisodeStats, Learner};
 use crate::qfunction::{ActionValues, QFunction};
 use crate::scenario::routes::Route;
@@ -57,6 +58,15 @@ pub struct SoftQConfig {
     pub absorbing_goal: bool,
     /// Behaviour policy.
     pub behaviour: Behaviour,
+    /// Trace decay lambda of Soft Q(lambda): 0 is the one-step soft
+    /// backup of the reference study; larger values carry each TD error
+    /// back along the recent path, as Sarsa(lambda) does. Traces are cut
+    /// after a uniformly random (exploratory) action of the mixture
+    /// behaviour, as in Watkins's Q(lambda), so that only on-policy
+    /// stretches share credit.
+    pub lambda: f64,
+    /// Traces below this value are dropped.
+    pub trace_min: f64,
 }
 
 impl Default for SoftQConfig {
@@ -68,6 +78,8 @@ impl Default for SoftQConfig {
             goal_bonus: 0.0,
             absorbing_goal: true,
             behaviour: Behaviour::Mixture { epsilon: 0.2 },
+            lambda: 0.9,
+            trace_min: 0.01,
         }
     }
 }
@@ -86,6 +98,12 @@ impl SoftQConfig {
         }
         if !self.goal_bonus.is_finite() {
             return Err("soft_q.goal_bonus must be finite".into());
+        }
+        if !(0.0..1.0).contains(&self.lambda) {
+            return Err(format!("soft_q.lambda must lie in [0, 1), got {}", self.lambda));
+        }
+        if !(self.trace_min > 0.0 && self.trace_min < 1.0) {
+            return Err(format!("soft_q.trace_min must lie in (0, 1), got {}", self.trace_min));
         }
         if let Behaviour::Mixture { epsilon } = self.behaviour {
             if !(0.0..=1.0).contains(&epsilon) {
@@ -158,12 +176,14 @@ pub struct SoftQLearning<'r> {
     tiles: Vec<u32>,
     next_tiles: Vec<u32>,
     recorder: EpisodeRecorder,
+    traces: Traces,
 }
 
 impl<'r> SoftQLearning<'r> {
     /// A learner starting from `q` (zero, or the previous IRL iteration's).
     pub fn new(config: SoftQConfig, q: QFunction, reward: &'r dyn StateReward, routes: Vec<Route>) -> Self {
         let tilings = q.coder().tilings();
+        let traces = Traces::new(q.table().rows(), (config.gamma * config.lambda) as f32, config.trace_min as f32);
         Self {
             config,
             q,
@@ -172,6 +192,7 @@ impl<'r> SoftQLearning<'r> {
             tiles: Vec::with_capacity(tilings),
             next_tiles: Vec::with_capacity(tilings),
             recorder: EpisodeRecorder::path_only(),
+            traces,
         }
     }
 
@@ -185,16 +206,18 @@ impl<'r> SoftQLearning<'r> {
         self.q
     }
 
-    fn behave(&self, q: &ActionValues, rng: &mut Pcg64) -> crate::actions::Action {
+    /// The behaviour's action, and whether it came from the soft policy
+    /// (on-policy) rather than the uniform exploration.
+    fn behave(&self, q: &ActionValues, rng: &mut Pcg64) -> (crate::actions::Action, bool) {
         let soft = Softmax { temperature: self.config.temperature };
         match self.config.behaviour {
-            Behaviour::Uniform => random_action(rng),
-            Behaviour::Soft => soft.choose(q, rng),
+            Behaviour::Uniform => (random_action(rng), false),
+            Behaviour::Soft => (soft.choose(q, rng), true),
             Behaviour::Mixture { epsilon } => {
                 if rng.random::<f64>() < epsilon {
-                    random_action(rng)
+                    (random_action(rng), false)
                 } else {
-                    soft.choose(q, rng)
+                    (soft.choose(q, rng), true)
                 }
             }
         }
@@ -224,8 +247,10 @@ impl Learner for SoftQLearning<'_> {
         let mut q_now = self.q.table().action_values(&self.tiles);
         let (mut total_reward, mut wall_contacts) = (0.0, 0u32);
 
+        self.traces.clear();
+        let use_traces = self.config.lambda > 0.0;
         let termination = loop {
-            let action = self.behave(&q_now, &mut rng);
+            let (action, on_policy) = self.behave(&q_now, &mut rng);
             let outcome = env.step(action);
             self.recorder.record(&outcome, action, dt);
             wall_contacts += u32::from(outcome.info.wall_contact);
@@ -241,7 +266,19 @@ impl Learner for SoftQLearning<'_> {
             };
             total_reward += reward;
             let delta = target - f64::from(self.q.table().value(&self.tiles, action.index()));
-            self.q.table_mut().add(&self.tiles, action.index(), (step_size * delta) as f32);
+            if use_traces {
+                if !on_policy {
+                    // An exploratory action is not what the soft policy
+                    // would do: earlier steps get no credit for its outcome.
+                    self.traces.clear();
+                }
+                for &row in &self.tiles {
+                    self.traces.replace(row, action.index() as u32);
+                }
+                self.traces.update_and_decay(self.q.table_mut(), (step_size * delta) as f32);
+            } else {
+                self.q.table_mut().add(&self.tiles, action.index(), (step_size * delta) as f32);
+            }
             if let Some(t) = outcome.done {
                 break t;
             }
