@@ -10,14 +10,20 @@ use crate::world::state::{StateVector, MAX_STATE_LEN};
 
 /// Default RBF width as a multiple of the mean nearest-prototype distance.
 ///
-/// Measured on the default maze (128 prototypes, mean spacing 0.68 in
-/// normalised units, fast protocol, seed 0): sigma = 0.68 left the reward
-/// too local for the soft policy to find the corridor (12% corridor
-/// route); 1.0 gave 100% corridor route and goal with 15 m paths; 1.5
-/// also reached 100% but with ever longer paths; 2.0 made the corridor so
-/// rewarding that the agent stayed in it (0% goal); 3.0 failed. 1.5 x the
-/// spacing (sigma = 1.0 there) is the default.
-pub const DEFAULT_SIGMA_PER_SPACING: f64 = 1.5;
+/// Measured on the default maze (fast protocol, seed 0; share of 200
+/// rollouts that take the corridor to the goal in the best iteration):
+///
+/// | prototypes | spacing | sigma: share |
+/// |---|---|---|
+/// | 64 | 0.89 | 1.0: 19%, 1.34: 100%, 1.78: 100% |
+/// | 128 | 0.68 | 0.68: 12%, 1.0: 100%, 1.5: 100% (longer paths), 2.0: 0% reach the goal (the agent stays in the corridor), 3.0: 6% |
+/// | 256 | 0.46 | 0.70: 16%, 0.93: 100%, 1.0: 100% |
+///
+/// Too narrow, the reward is invisible from outside the demonstrated
+/// states and the soft policy never finds them; too wide, it no longer
+/// tells the route from its surroundings. Twice the spacing sits inside
+/// the working window for all three sizes.
+pub const DEFAULT_SIGMA_PER_SPACING: f64 = 2.0;
 
 /// RBF features on fixed prototypes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

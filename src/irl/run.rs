@@ -535,7 +535,7 @@ pub fn run_irl(
         demonstrated_route: route,
         demonstrations: state.model.demonstrations,
         demonstration_states: state.model.demonstration_states,
-        prototypes: state.model.features.len(),
+        prototypes: state.model.features.prototypes.len(),
         sigma: state.model.features.sigma,
         wall_time_s,
         seconds_per_iteration: wall_time_s / f64::from(done_now.max(1)),
