@@ -222,7 +222,17 @@ const COMPARE_STREAM: u64 = 0xc0_3a_7e;
 /// were flagged for wall penetration.
 fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demonstrations, usize)> {
     let set = read_trajectories(path)?;
-    let replay = replay_trajectories(scenario, &set, &ReplayOptions::default())
+    // The scenario's [demo_selection] picks the trajectories of its task
+    // (e.g. one direction of travel), as `pedirl replay` does by default.
+    let selection = scenario.demo_selection.select(&set).context("invalid [demo_selection] in the scenario")?;
+    if selection.set.trajectories.len() < set.trajectories.len() {
+        eprintln!(
+            "selected {} of {} demonstrations by the scenario's [demo_selection]",
+            selection.set.trajectories.len(),
+            set.trajectories.len()
+        );
+    }
+    let replay = replay_trajectories(scenario, &selection.set, &ReplayOptions::default())
         .with_context(|| format!("replaying {}", path.display()))?;
     let flagged = replay.flagged().count();
     for demo in replay.flagged() {
