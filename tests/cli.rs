@@ -272,3 +272,43 @@ fn import_takes_csv_columns_and_frame_rate_from_flags_or_an_options_file() {
     assert_eq!(a.trajectories[0].id, 7);
     assert!((a.trajectories[0].samples[2].time - 10.2).abs() < 1e-12);
 }
+
+#[test]
+fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = [
+        "--iterations", "2", "--first-episodes", "100", "--episodes", "40", "--rollouts", "10", "--prototypes", "16",
+        "--baseline-episodes", "200", "--compare-rollouts", "5", "--json",
+    ];
+    let out = pedirl().arg("irl").args(small).arg("--out").arg(dir.path()).assert().success();
+    let summary: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(summary["irl"]["iterations"], 2);
+    assert_eq!(summary["irl"]["prototypes"], 16);
+    assert_eq!(summary["irl"]["demonstrated_route"], "corridor");
+    assert_eq!(summary["demonstrations"], 30);
+    assert_eq!(summary["baseline"]["episodes"], 5);
+    for file in ["summary.json", "iterations.csv", "iterations.jsonl", "model.json", "best/q.bin", "best/reward.json", "best/rollouts.mcap", "baseline/q.bin"] {
+        assert!(dir.path().join(file).exists(), "{file} missing");
+    }
+    assert_eq!(std::fs::read_to_string(dir.path().join("iterations.csv")).unwrap().lines().count(), 3);
+    let rollouts = pedirl::output::mcap::read_trajectories(&dir.path().join("best/rollouts.mcap")).unwrap();
+    assert_eq!(rollouts.trajectories.len(), 5);
+
+    // A finished run leaves no checkpoint, so --resume says why it cannot.
+    let out = pedirl().arg("irl").args(small).arg("--resume").arg("--out").arg(dir.path()).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("checkpoint.json"), "{err}");
+}
+
+#[test]
+fn irl_refuses_more_prototypes_than_demonstration_states() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = pedirl()
+        .args(["irl", "--prototypes", "5000", "--baseline-episodes", "10", "--out"])
+        .arg(dir.path())
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("5000 prototypes") && err.contains("701 distinct states"), "{err}");
+    assert!(!dir.path().join("baseline").exists(), "nothing is trained before the settings are checked");
+}

@@ -150,6 +150,11 @@ pub fn run(args: IrlArgs) -> anyhow::Result<()> {
     config.validate()?;
     let demos_path = args.demos.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DEMOS));
     let (demos, flagged) = load_demonstrations(&scenario, &demos_path)?;
+    // Fail on impossible settings before anything is trained or written.
+    if !args.resume {
+        let states: Vec<_> = demos.states.iter().flatten().copied().collect();
+        pedirl::irl::Prototypes::check_count(&states, config.prototypes.count)?;
+    }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
 
     // The baseline: trained here (about 10 s) or loaded.

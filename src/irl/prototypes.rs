@@ -94,13 +94,7 @@ impl Prototypes {
     /// fewer distinct states than prototypes (K-means would leave clusters
     /// empty), and says how many there are.
     pub fn fit(states: &[StateVector], config: &PrototypeConfig) -> Result<Self, IrlError> {
-        if config.count == 0 {
-            return Err(IrlError::Config("prototypes: count must be at least 1".into()));
-        }
-        let distinct = count_distinct(states);
-        if config.count > distinct {
-            return Err(IrlError::TooManyPrototypes { requested: config.count, distinct });
-        }
+        Self::check_count(states, config.count)?;
         let normaliser = StateNormaliser::fit(states);
         let dims = normaliser.dims();
         let mut data = Array2::<f64>::zeros((states.len(), dims));
@@ -120,6 +114,19 @@ impl Prototypes {
             .map_err(|e| IrlError::KMeans(e.to_string()))?;
         let centres = model.centroids().outer_iter().map(|c| c.to_vec()).collect();
         Ok(Self { normaliser, centres })
+    }
+
+    /// Checks that `count` prototypes can be fitted to `states` (at least
+    /// one, and no more than there are distinct states), before any work.
+    pub fn check_count(states: &[StateVector], count: usize) -> Result<(), IrlError> {
+        if count == 0 {
+            return Err(IrlError::Config("prototypes: count must be at least 1".into()));
+        }
+        let distinct = count_distinct(states);
+        if count > distinct {
+            return Err(IrlError::TooManyPrototypes { requested: count, distinct });
+        }
+        Ok(())
     }
 
     /// Number of prototypes.
@@ -162,7 +169,8 @@ pub fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
-fn count_distinct(states: &[StateVector]) -> usize {
+/// Number of distinct state vectors (bit-exact).
+pub fn count_distinct(states: &[StateVector]) -> usize {
     let mut keys: Vec<Vec<u32>> = states.iter().map(|s| s.as_slice().iter().map(|v| v.to_bits()).collect()).collect();
     keys.sort_unstable();
     keys.dedup();
