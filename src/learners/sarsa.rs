@@ -201,4 +201,4 @@ impl Learner for SarsaLambda {
 }
 
 /// Salt separating the policy's random stream from the start draw.
-const POLICY_STREAM: u64 = 0x5eed_0f_a11_ac7;
+const POLICY_STREAM: u64 = 0x5eed_0fa1_1ac7;

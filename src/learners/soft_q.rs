@@ -306,7 +306,7 @@ impl Learner for SoftQLearning<'_> {
 }
 
 /// Salt separating the behaviour's random stream from the start draw.
-const POLICY_STREAM: u64 = 0x50f7_0a11_ac7;
+const POLICY_STREAM: u64 = 0x50f_70a1_1ac7;
 
 #[cfg(test)]
 mod tests {
@@ -352,11 +352,11 @@ mod tests {
                     backup.soft_value(&row32)
                 })
                 .collect();
-            for s in 0..n {
-                for a in 0..NUM_ACTIONS {
+            for (s, row) in q.iter_mut().enumerate() {
+                for (a, value) in row.iter_mut().enumerate() {
                     let moved = ring_next(n, s, a);
                     let ev = ring.slip * v[s] + (1.0 - ring.slip) * v[moved];
-                    q[s][a] = ring.rewards[s] + backup.gamma * ev;
+                    *value = ring.rewards[s] + backup.gamma * ev;
                 }
             }
         }
@@ -389,10 +389,10 @@ mod tests {
             s = s2;
         }
         let mut worst = 0.0f64;
-        for s in 0..n {
+        for (s, exact_row) in exact.iter().enumerate() {
             let learned = table.action_values(&[s as u32]);
-            for a in 0..NUM_ACTIONS {
-                worst = worst.max((f64::from(learned[a]) - exact[s][a]).abs());
+            for (l, e) in learned.iter().zip(exact_row) {
+                worst = worst.max((f64::from(*l) - e).abs());
             }
         }
         let scale = exact.iter().flat_map(|r| r.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
