@@ -162,7 +162,9 @@ pub fn run(args: IrlArgs) -> anyhow::Result<()> {
         Some(dir) => dir.clone(),
         None => {
             let dir = args.out.join("baseline");
-            if !dir.join("q.bin").exists() {
+            if dir.join("q.bin").exists() {
+                eprintln!("using the Sarsa(lambda) baseline already trained in {}", dir.display());
+            } else {
                 eprintln!("training the Sarsa(lambda) baseline ({} episodes) into {}", args.baseline_episodes, dir.display());
                 let options = TrainingOptions { episodes: args.baseline_episodes, seed: args.seed, ..Default::default() };
                 let bar = super::progress_bar(args.baseline_episodes, "baseline episodes");

@@ -111,7 +111,7 @@ impl QFunction {
         if actions as usize != NUM_ACTIONS {
             return Err(format(format!("holds {actions} actions, expected {NUM_ACTIONS}")));
         }
-        if dims as usize > MAX_STATE_LEN || tilings == 0 || rows == 0 {
+        if dims as usize > MAX_STATE_LEN || tilings == 0 || tilings as usize > super::MAX_TILINGS || rows == 0 {
             return Err(format(format!("implausible shape: {tilings} tilings, {dims} dimensions, {rows} rows")));
         }
         let fingerprint = u64::from_le_bytes(bytes[28..36].try_into().unwrap_or_default());

@@ -8,7 +8,7 @@ pub mod tiles;
 
 pub use io::QFunctionError;
 pub use table::{ActionValues, QTable};
-pub use tiles::TileCoder;
+pub use tiles::{TileCoder, MAX_TILINGS};
 
 use crate::scenario::Scenario;
 use crate::world::StateVector;

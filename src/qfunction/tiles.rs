@@ -6,6 +6,11 @@
 use super::hash::hash_coords;
 use crate::world::state::{StateVector, MAX_STATE_LEN};
 
+/// Most tilings a coder accepts (Sutton's rule of thumb asks for at least
+/// 4 x the state dimensions, 76 for the largest state; 1024 leaves room
+/// while keeping a damaged or hostile file from asking for billions).
+pub const MAX_TILINGS: usize = 1024;
+
 /// Maps a state vector to one table row per tiling.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TileCoder {

@@ -17,6 +17,9 @@ const GRID_CELL_PER_RADIUS: f64 = 0.5;
 /// Margin around the walls' bounding box, metres, so that a leak out of
 /// an unenclosed arena reaches the grid border.
 const GRID_MARGIN: f64 = 1.0;
+/// Largest Q-table a scenario may ask for, bytes (4 GiB): a typo in
+/// `table_rows` must fail with a message, not exhaust memory.
+const MAX_Q_TABLE_BYTES: usize = 4 << 30;
 /// Largest occupancy grid accepted (cells), to keep validation instant.
 const MAX_GRID_CELLS: usize = 4_000_000;
 
@@ -91,14 +94,25 @@ impl Scenario {
         }
 
         let tc = &self.tile_coding;
-        if tc.tilings == 0 {
-            return Err(invalid("tile_coding.tilings", "must be at least 1".into()));
+        if tc.tilings == 0 || tc.tilings > crate::qfunction::MAX_TILINGS {
+            return Err(invalid(
+                "tile_coding.tilings",
+                format!("must lie in [1, {}], got {}", crate::qfunction::MAX_TILINGS, tc.tilings),
+            ));
         }
         if tc.table_rows == 0 {
             return Err(invalid("tile_coding.table_rows", "must be at least 1".into()));
         }
-        if u32::try_from(tc.table_rows).is_err() {
-            return Err(invalid("tile_coding.table_rows", "must fit in 32 bits".into()));
+        if u32::try_from(tc.table_rows).is_err() || crate::qfunction::QTable::bytes_for(tc.table_rows) > MAX_Q_TABLE_BYTES {
+            return Err(invalid(
+                "tile_coding.table_rows",
+                format!(
+                    "{} rows would need {:.1} GB; at most {} GB are allowed",
+                    tc.table_rows,
+                    crate::qfunction::QTable::bytes_for(tc.table_rows) as f64 / 1e9,
+                    MAX_Q_TABLE_BYTES >> 30
+                ),
+            ));
         }
         let w = &tc.widths;
         positive("tile_coding.widths.speed", w.speed)?;
