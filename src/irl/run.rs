@@ -421,7 +421,7 @@ pub fn run_irl(
     let checkpoint = files.checkpoint();
     let fingerprint = scenario.fingerprint();
 
-    let (mut state, mut q, first) = if resume {
+    let (mut state, q, first) = if resume {
         let (next, state, q): (u64, IrlState, QFunction) = checkpoint.load(fingerprint)?;
         if state.config != *config {
             return Err(CheckpointError::Refused {
@@ -445,9 +445,15 @@ pub fn run_irl(
     let started = Instant::now();
     let route = state.model.demonstrated_route.clone();
     let mut env = Env::new(scenario);
+    // The latest Q-function; moved into each warm-started learner and
+    // back out, never copied.
+    let mut q = Some(q);
     for i in first..config.iterations {
         let t0 = Instant::now();
-        let start_q = if config.warm_start { q.clone() } else { QFunction::for_scenario(scenario) };
+        let start_q = match q.take() {
+            Some(previous) if config.warm_start => previous,
+            _ => QFunction::for_scenario(scenario),
+        };
         let reward = LinearReward { features: &state.model.features, weights: &state.theta };
         let episodes = config.episodes_at(i);
         let mut learner = SoftQLearning::new(config.soft_q.clone(), start_q, &reward, scenario.routes());
@@ -510,13 +516,13 @@ pub fn run_irl(
                 hint: "try a smaller learning rate (--lr) or a larger sigma",
             });
         }
-        q = learned;
         progress(i + 1, config.iterations, &record);
         state.records.push(record);
         write_iterations(&files, &state.records)?;
         if i + 1 < config.iterations {
-            checkpoint.save(u64::from(i + 1), fingerprint, &state, &q)?;
+            checkpoint.save(u64::from(i + 1), fingerprint, &state, &learned)?;
         }
+        q = Some(learned);
     }
     checkpoint.remove()?;
 

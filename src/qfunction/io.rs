@@ -11,7 +11,7 @@
 //! | 8 | scenario fingerprint (u64) |
 //! | 4 d | tile widths (f32) |
 //! | 4 n 81 | weights, row-major (f32) |
-//! | 8 | FNV-1a 64 of every byte before it (u64) |
+//! | 8 | CRC-32 (IEEE) of every byte before it, as a u64 |
 //!
 //! Files are written to a temporary file and renamed into place, so a
 //! reader never sees a half-written one.
@@ -19,7 +19,6 @@
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-use super::hash::fingerprint_bytes;
 use super::{QFunction, QTable, TileCoder};
 use crate::actions::NUM_ACTIONS;
 use crate::world::state::MAX_STATE_LEN;
@@ -28,6 +27,21 @@ const MAGIC: &[u8; 8] = b"PEDIRLQ\0";
 const VERSION: u32 = 1;
 const HEADER_LEN: usize = 8 + 4 * 5 + 8;
 const CHECKSUM_LEN: usize = 8;
+/// Weights converted to bytes per write call.
+const WRITE_CHUNK: usize = 16 * 1024;
+
+/// Feeds every byte written through a CRC-32 on its way to the file.
+struct ChecksummedWriter<W: Write> {
+    inner: W,
+    crc: crc32fast::Hasher,
+}
+
+impl<W: Write> ChecksummedWriter<W> {
+    fn write_all(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.crc.update(bytes);
+        self.inner.write_all(bytes)
+    }
+}
 
 /// Errors reading or writing a Q-function file.
 #[derive(Debug, thiserror::Error)]
@@ -59,36 +73,36 @@ pub enum QFunctionError {
 }
 
 impl QFunction {
-    /// Writes the Q-function to `path` atomically.
+    /// Writes the Q-function to `path` atomically, streaming the weights
+    /// (a 42 MB table is not copied into memory first).
     pub fn save(&self, path: &Path) -> Result<(), QFunctionError> {
         let file = path.display().to_string();
-        let io_err = |source| QFunctionError::Io { file: file.clone(), source };
-        let mut bytes = Vec::with_capacity(HEADER_LEN + self.table.weights().len() * 4 + CHECKSUM_LEN);
-        bytes.extend_from_slice(MAGIC);
-        for v in [
-            VERSION,
-            NUM_ACTIONS as u32,
-            self.coder.tilings() as u32,
-            self.coder.dims() as u32,
-            self.table.rows() as u32,
-        ] {
-            bytes.extend_from_slice(&v.to_le_bytes());
-        }
-        bytes.extend_from_slice(&self.scenario_fingerprint.to_le_bytes());
-        for w in self.coder.widths() {
-            bytes.extend_from_slice(&w.to_le_bytes());
-        }
-        for w in self.table.weights() {
-            bytes.extend_from_slice(&w.to_le_bytes());
-        }
-        let checksum = fingerprint_bytes(&bytes);
-        bytes.extend_from_slice(&checksum.to_le_bytes());
         crate::output::atomic::write_atomically(path, |out| {
-            let mut out = BufWriter::new(out);
-            out.write_all(&bytes)?;
-            out.flush()
+            let mut out = ChecksummedWriter { inner: BufWriter::new(out), crc: crc32fast::Hasher::new() };
+            out.write_all(MAGIC)?;
+            for v in [
+                VERSION,
+                NUM_ACTIONS as u32,
+                self.coder.tilings() as u32,
+                self.coder.dims() as u32,
+                self.table.rows() as u32,
+            ] {
+                out.write_all(&v.to_le_bytes())?;
+            }
+            out.write_all(&self.scenario_fingerprint.to_le_bytes())?;
+            let mut chunk = Vec::with_capacity(4 * WRITE_CHUNK);
+            for values in [self.coder.widths(), self.table.weights()] {
+                for part in values.chunks(WRITE_CHUNK) {
+                    chunk.clear();
+                    chunk.extend(part.iter().flat_map(|w| w.to_le_bytes()));
+                    out.write_all(&chunk)?;
+                }
+            }
+            let checksum = u64::from(out.crc.clone().finalize());
+            out.inner.write_all(&checksum.to_le_bytes())?;
+            out.inner.flush()
         })
-        .map_err(io_err)
+        .map_err(|source| QFunctionError::Io { file, source })
     }
 
     /// Reads a Q-function written by [`QFunction::save`].
@@ -125,7 +139,7 @@ impl QFunction {
         }
         let body_end = expected - CHECKSUM_LEN;
         let stored = u64::from_le_bytes(bytes[body_end..].try_into().unwrap_or_default());
-        if fingerprint_bytes(&bytes[..body_end]) != stored {
+        if u64::from(crc32fast::hash(&bytes[..body_end])) != stored {
             return Err(format("checksum mismatch: the file is corrupt".into()));
         }
         let f32s = |from: usize, count: usize| -> Vec<f32> {
