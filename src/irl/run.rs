@@ -10,7 +10,8 @@
 //! Files in the run directory: `model.json` (features and `f_demo`),
 //! `iterations.csv` (one row of scalars per iteration), `iterations.jsonl`
 //! (the same plus `theta` and `f_pi` vectors), `best/` (`q.bin`,
-//! `reward.json`), and, while unfinished, the checkpoint files.
+//! `reward.json`), `.lock` (the run directory lock), and, while
+//! unfinished, the checkpoint files.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -24,6 +25,7 @@ use super::IrlError;
 use crate::learners::{train, SoftQConfig, SoftQLearning};
 use crate::output::atomic::write_bytes_atomically;
 use crate::output::checkpoint::{Checkpoint, CheckpointError};
+use crate::output::lock::{DirLock, LockError};
 use crate::qfunction::hash::{episode_seed, mix64};
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
@@ -335,6 +337,9 @@ pub enum IrlRunError {
     /// A checkpoint.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    /// Another run holds the output directory.
+    #[error(transparent)]
+    Lock(#[from] LockError),
     /// A quantity became NaN or infinite.
     #[error("iteration {iteration}: {quantity} diverged (NaN or infinite); {hint}")]
     Diverged {
@@ -418,6 +423,8 @@ pub fn run_irl(
         move |source| IrlRunError::Io { file, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
+    // Held until the run returns: a second run into `dir` fails at once.
+    let _lock = DirLock::acquire(dir)?;
     let checkpoint = files.checkpoint();
     let fingerprint = scenario.fingerprint();
 

@@ -6,7 +6,8 @@
 //! - `curve.csv`: the learning curve, one row per window;
 //! - `summary.json`: [`TrainingSummary`];
 //! - `checkpoint.json` + `checkpoint-q-<episodes>.bin`: the state to resume
-//!   from (removed when the run completes).
+//!   from (removed when the run completes);
+//! - `.lock`: the run directory lock (see [`crate::output::lock`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -17,6 +18,7 @@ use super::rollout::{evaluate, EpisodeRecorder, Evaluation};
 use super::{train, EpisodeStats, Greedy, Learner, LearningCurve, SarsaConfig, SarsaLambda};
 use crate::output::atomic::write_bytes_atomically;
 use crate::output::checkpoint::{Checkpoint, CheckpointError};
+use crate::output::lock::{DirLock, LockError};
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
 use crate::world::Env;
@@ -44,6 +46,9 @@ pub enum SessionError {
     /// A checkpoint that cannot be written or resumed.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    /// Another run holds the output directory.
+    #[error(transparent)]
+    Lock(#[from] LockError),
 }
 
 /// Settings of one training run.
@@ -214,6 +219,8 @@ pub fn train_sarsa(
         move |source| SessionError::Io { file, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
+    // Held until the run returns: a second run into `dir` fails at once.
+    let _lock = DirLock::acquire(dir)?;
 
     let checkpoint = files.checkpoint();
     let (q, mut curve, first, mut recent) = if resume {

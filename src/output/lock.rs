@@ -1,0 +1,86 @@
+//! An exclusive lock on a run directory, so two runs cannot write into the
+//! same directory at once.
+//!
+//! The lock is an OS advisory lock (`flock` on Unix) on the empty file
+//! `DIR/.lock`, held for as long as the [`DirLock`] lives. The OS releases
+//! it when the process ends, however it ends (even by SIGKILL), so a killed
+//! run never leaves a stale lock. The file itself stays: deleting it on
+//! exit would let a third run lock a fresh file while a second still holds
+//! the old one.
+
+use std::fs::{File, OpenOptions, TryLockError};
+use std::path::{Path, PathBuf};
+
+/// Name of the lock file inside a run directory.
+pub const LOCK_FILE: &str = ".lock";
+
+/// Errors of taking a directory lock.
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    /// Another process holds the lock.
+    #[error(
+        "{}: another run holds this directory (lock file {}); wait for it to finish or choose another --out",
+        .dir.display(),
+        .lock_file.display()
+    )]
+    Held {
+        /// The run directory.
+        dir: PathBuf,
+        /// Its lock file.
+        lock_file: PathBuf,
+    },
+    /// The lock file could not be created or locked.
+    #[error("{}: cannot lock the run directory: {source}", .lock_file.display())]
+    Io {
+        /// The lock file.
+        lock_file: PathBuf,
+        /// Cause.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// An exclusive lock on a run directory; released on drop.
+#[derive(Debug)]
+pub struct DirLock {
+    // Held only for its lock; closing the file releases it.
+    _file: File,
+    dir: PathBuf,
+}
+
+impl DirLock {
+    /// Takes the lock on `dir` (which must exist) without waiting: fails
+    /// at once with [`LockError::Held`] when another run holds it.
+    pub fn acquire(dir: &Path) -> Result<Self, LockError> {
+        let lock_file = dir.join(LOCK_FILE);
+        let io = |source| LockError::Io { lock_file: lock_file.clone(), source };
+        // No truncate: the file is empty and another run may hold it.
+        let file = OpenOptions::new().create(true).truncate(false).write(true).open(&lock_file).map_err(io)?;
+        match file.try_lock() {
+            Ok(()) => Ok(Self { _file: file, dir: dir.to_path_buf() }),
+            Err(TryLockError::WouldBlock) => Err(LockError::Held { dir: dir.to_path_buf(), lock_file }),
+            Err(TryLockError::Error(e)) => Err(io(e)),
+        }
+    }
+
+    /// The locked directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_lock_on_the_same_directory_is_refused_until_the_first_is_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = DirLock::acquire(dir.path()).unwrap();
+        let err = DirLock::acquire(dir.path()).unwrap_err();
+        assert!(matches!(err, LockError::Held { .. }), "{err}");
+        assert!(err.to_string().contains("another run holds this directory"), "{err}");
+        drop(first);
+        DirLock::acquire(dir.path()).unwrap();
+    }
+}
