@@ -8,11 +8,12 @@ use clap::Args;
 use serde::Serialize;
 
 use pedirl::demos::replay::{replay_trajectories, ReplayOptions};
-use pedirl::irl::run::{run_irl, IrlConfig, IrlSummary};
+use pedirl::irl::run::{run_irl_locked, IrlConfig, IrlFiles, IrlSummary};
 use pedirl::irl::Demonstrations;
 use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
 use pedirl::learners::session::{train_sarsa, TrainingOptions};
 use pedirl::learners::{Evaluation, Greedy, Softmax};
+use pedirl::output::lock::DirLock;
 use pedirl::output::mcap::{read_trajectories, Scene, TrajectorySetMeta, TrajectoryWriter};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
@@ -151,11 +152,22 @@ pub fn run(args: IrlArgs) -> anyhow::Result<()> {
     let demos_path = args.demos.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DEMOS));
     let (demos, flagged) = load_demonstrations(&scenario, &demos_path)?;
     // Fail on impossible settings before anything is trained or written.
+    if demos.states.is_empty() {
+        return Err(pedirl::irl::IrlError::NoDemonstrations).with_context(|| format!("demonstrations {}", demos_path.display()));
+    }
     if !args.resume {
         let states: Vec<_> = demos.states.iter().flatten().copied().collect();
         pedirl::irl::Prototypes::check_count(&states, config.prototypes.count)?;
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    // Held for the whole command, so the baseline and the final comparison
+    // are covered too.
+    let lock = DirLock::acquire(&args.out)?;
+    if args.resume {
+        // Refuse a checkpoint of another scenario or version before the
+        // baseline is trained (the state itself is checked by the run).
+        IrlFiles { dir: args.out.clone() }.checkpoint().load::<serde_json::Value>(scenario.fingerprint())?;
+    }
 
     // The baseline: trained here (about 10 s) or loaded.
     let baseline_dir = match &args.baseline {
@@ -181,7 +193,7 @@ pub fn run(args: IrlArgs) -> anyhow::Result<()> {
     baseline_q.check_fits(&scenario, &baseline_q_path.display().to_string())?;
 
     let bar = super::progress_bar(u64::from(config.iterations), "iterations");
-    let summary = run_irl(&scenario, &demos, &config, &args.out, args.resume, &mut |done, _, r| {
+    let summary = run_irl_locked(&lock, &scenario, &demos, &config, args.resume, &mut |done, _, r| {
         bar.set_position(u64::from(done));
         bar.set_message(format!(
             "|f_demo - f_pi| {:.3}, success {:.0}%, route {:.0}%",

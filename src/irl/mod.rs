@@ -15,7 +15,7 @@ pub mod run;
 pub use expectations::{estimate_policy, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RbfFeatures, RewardWeights};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
-pub use run::{run_irl, Demonstrations, IrlConfig, IrlModel, IrlRunError, IrlSummary, IterationRecord};
+pub use run::{run_irl, run_irl_locked, Demonstrations, IrlConfig, IrlModel, IrlRunError, IrlSummary, IterationRecord};
 
 /// Errors of the IRL pipeline.
 #[derive(Debug, thiserror::Error)]
@@ -31,6 +31,9 @@ pub enum IrlError {
         /// Distinct demonstration states.
         distinct: usize,
     },
+    /// No demonstration is left to learn from.
+    #[error("no demonstrations (zero trajectories after selection and replay); check the scenario's [demo_selection] and the demonstrations file")]
+    NoDemonstrations,
     /// K-means failed.
     #[error("K-means failed: {0}")]
     KMeans(String),

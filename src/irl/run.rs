@@ -211,7 +211,7 @@ impl IrlModel {
     /// Fits prototypes and computes f_demo.
     pub fn fit(demos: &Demonstrations, config: &IrlConfig) -> Result<Self, IrlError> {
         if demos.states.is_empty() || demos.states.iter().all(Vec::is_empty) {
-            return Err(IrlError::Config("no demonstrations (zero trajectories after selection and replay)".into()));
+            return Err(IrlError::NoDemonstrations);
         }
         let all: Vec<StateVector> = demos.states.iter().flatten().copied().collect();
         let prototypes = Prototypes::fit(&all, &config.prototypes)?;
@@ -417,14 +417,30 @@ pub fn run_irl(
     progress: &mut IrlProgress<'_>,
 ) -> Result<IrlSummary, IrlRunError> {
     config.validate()?;
+    std::fs::create_dir_all(dir).map_err(|source| IrlRunError::Io { file: dir.display().to_string(), source })?;
+    // Held until the run returns: a second run into `dir` fails at once.
+    let lock = DirLock::acquire(dir)?;
+    run_irl_locked(&lock, scenario, demos, config, resume, progress)
+}
+
+/// [`run_irl`] in the directory of `lock`, which the caller holds (the CLI
+/// keeps it across the baseline and the final comparison as well).
+pub fn run_irl_locked(
+    lock: &DirLock,
+    scenario: &Scenario,
+    demos: &Demonstrations,
+    config: &IrlConfig,
+    resume: bool,
+    progress: &mut IrlProgress<'_>,
+) -> Result<IrlSummary, IrlRunError> {
+    config.validate()?;
+    let dir = lock.dir();
     let files = IrlFiles { dir: dir.to_path_buf() };
     let io = |file: &Path| {
         let file = file.display().to_string();
         move |source| IrlRunError::Io { file, source }
     };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    // Held until the run returns: a second run into `dir` fails at once.
-    let _lock = DirLock::acquire(dir)?;
+    lock.remove_stale_temp_files(&files.best_dir())?;
     let checkpoint = files.checkpoint();
     let fingerprint = scenario.fingerprint();
 

@@ -5,6 +5,16 @@ use std::fs::File;
 use std::io;
 use std::path::Path;
 
+/// Name prefix of the temporary files [`write_atomically`] creates.
+pub const TEMP_PREFIX: &str = ".pedirl-";
+/// Name suffix of those temporary files.
+pub const TEMP_SUFFIX: &str = ".tmp";
+
+/// True for the name of a temporary file of [`write_atomically`].
+pub fn is_temp_name(name: &str) -> bool {
+    name.starts_with(TEMP_PREFIX) && name.ends_with(TEMP_SUFFIX)
+}
+
 /// Writes `path` by calling `write` on a temporary file in the same
 /// directory, syncing it, and renaming it over `path`. On any error the
 /// temporary file is removed and `path` is untouched.
@@ -17,7 +27,7 @@ where
         _ => Path::new("."),
     };
     let mut builder = tempfile::Builder::new();
-    builder.prefix(".pedirl-").suffix(".tmp");
+    builder.prefix(TEMP_PREFIX).suffix(TEMP_SUFFIX);
     // Temporary files default to mode 0600; the output should get the usual
     // permissions (0666 less the umask), as the MCAP writer's do.
     #[cfg(unix)]

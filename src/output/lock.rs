@@ -7,6 +7,9 @@
 //! run never leaves a stale lock. The file itself stays: deleting it on
 //! exit would let a third run lock a fresh file while a second still holds
 //! the old one.
+//!
+//! Under the lock, temporary files (`.pedirl-*.tmp`) that a killed run left
+//! behind are removed: no other run can be writing them.
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::path::{Path, PathBuf};
@@ -38,6 +41,15 @@ pub enum LockError {
         #[source]
         source: std::io::Error,
     },
+    /// A stale temporary file could not be removed.
+    #[error("{}: cannot remove a temporary file left by an interrupted run: {source}", .file.display())]
+    Cleanup {
+        /// The temporary file.
+        file: PathBuf,
+        /// Cause.
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 /// An exclusive lock on a run directory; released on drop.
@@ -57,10 +69,31 @@ impl DirLock {
         // No truncate: the file is empty and another run may hold it.
         let file = OpenOptions::new().create(true).truncate(false).write(true).open(&lock_file).map_err(io)?;
         match file.try_lock() {
-            Ok(()) => Ok(Self { _file: file, dir: dir.to_path_buf() }),
+            Ok(()) => {
+                let lock = Self { _file: file, dir: dir.to_path_buf() };
+                lock.remove_stale_temp_files(dir)?;
+                Ok(lock)
+            }
             Err(TryLockError::WouldBlock) => Err(LockError::Held { dir: dir.to_path_buf(), lock_file }),
             Err(TryLockError::Error(e)) => Err(io(e)),
         }
+    }
+
+    /// Removes temporary files of [`super::atomic::write_atomically`] left
+    /// in `dir` (the locked directory or one inside it) by a killed run.
+    /// Safe only under the lock: no other run can be writing there.
+    pub fn remove_stale_temp_files(&self, dir: &Path) -> Result<(), LockError> {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            // Nothing there yet, so nothing stale.
+            return Ok(());
+        };
+        for entry in entries.flatten() {
+            if entry.file_name().to_str().is_some_and(super::atomic::is_temp_name) {
+                let path = entry.path();
+                std::fs::remove_file(&path).map_err(|source| LockError::Cleanup { file: path, source })?;
+            }
+        }
+        Ok(())
     }
 
     /// The locked directory.
@@ -81,6 +114,9 @@ mod tests {
         assert!(matches!(err, LockError::Held { .. }), "{err}");
         assert!(err.to_string().contains("another run holds this directory"), "{err}");
         drop(first);
+        let stale = dir.path().join(".pedirl-abc.tmp");
+        std::fs::write(&stale, b"half").unwrap();
         DirLock::acquire(dir.path()).unwrap();
+        assert!(!stale.exists(), "a killed run's temporary file is removed under the lock");
     }
 }

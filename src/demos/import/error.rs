@@ -64,6 +64,17 @@ pub enum ImportError {
         /// Line number, 1-based.
         line: usize,
     },
+    /// A line is longer than [`super::MAX_LINE_BYTES`]: not a trace file,
+    /// or a damaged one.
+    #[error("{}: line {line}: longer than {limit} bytes, the limit for one line (not a trace file, or a damaged one)", .path.display())]
+    LineTooLong {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// The limit, bytes.
+        limit: usize,
+    },
     /// A row has the wrong number of fields.
     #[error("{}: line {line}: expected {expected} columns, found {found}", .path.display())]
     WrongColumnCount {

@@ -34,6 +34,7 @@ pub use options::{
     MAX_PLAUSIBLE_SPEED,
 };
 pub use report::{ImportReport, Repair, RepairKind};
+pub use text::MAX_LINE_BYTES;
 
 use crate::trajectory::TrajectorySet;
 

@@ -1,6 +1,8 @@
 //! Reading text a line at a time, and parsing fields with errors that name
 //! the file, line and column.
 
+use std::fs::File;
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use super::error::ImportError;
@@ -15,13 +17,52 @@ const BOM: char = '\u{feff}';
 /// written as a float beyond it cannot be trusted.
 const MAX_EXACT_INTEGER: f64 = 9_007_199_254_740_992.0; // 2^53
 
+/// Longest line accepted, in bytes (1 MiB). Trace lines are well under a
+/// few hundred bytes; a longer one means a binary or damaged file, and
+/// stopping there keeps a runaway line (say 2 GB) from being read whole.
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
 /// Reads the whole file as bytes; decoding happens per line so a stray
 /// byte is reported with its line instead of failing the whole file.
+/// Stops with [`ImportError::LineTooLong`] as soon as a line exceeds
+/// [`MAX_LINE_BYTES`].
 pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ImportError> {
-    std::fs::read(path).map_err(|source| ImportError::Io {
+    read_bytes_limited(path, MAX_LINE_BYTES)
+}
+
+/// [`read_bytes`] with a line limit of `limit` bytes (excluding the LF).
+fn read_bytes_limited(path: &Path, limit: usize) -> Result<Vec<u8>, ImportError> {
+    let io = |source| ImportError::Io {
         path: path.to_path_buf(),
         source,
-    })
+    };
+    let mut reader = BufReader::new(File::open(path).map_err(io)?);
+    let mut bytes = Vec::new();
+    let (mut line, mut line_len) = (1usize, 0usize);
+    loop {
+        let chunk = reader.fill_buf().map_err(io)?;
+        if chunk.is_empty() {
+            return Ok(bytes);
+        }
+        for &b in chunk {
+            if b == b'\n' {
+                line += 1;
+                line_len = 0;
+            } else {
+                line_len += 1;
+                if line_len > limit {
+                    return Err(ImportError::LineTooLong {
+                        path: path.to_path_buf(),
+                        line,
+                        limit,
+                    });
+                }
+            }
+        }
+        bytes.extend_from_slice(chunk);
+        let used = chunk.len();
+        reader.consume(used);
+    }
 }
 
 /// The data lines of a whitespace-separated text file.
@@ -144,6 +185,19 @@ mod tests {
         let lines = data_lines(Path::new("f"), bytes).unwrap();
         assert_eq!(lines.lines, vec![(2, "1 2 3 4"), (5, "2 3 4 5")]);
         assert_eq!(lines.ignored, 3);
+    }
+
+    #[test]
+    fn a_line_over_the_limit_is_refused_with_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("long.txt");
+        let mut text = b"1 2 3 4\n".to_vec();
+        text.extend(std::iter::repeat_n(b'9', 17));
+        text.push(b'\n');
+        std::fs::write(&path, &text).unwrap();
+        let err = read_bytes_limited(&path, 16).unwrap_err();
+        assert!(matches!(err, ImportError::LineTooLong { line: 2, limit: 16, .. }), "{err:?}");
+        assert_eq!(read_bytes_limited(&path, 17).unwrap(), text);
     }
 
     #[test]

@@ -1,0 +1,155 @@
+//! Interruption (issue 8): an IRL run killed with SIGKILL and resumed ends
+//! bit for bit where an uninterrupted run ends, and a kill between the two
+//! writes of a checkpoint is harmless.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+
+use pedirl::learners::session::{train_sarsa, TrainingOptions};
+use pedirl::output::checkpoint::Checkpoint;
+use pedirl::qfunction::QFunction;
+
+/// Small IRL budget with enough iterations to be killed in the middle.
+const IRL: [&str; 14] = [
+    "--iterations", "6", "--first-episodes", "200", "--episodes", "60", "--rollouts", "20", "--prototypes", "16",
+    "--compare-rollouts", "2", "--seed", "3",
+];
+/// How long the killed run may take to reach its first checkpoint.
+const KILL_DEADLINE: Duration = Duration::from_secs(60);
+/// Polling interval while waiting for the first checkpoint.
+const POLL: Duration = Duration::from_millis(5);
+
+fn irl_args(baseline: &Path, out: &Path) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = ["irl".into()].into_iter().chain(IRL.iter().map(Into::into)).collect();
+    args.extend(["--baseline".into(), baseline.into(), "--out".into(), out.into()]);
+    args
+}
+
+/// iterations.jsonl without the wall times, one JSON text per record.
+fn records_without_wall_time(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("iterations.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|line| {
+            let mut v: serde_json::Value = serde_json::from_str(line).unwrap();
+            v.as_object_mut().unwrap().remove("wall_time_s");
+            v.to_string()
+        })
+        .collect()
+}
+
+/// Every file under `dir` whose name matches `pred`.
+fn files_matching(dir: &Path, pred: &dyn Fn(&str) -> bool) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            found.extend(files_matching(&path, pred));
+        } else if entry.file_name().to_str().is_some_and(pred) {
+            found.push(path);
+        }
+    }
+    found
+}
+
+/// Iterations recorded so far (rows of iterations.csv after the header).
+fn iterations_done(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("iterations.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
+}
+
+#[test]
+fn irl_killed_with_sigkill_resumes_to_the_uninterrupted_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    let baseline = tmp.path().join("baseline");
+    Command::cargo_bin("pedirl")
+        .unwrap()
+        .args(["train", "--episodes", "200", "--eval-episodes", "1", "--out"])
+        .arg(&baseline)
+        .assert()
+        .success();
+
+    let whole = tmp.path().join("whole");
+    Command::cargo_bin("pedirl").unwrap().args(irl_args(&baseline, &whole)).assert().success();
+
+    let killed = tmp.path().join("killed");
+    let mut child = Process::new(env!("CARGO_BIN_EXE_pedirl"))
+        .args(irl_args(&baseline, &killed))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) before it could be killed; raise the budget");
+        }
+        if killed.join("checkpoint.json").exists() && iterations_done(&killed) >= 1 {
+            break;
+        }
+        assert!(started.elapsed() < KILL_DEADLINE, "no checkpoint after {KILL_DEADLINE:?}");
+        std::thread::sleep(POLL);
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let at_kill = iterations_done(&killed);
+    assert!(at_kill < 6, "killed after {at_kill} iterations, i.e. not in the middle");
+
+    Command::cargo_bin("pedirl").unwrap().args(irl_args(&baseline, &killed)).arg("--resume").assert().success();
+
+    assert_eq!(records_without_wall_time(&killed), records_without_wall_time(&whole));
+    for file in ["model.json", "best/q.bin", "best/reward.json"] {
+        let (a, b) = (std::fs::read(whole.join(file)).unwrap(), std::fs::read(killed.join(file)).unwrap());
+        assert!(a == b, "{file} differs after kill and resume");
+    }
+    let leftovers = files_matching(&killed, &|n| pedirl::output::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
+    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+}
+
+/// A kill after the checkpoint's Q file is written but before its state
+/// file is replaced leaves an extra `checkpoint-q-N.bin` (and perhaps a
+/// temporary file): loading uses the state's step, and the resumed run ends
+/// where an uninterrupted one does.
+#[test]
+fn a_kill_between_the_checkpoint_q_file_and_its_state_is_harmless() {
+    let scenario = common::open_room();
+    let options = TrainingOptions { episodes: 400, checkpoint_every: 100, eval_episodes: 5, seed: 4, ..Default::default() };
+
+    let whole = tempfile::tempdir().unwrap();
+    train_sarsa(&scenario, &options, whole.path(), false, &mut |_, _, _| {}).unwrap();
+
+    // Stop the run after its checkpoint at episode 200 (a panic in the
+    // progress callback stands in for the kill).
+    let cut = tempfile::tempdir().unwrap();
+    let stopped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        train_sarsa(&scenario, &options, cut.path(), false, &mut |done, _, _| {
+            assert!(done < 250, "killed");
+        })
+    }));
+    assert!(stopped.is_err());
+    let checkpoint = Checkpoint::new(cut.path(), "train", 1);
+    let good_q = std::fs::read(checkpoint.q_path(200)).unwrap();
+
+    // The next checkpoint got as far as its Q file (here a different Q),
+    // and an atomic write was cut short.
+    QFunction::for_scenario(&scenario).save(&checkpoint.q_path(300)).unwrap();
+    std::fs::write(cut.path().join(".pedirl-killed.tmp"), b"half a file").unwrap();
+    let (step, _, q): (u64, serde_json::Value, QFunction) = checkpoint.load(scenario.fingerprint()).unwrap();
+    assert_eq!(step, 200, "the state's step decides which Q file is read");
+    let reread = cut.path().join("reread.bin");
+    q.save(&reread).unwrap();
+    assert!(std::fs::read(&reread).unwrap() == good_q, "the step-200 Q file is loaded");
+    std::fs::remove_file(&reread).unwrap();
+
+    train_sarsa(&scenario, &options, cut.path(), true, &mut |_, _, _| {}).unwrap();
+    for file in ["q.bin", "curve.csv"] {
+        let (a, b) = (std::fs::read(whole.path().join(file)).unwrap(), std::fs::read(cut.path().join(file)).unwrap());
+        assert!(a == b, "{file} differs after the simulated kill");
+    }
+    let leftovers = files_matching(cut.path(), &|n| pedirl::output::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
+    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+}
