@@ -695,7 +695,7 @@ fn walk(
                 limit: config.min_clearance,
             });
         }
-        if step % per_sample == 0 {
+        if step.is_multiple_of(per_sample) {
             samples.push(record(step / per_sample, position, speed, heading));
             if scenario.goal.contains(position) && speed <= config.stop_speed {
                 break;
