@@ -30,3 +30,7 @@ pub mod demos;
 
 /// Files a run writes: atomic writes, MCAP trajectories.
 pub mod output;
+
+/// Comparing learned and real behaviour: Procrustes shape distances and
+/// trajectory metrics.
+pub mod analysis;
