@@ -294,6 +294,23 @@ fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
     let rollouts = pedirl::output::mcap::read_trajectories(&dir.path().join("best/rollouts.mcap")).unwrap();
     assert_eq!(rollouts.trajectories.len(), 5);
 
+    // `pedirl compare` reads the run: P of the best iteration, P_random,
+    // and the best rollouts against the demonstrations.
+    let out = pedirl()
+        .args(["compare", "--real", "data/maze-demos.mcap", "--random-draws", "50", "--json", "--irl"])
+        .arg(dir.path())
+        .arg("--learned")
+        .arg(dir.path().join("best/rollouts.mcap"))
+        .assert()
+        .success();
+    let report: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(report["features"]["iteration"], summary["irl"]["best"]["iteration"]);
+    assert_eq!(report["features"]["features"], 17, "16 prototypes and the bias feature");
+    let p = report["features"]["p"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p), "{p}");
+    assert!(report["features"]["p_random"].as_f64().unwrap() > 0.0);
+    assert_eq!(report["paths"]["learned_paths"], 5);
+
     // A finished run leaves no checkpoint, so --resume says why it cannot.
     let out = pedirl().arg("irl").args(small).arg("--resume").arg("--out").arg(dir.path()).assert().failure();
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
@@ -311,4 +328,42 @@ fn irl_refuses_more_prototypes_than_demonstration_states() {
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
     assert!(err.contains("5000 prototypes") && err.contains("701 distinct states"), "{err}");
     assert!(!dir.path().join("baseline").exists(), "nothing is trained before the settings are checked");
+}
+
+#[test]
+fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_file = dir.path().join("compare.json");
+    let out = pedirl()
+        .args(["compare", "--real", "data/maze-demos.mcap", "--learned", "data/maze-demos.mcap", "--points", "40"])
+        .arg("--out")
+        .arg(&out_file)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(text.contains("Procrustes to nearest real") && text.contains("30 learned paths vs 30 real traces"), "{text}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&out_file).unwrap()).unwrap();
+    let paths = &report["paths"];
+    assert_eq!(paths["points"], 40);
+    assert_eq!(paths["paths"].as_array().unwrap().len(), 30);
+    for p in paths["paths"].as_array().unwrap() {
+        for key in ["procrustes_nearest_real", "frechet_nearest_real", "dtw_nearest_real"] {
+            assert!(p[key].as_f64().unwrap().abs() < 1e-9, "{key}: {p}");
+        }
+        assert_eq!(p["nearest_real_id"], p["id"]);
+    }
+    let learned = &paths["learned"];
+    assert!((learned["path_length_ratio"]["mean"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert_eq!(learned["speed_ks_pooled"].as_f64().unwrap(), 0.0);
+    assert_eq!(learned["goal_share"].as_f64().unwrap(), 1.0);
+}
+
+#[test]
+fn compare_needs_learned_paths_or_an_irl_run_and_reads_an_irl_run() {
+    pedirl().args(["compare"]).assert().failure();
+    pedirl().args(["compare", "--real", "data/maze-demos.mcap"]).assert().failure();
+    let dir = tempfile::tempdir().unwrap();
+    let err = pedirl().args(["compare", "--irl"]).arg(dir.path()).assert().failure();
+    let err = String::from_utf8_lossy(&err.get_output().stderr).to_string();
+    assert!(err.contains("model.json"), "{err}");
 }

@@ -23,11 +23,14 @@ fn distance(a: Point, b: Point) -> f64 {
     (b[0] - a[0]).hypot(b[1] - a[1])
 }
 
+/// Fewest points of a path: both ends are kept, so fewer cannot describe
+/// one.
+pub const MIN_PATH_POINTS: usize = 2;
+
 /// `n` points equally spaced by arc length along `path`, from its first to
 /// its last point.
 pub fn resample_by_arc_length(path: &[Point], n: usize) -> Result<Vec<Point>, AnalysisError> {
-    // Both ends are kept, so fewer than two points cannot describe a path.
-    const MIN_POINTS: usize = 2;
+    const MIN_POINTS: usize = MIN_PATH_POINTS;
     if n < MIN_POINTS {
         return Err(AnalysisError::TooFewPoints { what: "arc-length resampling (output)", needed: MIN_POINTS, got: n });
     }

@@ -7,7 +7,10 @@
 //! treats feature-expectation vectors as curves, as the study does.
 //! [`metrics`] resamples walked paths and measures them: shape, length,
 //! speed, time to goal, wall clearance, Fréchet and DTW distances.
+//! [`compare`] applies them to a set of learned paths against real traces
+//! and to an IRL run's feature expectations.
 
+pub mod compare;
 pub mod metrics;
 pub mod procrustes;
 

@@ -1,6 +1,7 @@
 //! Command definitions and dispatch.
 
 mod bench;
+mod compare;
 mod demos;
 mod import;
 mod irl;
@@ -45,6 +46,9 @@ enum Command {
     Rollout(rollout::RolloutArgs),
     /// Inverse RL from demonstrations, compared with the Sarsa baseline.
     Irl(irl::IrlArgs),
+    /// Compare learned paths with real traces (Procrustes, speed, Frechet,
+    /// DTW, ...) and an IRL run's feature expectations with f_demo.
+    Compare(compare::CompareArgs),
     /// Measure steps per second of the hot loops and peak memory.
     Bench(bench::BenchArgs),
 }
@@ -59,6 +63,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => train::run(args),
         Command::Rollout(args) => rollout::run(args),
         Command::Irl(args) => irl::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

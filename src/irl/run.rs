@@ -276,6 +276,26 @@ pub struct BestIteration {
 }
 
 impl BestIteration {
+    /// The best of `records` by the documented criterion (None if empty).
+    pub fn select(records: &[IterationRecord]) -> Option<Self> {
+        let mut best: Option<Self> = None;
+        for record in records {
+            if best.as_ref().is_none_or(|b| b.better(record)) {
+                best = Some(Self::of(record));
+            }
+        }
+        best
+    }
+
+    fn of(record: &IterationRecord) -> Self {
+        Self {
+            iteration: record.iteration,
+            route_share: record.route_share,
+            gradient_norm: record.gradient_norm,
+            success_rate: record.success_rate,
+        }
+    }
+
     fn better(&self, record: &IterationRecord) -> bool {
         record.route_share > self.route_share
             || (record.route_share == self.route_share && record.gradient_norm < self.gradient_norm)
@@ -493,12 +513,7 @@ pub fn run_irl(
         };
         if state.best.as_ref().is_none_or(|b| b.better(&record)) {
             save_best(&files, &state, config, &record, &learned)?;
-            state.best = Some(BestIteration {
-                iteration: i,
-                route_share: record.route_share,
-                gradient_norm: record.gradient_norm,
-                success_rate: record.success_rate,
-            });
+            state.best = Some(BestIteration::of(&record));
         }
         for (t, g) in state.theta.0.iter_mut().zip(&gradient) {
             *t += lr * g;

@@ -1,0 +1,236 @@
+//! `pedirl compare`: learned paths against real traces, and an IRL run's
+//! feature expectations against its demonstrations (the study's P).
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use clap::{ArgGroup, Args};
+use serde::Serialize;
+
+use pedirl::analysis::compare::{
+    compare_paths, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
+};
+use pedirl::irl::run::BestIteration;
+use pedirl::irl::{IrlModel, IterationRecord};
+use pedirl::output::mcap::read_trajectories;
+use pedirl::trajectory::TrajectorySet;
+
+#[derive(Debug, Args)]
+#[command(group(ArgGroup::new("what").required(true).multiple(true).args(["learned", "irl"])))]
+pub struct CompareArgs {
+    /// Scenario TOML file (default: the embedded assets/maze.toml): walls,
+    /// goal, routes and the [demo_selection] applied to --real.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Real or demonstration traces (pedirl MCAP, e.g. data/maze-demos.mcap).
+    #[arg(long, requires = "learned")]
+    real: Option<PathBuf>,
+    /// Learned rollouts (pedirl MCAP, e.g. runs/irl/best/rollouts.mcap).
+    #[arg(long, requires = "real")]
+    learned: Option<PathBuf>,
+    /// Use every real trace, ignoring the scenario's [demo_selection].
+    #[arg(long)]
+    all_real: bool,
+    /// Points per path after arc-length resampling.
+    #[arg(long, default_value_t = DEFAULT_POINTS)]
+    points: usize,
+    /// IRL run directory (with model.json and iterations.jsonl): P of the
+    /// best iteration's f_pi against f_demo, and P_random.
+    #[arg(long)]
+    irl: Option<PathBuf>,
+    /// Random vectors averaged for P_random.
+    #[arg(long, default_value_t = DEFAULT_RANDOM_DRAWS)]
+    random_draws: usize,
+    /// Seed of the random vectors.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the full report as JSON on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write the full report as JSON to this file (atomically).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// What `pedirl compare` writes.
+#[derive(Debug, Serialize)]
+struct CompareReport {
+    scenario: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    real_file: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    learned_file: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    paths: Option<PathComparison>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    irl_dir: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    features: Option<FeatureComparison>,
+}
+
+pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    let scenario = super::load_scenario(args.scenario.as_deref())?;
+    let mut report = CompareReport {
+        scenario: scenario.name.clone(),
+        real_file: None,
+        learned_file: None,
+        paths: None,
+        irl_dir: None,
+        features: None,
+    };
+    if let (Some(real_path), Some(learned_path)) = (&args.real, &args.learned) {
+        let real = read_trajectories(real_path)?;
+        let real = if args.all_real { real } else { select_real(&scenario, real, real_path)? };
+        let learned = read_trajectories(learned_path)?;
+        let comparison = compare_paths(&scenario, &real, &learned, args.points)
+            .with_context(|| format!("comparing {} with {}", learned_path.display(), real_path.display()))?;
+        report.real_file = Some(real_path.display().to_string());
+        report.learned_file = Some(learned_path.display().to_string());
+        report.paths = Some(comparison);
+    }
+    if let Some(dir) = &args.irl {
+        report.features = Some(feature_comparison(dir, args.random_draws, args.seed)?);
+        report.irl_dir = Some(dir.display().to_string());
+    }
+
+    let json = serde_json::to_vec_pretty(&report)?;
+    if let Some(out) = &args.out {
+        pedirl::output::atomic::write_bytes_atomically(out, &json)
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    if args.json {
+        println!("{}", String::from_utf8_lossy(&json));
+    } else {
+        print_report(&report);
+        if let Some(out) = &args.out {
+            println!("wrote {}", out.display());
+        }
+    }
+    Ok(())
+}
+
+/// Applies the scenario's [demo_selection] to the real traces (the same
+/// demonstrations `pedirl replay` and `pedirl irl` use).
+fn select_real(scenario: &pedirl::scenario::Scenario, real: TrajectorySet, path: &Path) -> anyhow::Result<TrajectorySet> {
+    let selection = scenario
+        .demo_selection
+        .select(&real)
+        .with_context(|| format!("selecting demonstrations from {}", path.display()))?;
+    if selection.set.trajectories.is_empty() {
+        bail!(
+            "none of the {} traces in {} passes the scenario's [demo_selection] (use --all-real to compare with all)",
+            real.trajectories.len(),
+            path.display()
+        );
+    }
+    Ok(selection.set)
+}
+
+/// P and P_random of the best iteration of the IRL run in `dir`.
+fn feature_comparison(dir: &Path, draws: usize, seed: u64) -> anyhow::Result<FeatureComparison> {
+    let model_path = dir.join("model.json");
+    let text = std::fs::read_to_string(&model_path).with_context(|| format!("reading {}", model_path.display()))?;
+    let model: IrlModel =
+        serde_json::from_str(&text).with_context(|| format!("{}: not an IRL model", model_path.display()))?;
+    let records_path = dir.join("iterations.jsonl");
+    let file = std::fs::File::open(&records_path).with_context(|| format!("reading {}", records_path.display()))?;
+    let mut records = Vec::new();
+    for (i, line) in BufReader::new(file).lines().enumerate() {
+        let line = line.with_context(|| format!("reading {}", records_path.display()))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let record: IterationRecord = serde_json::from_str(&line)
+            .with_context(|| format!("{} line {}: not an iteration record", records_path.display(), i + 1))?;
+        records.push(record);
+    }
+    let best = BestIteration::select(&records)
+        .with_context(|| format!("{}: no iterations recorded", records_path.display()))?;
+    let f_pi = records
+        .iter()
+        .find(|r| r.iteration == best.iteration)
+        .map(|r| r.f_pi.as_slice())
+        .unwrap_or_default();
+    if f_pi.len() != model.f_demo.mean.len() {
+        bail!(
+            "{}: iteration {} has {} features but f_demo in {} has {}",
+            records_path.display(),
+            best.iteration,
+            f_pi.len(),
+            model_path.display(),
+            model.f_demo.mean.len()
+        );
+    }
+    FeatureComparison::compute(&model.f_demo.mean, f_pi, best.iteration, draws, seed)
+        .with_context(|| format!("comparing feature expectations of {}", dir.display()))
+}
+
+fn print_report(report: &CompareReport) {
+    println!("compare on `{}`", report.scenario);
+    if let Some(c) = &report.paths {
+        let skipped = |n: usize| if n == 0 { String::new() } else { format!(" ({n} skipped: too short)") };
+        println!(
+            "  {} learned paths vs {} real traces{}{}, resampled to {} points",
+            c.learned_paths,
+            c.real_traces,
+            skipped(c.learned_skipped.len()),
+            skipped(c.real_skipped.len()),
+            c.points
+        );
+        println!("  {:<34} {:>10} {:>10} {:>10} {:>10}", "metric (learned paths)", "mean", "median", "min", "max");
+        let s = &c.learned;
+        let r = &c.real_spread;
+        let rows: [(&str, Option<Stats>); 12] = [
+            ("Procrustes to nearest real", s.procrustes_nearest_real),
+            ("Procrustes to mean real", s.procrustes_mean_real),
+            ("  real vs nearest other real", r.procrustes_nearest_other),
+            ("  real vs mean real", r.procrustes_to_mean),
+            ("path length ratio", s.path_length_ratio),
+            ("mean speed (m/s)", s.mean_speed),
+            ("  real mean speed (m/s)", r.mean_speed),
+            ("speed KS vs real", s.speed_ks),
+            ("time to goal (s)", s.time_to_goal),
+            ("min wall clearance (m)", s.min_wall_clearance),
+            ("Frechet to nearest real (m)", s.frechet_nearest_real),
+            ("DTW to nearest real (m)", s.dtw_nearest_real),
+        ];
+        for (name, stats) in rows {
+            match stats {
+                Some(st) => println!(
+                    "  {name:<34} {:>10} {:>10} {:>10} {:>10}",
+                    number(st.mean),
+                    number(st.median),
+                    number(st.min),
+                    number(st.max)
+                ),
+                None => println!("  {name:<34} {:>10}", "-"),
+            }
+        }
+        let pooled = s.speed_ks_pooled.map_or("-".to_string(), |v| format!("{v:.4}"));
+        println!("  reached the goal: {:.0}%; pooled speed KS: {pooled}", 100.0 * s.goal_share);
+        let routes: Vec<String> = c
+            .routes
+            .iter()
+            .map(|r| format!("{} {:.0}% real / {:.0}% learned", r.route, 100.0 * r.real, 100.0 * r.learned))
+            .collect();
+        println!("  routes: {}", routes.join(", "));
+    }
+    if let Some(f) = &report.features {
+        println!(
+            "  feature expectations, best iteration {} ({} features): P = {:.3e}, P_random = {:.3e} (mean of {} draws)",
+            f.iteration, f.features, f.p, f.p_random, f.random_draws
+        );
+    }
+}
+
+/// Fixed four decimals, or scientific notation for the small values
+/// Procrustes disparities often are (which four decimals would show as 0).
+fn number(v: f64) -> String {
+    const SMALL: f64 = 1e-3;
+    if v != 0.0 && v.abs() < SMALL {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
