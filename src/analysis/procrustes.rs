@@ -59,9 +59,15 @@ impl ProcrustesFit {
     }
 }
 
-/// Centres `points` and scales them to unit Frobenius norm; returns the
-/// standardised points, the centroid and the norm.
-fn standardise(points: &[[f64; 2]], which: &'static str) -> Result<(Vec<[f64; 2]>, [f64; 2], f64), AnalysisError> {
+/// A point set centred and scaled to unit Frobenius norm.
+struct Standardised {
+    points: Vec<[f64; 2]>,
+    centroid: [f64; 2],
+    norm: f64,
+}
+
+/// Centres `points` and scales them to unit Frobenius norm.
+fn standardise(points: &[[f64; 2]], which: &'static str) -> Result<Standardised, AnalysisError> {
     let n = points.len() as f64;
     let centroid = points
         .iter()
@@ -71,7 +77,7 @@ fn standardise(points: &[[f64; 2]], which: &'static str) -> Result<(Vec<[f64; 2]
     if norm == 0.0 {
         return Err(AnalysisError::ZeroSpread { which });
     }
-    Ok((centred.iter().map(|p| [p[0] / norm, p[1] / norm]).collect(), centroid, norm))
+    Ok(Standardised { points: centred.iter().map(|p| [p[0] / norm, p[1] / norm]).collect(), centroid, norm })
 }
 
 /// Fits `b` onto `a` by translation, uniform scaling and rotation (plus
@@ -92,8 +98,8 @@ pub fn procrustes(a: &[[f64; 2]], b: &[[f64; 2]], allow_reflection: bool) -> Res
     if a.iter().chain(b).flatten().any(|v| !v.is_finite()) {
         return Err(AnalysisError::NonFinite { what: "the Procrustes point sets" });
     }
-    let (sa, a_centroid, a_norm) = standardise(a, "first")?;
-    let (sb, b_centroid, b_norm) = standardise(b, "second")?;
+    let Standardised { points: sa, centroid: a_centroid, norm: a_norm } = standardise(a, "first")?;
+    let Standardised { points: sb, centroid: b_centroid, norm: b_norm } = standardise(b, "second")?;
 
     // scipy's orthogonal_procrustes(A, B): SVD of (B^T A)^T = A^T B = U S V^T,
     // R = U V^T, scale = trace(S); b is then mapped row-wise by R^T, i.e.
