@@ -365,3 +365,60 @@ impl FeatureComparison {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::{TrajectorySample, TrajectorySource};
+
+    fn set(paths: &[&[Point]]) -> TrajectorySet {
+        TrajectorySet {
+            trajectories: paths
+                .iter()
+                .enumerate()
+                .map(|(i, p)| Trajectory {
+                    id: i as u64,
+                    samples: p.iter().enumerate().map(|(k, &q)| TrajectorySample::at(k as f64, q)).collect(),
+                    source: TrajectorySource::default(),
+                })
+                .collect(),
+            ..TrajectorySet::default()
+        }
+    }
+
+    #[test]
+    fn stats_of_values() {
+        let s = Stats::of([3.0, 1.0, f64::NAN, 2.0, 10.0]).unwrap();
+        assert_eq!((s.n, s.mean, s.median, s.min, s.max), (4, 4.0, 2.5, 1.0, 10.0));
+        assert_eq!(Stats::of([]), None);
+    }
+
+    #[test]
+    fn a_learned_copy_of_a_real_trace_is_at_distance_zero_and_short_paths_are_skipped() {
+        let scenario = Scenario::default_maze().unwrap();
+        let straight: &[Point] = &[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
+        let bent: &[Point] = &[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]];
+        let single: &[Point] = &[[0.0, 0.0]];
+        let real = set(&[straight, bent]);
+        let learned = set(&[bent, single]);
+        let c = compare_paths(&scenario, &real, &learned, 11).unwrap();
+        assert_eq!((c.real_traces, c.learned_paths), (2, 1));
+        assert_eq!(c.learned_skipped.len(), 1);
+        assert_eq!(c.learned_skipped[0].id, 1);
+        let p = &c.paths[0];
+        assert_eq!(p.nearest_real_id, 1);
+        assert!(p.procrustes_nearest_real < 1e-12 && p.frechet_nearest_real == 0.0 && p.dtw_nearest_real == 0.0);
+        // Mean real length is 2 m, the bent path is 2 m long; 1 m/s.
+        assert_eq!(p.path_length_ratio, 1.0);
+        assert_eq!(p.mean_speed, Some(1.0));
+        assert_eq!(p.speed_ks, Some(0.0));
+        assert!(compare_paths(&scenario, &real, &learned, 1).is_err());
+    }
+
+    #[test]
+    fn p_is_zero_for_the_same_curve() {
+        let f = [0.1, 0.5, 0.2, 0.9];
+        let c = FeatureComparison::compute(&f, &f, 3, 10, 0).unwrap();
+        assert!(c.p < 1e-12 && c.p_random > 0.0 && c.iteration == 3 && c.features == 4);
+    }
+}
