@@ -9,7 +9,7 @@ use crate::qfunction::hash::episode_seed;
 use crate::qfunction::QFunction;
 use crate::scenario::routes::{classify, Route};
 use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySource};
-use crate::world::{Env, StepOutcome};
+use crate::world::{Env, StepOutcome, Termination};
 
 /// Collects the path of an episode (always) and its full samples (when
 /// recording), reusing its buffers between episodes.
@@ -18,6 +18,7 @@ pub struct EpisodeRecorder {
     path: Vec<[f64; 2]>,
     samples: Option<Vec<TrajectorySample>>,
     time: f64,
+    wall_contacts: u32,
 }
 
 impl EpisodeRecorder {
@@ -36,6 +37,7 @@ impl EpisodeRecorder {
         self.path.clear();
         self.path.push(position);
         self.time = 0.0;
+        self.wall_contacts = 0;
         if let Some(samples) = &mut self.samples {
             samples.clear();
             let mut first = TrajectorySample::at(0.0, position);
@@ -49,6 +51,7 @@ impl EpisodeRecorder {
     pub fn record(&mut self, outcome: &StepOutcome, action: crate::actions::Action, dt: f64) {
         self.time += dt;
         self.path.push(outcome.info.agent.position);
+        self.wall_contacts += u32::from(outcome.info.wall_contact);
         if let Some(samples) = &mut self.samples {
             samples.push(TrajectorySample {
                 time: self.time,
@@ -75,6 +78,29 @@ impl EpisodeRecorder {
     /// Name of the first route taken.
     pub fn route(&self, routes: &[Route]) -> Option<String> {
         classify(routes, &self.path).map(str::to_string)
+    }
+
+    /// The statistics of the recorded episode: steps, wall contacts, path
+    /// length and route come from the recording; the return (whose reward
+    /// the learner defines) and the exploration rate from the caller.
+    pub fn stats(
+        &self,
+        episode: u64,
+        termination: Termination,
+        total_reward: f64,
+        epsilon: f64,
+        routes: &[Route],
+    ) -> EpisodeStats {
+        EpisodeStats {
+            episode,
+            steps: (self.path.len().saturating_sub(1)) as u32,
+            total_reward,
+            termination,
+            wall_contacts: self.wall_contacts,
+            path_length: self.path_length(),
+            route: self.route(routes),
+            epsilon,
+        }
     }
 
     /// The recorded samples as a trajectory (None for path-only recorders).
@@ -106,7 +132,7 @@ pub fn run_policy_episode(
     recorder.start(env.agent().position, env.agent().heading);
     let dt = env.scenario().simulation.dt;
     let mut tiles = Vec::with_capacity(q.coder().tilings());
-    let (mut total_reward, mut wall_contacts) = (0.0, 0);
+    let mut total_reward = 0.0;
     let termination = loop {
         observe(&state);
         q.tiles_into(&state, &mut tiles);
@@ -114,22 +140,12 @@ pub fn run_policy_episode(
         let outcome = env.step(action);
         recorder.record(&outcome, action, dt);
         total_reward += outcome.reward;
-        wall_contacts += u32::from(outcome.info.wall_contact);
         state = outcome.state;
         if let Some(t) = outcome.done {
             break t;
         }
     };
-    EpisodeStats {
-        episode,
-        steps: env.steps(),
-        total_reward,
-        termination,
-        wall_contacts,
-        path_length: recorder.path_length(),
-        route: recorder.route(routes),
-        epsilon: 0.0,
-    }
+    recorder.stats(episode, termination, total_reward, 0.0, routes)
 }
 
 /// Aggregate results of evaluating a policy.

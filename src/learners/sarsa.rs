@@ -154,13 +154,12 @@ impl Learner for SarsaLambda {
         self.q.tiles_into(&state, &mut self.tiles);
         let mut action = policy.choose(&self.q.table().action_values(&self.tiles), &mut rng);
         let mut q_sa = self.q.table().value(&self.tiles, action.index());
-        let (mut total_reward, mut wall_contacts) = (0.0, 0u32);
+        let mut total_reward = 0.0;
 
         let termination = loop {
             let outcome = env.step(action);
             self.recorder.record(&outcome, action, dt);
             total_reward += outcome.reward;
-            wall_contacts += u32::from(outcome.info.wall_contact);
 
             let mut delta = outcome.reward as f32 - q_sa;
             for &row in &self.tiles {
@@ -187,16 +186,7 @@ impl Learner for SarsaLambda {
             // TD error, as Sarsa(lambda) prescribes.
             q_sa = self.q.table().value(&self.tiles, action.index());
         };
-        EpisodeStats {
-            episode,
-            steps: env.steps(),
-            total_reward,
-            termination,
-            wall_contacts,
-            path_length: self.recorder.path_length(),
-            route: self.recorder.route(&self.routes),
-            epsilon,
-        }
+        self.recorder.stats(episode, termination, total_reward, epsilon, &self.routes)
     }
 }
 

@@ -245,7 +245,7 @@ impl Learner for SoftQLearning<'_> {
         self.recorder.start(env.agent().position, env.agent().heading);
         self.q.tiles_into(&state, &mut self.tiles);
         let mut q_now = self.q.table().action_values(&self.tiles);
-        let (mut total_reward, mut wall_contacts) = (0.0, 0u32);
+        let mut total_reward = 0.0;
 
         self.traces.clear();
         let use_traces = self.config.lambda > 0.0;
@@ -253,7 +253,6 @@ impl Learner for SoftQLearning<'_> {
             let (action, on_policy) = self.behave(&q_now, &mut rng);
             let outcome = env.step(action);
             self.recorder.record(&outcome, action, dt);
-            wall_contacts += u32::from(outcome.info.wall_contact);
             let mut reward = self.reward.reward(&state);
             let target = if outcome.done == Some(Termination::Goal) {
                 reward += self.config.goal_bonus;
@@ -288,20 +287,12 @@ impl Learner for SoftQLearning<'_> {
             std::mem::swap(&mut self.tiles, &mut self.next_tiles);
             state = outcome.state;
         };
-        EpisodeStats {
-            episode,
-            steps: env.steps(),
-            total_reward,
-            termination,
-            wall_contacts,
-            path_length: self.recorder.path_length(),
-            route: self.recorder.route(&self.routes),
-            epsilon: match self.config.behaviour {
-                Behaviour::Uniform => 1.0,
-                Behaviour::Soft => 0.0,
-                Behaviour::Mixture { epsilon } => epsilon,
-            },
-        }
+        let epsilon = match self.config.behaviour {
+            Behaviour::Uniform => 1.0,
+            Behaviour::Soft => 0.0,
+            Behaviour::Mixture { epsilon } => epsilon,
+        };
+        self.recorder.stats(episode, termination, total_reward, epsilon, &self.routes)
     }
 }
 
