@@ -437,7 +437,7 @@ pub fn run_irl(
     progress: &mut IrlProgress<'_>,
 ) -> Result<IrlSummary, IrlRunError> {
     config.validate()?;
-    std::fs::create_dir_all(dir).map_err(|source| IrlRunError::Io { file: dir.display().to_string(), source })?;
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
     // Held until the run returns: a second run into `dir` fails at once.
     let lock = DirLock::acquire(dir)?;
     run_irl_locked(&lock, scenario, demos, config, resume, progress)
@@ -456,10 +456,6 @@ pub fn run_irl_locked(
     config.validate()?;
     let dir = lock.dir();
     let files = IrlFiles { dir: dir.to_path_buf() };
-    let io = |file: &Path| {
-        let file = file.display().to_string();
-        move |source| IrlRunError::Io { file, source }
-    };
     lock.remove_stale_temp_files(&files.best_dir())?;
     let checkpoint = files.checkpoint();
     let fingerprint = scenario.fingerprint();
@@ -477,8 +473,8 @@ pub fn run_irl_locked(
         (state, q, next as u32)
     } else {
         let model = IrlModel::fit(demos, config)?;
-        let json = serde_json::to_vec_pretty(&model).map_err(|e| io(&files.model())(std::io::Error::other(e)))?;
-        write_bytes_atomically(&files.model(), &json).map_err(io(&files.model()))?;
+        let json = serde_json::to_vec_pretty(&model).map_err(|e| io_at(&files.model())(std::io::Error::other(e)))?;
+        write_bytes_atomically(&files.model(), &json).map_err(io_at(&files.model()))?;
         let theta = RewardWeights::zeros(model.features.len());
         (IrlState { config: config.clone(), model, theta, records: Vec::new(), best: None }, QFunction::for_scenario(scenario), 0)
     };
@@ -595,7 +591,7 @@ fn save_best(
     q: &QFunction,
 ) -> Result<(), IrlRunError> {
     let dir = files.best_dir();
-    std::fs::create_dir_all(&dir).map_err(|source| IrlRunError::Io { file: dir.display().to_string(), source })?;
+    std::fs::create_dir_all(&dir).map_err(io_at(&dir))?;
     q.save(&dir.join("q.bin"))?;
     let reward = LearnedReward {
         iteration: record.iteration,
@@ -604,11 +600,14 @@ fn save_best(
         goal_bonus: config.soft_q.goal_bonus,
     };
     let path = dir.join("reward.json");
-    let json = serde_json::to_vec_pretty(&reward).map_err(|e| IrlRunError::Io {
-        file: path.display().to_string(),
-        source: std::io::Error::other(e),
-    })?;
-    write_bytes_atomically(&path, &json).map_err(|source| IrlRunError::Io { file: path.display().to_string(), source })
+    let json = serde_json::to_vec_pretty(&reward).map_err(|e| io_at(&path)(std::io::Error::other(e)))?;
+    write_bytes_atomically(&path, &json).map_err(io_at(&path))
+}
+
+/// Maps an I/O error on `path` to [`IrlRunError::Io`] naming the file.
+fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
+    let file = path.display().to_string();
+    move |source| IrlRunError::Io { file, source }
 }
 
 /// Column names of `iterations.csv`.
@@ -619,10 +618,8 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
     let mut csv = String::from(CSV_HEADER);
     csv.push('\n');
     let mut jsonl = String::new();
-    let encode_error = |e: serde_json::Error| IrlRunError::Io {
-        file: files.iterations_jsonl().display().to_string(),
-        source: std::io::Error::other(e),
-    };
+    let jsonl_path = files.iterations_jsonl();
+    let encode_error = |e: serde_json::Error| io_at(&jsonl_path)(std::io::Error::other(e));
     for r in records {
         csv.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{},{}\n",
@@ -642,10 +639,7 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
         jsonl.push_str(&serde_json::to_string(r).map_err(encode_error)?);
         jsonl.push('\n');
     }
-    let write = |path: PathBuf, text: &str| {
-        write_bytes_atomically(&path, text.as_bytes())
-            .map_err(|source| IrlRunError::Io { file: path.display().to_string(), source })
-    };
+    let write = |path: PathBuf, text: &str| write_bytes_atomically(&path, text.as_bytes()).map_err(io_at(&path));
     write(files.iterations_csv(), &csv)?;
     write(files.iterations_jsonl(), &jsonl)
 }
