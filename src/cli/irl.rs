@@ -12,7 +12,7 @@ use pedirl::irl::run::{run_irl_locked, IrlConfig, IrlFiles, IrlSummary};
 use pedirl::irl::Demonstrations;
 use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
 use pedirl::learners::session::{train_sarsa, TrainingOptions};
-use pedirl::learners::{Evaluation, Greedy, Softmax};
+use pedirl::learners::{ConvergenceRule, Evaluation, Greedy, Softmax};
 use pedirl::output::lock::DirLock;
 use pedirl::output::mcap::{read_trajectories, Scene, TrajectorySetMeta, TrajectoryWriter};
 use pedirl::qfunction::QFunction;
@@ -59,6 +59,14 @@ pub struct IrlArgs {
     /// Learn every iteration from scratch instead of from the previous Q.
     #[arg(long)]
     no_warm_start: bool,
+    /// End each iteration's Soft Q-learning once its learning curve is flat
+    /// (see docs/irl.md, "Stop rule").
+    #[arg(long, conflicts_with = "no_early_stop")]
+    early_stop: bool,
+    /// Always spend the whole episode budget (turns off the --full
+    /// protocol's stop rule).
+    #[arg(long)]
+    no_early_stop: bool,
     /// Rollouts per iteration for f_pi and the route share.
     #[arg(long)]
     rollouts: Option<u64>,
@@ -129,6 +137,12 @@ impl IrlArgs {
         }
         if self.no_warm_start {
             c.warm_start = false;
+        }
+        if self.early_stop {
+            c.early_stop = Some(ConvergenceRule::default());
+        }
+        if self.no_early_stop {
+            c.early_stop = None;
         }
         if let Some(v) = self.rollouts {
             c.rollouts = v;

@@ -22,7 +22,7 @@ use super::expectations::{estimate_policy, FeatureExpectations, PolicyEstimate};
 use super::features::{LinearReward, RbfFeatures, RewardWeights};
 use super::prototypes::{PrototypeConfig, Prototypes};
 use super::IrlError;
-use crate::learners::{train, SoftQConfig, SoftQLearning};
+use crate::learners::{train_until, ConvergenceMonitor, ConvergenceRule, SoftQConfig, SoftQLearning};
 use crate::output::atomic::write_bytes_atomically;
 use crate::output::checkpoint::{Checkpoint, CheckpointError};
 use crate::output::lock::{DirLock, LockError};
@@ -66,6 +66,10 @@ pub struct IrlConfig {
     /// Soft Q-learning settings (its gamma is also the discount of the
     /// feature expectations).
     pub soft_q: SoftQConfig,
+    /// End an iteration's Soft Q-learning once its learning curve is flat
+    /// (`None`: always the whole episode budget).
+    #[serde(default)]
+    pub early_stop: Option<ConvergenceRule>,
     /// Master seed.
     pub seed: u64,
 }
@@ -85,6 +89,8 @@ impl IrlConfig {
             sigma: None,
             bias_feature: true,
             soft_q: SoftQConfig::default(),
+            // 600 episodes per iteration are below any sensible minimum.
+            early_stop: None,
             seed: 0,
         }
     }
@@ -124,6 +130,9 @@ impl IrlConfig {
             if !(sigma.is_finite() && sigma > 0.0) {
                 return bad(format!("sigma must be positive, got {sigma}"));
             }
+        }
+        if let Some(rule) = &self.early_stop {
+            rule.validate().map_err(IrlError::Config)?;
         }
         self.soft_q.validate().map_err(IrlError::Config)
     }
@@ -234,7 +243,8 @@ pub struct IterationRecord {
     pub iteration: u32,
     /// Learning rate used for this iteration's step.
     pub learning_rate: f64,
-    /// Soft Q-learning episodes.
+    /// Soft Q-learning episodes run (fewer than the budget when the stop
+    /// rule ended the run).
     pub episodes: u64,
     /// Environment steps of the Soft Q-learning.
     pub train_steps: u64,
@@ -498,7 +508,11 @@ pub fn run_irl_locked(
         let mut learner = SoftQLearning::new(config.soft_q.clone(), start_q, &reward, scenario.routes());
         let mut train_steps = 0u64;
         let train_seed = mix64(episode_seed(config.seed, u64::from(i)) ^ TRAIN_STREAM);
-        train(&mut learner, &mut env, 0, episodes, train_seed, |_, s| train_steps += u64::from(s.steps));
+        let mut monitor = config.early_stop.clone().map(ConvergenceMonitor::new);
+        let episodes = train_until(&mut learner, &mut env, 0, episodes, train_seed, |_, s| {
+            train_steps += u64::from(s.steps);
+            monitor.as_mut().is_some_and(|m| m.observe(s))
+        });
         let learned = learner.into_q_function();
         if !learned.table().all_finite() {
             return Err(IrlRunError::Diverged {

@@ -5,6 +5,7 @@ pub mod policy;
 pub mod rollout;
 pub mod sarsa;
 pub mod soft_q;
+pub mod stop;
 mod traces;
 pub mod session;
 
@@ -13,6 +14,7 @@ pub use policy::{EpsilonGreedy, Greedy, Policy, Softmax};
 pub use rollout::{evaluate, Evaluation, EpisodeRecorder};
 pub use sarsa::{SarsaConfig, SarsaLambda};
 pub use soft_q::{Behaviour, SoftQConfig, SoftQLearning, StateReward};
+pub use stop::{ConvergenceMonitor, ConvergenceRule};
 
 use serde::Serialize;
 
@@ -72,9 +74,28 @@ pub fn train<L: Learner + ?Sized>(
     seed: u64,
     mut observe: impl FnMut(&L, &EpisodeStats),
 ) {
+    train_until(learner, env, first, total, seed, |learner, stats| {
+        observe(learner, stats);
+        false
+    });
+}
+
+/// [`train`] that ends early once `stop` returns true after an episode
+/// (for example a [`ConvergenceMonitor`]). Returns the episodes run.
+pub fn train_until<L: Learner + ?Sized>(
+    learner: &mut L,
+    env: &mut Env,
+    first: u64,
+    total: u64,
+    seed: u64,
+    mut stop: impl FnMut(&L, &EpisodeStats) -> bool,
+) -> u64 {
     for episode in first..total {
         let episode_seed = crate::qfunction::hash::episode_seed(seed, episode);
         let stats = learner.run_episode(env, episode, total, episode_seed);
-        observe(learner, &stats);
+        if stop(learner, &stats) {
+            return episode + 1 - first;
+        }
     }
+    total.saturating_sub(first)
 }

@@ -51,7 +51,26 @@ pub struct Softmax {
 
 impl Policy for Softmax {
     fn choose(&self, q: &ActionValues, rng: &mut Pcg64) -> Action {
-        let t = self.temperature as f32;
+        SoftmaxWeights::new(q, self.temperature).sample(q, rng)
+    }
+}
+
+/// `exp((Q(s,a) - max) / T)` for every action and their sum: the soft
+/// policy's unnormalised probabilities and, from the same exponentials,
+/// the soft value `T log sum exp(Q / T)`. Soft Q-learning needs both for
+/// every state it visits; computing them once halves its `exp` calls.
+#[derive(Debug, Clone, Copy)]
+pub struct SoftmaxWeights {
+    max: f32,
+    weights: ActionValues,
+    total: f32,
+}
+
+impl SoftmaxWeights {
+    /// The weights of `q` at `temperature`.
+    #[inline]
+    pub fn new(q: &ActionValues, temperature: f64) -> Self {
+        let t = temperature as f32;
         let max = q.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let mut weights = [0.0f32; NUM_ACTIONS];
         let mut total = 0.0f32;
@@ -59,14 +78,31 @@ impl Policy for Softmax {
             *w = ((v - max) / t).exp();
             total += *w;
         }
-        let mut u = rng.random::<f32>() * total;
-        for (i, w) in weights.iter().enumerate() {
+        Self { max, weights, total }
+    }
+
+    /// An action drawn with probability proportional to its weight (the
+    /// greedy one, ties random, if the weights are not finite).
+    #[inline]
+    pub fn sample(&self, q: &ActionValues, rng: &mut Pcg64) -> Action {
+        let mut u = rng.random::<f32>() * self.total;
+        for (i, w) in self.weights.iter().enumerate() {
             u -= w;
             if u <= 0.0 {
                 return action(i);
             }
         }
         argmax_random_ties(q, rng)
+    }
+
+    /// `T log sum_a exp(Q(s,a) / T)`, shifted by the maximum for stability;
+    /// equal to [`super::soft_q::log_sum_exp`] of the same values.
+    #[inline]
+    pub fn soft_value(&self, temperature: f64) -> f64 {
+        if !self.max.is_finite() {
+            return f64::from(self.max);
+        }
+        f64::from(self.max) + temperature * f64::from(self.total.ln())
     }
 }
 

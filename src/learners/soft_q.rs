@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
-use super::policy::{random_action, Policy, Softmax};
+use super::policy::{random_action, SoftmaxWeights};
 use super::rollout::EpisodeRecorder;
 use super::traces::Traces;
 use super::{EpisodeStats, Learner};
@@ -146,10 +146,11 @@ impl SoftBackup {
         log_sum_exp(q, self.temperature)
     }
 
-    /// The TD target `r + gamma V(s')`, or `r` at a terminal state.
-    pub fn target(&self, reward: f64, next: Option<&[f32]>) -> f64 {
-        match next {
-            Some(q) => reward + self.gamma * self.soft_value(q),
+    /// The TD target `r + gamma V(s')` from the soft value `V(s')`, or `r`
+    /// at a terminal state.
+    pub fn target(&self, reward: f64, next_soft_value: Option<f64>) -> f64 {
+        match next_soft_value {
+            Some(v) => reward + self.gamma * v,
             None => reward,
         }
     }
@@ -208,16 +209,15 @@ impl<'r> SoftQLearning<'r> {
 
     /// The behaviour's action, and whether it came from the soft policy
     /// (on-policy) rather than the uniform exploration.
-    fn behave(&self, q: &ActionValues, rng: &mut Pcg64) -> (crate::actions::Action, bool) {
-        let soft = Softmax { temperature: self.config.temperature };
+    fn behave(&self, q: &ActionValues, soft: &SoftmaxWeights, rng: &mut Pcg64) -> (crate::actions::Action, bool) {
         match self.config.behaviour {
             Behaviour::Uniform => (random_action(rng), false),
-            Behaviour::Soft => (soft.choose(q, rng), true),
+            Behaviour::Soft => (soft.sample(q, rng), true),
             Behaviour::Mixture { epsilon } => {
                 if rng.random::<f64>() < epsilon {
                     (random_action(rng), false)
                 } else {
-                    (soft.choose(q, rng), true)
+                    (soft.sample(q, rng), true)
                 }
             }
         }
@@ -244,24 +244,33 @@ impl Learner for SoftQLearning<'_> {
         let mut state = env.reset(seed);
         self.recorder.start(env.agent().position, env.agent().heading);
         self.q.tiles_into(&state, &mut self.tiles);
+        let temperature = self.config.temperature;
         let mut q_now = self.q.table().action_values(&self.tiles);
+        let mut soft_now = SoftmaxWeights::new(&q_now, temperature);
         let mut total_reward = 0.0;
 
         self.traces.clear();
         let use_traces = self.config.lambda > 0.0;
         let termination = loop {
-            let (action, on_policy) = self.behave(&q_now, &mut rng);
+            let (action, on_policy) = self.behave(&q_now, &soft_now, &mut rng);
             let outcome = env.step(action);
             self.recorder.record(&outcome, action, dt);
+            let reached_goal = outcome.done == Some(Termination::Goal);
+            if !reached_goal {
+                // Start loading Q(s', .)'s rows; the reward is computed
+                // while they arrive.
+                self.q.tiles_into(&outcome.state, &mut self.next_tiles);
+                self.q.table().prefetch(&self.next_tiles);
+            }
             let mut reward = self.reward.reward(&state);
-            let target = if outcome.done == Some(Termination::Goal) {
+            let target = if reached_goal {
                 reward += self.config.goal_bonus;
                 backup.target(reward + goal_extra, None)
             } else {
                 // The step limit truncates: still bootstrap from s'.
-                self.q.tiles_into(&outcome.state, &mut self.next_tiles);
                 q_now = self.q.table().action_values(&self.next_tiles);
-                backup.target(reward, Some(&q_now))
+                soft_now = SoftmaxWeights::new(&q_now, temperature);
+                backup.target(reward, Some(soft_now.soft_value(temperature)))
             };
             total_reward += reward;
             let delta = target - f64::from(self.q.table().value(&self.tiles, action.index()));
@@ -372,7 +381,7 @@ mod tests {
             let stay = rng.random::<f64>() < ring.slip;
             let s2 = if stay { s } else { ring_next(n, s, a) };
             let next = table.action_values(&[s2 as u32]);
-            let target = backup.target(ring.rewards[s], Some(&next));
+            let target = backup.target(ring.rewards[s], Some(backup.soft_value(&next)));
             let delta = target - f64::from(table.value(&[s as u32], a));
             // Robbins-Monro step size, decaying per visit on average.
             let alpha = 0.5 / (1.0 + t as f64 / 20_000.0);

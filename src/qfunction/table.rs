@@ -7,6 +7,10 @@ use crate::actions::NUM_ACTIONS;
 /// Q(s, .) for every action.
 pub type ActionValues = [f32; NUM_ACTIONS];
 
+/// f32 weights per 64-byte cache line.
+#[cfg(target_arch = "x86_64")]
+const CACHE_LINE_FLOATS: usize = 16;
+
 /// Rows x 81 weights, row-major.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QTable {
@@ -53,6 +57,7 @@ impl QTable {
     /// Sum of the given rows: Q(s, a) for every action a.
     #[inline]
     pub fn action_values(&self, tiles: &[u32]) -> ActionValues {
+        self.prefetch(tiles);
         let mut q = [0.0f32; NUM_ACTIONS];
         for &r in tiles {
             let row = self.row(r);
@@ -61,6 +66,31 @@ impl QTable {
             }
         }
         q
+    }
+
+    /// Asks the CPU to start loading the given rows into cache. Q(s', .)
+    /// reads 64 rows scattered over a table far larger than the caches;
+    /// issuing all loads at once, before other work, overlaps their misses
+    /// instead of waiting for them one row at a time. A hint only: it
+    /// changes no value.
+    #[inline]
+    pub fn prefetch(&self, tiles: &[u32]) {
+        #[cfg(target_arch = "x86_64")]
+        for &r in tiles {
+            let start = r as usize * NUM_ACTIONS;
+            if let Some(row) = self.weights.get(start..start + NUM_ACTIONS) {
+                // One hint per 64-byte cache line of the 324-byte row.
+                for line in row.chunks(CACHE_LINE_FLOATS) {
+                    // SAFETY: prefetching is a hint that never faults; the
+                    // pointer is inside the table anyway.
+                    unsafe {
+                        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line.as_ptr().cast());
+                    }
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = tiles;
     }
 
     /// Sum of the given rows for one action.
