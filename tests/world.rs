@@ -157,3 +157,38 @@ fn same_seed_same_start_and_same_steps() {
     }
     assert_ne!(a.reset(43).as_slice(), b.reset(42).as_slice());
 }
+
+/// Gliding (skipping rapier's pipeline far from walls) moves the agent as
+/// rapier would: the same random walks with and without it, in the maze
+/// and in a box at two speeds, step by step. Free moves are bit-identical
+/// (see the unit test in world/physics.rs); at a wall, rapier's contact
+/// order may differ in the last bits, so positions are compared to 1e-5 m.
+#[test]
+fn gliding_far_from_walls_moves_the_agent_as_rapier_does() {
+    use rand::{Rng, SeedableRng};
+    for scenario in [common::maze(), corridor(2.0, 0.5), corridor(20.0, 0.1)] {
+        let (mut gliding, mut stepping) = (Env::new(&scenario), Env::new(&scenario));
+        stepping.set_gliding(false);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let (mut steps, mut exact, mut worst) = (0, 0, 0.0f64);
+        for episode in 0..60 {
+            assert_eq!(gliding.reset(episode).as_slice(), stepping.reset(episode).as_slice());
+            loop {
+                let action = Action::from_index(rng.random_range(0..81)).unwrap();
+                let (a, b) = (gliding.step(action), stepping.step(action));
+                let (pa, pb) = (a.info.agent.position, b.info.agent.position);
+                let gap = (pa[0] - pb[0]).hypot(pa[1] - pb[1]);
+                worst = worst.max(gap);
+                exact += usize::from(a == b);
+                assert!(gap < 1e-5, "{} episode {episode} step {}: {pa:?} vs {pb:?}", scenario.name, a.info.step);
+                assert_eq!((a.done, a.info.wall_contact), (b.done, b.info.wall_contact));
+                steps += 1;
+                if a.done.is_some() {
+                    break;
+                }
+            }
+        }
+        println!("{}: {steps} steps, {exact} bit-identical, largest gap {worst:e} m", scenario.name);
+        assert!(steps > 1000, "{steps} steps");
+    }
+}

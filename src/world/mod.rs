@@ -59,6 +59,10 @@ pub struct Env {
     sensor: Sensor,
     agent: AgentState,
     steps: u32,
+    // Wall clearance at the agent's current position (the sensor's own
+    // value may belong to another query since).
+    clearance: f64,
+    glide: bool,
 }
 
 impl Env {
@@ -69,7 +73,14 @@ impl Env {
         let physics = Physics::new(&walls, scenario.agent.radius, substep_dt);
         let sensor = Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
         let agent = AgentState { position: scenario.goal.center, speed: 0.0, heading: 0.0 };
-        Self { scenario: scenario.clone(), physics, sensor, agent, steps: 0 }
+        Self { scenario: scenario.clone(), physics, sensor, agent, steps: 0, clearance: f64::INFINITY, glide: true }
+    }
+
+    /// Turns gliding off (`false`) so that every step runs rapier's whole
+    /// pipeline; on by default. Results are the same either way (tests and
+    /// `pedirl bench` compare them); only the speed differs.
+    pub fn set_gliding(&mut self, glide: bool) {
+        self.glide = glide;
     }
 
     /// The scenario this world simulates.
@@ -114,7 +125,9 @@ impl Env {
         self.physics.place(agent.position);
         self.agent = agent;
         self.steps = 0;
-        self.sensor.observe(&self.agent)
+        let state = self.sensor.observe(&self.agent);
+        self.clearance = self.sensor.clearance();
+        state
     }
 
     /// Applies `action` for one control step.
@@ -122,12 +135,19 @@ impl Env {
         let (speed, heading) = action.apply(self.agent.speed, self.agent.heading, self.scenario.agent.max_speed);
         self.agent.speed = speed;
         self.agent.heading = heading;
-        let moved = self.physics.drive(self.agent.desired_velocity(), self.scenario.simulation.substeps);
+        let sim = &self.scenario.simulation;
+        // Far from every wall, the ball moves freely: skip rapier's pipeline.
+        let moved = if self.glide && self.physics.is_free_move(self.clearance, speed, sim.dt) {
+            self.physics.glide(self.agent.desired_velocity(), sim.substeps)
+        } else {
+            self.physics.drive(self.agent.desired_velocity(), sim.substeps)
+        };
         self.agent.position = moved.position;
         self.steps += 1;
 
         let state = self.sensor.observe(&self.agent);
-        let wall_contact = self.sensor.clearance() <= self.scenario.simulation.contact_distance;
+        self.clearance = self.sensor.clearance();
+        let wall_contact = self.clearance <= self.scenario.simulation.contact_distance;
         let reached = self.scenario.goal.contains(self.agent.position);
         let mut reward = if reached { self.scenario.reward.goal } else { 0.0 };
         if wall_contact {
