@@ -34,3 +34,7 @@ pub mod output;
 /// Comparing learned and real behaviour: Procrustes shape distances and
 /// trajectory metrics.
 pub mod analysis;
+
+/// Inverse RL on finite MDPs with known answers: grid worlds, exact
+/// planners, classic IRL algorithms, their experiments and metrics.
+pub mod tabular;

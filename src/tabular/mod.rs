@@ -1,0 +1,24 @@
+//! Inverse RL on finite MDPs, where the exact answer is known: grid
+//! worlds, exact planners (value and policy iteration, soft value
+//! iteration), expert demonstrations, IRL algorithms behind one
+//! [`IrlSolver`] trait, and the metrics that compare a recovered reward
+//! with the truth. Independent of the continuous world.
+
+pub mod demos;
+pub mod error;
+pub mod features;
+pub mod grid;
+pub mod irl;
+pub mod mdp;
+pub mod metrics;
+pub mod policy;
+pub mod solve;
+
+pub use demos::{Demo, DemoConfig};
+pub use error::TabularError;
+pub use features::FeatureMap;
+pub use grid::{Cell, GridWorld, Move, SlipModel, StartCells};
+pub use irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
+pub use mdp::{Mdp, Transition};
+pub use policy::{Policy, QValues};
+pub use solve::{SoftConfig, SolverConfig, TerminalSoftValue};
