@@ -3,6 +3,7 @@
 mod bench;
 mod compare;
 mod demos;
+mod grid;
 mod import;
 mod irl;
 mod replay;
@@ -49,6 +50,9 @@ enum Command {
     /// Compare learned paths with real traces (Procrustes, speed, Frechet,
     /// DTW, ...) and an IRL run's feature expectations with f_demo.
     Compare(compare::CompareArgs),
+    /// IRL experiments on finite grid worlds with known rewards.
+    #[command(subcommand)]
+    Grid(grid::GridCommand),
     /// Measure steps per second of the hot loops and peak memory.
     Bench(bench::BenchArgs),
 }
@@ -64,6 +68,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Rollout(args) => rollout::run(args),
         Command::Irl(args) => irl::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Grid(cmd) => grid::run(cmd),
         Command::Bench(args) => bench::run(args),
     }
 }

@@ -6,6 +6,7 @@
 
 pub mod demos;
 pub mod error;
+pub mod experiment;
 pub mod features;
 pub mod gradient;
 pub mod grid;
@@ -15,6 +16,7 @@ pub mod mce;
 pub mod mdp;
 pub mod metrics;
 pub mod policy;
+pub mod report;
 pub mod solve;
 
 pub use demos::{Demo, DemoConfig};
