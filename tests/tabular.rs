@@ -175,3 +175,126 @@ fn soft_value_iteration_matches_the_hand_solved_coin_mdp() {
     let p_move = sol.policy.prob(0, 1);
     assert!((p_move - (q.get(0, 1) - sol.values[0]).exp()).abs() < 1e-9);
 }
+
+// --- Link to the main pipeline: Soft Q-learning reaches soft value iteration.
+
+use pedirl::actions::NUM_ACTIONS;
+use pedirl::learners::soft_q::SoftBackup;
+use pedirl::qfunction::QTable;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// An MDP with the pipeline's 81 actions: action `k` behaves as action
+/// `k mod n` of `base` (so every base action has many copies, as the
+/// continuous world's speed x heading grid has near-duplicates).
+fn with_pipeline_actions(base: &Mdp) -> Mdp {
+    let transitions = (0..base.n_states())
+        .map(|s| (0..NUM_ACTIONS).map(|a| base.outcomes(s, a % base.n_actions()).to_vec()).collect())
+        .collect();
+    Mdp::new(transitions, base.terminal().to_vec(), base.start().to_vec(), base.gamma()).unwrap()
+}
+
+/// A ring of 5 states; of the 81 actions, `k mod 3` = 0, 1, 2 moves left,
+/// stays, moves right, with probability 0.2 of staying put instead.
+fn ring() -> Mdp {
+    let n = 5;
+    let transitions = (0..n)
+        .map(|s| {
+            (0..3)
+                .map(|m| {
+                    let moved = (s + n + m - 1) % n;
+                    if moved == s {
+                        vec![Transition { next: s, prob: 1.0 }]
+                    } else {
+                        vec![Transition { next: s, prob: 0.2 }, Transition { next: moved, prob: 0.8 }]
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    with_pipeline_actions(&Mdp::new(transitions, vec![false; n], vec![0.2; n], 0.7).unwrap())
+}
+
+fn sample<R: Rng>(outcomes: &[Transition], rng: &mut R) -> usize {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    for t in outcomes {
+        acc += t.prob;
+        if u < acc {
+            return t.next;
+        }
+    }
+    outcomes.last().map_or(0, |t| t.next)
+}
+
+/// Runs the pipeline's soft backup on a Q-table with one tile per state
+/// (the tile-coded table degenerates to a lookup table, and the update is
+/// exactly the learner's), uniform behaviour, a Robbins-Monro step size
+/// decaying per step; restarts from the start distribution after a
+/// terminal state. Returns the largest error against soft value
+/// iteration's Q, and the largest |Q|.
+/// Steps over which the step size halves.
+const STEP_DECAY: f64 = 20_000.0;
+
+fn soft_q_against_soft_value_iteration(mdp: &Mdp, reward: &[f64], steps: u64, seed: u64) -> (f64, f64) {
+    let exact = soft_value_iteration(mdp, reward, &SoftConfig::default()).unwrap();
+    let backup = SoftBackup { gamma: mdp.gamma(), temperature: 1.0 };
+    let n = mdp.n_states();
+    let mut table = QTable::new(n, 0.0);
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let start: Vec<Transition> = mdp.start().iter().enumerate().map(|(next, &prob)| Transition { next, prob }).collect();
+    let mut s = sample(&start, &mut rng);
+    for t in 0..steps {
+        let a = rng.random_range(0..NUM_ACTIONS);
+        let s2 = sample(mdp.outcomes(s, a), &mut rng);
+        // Entering a terminal state ends the episode: its value is its
+        // reward, paid once (TerminalSoftValue::Reward).
+        let target = if mdp.is_terminal(s2) {
+            backup.target(reward[s] + mdp.gamma() * reward[s2], None)
+        } else {
+            backup.target(reward[s], Some(&table.action_values(&[s2 as u32])))
+        };
+        let delta = target - f64::from(table.value(&[s as u32], a));
+        let alpha = 0.5 / (1.0 + t as f64 / STEP_DECAY);
+        table.add(&[s as u32], a, (alpha * delta) as f32);
+        s = if mdp.is_terminal(s2) { sample(&start, &mut rng) } else { s2 };
+    }
+    let mut worst = 0.0f64;
+    let mut scale = 0.0f64;
+    for s in (0..n).filter(|&s| !mdp.is_terminal(s)) {
+        let learned = table.action_values(&[s as u32]);
+        for (a, l) in learned.iter().enumerate() {
+            let e = exact.q.get(s, a);
+            worst = worst.max((f64::from(*l) - e).abs());
+            scale = scale.max(e.abs());
+        }
+    }
+    eprintln!("soft Q-learning vs soft value iteration: max error {worst:.4} against values up to {scale:.3}");
+    (worst, scale)
+}
+
+#[test]
+fn soft_q_learning_reaches_the_soft_value_iteration_fixed_point_on_a_ring() {
+    let mdp = ring();
+    let (worst, scale) = soft_q_against_soft_value_iteration(&mdp, &[0.0, 0.5, -0.3, 1.0, 0.2], 3_000_000, 5);
+    assert!(worst < 0.02 * scale, "max error {worst} against values up to {scale}");
+}
+
+#[test]
+fn soft_q_learning_reaches_the_soft_value_iteration_fixed_point_on_a_grid_with_a_goal() {
+    let goal = Cell { x: 2, y: 2 };
+    let grid = GridWorld {
+        width: 3,
+        height: 3,
+        terminal: vec![goal],
+        rewards: vec![(goal, 1.0), (Cell { x: 1, y: 1 }, -0.5)],
+        // Deterministic moves: the ring already covers noisy transitions,
+        // and here the terminal goal is what is being checked.
+        success: 1.0,
+        gamma: 0.7,
+        ..GridWorld::default()
+    };
+    let mdp = with_pipeline_actions(&grid.mdp().unwrap());
+    let (worst, scale) = soft_q_against_soft_value_iteration(&mdp, &grid.reward(), 3_000_000, 11);
+    assert!(worst < 0.02 * scale, "max error {worst} against values up to {scale}");
+}

@@ -302,8 +302,6 @@ const POLICY_STREAM: u64 = 0x50f_70a1_1ac7;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actions::NUM_ACTIONS;
-    use crate::qfunction::QTable;
 
     #[test]
     fn log_sum_exp_is_stable_and_exact() {
@@ -317,76 +315,7 @@ mod tests {
         assert!((log_sum_exp(&[0.0, 0.0], 2.0) - 2.0 * 2f64.ln()).abs() < 1e-6);
     }
 
-    /// A tiny MDP: a ring of `n` states; action k moves (k mod 3) - 1
-    /// steps around the ring (so each of the 81 actions stays, moves left
-    /// or moves right), with probability `slip` of staying put instead.
-    /// The reward is state-dependent. Discounted, no terminal states.
-    struct Ring {
-        rewards: Vec<f64>,
-        slip: f64,
-    }
-
-    fn ring_next(n: usize, s: usize, a: usize) -> usize {
-        // move = -1, 0, +1 for a % 3 = 0, 1, 2
-        (s + n + (a % 3) - 1) % n
-    }
-
-    /// Exact soft value iteration: Q(s,a) = R(s) + gamma E[V(s')].
-    fn soft_value_iteration(ring: &Ring, backup: SoftBackup) -> Vec<[f64; NUM_ACTIONS]> {
-        let n = ring.rewards.len();
-        let mut q = vec![[0.0f64; NUM_ACTIONS]; n];
-        for _ in 0..2000 {
-            let v: Vec<f64> = q
-                .iter()
-                .map(|row| {
-                    let row32: Vec<f32> = row.iter().map(|&x| x as f32).collect();
-                    backup.soft_value(&row32)
-                })
-                .collect();
-            for (s, row) in q.iter_mut().enumerate() {
-                for (a, value) in row.iter_mut().enumerate() {
-                    let moved = ring_next(n, s, a);
-                    let ev = ring.slip * v[s] + (1.0 - ring.slip) * v[moved];
-                    *value = ring.rewards[s] + backup.gamma * ev;
-                }
-            }
-        }
-        q
-    }
-
-    #[test]
-    fn soft_q_learning_converges_to_the_soft_value_iteration_fixed_point() {
-        let ring = Ring { rewards: vec![0.0, 0.5, -0.3, 1.0, 0.2], slip: 0.2 };
-        let n = ring.rewards.len();
-        let backup = SoftBackup { gamma: 0.7, temperature: 1.0 };
-        let exact = soft_value_iteration(&ring, backup);
-
-        // One tile per state: the tile-coded table degenerates to a
-        // lookup table, and the update is exactly the learner's.
-        let mut table = QTable::new(n, 0.0);
-        let mut rng = Pcg64::seed_from_u64(5);
-        let mut s = 0usize;
-        let steps = 3_000_000u64;
-        for t in 0..steps {
-            let a = rng.random_range(0..NUM_ACTIONS);
-            let stay = rng.random::<f64>() < ring.slip;
-            let s2 = if stay { s } else { ring_next(n, s, a) };
-            let next = table.action_values(&[s2 as u32]);
-            let target = backup.target(ring.rewards[s], Some(&next));
-            let delta = target - f64::from(table.value(&[s as u32], a));
-            // Robbins-Monro step size, decaying per visit on average.
-            let alpha = 0.5 / (1.0 + t as f64 / 20_000.0);
-            table.add(&[s as u32], a, (alpha * delta) as f32);
-            s = s2;
-        }
-        let mut worst = 0.0f64;
-        for (s, exact_row) in exact.iter().enumerate() {
-            let learned = table.action_values(&[s as u32]);
-            for (l, e) in learned.iter().zip(exact_row) {
-                worst = worst.max((f64::from(*l) - e).abs());
-            }
-        }
-        let scale = exact.iter().flat_map(|r| r.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
-        assert!(worst < 0.02 * scale, "max error {worst} against values up to {scale}");
-    }
+    // Convergence of this backup to the soft value iteration fixed point
+    // on tabular MDPs (one tile per state) is tested in tests/tabular.rs,
+    // against pedirl::tabular::solve::soft_value_iteration.
 }
