@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use pedirl::tabular::maxent::MaxEnt;
+use pedirl::tabular::policy::sample_discrete;
 use pedirl::tabular::mce::MaxCausalEnt;
 use pedirl::tabular::solve::{soft_value_iteration, value_iteration};
 use pedirl::tabular::{
@@ -216,15 +217,7 @@ fn ring() -> Mdp {
 }
 
 fn sample<R: Rng>(outcomes: &[Transition], rng: &mut R) -> usize {
-    let u: f64 = rng.random();
-    let mut acc = 0.0;
-    for t in outcomes {
-        acc += t.prob;
-        if u < acc {
-            return t.next;
-        }
-    }
-    outcomes.last().map_or(0, |t| t.next)
+    sample_discrete(outcomes.iter().map(|t| (t.next, t.prob)), rng)
 }
 
 /// Runs the pipeline's soft backup on a Q-table with one tile per state

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::error::TabularError;
 use super::features::FeatureMap;
 use super::mdp::Mdp;
-use super::policy::Policy;
+use super::policy::{sample_discrete, Policy};
 
 /// One demonstration: `states[t]`, `actions[t]` taken there;
 /// `states` has one more entry than `actions` (the state reached last).
@@ -37,24 +37,6 @@ impl Default for DemoConfig {
     }
 }
 
-/// Draws from a discrete distribution given by `(item, prob)` pairs.
-fn draw<R: rand::Rng>(items: impl Iterator<Item = (usize, f64)> + Clone, rng: &mut R) -> usize {
-    let u: f64 = rng.random();
-    let mut acc = 0.0;
-    let mut last = 0;
-    for (i, p) in items {
-        if p > 0.0 {
-            last = i;
-        }
-        acc += p;
-        if u < acc {
-            return i;
-        }
-    }
-    // Rounding left the sum a hair under 1.
-    last
-}
-
 /// Rolls out `policy` from the MDP's start distribution. The same seed
 /// gives the same demonstrations.
 pub fn generate(mdp: &Mdp, policy: &Policy, config: &DemoConfig) -> Result<Vec<Demo>, TabularError> {
@@ -65,14 +47,14 @@ pub fn generate(mdp: &Mdp, policy: &Policy, config: &DemoConfig) -> Result<Vec<D
     let mut rng = Pcg64::seed_from_u64(config.seed);
     let mut demos = Vec::with_capacity(config.count);
     for _ in 0..config.count {
-        let mut s = draw(mdp.start().iter().copied().enumerate(), &mut rng);
+        let mut s = sample_discrete(mdp.start().iter().copied().enumerate(), &mut rng);
         let mut demo = Demo { states: vec![s], actions: Vec::new() };
         for _ in 0..config.max_steps {
             if mdp.is_terminal(s) {
                 break;
             }
             let a = policy.sample(s, &mut rng);
-            s = draw(mdp.outcomes(s, a).iter().map(|t| (t.next, t.prob)), &mut rng);
+            s = sample_discrete(mdp.outcomes(s, a).iter().map(|t| (t.next, t.prob)), &mut rng);
             demo.actions.push(a);
             demo.states.push(s);
         }

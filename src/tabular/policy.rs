@@ -104,17 +104,7 @@ impl Policy {
         match self {
             Policy::Deterministic(actions) => actions[s],
             Policy::Stochastic { n_actions, probs } => {
-                let row = &probs[s * n_actions..(s + 1) * n_actions];
-                let u: f64 = rng.random();
-                let mut acc = 0.0;
-                for (a, p) in row.iter().enumerate() {
-                    acc += p;
-                    if u < acc {
-                        return a;
-                    }
-                }
-                // Rounding left the row sum a hair under 1.
-                row.iter().rposition(|&p| p > 0.0).unwrap_or(0)
+                sample_discrete(probs[s * n_actions..(s + 1) * n_actions].iter().copied().enumerate(), rng)
             }
         }
     }
@@ -146,6 +136,25 @@ impl Policy {
         }
         Ok(())
     }
+}
+
+/// Draws an item from `(item, probability)` pairs (probabilities summing
+/// to 1); if rounding leaves the sum a hair under 1 and the draw beyond it,
+/// the last item of positive probability.
+pub fn sample_discrete<R: Rng>(items: impl IntoIterator<Item = (usize, f64)>, rng: &mut R) -> usize {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    let mut last = 0;
+    for (item, p) in items {
+        if p > 0.0 {
+            last = item;
+        }
+        acc += p;
+        if u < acc {
+            return item;
+        }
+    }
+    last
 }
 
 /// Index of the largest value, the lowest among ties.

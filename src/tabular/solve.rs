@@ -60,8 +60,15 @@ fn backup_q(mdp: &Mdp, reward: &[f64], v: &[f64], q: &mut QValues) {
     }
 }
 
-/// Value iteration: `V(s) = max_a Q(s, a)`, `V = R` at terminal states.
-pub fn value_iteration(mdp: &Mdp, reward: &[f64], config: &SolverConfig) -> Result<ValueSolution, TabularError> {
+/// Iterates `V(s) = value(s, Q(s, .))` with `Q` from [`backup_q`] to the
+/// tolerance; returns `V`, the `Q` of the final `V` and the sweeps.
+fn bellman_fixed_point(
+    mdp: &Mdp,
+    reward: &[f64],
+    config: &SolverConfig,
+    what: &'static str,
+    value: impl Fn(usize, &[f64]) -> f64,
+) -> Result<(Vec<f64>, QValues, usize), TabularError> {
     config.validate()?;
     mdp.check_reward(reward)?;
     let mut v = vec![0.0; mdp.n_states()];
@@ -70,21 +77,29 @@ pub fn value_iteration(mdp: &Mdp, reward: &[f64], config: &SolverConfig) -> Resu
     for iteration in 1..=config.max_iterations {
         backup_q(mdp, reward, &v, &mut q);
         change = 0.0;
-        for (s, value) in v.iter_mut().enumerate() {
-            let new = q.row(s).iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            change = change.max((new - *value).abs());
-            *value = new;
+        for (s, old) in v.iter_mut().enumerate() {
+            let new = value(s, q.row(s));
+            change = change.max((new - *old).abs());
+            *old = new;
         }
         if !change.is_finite() {
-            return Err(TabularError::NonFinite("value iteration"));
+            return Err(TabularError::NonFinite(what));
         }
         if change <= config.tolerance {
             backup_q(mdp, reward, &v, &mut q);
-            let policy = Policy::greedy(&q);
-            return Ok(ValueSolution { values: v, q, policy, iterations: iteration });
+            return Ok((v, q, iteration));
         }
     }
-    Err(TabularError::NotConverged { what: "value iteration", iterations: config.max_iterations, change })
+    Err(TabularError::NotConverged { what, iterations: config.max_iterations, change })
+}
+
+/// Value iteration: `V(s) = max_a Q(s, a)`, `V = R` at terminal states.
+pub fn value_iteration(mdp: &Mdp, reward: &[f64], config: &SolverConfig) -> Result<ValueSolution, TabularError> {
+    let (values, q, iterations) = bellman_fixed_point(mdp, reward, config, "value iteration", |_, q| {
+        q.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    })?;
+    let policy = Policy::greedy(&q);
+    Ok(ValueSolution { values, q, policy, iterations })
 }
 
 /// Exact values of a policy: solves `(I - gamma P_pi) V = R`.
@@ -227,28 +242,10 @@ impl SoftConfig {
 /// `V(s) = T log sum_a exp(Q(s,a) / T)`.
 pub fn soft_value_iteration(mdp: &Mdp, reward: &[f64], config: &SoftConfig) -> Result<SoftSolution, TabularError> {
     config.validate()?;
-    mdp.check_reward(reward)?;
-    let mut v = vec![0.0; mdp.n_states()];
-    let mut q = QValues::zeros(mdp.n_states(), mdp.n_actions());
-    let mut change = f64::INFINITY;
-    for iteration in 1..=config.solver.max_iterations {
-        backup_q(mdp, reward, &v, &mut q);
-        change = 0.0;
-        for (s, value) in v.iter_mut().enumerate() {
-            let new = config.value(mdp, reward, s, q.row(s));
-            change = change.max((new - *value).abs());
-            *value = new;
-        }
-        if !change.is_finite() {
-            return Err(TabularError::NonFinite("soft value iteration"));
-        }
-        if change <= config.solver.tolerance {
-            backup_q(mdp, reward, &v, &mut q);
-            let policy = config.policy(&q);
-            return Ok(SoftSolution { values: v, q, policy, iterations: iteration });
-        }
-    }
-    Err(TabularError::NotConverged { what: "soft value iteration", iterations: config.solver.max_iterations, change })
+    let (values, q, iterations) =
+        bellman_fixed_point(mdp, reward, &config.solver, "soft value iteration", |s, q| config.value(mdp, reward, s, q))?;
+    let policy = config.policy(&q);
+    Ok(SoftSolution { values, q, policy, iterations })
 }
 
 /// Finite-horizon soft value iteration: time-indexed soft policies.
