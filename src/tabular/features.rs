@@ -6,8 +6,10 @@ use serde::{Deserialize, Serialize};
 use super::error::{check_len, TabularError};
 use super::grid::GridWorld;
 
-/// A dense `n_states x n_features` feature matrix, row-major.
+/// A dense `n_states x n_features` feature matrix, row-major. In JSON it
+/// is the list of rows, validated on reading like [`FeatureMap::custom`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<Vec<f64>>", into = "Vec<Vec<f64>>")]
 pub struct FeatureMap {
     n_states: usize,
     n_features: usize,
@@ -105,6 +107,20 @@ impl FeatureMap {
     }
 }
 
+impl TryFrom<Vec<Vec<f64>>> for FeatureMap {
+    type Error = TabularError;
+
+    fn try_from(rows: Vec<Vec<f64>>) -> Result<Self, TabularError> {
+        FeatureMap::custom(rows)
+    }
+}
+
+impl From<FeatureMap> for Vec<Vec<f64>> {
+    fn from(map: FeatureMap) -> Self {
+        map.values.chunks(map.n_features).map(<[f64]>::to_vec).collect()
+    }
+}
+
 /// Inner product.
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -134,5 +150,9 @@ mod tests {
         let f = FeatureMap::one_hot(3);
         assert_eq!(f.reward(&[5.0, 6.0, 7.0]).unwrap(), vec![5.0, 6.0, 7.0]);
         assert!(f.reward(&[1.0]).is_err());
+        let json = serde_json::to_string(&f).unwrap();
+        assert_eq!(json, "[[1.0,0.0,0.0],[0.0,1.0,0.0],[0.0,0.0,1.0]]");
+        assert_eq!(serde_json::from_str::<FeatureMap>(&json).unwrap(), f);
+        assert!(serde_json::from_str::<FeatureMap>("[[1.0],[2.0,3.0]]").is_err());
     }
 }

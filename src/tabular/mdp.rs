@@ -23,8 +23,10 @@ pub struct Transition {
 }
 
 /// A finite MDP. Build it with [`Mdp::new`] (which validates) or from a
-/// [`super::GridWorld`].
+/// [`super::GridWorld`]. In JSON it is `{transitions: [s][a][{next, prob}],
+/// terminal, start, gamma}`, validated on reading like [`Mdp::new`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "MdpSpec", into = "MdpSpec")]
 pub struct Mdp {
     n_states: usize,
     n_actions: usize,
@@ -163,6 +165,31 @@ impl Mdp {
     }
 }
 
+/// The serialised form of an [`Mdp`]: the arguments of [`Mdp::new`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MdpSpec {
+    transitions: Vec<Vec<Vec<Transition>>>,
+    terminal: Vec<bool>,
+    start: Vec<f64>,
+    gamma: f64,
+}
+
+impl TryFrom<MdpSpec> for Mdp {
+    type Error = TabularError;
+
+    fn try_from(spec: MdpSpec) -> Result<Self, TabularError> {
+        Mdp::new(spec.transitions, spec.terminal, spec.start, spec.gamma)
+    }
+}
+
+impl From<Mdp> for MdpSpec {
+    fn from(mdp: Mdp) -> Self {
+        let transitions = mdp.transitions.chunks(mdp.n_actions).map(<[_]>::to_vec).collect();
+        MdpSpec { transitions, terminal: mdp.terminal, start: mdp.start, gamma: mdp.gamma }
+    }
+}
+
 fn check_outcomes(s: usize, a: usize, outcomes: &[Transition], n_states: usize, terminal: bool) -> Result<(), TabularError> {
     if terminal {
         if !outcomes.is_empty() {
@@ -224,6 +251,16 @@ mod tests {
         assert!(matches!(bad, Err(TabularError::InvalidMdp(m)) if m.contains("start distribution")));
         let bad = Mdp::new(vec![vec![vec![t(0, 1.0)]]], vec![false], vec![1.0], 1.5);
         assert!(matches!(bad, Err(TabularError::InvalidMdp(m)) if m.contains("gamma")));
+    }
+
+    #[test]
+    fn json_round_trips_and_is_validated_on_reading() {
+        let mdp = Mdp::new(vec![vec![vec![t(1, 1.0)]], vec![vec![]]], vec![false, true], vec![1.0, 0.0], 0.5).unwrap();
+        let json = serde_json::to_string(&mdp).unwrap();
+        assert_eq!(serde_json::from_str::<Mdp>(&json).unwrap(), mdp);
+        let bad = json.replace("\"prob\":1.0", "\"prob\":0.5");
+        let err = serde_json::from_str::<Mdp>(&bad).unwrap_err().to_string();
+        assert!(err.contains("sum to 0.5"), "{err}");
     }
 
     #[test]
