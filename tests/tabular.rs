@@ -291,3 +291,66 @@ fn soft_q_learning_reaches_the_soft_value_iteration_fixed_point_on_a_grid_with_a
     let (worst, scale) = soft_q_against_soft_value_iteration(&mdp, &grid.reward(), 3_000_000, 11);
     assert!(worst < 0.02 * scale, "max error {worst} against values up to {scale}");
 }
+
+// --- Finite-horizon maximum causal entropy: the gradient is exact.
+
+use pedirl::tabular::mce::MceHorizon;
+use pedirl::tabular::solve::soft_value_iteration_finite;
+use pedirl::tabular::TerminalSoftValue;
+
+/// The dual of finite-horizon maximum causal entropy (Ziebart 2010):
+/// `theta . f_demo - sum_s p0(s) V_0(s)`, with `p0` the demonstrations'
+/// start distribution and `V_0` the soft value of `reward = Phi theta`
+/// (one-hot here, so `theta = reward`). Its gradient is `f_demo - f_model`;
+/// it equals the causal log-likelihood of the demonstrations in
+/// expectation over the dynamics.
+fn mce_dual(mdp: &Mdp, theta: &[f64], horizon: usize, demos: &[pedirl::tabular::Demo]) -> f64 {
+    let soft = SoftConfig { terminal: TerminalSoftValue::Reward, ..SoftConfig::default() };
+    let sol = soft_value_iteration_finite(mdp, theta, horizon, &soft).unwrap();
+    let f_demo = demos::visitation(demos, mdp.n_states(), 1.0);
+    let p0 = demos::start_distribution(demos, mdp.n_states());
+    let fit: f64 = theta.iter().zip(&f_demo).map(|(t, f)| t * f).sum();
+    fit - p0.iter().zip(&sol.values[0]).map(|(p, v)| p * v).sum::<f64>()
+}
+
+/// One gradient step of finite-horizon MaxCausalEnt moves the weights by
+/// `learning_rate` times the gradient; that gradient must equal the finite
+/// difference of the dual.
+#[test]
+fn finite_horizon_mce_ascends_the_exact_gradient_of_its_dual() {
+    let goal = Cell { x: 2, y: 2 };
+    let grid = GridWorld {
+        width: 3,
+        height: 3,
+        terminal: vec![goal],
+        rewards: vec![(goal, 1.0), (Cell { x: 1, y: 1 }, -1.0)],
+        ..GridWorld::default()
+    };
+    let mdp = grid.mdp().unwrap();
+    let expert = value_iteration(&mdp, &grid.reward(), &SolverConfig::default()).unwrap().policy;
+    let demos = demos::generate(&mdp, &expert, &DemoConfig { count: 40, max_steps: 6, seed: 2 }).unwrap();
+    let horizon = demos.iter().map(|d| d.actions.len()).max().unwrap();
+    let features = FeatureMap::one_hot(mdp.n_states());
+    let problem = IrlProblem::new(&mdp, &features, &demos).unwrap();
+    let lr = 1.0;
+    let step = MaxCausalEnt {
+        config: MceConfig {
+            gradient: GradientConfig { learning_rate: lr, iterations: 1, initial_weight: 0.0 },
+            horizon: MceHorizon::Finite(None),
+            ..MceConfig::default()
+        },
+    };
+    let theta = step.fit(&problem).unwrap().weights.unwrap();
+    let undiscounted = mdp.clone().with_gamma(1.0).unwrap();
+    let h = 1e-6;
+    for f in 0..features.n_features() {
+        let mut plus = vec![0.0; features.n_features()];
+        plus[f] = h;
+        let mut minus = vec![0.0; features.n_features()];
+        minus[f] = -h;
+        let numeric =
+            (mce_dual(&undiscounted, &plus, horizon, &demos) - mce_dual(&undiscounted, &minus, horizon, &demos)) / (2.0 * h);
+        let analytic = theta[f] / lr;
+        assert!((numeric - analytic).abs() < 1e-6, "feature {f}: finite difference {numeric}, gradient {analytic}");
+    }
+}

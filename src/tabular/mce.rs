@@ -25,7 +25,12 @@ pub enum MceHorizon {
     /// undiscounted visits until a terminal state (as in irl-maxent).
     Discounted,
     /// Time-indexed policies over this many steps; `None` takes the
-    /// longest demonstration.
+    /// longest demonstration. Undiscounted, and a terminal state is worth
+    /// its reward ([`TerminalSoftValue::Reward`]) whatever `soft.terminal`
+    /// says: then the ascent follows the exact gradient of the dual
+    /// `theta . f_demo - E_p0[V_0]` (Ziebart 2010), which is the
+    /// demonstrations' causal log-likelihood in expectation over the
+    /// dynamics.
     Finite(Option<usize>),
 }
 
@@ -61,6 +66,7 @@ pub struct MaxCausalEnt {
 }
 
 struct Model<'a> {
+    /// The MDP (undiscounted for the finite horizon).
     mdp: &'a Mdp,
     start: Vec<f64>,
     horizon: Option<usize>,
@@ -76,7 +82,8 @@ impl VisitationModel for Model<'_> {
                 Ok((policy, counts))
             }
             Some(h) => {
-                let mut sol = soft_value_iteration_finite(self.mdp, reward, h, &self.config.soft)?;
+                let soft = SoftConfig { terminal: TerminalSoftValue::Reward, ..self.config.soft };
+                let mut sol = soft_value_iteration_finite(self.mdp, reward, h, &soft)?;
                 let counts = finite_visitation(self.mdp, &sol.policies, &self.start);
                 // The first step's policy stands for the whole run.
                 let first = if sol.policies.is_empty() {
@@ -104,7 +111,14 @@ impl IrlSolver for MaxCausalEnt {
             MceHorizon::Discounted => None,
             MceHorizon::Finite(h) => Some(h.unwrap_or_else(|| problem.demos.iter().map(|d| d.actions.len()).max().unwrap_or(0))),
         };
-        let model = Model { mdp: problem.mdp, start: demos::start_distribution(problem.demos, n), horizon, config: self.config };
+        let undiscounted;
+        let mdp = if horizon.is_some() {
+            undiscounted = problem.mdp.clone().with_gamma(1.0)?;
+            &undiscounted
+        } else {
+            problem.mdp
+        };
+        let model = Model { mdp, start: demos::start_distribution(problem.demos, n), horizon, config: self.config };
         let target = demos::visitation(problem.demos, n, 1.0);
         ascend(problem, &self.config.gradient, &target, &model)
     }
