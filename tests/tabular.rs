@@ -273,20 +273,24 @@ fn soft_q_learning_reaches_the_soft_value_iteration_fixed_point_on_a_ring() {
     assert!(worst < 0.02 * scale, "max error {worst} against values up to {scale}");
 }
 
-#[test]
-fn soft_q_learning_reaches_the_soft_value_iteration_fixed_point_on_a_grid_with_a_goal() {
+/// A 3x3 grid with a terminal goal (+1) in the top right and a pit of
+/// reward `pit` in the centre (default slips and discount otherwise).
+fn goal_and_pit(pit: f64) -> GridWorld {
     let goal = Cell { x: 2, y: 2 };
-    let grid = GridWorld {
+    GridWorld {
         width: 3,
         height: 3,
         terminal: vec![goal],
-        rewards: vec![(goal, 1.0), (Cell { x: 1, y: 1 }, -0.5)],
-        // Deterministic moves: the ring already covers noisy transitions,
-        // and here the terminal goal is what is being checked.
-        success: 1.0,
-        gamma: 0.7,
+        rewards: vec![(goal, 1.0), (Cell { x: 1, y: 1 }, pit)],
         ..GridWorld::default()
-    };
+    }
+}
+
+#[test]
+fn soft_q_learning_reaches_the_soft_value_iteration_fixed_point_on_a_grid_with_a_goal() {
+    // Deterministic moves: the ring already covers noisy transitions, and
+    // here the terminal goal is what is being checked.
+    let grid = GridWorld { success: 1.0, gamma: 0.7, ..goal_and_pit(-0.5) };
     let mdp = with_pipeline_actions(&grid.mdp().unwrap());
     let (worst, scale) = soft_q_against_soft_value_iteration(&mdp, &grid.reward(), 3_000_000, 11);
     assert!(worst < 0.02 * scale, "max error {worst} against values up to {scale}");
@@ -318,14 +322,7 @@ fn mce_dual(mdp: &Mdp, theta: &[f64], horizon: usize, demos: &[pedirl::tabular::
 /// difference of the dual.
 #[test]
 fn finite_horizon_mce_ascends_the_exact_gradient_of_its_dual() {
-    let goal = Cell { x: 2, y: 2 };
-    let grid = GridWorld {
-        width: 3,
-        height: 3,
-        terminal: vec![goal],
-        rewards: vec![(goal, 1.0), (Cell { x: 1, y: 1 }, -1.0)],
-        ..GridWorld::default()
-    };
+    let grid = goal_and_pit(-1.0);
     let mdp = grid.mdp().unwrap();
     let expert = value_iteration(&mdp, &grid.reward(), &SolverConfig::default()).unwrap().policy;
     let demos = demos::generate(&mdp, &expert, &DemoConfig { count: 40, max_steps: 6, seed: 2 }).unwrap();
