@@ -28,9 +28,13 @@ pub mod trajectory;
 /// replaying them in a scenario; synthetic reference walks.
 pub mod demos;
 
-/// Files a run writes: atomic writes, MCAP trajectories.
+/// Files a run writes: atomic writes, MCAP trajectories, SVG figures.
 pub mod output;
 
 /// Comparing learned and real behaviour: Procrustes shape distances and
 /// trajectory metrics.
 pub mod analysis;
+
+/// Inverse RL on finite MDPs with known answers: grid worlds, exact
+/// planners, classic IRL algorithms, their experiments and metrics.
+pub mod tabular;

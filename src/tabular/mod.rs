@@ -1,0 +1,32 @@
+//! Inverse RL on finite MDPs, where the exact answer is known: grid
+//! worlds, exact planners (value and policy iteration, soft value
+//! iteration), expert demonstrations, IRL algorithms behind one
+//! [`IrlSolver`] trait, and the metrics that compare a recovered reward
+//! with the truth. Independent of the continuous world.
+
+pub mod demos;
+pub mod error;
+pub mod experiment;
+pub mod features;
+pub mod gradient;
+pub mod grid;
+pub mod irl;
+pub mod maxent;
+pub mod mce;
+pub mod mdp;
+pub mod metrics;
+pub mod policy;
+pub mod report;
+pub mod solve;
+
+pub use demos::{Demo, DemoConfig};
+pub use error::TabularError;
+pub use features::FeatureMap;
+pub use grid::{Cell, GridWorld, Move, SlipModel, StartCells};
+pub use gradient::GradientConfig;
+pub use maxent::{MaxEnt, MaxEntConfig};
+pub use mce::{MaxCausalEnt, MceConfig, MceHorizon};
+pub use irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
+pub use mdp::{Mdp, Transition};
+pub use policy::{Policy, QValues};
+pub use solve::{SoftConfig, SolverConfig, TerminalSoftValue};
