@@ -3,7 +3,7 @@
 
 mod common;
 
-use pedirl::irl::run::{run_irl, Demonstrations, IrlConfig};
+use pedirl::irl::run::{run_irl, Demonstrations, IrlConfig, IrlRunError};
 use pedirl::irl::{estimate_policy, FeatureExpectations, IrlError, PrototypeConfig, Prototypes, RbfFeatures};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
@@ -181,4 +181,37 @@ fn invalid_irl_settings_are_refused() {
     let err = run_irl(&scenario, &Demonstrations::default(), &small_config(), dir.path(), false, &mut |_, _, _| {})
         .unwrap_err();
     assert!(err.to_string().contains("no demonstrations"), "{err}");
+}
+
+/// Runs `config` and returns the iteration, quantity and message of the
+/// `Diverged` error it must end with.
+fn divergence(config: &IrlConfig) -> (u32, &'static str, String) {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let dir = tempfile::tempdir().unwrap();
+    match run_irl(&scenario, &demos, config, dir.path(), false, &mut |_, _, _| {}) {
+        Err(err @ IrlRunError::Diverged { iteration, quantity, .. }) => (iteration, quantity, err.to_string()),
+        other => panic!("expected a divergence, got {other:?}"),
+    }
+}
+
+#[test]
+fn an_exploding_learning_rate_stops_at_the_reward_weights_with_a_hint() {
+    // lr * gradient overflows f64 in the first step.
+    let config = IrlConfig { learning_rate: f64::MAX, learning_rate_decay: 0.0, ..small_config() };
+    let (iteration, quantity, message) = divergence(&config);
+    assert_eq!((iteration, quantity), (0, "the reward weights theta"));
+    assert!(message.starts_with("iteration 0: the reward weights theta diverged (NaN or infinite)"), "{message}");
+    assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
+}
+
+#[test]
+fn rewards_beyond_f32_stop_at_the_q_function_with_a_hint() {
+    // theta stays finite in f64 after the first step, but rewards of order
+    // 1e200 overflow the f32 Q table in the next iteration's training.
+    let config = IrlConfig { learning_rate: 1e200, learning_rate_decay: 0.0, ..small_config() };
+    let (iteration, quantity, message) = divergence(&config);
+    assert_eq!((iteration, quantity), (1, "the Q-function"));
+    assert!(message.starts_with("iteration 1: the Q-function diverged (NaN or infinite)"), "{message}");
+    assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
 }

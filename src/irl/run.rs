@@ -381,6 +381,57 @@ struct IrlState {
     best: Option<BestIteration>,
 }
 
+impl IrlState {
+    /// Checks that a state read from a checkpoint after `step` iterations
+    /// fits together and fits states of `state_len` values (a damaged or
+    /// hand-edited file would otherwise fail later, or index out of
+    /// bounds), and rebuilds the features' cache, which serde skips.
+    fn checked(mut self, step: u64, state_len: usize) -> Result<Self, String> {
+        let features = &self.model.features;
+        let normaliser = &features.prototypes.normaliser;
+        let n = features.len();
+        if normaliser.mean.len() != state_len || normaliser.scale.len() != state_len {
+            return Err(format!("its state normalisation has {} values, the scenario's states {state_len}", normaliser.mean.len()));
+        }
+        if features.prototypes.centres.iter().any(|c| c.len() != state_len) {
+            return Err(format!("a prototype does not have the {state_len} values of a state"));
+        }
+        if !(features.sigma.is_finite() && features.sigma > 0.0) {
+            return Err(format!("sigma {} is not positive", features.sigma));
+        }
+        if self.theta.0.len() != n || self.model.f_demo.mean.len() != n || self.model.f_demo.std_error.len() != n {
+            return Err(format!("the reward weights or f_demo do not have one value per feature ({n})"));
+        }
+        if step != self.records.len() as u64 || step > u64::from(self.config.iterations) {
+            return Err(format!(
+                "it is after iteration {step} but records {} of {} iterations",
+                self.records.len(),
+                self.config.iterations
+            ));
+        }
+        self.model.features = self.model.features.rebuilt();
+        Ok(self)
+    }
+}
+
+/// Parses and checks an IRL checkpoint state file (`checkpoint.json`) for
+/// a scenario with `scenario_fingerprint` and states of `state_len`
+/// values, as `--resume` does before it loads the Q file; returns the step.
+pub fn check_checkpoint_state(
+    files: &IrlFiles,
+    bytes: &[u8],
+    scenario_fingerprint: u64,
+    state_len: usize,
+) -> Result<u64, CheckpointError> {
+    let checkpoint = files.checkpoint();
+    let (step, state): (u64, IrlState) = checkpoint.parse_state(bytes, scenario_fingerprint)?;
+    state.checked(step, state_len).map_err(|reason| CheckpointError::Refused {
+        file: checkpoint.state_path().display().to_string(),
+        reason,
+    })?;
+    Ok(step)
+}
+
 /// Files of an IRL run directory.
 #[derive(Debug, Clone)]
 pub struct IrlFiles {
@@ -462,6 +513,10 @@ pub fn run_irl_locked(
 
     let (mut state, q, first) = if resume {
         let (next, state, q): (u64, IrlState, QFunction) = checkpoint.load(fingerprint)?;
+        let state = state.checked(next, scenario.state_len()).map_err(|reason| CheckpointError::Refused {
+            file: checkpoint.state_path().display().to_string(),
+            reason,
+        })?;
         if state.config != *config {
             return Err(CheckpointError::Refused {
                 file: checkpoint.state_path().display().to_string(),
@@ -478,9 +533,6 @@ pub fn run_irl_locked(
         let theta = RewardWeights::zeros(model.features.len());
         (IrlState { config: config.clone(), model, theta, records: Vec::new(), best: None }, QFunction::for_scenario(scenario), 0)
     };
-    // serde skips the features' flat cache; rebuild it after loading.
-    state.model.features = state.model.features.clone().rebuilt();
-
     let started = Instant::now();
     let route = state.model.demonstrated_route.clone();
     let mut env = Env::new(scenario);

@@ -160,9 +160,18 @@ impl SoftBackup {
 pub fn log_sum_exp(x: &[f32], temperature: f64) -> f64 {
     let max = x.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     if !max.is_finite() {
-        return f64::from(max);
+        // f32::max skips NaN, so all-NaN values would come out as -inf.
+        return if x.iter().any(|v| v.is_nan()) { f64::NAN } else { f64::from(max) };
     }
     let t = temperature as f32;
+    if !t.is_normal() {
+        // A temperature beyond f32's range (1e-50 rounds to 0, 1e50 to
+        // infinity) would make 0/0 or inf/inf: take the slow f64 path.
+        let sum: f64 = x.iter().map(|&v| ((f64::from(v) - f64::from(max)) / temperature).exp()).sum();
+        return f64::from(max) + temperature * sum.ln();
+    }
+    // The largest term is exp(0) = 1, so the sum is in [1, len] whatever
+    // the magnitudes: no overflow, and its logarithm is finite.
     let sum: f32 = x.iter().map(|&v| ((v - max) / t).exp()).sum();
     f64::from(max) + temperature * f64::from(sum.ln())
 }
@@ -315,6 +324,27 @@ mod tests {
         assert!((log_sum_exp(&mixed, 1.0) - 4f64.ln()).abs() < 1e-6);
         // Temperature scales: T log sum exp(x / T).
         assert!((log_sum_exp(&[0.0, 0.0], 2.0) - 2.0 * 2f64.ln()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn log_sum_exp_survives_extreme_values_and_temperatures() {
+        // Values at the ends of f32: the difference overflows to -inf and
+        // its term is 0, the maximum's term is 1.
+        let extremes = [f32::MAX, -f32::MAX, f32::MAX];
+        let v = log_sum_exp(&extremes, 1.0);
+        assert!(v.is_finite() && (v - (f64::from(f32::MAX) + 2f64.ln())).abs() <= 1e25, "{v}");
+        let tiny = [f32::MIN_POSITIVE, 0.0, -f32::MIN_POSITIVE];
+        assert!((log_sum_exp(&tiny, 1.0) - 3f64.ln()).abs() < 1e-6);
+        // Temperatures beyond f32's range: T -> 0 gives the maximum, a huge
+        // T gives max + T ln(n).
+        assert_eq!(log_sum_exp(&[1.0, 2.0, 3.0], 1e-60), 3.0);
+        assert_eq!(log_sum_exp(&[1.0, -f32::MAX], 1e-60), 1.0);
+        let hot = log_sum_exp(&[0.0, -f32::MAX], 1e60);
+        assert!((hot / 1e60 - 2f64.ln()).abs() < 1e-9, "{hot}");
+        // Infinite or NaN inputs pass through instead of becoming garbage.
+        assert_eq!(log_sum_exp(&[1.0, f32::INFINITY], 1.0), f64::INFINITY);
+        assert!(log_sum_exp(&[f32::NAN, f32::NAN], 1.0).is_nan());
+        assert_eq!(log_sum_exp(&[], 1.0), f64::NEG_INFINITY);
     }
 
     /// A tiny MDP: a ring of `n` states; action k moves (k mod 3) - 1

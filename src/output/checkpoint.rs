@@ -97,9 +97,21 @@ impl Checkpoint {
     /// kind, version or scenario with the reason.
     pub fn load<T: DeserializeOwned>(&self, scenario_fingerprint: u64) -> Result<(u64, T, QFunction), CheckpointError> {
         let path = self.state_path();
-        let file = path.display().to_string();
+        let bytes = std::fs::read(&path).map_err(|e| CheckpointError::Refused {
+            file: path.display().to_string(),
+            reason: format!("{e} (was the run started with checkpoints?)"),
+        })?;
+        let (step, state) = self.parse_state(&bytes, scenario_fingerprint)?;
+        let q = QFunction::load(&self.q_path(step))?;
+        Ok((step, state, q))
+    }
+
+    /// Parses the bytes of a state file: (step, state). Refuses another
+    /// kind, version or scenario, and anything that is not a complete
+    /// checkpoint, naming the state file.
+    pub fn parse_state<T: DeserializeOwned>(&self, bytes: &[u8], scenario_fingerprint: u64) -> Result<(u64, T), CheckpointError> {
+        let file = self.state_path().display().to_string();
         let refuse = |reason: String| CheckpointError::Refused { file: file.clone(), reason };
-        let bytes = std::fs::read(&path).map_err(|e| refuse(format!("{e} (was the run started with checkpoints?)")))?;
         let head: Envelope<serde_json::Value> =
             serde_json::from_slice(&bytes).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
         if head.kind != self.kind {
@@ -115,8 +127,7 @@ impl Checkpoint {
             return Err(refuse("it belongs to another scenario".into()));
         }
         let state: T = serde_json::from_value(head.state).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
-        let q = QFunction::load(&self.q_path(head.step))?;
-        Ok((head.step, state, q))
+        Ok((head.step, state))
     }
 
     /// Removes the checkpoint files (a finished run needs none).

@@ -997,11 +997,17 @@ fn scene_update(scene: &Scene) -> SceneUpdate {
 /// topics other than pedirl's are ignored.
 pub fn read_trajectories(path: &Path) -> Result<TrajectorySet, McapError> {
     let bytes = fs::read(path).map_err(|e| io_error(path, "cannot read file", e))?;
-    check_magic(path, &bytes)?;
+    read_trajectories_from_bytes(path, &bytes)
+}
+
+/// [`read_trajectories`] for a file already in memory; `path` names it in
+/// errors.
+pub fn read_trajectories_from_bytes(path: &Path, bytes: &[u8]) -> Result<TrajectorySet, McapError> {
+    check_magic(path, bytes)?;
     // Metadata first: it sits at the end of the data section, but the format
     // version must be known before any message is interpreted.
-    let meta = read_set_metadata(path, &bytes)?;
-    let trajectories = read_messages(path, &bytes)?;
+    let meta = read_set_metadata(path, bytes)?;
+    let trajectories = read_messages(path, bytes)?;
     let found = trajectories.len() as u64;
     if found != meta.trajectory_count {
         return Err(McapError::TrajectoryCountMismatch {

@@ -109,7 +109,14 @@ impl QFunction {
     pub fn load(path: &Path) -> Result<Self, QFunctionError> {
         let file = path.display().to_string();
         let bytes = std::fs::read(path).map_err(|source| QFunctionError::Io { file: file.clone(), source })?;
-        let format = |reason: String| QFunctionError::Format { file: file.clone(), reason };
+        Self::from_bytes(&bytes, &file)
+    }
+
+    /// [`QFunction::load`] for a file already in memory; `file` names it in
+    /// errors. Checks magic, version, shape, length and checksum before it
+    /// reads a weight.
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Self, QFunctionError> {
+        let format = |reason: String| QFunctionError::Format { file: file.to_string(), reason };
         if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
             return Err(format("not a pedirl Q-function (wrong magic bytes)".into()));
         }

@@ -14,7 +14,7 @@ use super::options::{ImportOptions, OptionsError};
 use super::report::ImportReport;
 use super::TraceFormat;
 use crate::demos::DatasetTransform;
-use crate::output::mcap::{read_trajectories, FORMAT_VERSION};
+use crate::output::mcap::{read_trajectories, read_trajectories_from_bytes, FORMAT_VERSION};
 use crate::trajectory::TrajectorySet;
 
 /// Reads `path` with [`read_trajectories`] and transforms it.
@@ -22,6 +22,23 @@ pub(crate) fn import(
     path: &Path,
     options: &ImportOptions,
 ) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    check_options(path, options)?;
+    let set = read_trajectories(path).map_err(|e| ImportError::Mcap(Box::new(e)))?;
+    Ok(finish(path, set, options))
+}
+
+/// [`import`] for a file already in memory, named `name`.
+pub(crate) fn import_bytes(
+    name: &Path,
+    bytes: &[u8],
+    options: &ImportOptions,
+) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    check_options(name, options)?;
+    let set = read_trajectories_from_bytes(name, bytes).map_err(|e| ImportError::Mcap(Box::new(e)))?;
+    Ok(finish(name, set, options))
+}
+
+fn check_options(path: &Path, options: &ImportOptions) -> Result<(), ImportError> {
     // Frame options would silently mean nothing for a file of seconds.
     if options.frame_rate.is_some() || options.frame_step.is_some() {
         return Err(ImportError::InvalidOptions {
@@ -32,7 +49,11 @@ pub(crate) fn import(
             },
         });
     }
-    let mut set = read_trajectories(path).map_err(|e| ImportError::Mcap(Box::new(e)))?;
+    Ok(())
+}
+
+/// Transforms the set read from `path` and reports it.
+fn finish(path: &Path, mut set: TrajectorySet, options: &ImportOptions) -> (TrajectorySet, ImportReport) {
     let native = TraceFormat::Mcap.native_unit_scale();
     let transform = &options.transform;
     // Skipping the identity keeps every bit (even the sign of a zero).
@@ -66,7 +87,7 @@ pub(crate) fn import(
         unit_scale: transform.scale_for(native),
         repairs: Vec::new(),
     };
-    Ok((set, report))
+    (set, report)
 }
 
 fn is_identity(transform: &DatasetTransform, native: f64) -> bool {

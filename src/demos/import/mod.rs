@@ -112,14 +112,49 @@ pub fn import_file(
             path: path.to_path_buf(),
             source,
         })?;
-    let parse = match format {
-        TraceFormat::Juelich => juelich::parse,
-        TraceFormat::Csv => csv::parse,
-        TraceFormat::Eth => eth::parse,
+    match text_parser(format) {
         // Already trajectories: no rows to group or repair.
-        TraceFormat::Mcap => return mcap::import(path, options),
-    };
-    let bytes = text::read_bytes(path)?;
-    let parsed = parse(path, &bytes, options)?;
-    assemble::assemble(path, format, parsed, options)
+        None => mcap::import(path, options),
+        Some(parse) => {
+            let bytes = text::read_bytes(path)?;
+            assemble::assemble(path, format, parse(path, &bytes, options)?, options)
+        }
+    }
+}
+
+/// [`import_file`] for a file already in memory; `name` stands for the
+/// file in errors and in the report. Text is held to the same
+/// [`MAX_LINE_BYTES`] limit as a file.
+pub fn import_bytes(
+    name: &Path,
+    bytes: &[u8],
+    format: TraceFormat,
+    options: &ImportOptions,
+) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    options
+        .validate()
+        .map_err(|source| ImportError::InvalidOptions {
+            path: name.to_path_buf(),
+            source,
+        })?;
+    match text_parser(format) {
+        None => mcap::import_bytes(name, bytes, options),
+        Some(parse) => {
+            text::check_line_lengths(name, bytes)?;
+            assemble::assemble(name, format, parse(name, bytes, options)?, options)
+        }
+    }
+}
+
+/// A text format's parser: bytes of the file to rows.
+type TextParser = fn(&Path, &[u8], &ImportOptions) -> Result<assemble::Parsed, ImportError>;
+
+/// The parser of a text format; `None` for MCAP, which holds trajectories.
+fn text_parser(format: TraceFormat) -> Option<TextParser> {
+    match format {
+        TraceFormat::Juelich => Some(juelich::parse),
+        TraceFormat::Csv => Some(csv::parse),
+        TraceFormat::Eth => Some(eth::parse),
+        TraceFormat::Mcap => None,
+    }
 }

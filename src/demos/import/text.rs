@@ -38,30 +38,56 @@ fn read_bytes_limited(path: &Path, limit: usize) -> Result<Vec<u8>, ImportError>
     };
     let mut reader = BufReader::new(File::open(path).map_err(io)?);
     let mut bytes = Vec::new();
-    let (mut line, mut line_len) = (1usize, 0usize);
+    let mut lines = LineLimit::new(limit);
     loop {
         let chunk = reader.fill_buf().map_err(io)?;
         if chunk.is_empty() {
             return Ok(bytes);
         }
+        lines.check(path, chunk)?;
+        bytes.extend_from_slice(chunk);
+        let used = chunk.len();
+        reader.consume(used);
+    }
+}
+
+/// Checks bytes already in memory against [`MAX_LINE_BYTES`], so that text
+/// handed over as bytes is held to the same limit as text read from a file.
+pub(crate) fn check_line_lengths(path: &Path, bytes: &[u8]) -> Result<(), ImportError> {
+    LineLimit::new(MAX_LINE_BYTES).check(path, bytes)
+}
+
+/// Counts line lengths across chunks and stops at the first line over the
+/// limit.
+struct LineLimit {
+    limit: usize,
+    line: usize,
+    line_len: usize,
+}
+
+impl LineLimit {
+    fn new(limit: usize) -> Self {
+        Self { limit, line: 1, line_len: 0 }
+    }
+
+    /// Feeds the next chunk of the file.
+    fn check(&mut self, path: &Path, chunk: &[u8]) -> Result<(), ImportError> {
         for &b in chunk {
             if b == b'\n' {
-                line += 1;
-                line_len = 0;
+                self.line += 1;
+                self.line_len = 0;
             } else {
-                line_len += 1;
-                if line_len > limit {
+                self.line_len += 1;
+                if self.line_len > self.limit {
                     return Err(ImportError::LineTooLong {
                         path: path.to_path_buf(),
-                        line,
-                        limit,
+                        line: self.line,
+                        limit: self.limit,
                     });
                 }
             }
         }
-        bytes.extend_from_slice(chunk);
-        let used = chunk.len();
-        reader.consume(used);
+        Ok(())
     }
 }
 
