@@ -1,16 +1,21 @@
-//! Interruption (issue 8): an IRL run killed with SIGKILL and resumed ends
-//! bit for bit where an uninterrupted run ends, and a kill between the two
-//! writes of a checkpoint is harmless.
+//! Interruption (issue 8): an IRL run killed with SIGKILL (mid-iteration,
+//! or inside a checkpoint write) and resumed ends bit for bit where an
+//! uninterrupted run ends; a kill between the two writes of a checkpoint is
+//! harmless; a damaged checkpoint is refused, never read; and a failing
+//! write (a full disk) ends the run with a clear error and leaves the
+//! previous checkpoint intact.
 
 mod common;
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::Command as Process;
+use std::process::{Command as Process, Stdio};
 use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
 
 use pedirl::learners::session::{train_sarsa, TrainingOptions};
+use pedirl::output::atomic::{PAUSED_MARKER, PAUSE_IN_WRITE_ENV};
 use pedirl::output::checkpoint::Checkpoint;
 use pedirl::qfunction::QFunction;
 
@@ -62,8 +67,62 @@ fn iterations_done(dir: &Path) -> usize {
     std::fs::read_to_string(dir.join("iterations.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
 }
 
+/// Where the killed run is stopped.
+#[derive(Debug, Clone, Copy)]
+enum Kill {
+    /// In the middle of an iteration: once the first checkpoint is in
+    /// place, while the second iteration trains.
+    MidIteration,
+    /// Inside the atomic write of this file (the n-th write of that name),
+    /// paused there by the `PEDIRL_TEST_PAUSE_IN_WRITE` hook.
+    MidWrite(&'static str),
+}
+
+/// Starts `pedirl irl` into `out`, kills it with SIGKILL at `kill`, and
+/// checks that it was stopped in the middle of the run.
+fn start_and_kill(baseline: &Path, out: &Path, kill: Kill) {
+    let mut command = Process::new(env!("CARGO_BIN_EXE_pedirl"));
+    command.args(irl_args(baseline, out)).stdout(Stdio::null()).stderr(Stdio::piped());
+    if let Kill::MidWrite(spec) = kill {
+        command.env(PAUSE_IN_WRITE_ENV, spec);
+    }
+    let mut child = command.spawn().unwrap();
+    match kill {
+        Kill::MidIteration => {
+            let started = Instant::now();
+            loop {
+                if let Some(status) = child.try_wait().unwrap() {
+                    panic!("the run ended ({status}) before it could be killed; raise the budget");
+                }
+                if out.join("checkpoint.json").exists() && iterations_done(out) >= 1 {
+                    break;
+                }
+                assert!(started.elapsed() < KILL_DEADLINE, "no checkpoint after {KILL_DEADLINE:?}");
+                std::thread::sleep(POLL);
+            }
+        }
+        Kill::MidWrite(spec) => {
+            // The hook prints its marker once the temporary file is half
+            // written, and then waits for the kill.
+            let stderr = BufReader::new(child.stderr.take().unwrap());
+            let paused = stderr.lines().map_while(Result::ok).any(|line| line.starts_with(PAUSED_MARKER));
+            assert!(paused, "the run ended without reaching the write of {spec}");
+            let temps = files_matching(out, &pedirl::output::atomic::is_temp_name);
+            assert_eq!(temps.len(), 1, "one half-written temporary file: {temps:?}");
+        }
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let at_kill = iterations_done(out);
+    assert!((1..6).contains(&at_kill), "killed after {at_kill} iterations, i.e. not in the middle");
+}
+
+/// Kills and resumes a run at each of the three moments and compares it
+/// with an uninterrupted one: a kill mid-iteration, one inside the write of
+/// a checkpoint's Q file, and one inside the write of its state file (the
+/// previous checkpoint's state is then the one read).
 #[test]
-fn irl_killed_with_sigkill_resumes_to_the_uninterrupted_result() {
+fn irl_killed_with_sigkill_anywhere_resumes_to_the_uninterrupted_result() {
     let tmp = tempfile::tempdir().unwrap();
     let baseline = tmp.path().join("baseline");
     Command::cargo_bin("pedirl")
@@ -76,38 +135,33 @@ fn irl_killed_with_sigkill_resumes_to_the_uninterrupted_result() {
     let whole = tmp.path().join("whole");
     Command::cargo_bin("pedirl").unwrap().args(irl_args(&baseline, &whole)).assert().success();
 
-    let killed = tmp.path().join("killed");
-    let mut child = Process::new(env!("CARGO_BIN_EXE_pedirl"))
-        .args(irl_args(&baseline, &killed))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            panic!("the run ended ({status}) before it could be killed; raise the budget");
+    for (name, kill) in [
+        ("mid-iteration", Kill::MidIteration),
+        ("mid-q-write", Kill::MidWrite("checkpoint-q-2.bin")),
+        ("mid-state-write", Kill::MidWrite("checkpoint.json:2")),
+    ] {
+        let killed = tmp.path().join(name);
+        start_and_kill(&baseline, &killed, kill);
+        if let Kill::MidWrite(_) = kill {
+            // What resume will read is the complete checkpoint after
+            // iteration 1, whatever the half-written file is.
+            let state: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(killed.join("checkpoint.json")).unwrap()).unwrap();
+            assert_eq!(state["step"], 1, "{name}");
+            QFunction::load(&killed.join("checkpoint-q-1.bin")).unwrap();
         }
-        if killed.join("checkpoint.json").exists() && iterations_done(&killed) >= 1 {
-            break;
+
+        Command::cargo_bin("pedirl").unwrap().args(irl_args(&baseline, &killed)).arg("--resume").assert().success();
+
+        assert_eq!(records_without_wall_time(&killed), records_without_wall_time(&whole), "{name}");
+        for file in ["model.json", "best/q.bin", "best/reward.json"] {
+            let (a, b) = (std::fs::read(whole.join(file)).unwrap(), std::fs::read(killed.join(file)).unwrap());
+            assert!(a == b, "{file} differs after kill ({name}) and resume");
         }
-        assert!(started.elapsed() < KILL_DEADLINE, "no checkpoint after {KILL_DEADLINE:?}");
-        std::thread::sleep(POLL);
+        let leftovers =
+            files_matching(&killed, &|n| pedirl::output::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
+        assert!(leftovers.is_empty(), "left behind ({name}): {leftovers:?}");
     }
-    child.kill().unwrap(); // SIGKILL on Unix
-    child.wait().unwrap();
-    let at_kill = iterations_done(&killed);
-    assert!(at_kill < 6, "killed after {at_kill} iterations, i.e. not in the middle");
-
-    Command::cargo_bin("pedirl").unwrap().args(irl_args(&baseline, &killed)).arg("--resume").assert().success();
-
-    assert_eq!(records_without_wall_time(&killed), records_without_wall_time(&whole));
-    for file in ["model.json", "best/q.bin", "best/reward.json"] {
-        let (a, b) = (std::fs::read(whole.join(file)).unwrap(), std::fs::read(killed.join(file)).unwrap());
-        assert!(a == b, "{file} differs after kill and resume");
-    }
-    let leftovers = files_matching(&killed, &|n| pedirl::output::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
-    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
 }
 
 /// A kill after the checkpoint's Q file is written but before its state

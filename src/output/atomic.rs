@@ -4,11 +4,24 @@
 use std::fs::File;
 use std::io;
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
 
 /// Name prefix of the temporary files [`write_atomically`] creates.
 pub const TEMP_PREFIX: &str = ".pedirl-";
 /// Name suffix of those temporary files.
 pub const TEMP_SUFFIX: &str = ".tmp";
+
+/// Test hook, inert unless set: `PEDIRL_TEST_PAUSE_IN_WRITE=<file name>`
+/// or `<file name>:<n>` stops the first (or n-th) atomic write of a file of
+/// that name halfway: the temporary file is cut to half its length and
+/// synced, `pedirl: paused in the write of <path>` goes to stderr, and the
+/// process sleeps until it is killed. `tests/interruption.rs` uses it to
+/// SIGKILL a run in the middle of a checkpoint write.
+pub const PAUSE_IN_WRITE_ENV: &str = "PEDIRL_TEST_PAUSE_IN_WRITE";
+
+/// The marker [`PAUSE_IN_WRITE_ENV`] prints before it sleeps.
+pub const PAUSED_MARKER: &str = "pedirl: paused in the write of";
 
 /// True for the name of a temporary file of [`write_atomically`].
 pub fn is_temp_name(name: &str) -> bool {
@@ -37,9 +50,33 @@ where
     }
     let mut tmp = builder.tempfile_in(dir)?;
     write(tmp.as_file_mut())?;
+    pause_if_requested(path, tmp.as_file())?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
     Ok(())
+}
+
+/// The [`PAUSE_IN_WRITE_ENV`] hook: returns at once unless this write of
+/// `path` is the one it names.
+fn pause_if_requested(path: &Path, tmp: &File) -> io::Result<()> {
+    static WRITES_OF_NAME: AtomicUsize = AtomicUsize::new(0);
+    let Some(spec) = std::env::var_os(PAUSE_IN_WRITE_ENV) else {
+        return Ok(());
+    };
+    let spec = spec.to_string_lossy();
+    let (name, nth) = match spec.rsplit_once(':') {
+        Some((name, n)) => (name, n.parse().unwrap_or(1)),
+        None => (&*spec, 1),
+    };
+    if path.file_name().and_then(|n| n.to_str()) != Some(name) || WRITES_OF_NAME.fetch_add(1, Ordering::SeqCst) + 1 != nth {
+        return Ok(());
+    }
+    tmp.set_len(tmp.metadata()?.len() / 2)?;
+    tmp.sync_all()?;
+    eprintln!("{PAUSED_MARKER} {}", path.display());
+    loop {
+        std::thread::sleep(Duration::from_secs(3600));
+    }
 }
 
 /// [`write_atomically`] for a byte string.
