@@ -207,3 +207,86 @@ fn a_kill_between_the_checkpoint_q_file_and_its_state_is_harmless() {
     let leftovers = files_matching(cut.path(), &|n| pedirl::output::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
     assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
 }
+
+/// `pedirl train` on the open room with checkpoints every 100 episodes.
+fn train_args(out: &Path) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = ["train", "--episodes", "400", "--checkpoint-every", "100", "--eval-episodes", "5", "--seed", "4"]
+        .into_iter()
+        .map(Into::into)
+        .collect();
+    args.extend(["--scenario".into(), common::fixture("scenarios/open.toml").into(), "--out".into(), out.into()]);
+    args
+}
+
+/// Runs `pedirl train --resume` into `dir` and returns its stderr, which
+/// must come with a failure.
+fn failing_resume(dir: &Path) -> String {
+    let output = Command::cargo_bin("pedirl").unwrap().args(train_args(dir)).arg("--resume").assert().failure();
+    String::from_utf8_lossy(&output.get_output().stderr).into_owned()
+}
+
+/// A damaged checkpoint is never read: resume refuses with the name of the
+/// damaged file (there is no older checkpoint to fall back to, as a new
+/// checkpoint replaces the old one). A write that fails (a full disk; here
+/// the file-size limit, which fails the write the same way) ends the run
+/// with an error naming the file and leaves the previous checkpoint as it
+/// was, so that a later resume still ends where an uninterrupted run ends.
+#[test]
+fn a_damaged_checkpoint_is_refused_and_a_failed_write_keeps_the_previous_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    Command::cargo_bin("pedirl").unwrap().args(train_args(&whole)).assert().success();
+
+    // Stop a run for good inside the write of its third checkpoint.
+    let dir = tmp.path().join("cut");
+    let mut child = Process::new(env!("CARGO_BIN_EXE_pedirl"))
+        .args(train_args(&dir))
+        .env(PAUSE_IN_WRITE_ENV, "checkpoint-q-300.bin")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = BufReader::new(child.stderr.take().unwrap());
+    assert!(stderr.lines().map_while(Result::ok).any(|l| l.starts_with(PAUSED_MARKER)));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let (state_path, q_path) = (dir.join("checkpoint.json"), dir.join("checkpoint-q-200.bin"));
+    let (state, q) = (std::fs::read(&state_path).unwrap(), std::fs::read(&q_path).unwrap());
+
+    let damaged: [(&Path, Vec<u8>, &str); 3] = [
+        (&state_path, state[..state.len() / 2].to_vec(), "not a valid checkpoint"),
+        (&q_path, q[..q.len() - 100].to_vec(), "truncated"),
+        (&q_path, q.iter().enumerate().map(|(i, b)| if i == q.len() / 2 { b ^ 1 } else { *b }).collect(), "checksum mismatch"),
+    ];
+    for (file, bytes, reason) in damaged {
+        std::fs::write(file, bytes).unwrap();
+        let stderr = failing_resume(&dir);
+        let name = file.file_name().unwrap().to_str().unwrap();
+        assert!(stderr.contains(name) && stderr.contains(reason), "{name}, {reason}: {stderr}");
+        std::fs::write(&state_path, &state).unwrap();
+        std::fs::write(&q_path, &q).unwrap();
+    }
+
+    // Writes beyond 1024 blocks fail (EFBIG instead of ENOSPC, through the
+    // same error path); SIGXFSZ is ignored so the write returns the error.
+    let output = Process::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 1024; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_pedirl"))
+        .args(train_args(&dir))
+        .arg("--resume")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "the write should have failed: {stderr}");
+    assert!(stderr.contains("checkpoint-q-300.bin") && stderr.contains("File too large"), "{stderr}");
+    assert!(std::fs::read(&state_path).unwrap() == state && std::fs::read(&q_path).unwrap() == q, "the previous checkpoint changed");
+    let temps = files_matching(&dir, &pedirl::output::atomic::is_temp_name);
+    assert!(temps.is_empty(), "the failed write left {temps:?}");
+
+    Command::cargo_bin("pedirl").unwrap().args(train_args(&dir)).arg("--resume").assert().success();
+    for file in ["q.bin", "curve.csv"] {
+        let (a, b) = (std::fs::read(whole.join(file)).unwrap(), std::fs::read(dir.join(file)).unwrap());
+        assert!(a == b, "{file} differs after the failed write and resume");
+    }
+}
