@@ -7,8 +7,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use pedirl::demos::import::{
-    import_file, CsvOptions, DuplicatePolicy, ImportError, ImportOptions, ImportReport,
-    OptionsError, RepairKind, RepairPolicy, Stamp, TraceFormat,
+    import_bytes, import_file, CsvOptions, DuplicatePolicy, ImportError, ImportOptions, ImportReport,
+    OptionsError, RepairKind, RepairPolicy, Stamp, TraceFormat, MAX_LINE_BYTES,
 };
 use pedirl::demos::resample::{resample, ResampleOptions, Smoothing};
 use pedirl::demos::select::{Aabb, Region, Rejection, TrajectoryFilter};
@@ -69,6 +69,34 @@ fn assert_close(a: f64, b: f64, tolerance: f64, what: &str) {
 
 mod formats {
     use super::*;
+
+    /// `import_bytes` (the fuzz targets' door) gives what `import_file`
+    /// gives, results and errors alike, for every fixture and format.
+    #[test]
+    fn importing_bytes_equals_importing_the_file() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/import");
+        let mut compared = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let bytes = std::fs::read(&path).unwrap();
+            for format in [TraceFormat::Juelich, TraceFormat::Csv, TraceFormat::Eth] {
+                let options = ImportOptions::default();
+                let (from_file, from_bytes) =
+                    (import_file(&path, format, &options), import_bytes(&path, &bytes, format, &options));
+                match (from_file, from_bytes) {
+                    (Ok(a), Ok(b)) => assert_eq!(a, b, "{}", path.display()),
+                    (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                    (a, b) => panic!("{}: {a:?} vs {b:?}", path.display()),
+                }
+                compared += 1;
+            }
+        }
+        assert!(compared >= 60, "only {compared} comparisons");
+        // The line limit holds for bytes too.
+        let long = vec![b'7'; MAX_LINE_BYTES + 1];
+        let err = import_bytes(Path::new("long.txt"), &long, TraceFormat::Juelich, &ImportOptions::default()).unwrap_err();
+        assert!(matches!(err, ImportError::LineTooLong { line: 1, .. }), "{err:?}");
+    }
 
     #[test]
     fn juelich_repairs_are_counted() {

@@ -215,3 +215,28 @@ fn rewards_beyond_f32_stop_at_the_q_function_with_a_hint() {
     assert!(message.starts_with("iteration 1: the Q-function diverged (NaN or infinite)"), "{message}");
     assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
 }
+
+/// A checkpoint whose parts do not fit together (here: one reward weight
+/// missing, as a hand edit or damage would leave it) is refused on resume
+/// with the file and the reason, instead of being run.
+#[test]
+fn an_inconsistent_checkpoint_state_is_refused() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let config = small_config();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let killed = std::panic::catch_unwind(|| {
+        let _ = run_irl(&scenario, &demos, &config, &path, false, &mut |done, _, _| {
+            assert!(done < 2, "simulated kill after iteration 2");
+        });
+    });
+    assert!(killed.is_err());
+    let state_path = dir.path().join("checkpoint.json");
+    let mut state: serde_json::Value = serde_json::from_slice(&std::fs::read(&state_path).unwrap()).unwrap();
+    state["state"]["theta"].as_array_mut().unwrap().pop();
+    std::fs::write(&state_path, serde_json::to_vec(&state).unwrap()).unwrap();
+    let err = run_irl(&scenario, &demos, &config, dir.path(), true, &mut |_, _, _| {}).unwrap_err();
+    let message = err.to_string();
+    assert!(message.contains("checkpoint.json") && message.contains("one value per feature"), "{message}");
+}
