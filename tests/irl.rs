@@ -195,25 +195,22 @@ fn divergence(config: &IrlConfig) -> (u32, &'static str, String) {
     }
 }
 
+/// Divergence stops the run with the iteration, the quantity and a hint:
+/// lr = f64::MAX makes `lr * gradient` overflow f64 in the first step; with
+/// lr = 1e200 theta stays finite, but rewards of order 1e200 overflow the
+/// f32 Q table in the next iteration's training.
 #[test]
-fn an_exploding_learning_rate_stops_at_the_reward_weights_with_a_hint() {
-    // lr * gradient overflows f64 in the first step.
-    let config = IrlConfig { learning_rate: f64::MAX, learning_rate_decay: 0.0, ..small_config() };
-    let (iteration, quantity, message) = divergence(&config);
-    assert_eq!((iteration, quantity), (0, "the reward weights theta"));
-    assert!(message.starts_with("iteration 0: the reward weights theta diverged (NaN or infinite)"), "{message}");
-    assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
-}
-
-#[test]
-fn rewards_beyond_f32_stop_at_the_q_function_with_a_hint() {
-    // theta stays finite in f64 after the first step, but rewards of order
-    // 1e200 overflow the f32 Q table in the next iteration's training.
-    let config = IrlConfig { learning_rate: 1e200, learning_rate_decay: 0.0, ..small_config() };
-    let (iteration, quantity, message) = divergence(&config);
-    assert_eq!((iteration, quantity), (1, "the Q-function"));
-    assert!(message.starts_with("iteration 1: the Q-function diverged (NaN or infinite)"), "{message}");
-    assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
+fn diverging_reward_weights_and_q_functions_stop_with_iteration_quantity_and_hint() {
+    for (learning_rate, iteration, quantity) in
+        [(f64::MAX, 0, "the reward weights theta"), (1e200, 1, "the Q-function")]
+    {
+        let config = IrlConfig { learning_rate, learning_rate_decay: 0.0, ..small_config() };
+        let (found_iteration, found_quantity, message) = divergence(&config);
+        assert_eq!((found_iteration, found_quantity), (iteration, quantity), "lr {learning_rate}");
+        let head = format!("iteration {iteration}: {quantity} diverged (NaN or infinite)");
+        assert!(message.starts_with(&head), "{message}");
+        assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
+    }
 }
 
 /// A checkpoint whose parts do not fit together (here: one reward weight

@@ -106,20 +106,7 @@ pub fn import_file(
     format: TraceFormat,
     options: &ImportOptions,
 ) -> Result<(TrajectorySet, ImportReport), ImportError> {
-    options
-        .validate()
-        .map_err(|source| ImportError::InvalidOptions {
-            path: path.to_path_buf(),
-            source,
-        })?;
-    match text_parser(format) {
-        // Already trajectories: no rows to group or repair.
-        None => mcap::import(path, options),
-        Some(parse) => {
-            let bytes = text::read_bytes(path)?;
-            assemble::assemble(path, format, parse(path, &bytes, options)?, options)
-        }
-    }
+    import_from(path, None, format, options)
 }
 
 /// [`import_file`] for a file already in memory; `name` stands for the
@@ -131,19 +118,41 @@ pub fn import_bytes(
     format: TraceFormat,
     options: &ImportOptions,
 ) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    import_from(name, Some(bytes), format, options)
+}
+
+/// Imports `path`, from `bytes` when given and from the file otherwise.
+fn import_from(
+    path: &Path,
+    bytes: Option<&[u8]>,
+    format: TraceFormat,
+    options: &ImportOptions,
+) -> Result<(TrajectorySet, ImportReport), ImportError> {
     options
         .validate()
         .map_err(|source| ImportError::InvalidOptions {
-            path: name.to_path_buf(),
+            path: path.to_path_buf(),
             source,
         })?;
-    match text_parser(format) {
-        None => mcap::import_bytes(name, bytes, options),
-        Some(parse) => {
-            text::check_line_lengths(name, bytes)?;
-            assemble::assemble(name, format, parse(name, bytes, options)?, options)
+    let Some(parse) = text_parser(format) else {
+        // Already trajectories: no rows to group or repair.
+        return match bytes {
+            Some(bytes) => mcap::import_bytes(path, bytes, options),
+            None => mcap::import(path, options),
+        };
+    };
+    let read;
+    let bytes = match bytes {
+        Some(bytes) => {
+            text::check_line_lengths(path, bytes)?;
+            bytes
         }
-    }
+        None => {
+            read = text::read_bytes(path)?;
+            &read
+        }
+    };
+    assemble::assemble(path, format, parse(path, bytes, options)?, options)
 }
 
 /// A text format's parser: bytes of the file to rows.
