@@ -4,6 +4,7 @@
 #
 #   fuzz/run.sh [SECONDS]        # default 60 s per target
 #   FUZZ_TARGETS="scenario qfunction" fuzz/run.sh 30
+#   FUZZ_SKIP_SEEDS=1 fuzz/run.sh 120  # continue on the corpus of an earlier run
 #
 # Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`).
 # Seeds come from tests/fixtures (including the regression inputs in
@@ -84,9 +85,10 @@ generate_seeds() {
     fi
 }
 
-generate_seeds
+# FUZZ_SKIP_SEEDS=1 keeps the corpus of an earlier run without regenerating.
+[ "${FUZZ_SKIP_SEEDS:-0}" = 1 ] || generate_seeds
 cd "$FUZZ_DIR"
-cargo +nightly fuzz build --sanitizer none $TARGETS 2>&1 | tail -n 1
+cargo +nightly fuzz build --sanitizer none 2>&1 | tail -n 1
 
 printf '\n%-16s %12s %8s  %s\n' target executions crashes artifacts
 total_crashes=0

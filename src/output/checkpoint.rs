@@ -113,7 +113,7 @@ impl Checkpoint {
         let file = self.state_path().display().to_string();
         let refuse = |reason: String| CheckpointError::Refused { file: file.clone(), reason };
         let head: Envelope<serde_json::Value> =
-            serde_json::from_slice(&bytes).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
+            serde_json::from_slice(bytes).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
         if head.kind != self.kind {
             return Err(refuse(format!("it is a `{}` checkpoint, not a `{}` one", head.kind, self.kind)));
         }
