@@ -117,3 +117,22 @@ fn oversized_tile_coding_is_rejected_before_any_allocation() {
     expect_invalid(&open_toml().replace("table_rows = 16384", "table_rows = 4000000000"), "tile_coding.table_rows", "GB");
     expect_invalid(&open_toml().replace("tilings = 16", "tilings = 100000"), "tile_coding.tilings", "must lie in");
 }
+
+/// A file far larger than any scenario is refused after the limit, without
+/// being read whole; non-UTF-8 bytes are refused with the file's name.
+#[test]
+fn an_oversized_or_binary_scenario_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.toml");
+    let mut text = open_toml();
+    text.push_str(&"#".repeat(pedirl::scenario::MAX_SCENARIO_BYTES as usize));
+    std::fs::write(&big, text).unwrap();
+    let err = Scenario::load(&big).unwrap_err();
+    assert!(matches!(err, ScenarioError::Read { .. }), "{err:?}");
+    assert!(err.to_string().contains("big.toml") && err.to_string().contains("too large for a scenario"), "{err}");
+
+    let binary = dir.path().join("binary.toml");
+    std::fs::write(&binary, b"name = \"\xff\"\n").unwrap();
+    let err = Scenario::load(&binary).unwrap_err();
+    assert!(err.to_string().contains("binary.toml") && err.to_string().contains("not UTF-8"), "{err}");
+}

@@ -26,6 +26,10 @@ pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../assets/maze.toml");
 
 /// Name used in messages for the embedded default scenario.
 pub const DEFAULT_SCENARIO_ORIGIN: &str = "<embedded assets/maze.toml>";
+/// Largest scenario file read (16 MiB): scenarios are a few kB, so a
+/// bigger file is not one, and reading stops there instead of taking in,
+/// say, 2 GB.
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
 
 /// Errors from reading or validating a scenario.
 #[derive(Debug, thiserror::Error)]
@@ -283,10 +287,16 @@ impl Scenario {
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            file: origin.clone(),
-            source,
-        })?;
+        let read = |source| ScenarioError::Read { file: origin.clone(), source };
+        let invalid = |reason: String| read(std::io::Error::new(std::io::ErrorKind::InvalidData, reason));
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| std::io::Read::read_to_end(&mut std::io::Read::take(f, MAX_SCENARIO_BYTES + 1), &mut bytes))
+            .map_err(read)?;
+        if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+            return Err(invalid(format!("larger than {MAX_SCENARIO_BYTES} bytes, too large for a scenario")));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| invalid(format!("not UTF-8 text ({e})")))?;
         Self::from_toml_str(&text, &origin)
     }
 
