@@ -3,7 +3,7 @@
 
 mod common;
 
-use pedirl::irl::run::{run_irl, Demonstrations, IrlConfig};
+use pedirl::irl::run::{run_irl, Demonstrations, IrlConfig, IrlRunError};
 use pedirl::irl::{estimate_policy, FeatureExpectations, IrlError, PrototypeConfig, Prototypes, RbfFeatures};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
@@ -181,4 +181,59 @@ fn invalid_irl_settings_are_refused() {
     let err = run_irl(&scenario, &Demonstrations::default(), &small_config(), dir.path(), false, &mut |_, _, _| {})
         .unwrap_err();
     assert!(err.to_string().contains("no demonstrations"), "{err}");
+}
+
+/// Runs `config` and returns the iteration, quantity and message of the
+/// `Diverged` error it must end with.
+fn divergence(config: &IrlConfig) -> (u32, &'static str, String) {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let dir = tempfile::tempdir().unwrap();
+    match run_irl(&scenario, &demos, config, dir.path(), false, &mut |_, _, _| {}) {
+        Err(err @ IrlRunError::Diverged { iteration, quantity, .. }) => (iteration, quantity, err.to_string()),
+        other => panic!("expected a divergence, got {other:?}"),
+    }
+}
+
+/// Divergence stops the run with the iteration, the quantity and a hint:
+/// lr = f64::MAX makes `lr * gradient` overflow f64 in the first step; with
+/// lr = 1e200 theta stays finite, but rewards of order 1e200 overflow the
+/// f32 Q table in the next iteration's training.
+#[test]
+fn diverging_reward_weights_and_q_functions_stop_with_iteration_quantity_and_hint() {
+    for (learning_rate, iteration, quantity) in
+        [(f64::MAX, 0, "the reward weights theta"), (1e200, 1, "the Q-function")]
+    {
+        let config = IrlConfig { learning_rate, learning_rate_decay: 0.0, ..small_config() };
+        let (found_iteration, found_quantity, message) = divergence(&config);
+        assert_eq!((found_iteration, found_quantity), (iteration, quantity), "lr {learning_rate}");
+        let head = format!("iteration {iteration}: {quantity} diverged (NaN or infinite)");
+        assert!(message.starts_with(&head), "{message}");
+        assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
+    }
+}
+
+/// A checkpoint whose parts do not fit together (here: one reward weight
+/// missing, as a hand edit or damage would leave it) is refused on resume
+/// with the file and the reason, instead of being run.
+#[test]
+fn an_inconsistent_checkpoint_state_is_refused() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let config = small_config();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let killed = std::panic::catch_unwind(|| {
+        let _ = run_irl(&scenario, &demos, &config, &path, false, &mut |done, _, _| {
+            assert!(done < 2, "simulated kill after iteration 2");
+        });
+    });
+    assert!(killed.is_err());
+    let state_path = dir.path().join("checkpoint.json");
+    let mut state: serde_json::Value = serde_json::from_slice(&std::fs::read(&state_path).unwrap()).unwrap();
+    state["state"]["theta"].as_array_mut().unwrap().pop();
+    std::fs::write(&state_path, serde_json::to_vec(&state).unwrap()).unwrap();
+    let err = run_irl(&scenario, &demos, &config, dir.path(), true, &mut |_, _, _| {}).unwrap_err();
+    let message = err.to_string();
+    assert!(message.contains("checkpoint.json") && message.contains("one value per feature"), "{message}");
 }

@@ -95,12 +95,15 @@ impl SoftmaxWeights {
         argmax_random_ties(q, rng)
     }
 
-    /// `T log sum_a exp(Q(s,a) / T)`, shifted by the maximum for stability;
-    /// equal to [`super::soft_q::log_sum_exp`] of the same values.
+    /// `T log sum_a exp(Q(s,a) / T)` of the `q` these weights were made
+    /// from, shifted by the maximum for stability; equal to
+    /// [`super::soft_q::log_sum_exp`] of the same values, which it defers to
+    /// for the cases the f32 weights cannot represent (non-finite values, a
+    /// temperature beyond f32's range).
     #[inline]
-    pub fn soft_value(&self, temperature: f64) -> f64 {
-        if !self.max.is_finite() {
-            return f64::from(self.max);
+    pub fn soft_value(&self, q: &ActionValues, temperature: f64) -> f64 {
+        if !(self.max.is_finite() && (temperature as f32).is_normal()) {
+            return super::soft_q::log_sum_exp(q, temperature);
         }
         f64::from(self.max) + temperature * f64::from(self.total.ln())
     }

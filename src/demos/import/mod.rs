@@ -106,20 +106,64 @@ pub fn import_file(
     format: TraceFormat,
     options: &ImportOptions,
 ) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    import_from(path, None, format, options)
+}
+
+/// [`import_file`] for a file already in memory; `name` stands for the
+/// file in errors and in the report. Text is held to the same
+/// [`MAX_LINE_BYTES`] limit as a file.
+pub fn import_bytes(
+    name: &Path,
+    bytes: &[u8],
+    format: TraceFormat,
+    options: &ImportOptions,
+) -> Result<(TrajectorySet, ImportReport), ImportError> {
+    import_from(name, Some(bytes), format, options)
+}
+
+/// Imports `path`, from `bytes` when given and from the file otherwise.
+fn import_from(
+    path: &Path,
+    bytes: Option<&[u8]>,
+    format: TraceFormat,
+    options: &ImportOptions,
+) -> Result<(TrajectorySet, ImportReport), ImportError> {
     options
         .validate()
         .map_err(|source| ImportError::InvalidOptions {
             path: path.to_path_buf(),
             source,
         })?;
-    let parse = match format {
-        TraceFormat::Juelich => juelich::parse,
-        TraceFormat::Csv => csv::parse,
-        TraceFormat::Eth => eth::parse,
+    let Some(parse) = text_parser(format) else {
         // Already trajectories: no rows to group or repair.
-        TraceFormat::Mcap => return mcap::import(path, options),
+        return match bytes {
+            Some(bytes) => mcap::import_bytes(path, bytes, options),
+            None => mcap::import(path, options),
+        };
     };
-    let bytes = text::read_bytes(path)?;
-    let parsed = parse(path, &bytes, options)?;
-    assemble::assemble(path, format, parsed, options)
+    let read;
+    let bytes = match bytes {
+        Some(bytes) => {
+            text::check_line_lengths(path, bytes)?;
+            bytes
+        }
+        None => {
+            read = text::read_bytes(path)?;
+            &read
+        }
+    };
+    assemble::assemble(path, format, parse(path, bytes, options)?, options)
+}
+
+/// A text format's parser: bytes of the file to rows.
+type TextParser = fn(&Path, &[u8], &ImportOptions) -> Result<assemble::Parsed, ImportError>;
+
+/// The parser of a text format; `None` for MCAP, which holds trajectories.
+fn text_parser(format: TraceFormat) -> Option<TextParser> {
+    match format {
+        TraceFormat::Juelich => Some(juelich::parse),
+        TraceFormat::Csv => Some(csv::parse),
+        TraceFormat::Eth => Some(eth::parse),
+        TraceFormat::Mcap => None,
+    }
 }
