@@ -4,3 +4,4 @@ pub mod atomic;
 pub mod checkpoint;
 pub mod lock;
 pub mod mcap;
+pub mod plot;

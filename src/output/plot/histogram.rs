@@ -1,0 +1,202 @@
+//! Histograms of several distributions overlaid on shared bins.
+
+use plotters::prelude::*;
+
+use super::line::LEGEND_SAMPLE;
+use super::{bounds, padded, Figure, FigureStyle, Labels, PlotError};
+
+/// Fraction of the tallest bar left blank above it.
+const BAR_HEADROOM: f64 = 0.1;
+
+/// One named set of values to bin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Legend entry.
+    pub name: String,
+    /// The values.
+    pub values: Vec<f64>,
+}
+
+impl Sample {
+    /// A sample from a name and its values.
+    pub fn new(name: impl Into<String>, values: Vec<f64>) -> Self {
+        Sample {
+            name: name.into(),
+            values,
+        }
+    }
+}
+
+/// Overlaid histograms: every sample is binned on the same edges spanning
+/// all values, and drawn as translucent bars with an outline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Histogram {
+    /// Title and axis descriptions (the y description should say whether
+    /// it is a count or a density).
+    pub labels: Labels,
+    /// The samples, coloured by position in the style's palette.
+    pub samples: Vec<Sample>,
+    /// Number of equal-width bins.
+    pub bins: usize,
+    /// Scale every sample to unit area (compare samples of different size).
+    pub density: bool,
+}
+
+impl Histogram {
+    /// Densities of `samples` over `bins` bins.
+    pub fn new(labels: Labels, samples: Vec<Sample>, bins: usize) -> Self {
+        Histogram {
+            labels,
+            samples,
+            bins,
+            density: true,
+        }
+    }
+
+    /// Left edge, bin width and per-sample bar heights.
+    fn binned(&self) -> Result<(f64, f64, Vec<Vec<f64>>), PlotError> {
+        let title = self.labels.title.as_str();
+        for s in &self.samples {
+            if s.values.iter().any(|v| !v.is_finite()) {
+                return Err(PlotError::non_finite(title, &s.name));
+            }
+        }
+        if self.bins == 0 {
+            return Err(PlotError::empty(title, "zero bins"));
+        }
+        let Some((lo, hi)) = bounds(self.samples.iter().flat_map(|s| s.values.iter().copied()))
+        else {
+            return Err(PlotError::empty(title, "no values in any sample"));
+        };
+        let width = (hi - lo) / self.bins as f64;
+        let heights = self
+            .samples
+            .iter()
+            .map(|s| {
+                let mut counts = vec![0.0; self.bins];
+                for v in &s.values {
+                    // Truncation picks the bin; the maximum falls into the last.
+                    let bin = (((v - lo) / width) as usize).min(self.bins - 1);
+                    counts[bin] += 1.0;
+                }
+                if self.density && !s.values.is_empty() {
+                    let scale = 1.0 / (s.values.len() as f64 * width);
+                    counts.iter_mut().for_each(|c| *c *= scale);
+                }
+                counts
+            })
+            .collect();
+        Ok((lo, width, heights))
+    }
+}
+
+impl Figure for Histogram {
+    fn to_svg(&self, style: &FigureStyle) -> Result<String, PlotError> {
+        let title = self.labels.title.as_str();
+        let (lo, width, heights) = self.binned()?;
+        let top = heights.iter().flatten().fold(0.0_f64, |a, &b| a.max(b));
+        let top = if top > 0.0 {
+            top * (1.0 + BAR_HEADROOM)
+        } else {
+            1.0
+        };
+        let xs = padded((lo, lo + width * self.bins as f64), BAR_HEADROOM / 2.0);
+        let err = PlotError::draw(title);
+        let mut svg = String::new();
+        {
+            let root =
+                SVGBackend::with_string(&mut svg, (style.width, style.height)).into_drawing_area();
+            root.fill(&WHITE).map_err(&err)?;
+            let mut chart = ChartBuilder::on(&root)
+                .caption(title, style.title_font())
+                .margin(style.margin)
+                .x_label_area_size(style.x_label_area)
+                .y_label_area_size(style.y_label_area)
+                .build_cartesian_2d(xs.0..xs.1, 0.0..top)
+                .map_err(&err)?;
+            chart
+                .configure_mesh()
+                .x_desc(self.labels.x.as_str())
+                .y_desc(self.labels.y.as_str())
+                .label_style(style.label_font())
+                .draw()
+                .map_err(&err)?;
+            for (i, (sample, bars)) in self.samples.iter().zip(&heights).enumerate() {
+                let colour = style.colour(i);
+                let fill = colour.mix(style.bar_opacity).filled();
+                let edge = colour.stroke_width(1);
+                let rect = |(b, &h): (usize, &f64)| {
+                    let x0 = lo + b as f64 * width;
+                    [(x0, 0.0), (x0 + width, h)]
+                };
+                chart
+                    .draw_series(
+                        bars.iter()
+                            .enumerate()
+                            .map(|bar| Rectangle::new(rect(bar), fill)),
+                    )
+                    .map_err(&err)?
+                    .label(sample.name.as_str())
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + LEGEND_SAMPLE, y + 5)], fill)
+                    });
+                chart
+                    .draw_series(
+                        bars.iter()
+                            .enumerate()
+                            .map(|bar| Rectangle::new(rect(bar), edge)),
+                    )
+                    .map_err(&err)?;
+            }
+            chart
+                .configure_series_labels()
+                .label_font(style.label_font())
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(&err)?;
+            root.present().map_err(&err)?;
+        }
+        Ok(svg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_svg::svg_texts;
+    use super::*;
+
+    #[test]
+    fn densities_integrate_to_one_and_share_edges() {
+        let h = Histogram::new(
+            Labels::new("speeds", "m/s", "density"),
+            vec![
+                Sample::new("a", vec![0.0, 0.5, 1.0, 1.0]),
+                Sample::new("b", vec![2.0]),
+            ],
+            4,
+        );
+        let (lo, width, heights) = h.binned().unwrap();
+        assert_eq!(lo, 0.0);
+        assert_eq!(width, 0.5);
+        for bars in &heights {
+            let area: f64 = bars.iter().map(|b| b * width).sum();
+            assert!((area - 1.0).abs() < 1e-12);
+        }
+        assert_eq!(heights[0], vec![0.5, 0.5, 1.0, 0.0]);
+        assert_eq!(heights[1], vec![0.0, 0.0, 0.0, 2.0]);
+        let svg = h.to_svg(&FigureStyle::default()).unwrap();
+        let texts = svg_texts(&svg);
+        assert!(texts.iter().any(|t| t == "a") && texts.iter().any(|t| t == "b"));
+    }
+
+    #[test]
+    fn rejects_infinite_values() {
+        let h = Histogram::new(
+            Labels::default(),
+            vec![Sample::new("a", vec![f64::INFINITY])],
+            3,
+        );
+        assert!(matches!(h.binned(), Err(PlotError::NonFinite { .. })));
+    }
+}

@@ -1,0 +1,88 @@
+//! SVG figures drawn with plotters: line charts, overlaid histograms, heat
+//! maps with a colour bar, and arena drawings (walls, regions, paths).
+//!
+//! Every figure is plain data (no pedirl types), so any command can draw
+//! one. Text is written as SVG `<text>` elements: plotters is built without
+//! its `ttf` feature, so it only estimates label sizes and the viewer picks
+//! the font; no system font library is needed.
+
+mod arena;
+mod error;
+mod heatmap;
+mod histogram;
+mod line;
+mod style;
+
+use std::path::Path;
+
+pub use arena::{Arena, ArenaPlot, PathGroup, Region, Segment};
+pub use error::PlotError;
+pub use heatmap::{Grid, HeatMap};
+pub use histogram::{Histogram, Sample};
+pub use line::{LineChart, Series};
+pub use style::{FigureStyle, Labels};
+
+use crate::output::atomic::write_bytes_atomically;
+
+/// A figure that can be rendered into an SVG document.
+pub trait Figure {
+    /// Renders the figure into a complete SVG document.
+    fn to_svg(&self, style: &FigureStyle) -> Result<String, PlotError>;
+
+    /// Renders the figure and writes it to `path` atomically.
+    fn write_svg(&self, path: &Path, style: &FigureStyle) -> Result<(), PlotError> {
+        let svg = self.to_svg(style)?;
+        write_bytes_atomically(path, svg.as_bytes()).map_err(|source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
+/// An interval `(low, high)` on one axis.
+type Span = (f64, f64);
+
+/// The smallest and largest of `values`, widened when they coincide so an
+/// axis never has zero length. `None` for no values.
+fn bounds<I: IntoIterator<Item = f64>>(values: I) -> Option<Span> {
+    let (lo, hi) = values
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return None;
+    }
+    if hi - lo > 0.0 {
+        Some((lo, hi))
+    } else {
+        let half = if lo == 0.0 { 1.0 } else { lo.abs() * 0.5 };
+        Some((lo - half, hi + half))
+    }
+}
+
+/// `(lo, hi)` widened by `fraction` of its length on both sides.
+fn padded((lo, hi): Span, fraction: f64) -> Span {
+    let pad = (hi - lo) * fraction;
+    (lo - pad, hi + pad)
+}
+
+/// Reading SVG output back in unit tests.
+#[cfg(test)]
+mod test_svg {
+    /// The trimmed contents of every `<text>` element; panics on bad XML.
+    pub fn svg_texts(svg: &str) -> Vec<String> {
+        let doc = roxmltree::Document::parse(svg).unwrap();
+        doc.descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .filter_map(|n| n.text())
+            .map(|t| t.trim().to_string())
+            .collect()
+    }
+
+    /// Number of elements named `tag`; panics on bad XML.
+    pub fn svg_count(svg: &str, tag: &str) -> usize {
+        let doc = roxmltree::Document::parse(svg).unwrap();
+        doc.descendants().filter(|n| n.has_tag_name(tag)).count()
+    }
+}
