@@ -1,7 +1,6 @@
 //! `pedirl compare`: learned paths against real traces, and an IRL run's
 //! feature expectations against its demonstrations (the study's P).
 
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
@@ -11,10 +10,10 @@ use serde::Serialize;
 use pedirl::analysis::compare::{
     compare_paths, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
 };
-use pedirl::irl::run::BestIteration;
-use pedirl::irl::{IrlModel, IterationRecord};
+use pedirl::irl::run::{BestIteration, IrlFiles};
 use pedirl::output::mcap::read_trajectories;
-use pedirl::trajectory::TrajectorySet;
+
+use super::study::select_real;
 
 #[derive(Debug, Args)]
 #[command(group(ArgGroup::new("what").required(true).multiple(true).args(["learned", "irl"])))]
@@ -81,7 +80,11 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     };
     if let (Some(real_path), Some(learned_path)) = (&args.real, &args.learned) {
         let real = read_trajectories(real_path)?;
-        let real = if args.all_real { real } else { select_real(&scenario, real, real_path)? };
+        let real = if args.all_real {
+            real
+        } else {
+            select_real(&scenario, real, real_path).context("use --all-real to compare with every trace")?
+        };
         let learned = read_trajectories(learned_path)?;
         let comparison = compare_paths(&scenario, &real, &learned, args.points)
             .with_context(|| format!("comparing {} with {}", learned_path.display(), real_path.display()))?;
@@ -110,41 +113,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Applies the scenario's [demo_selection] to the real traces (the same
-/// demonstrations `pedirl replay` and `pedirl irl` use).
-fn select_real(scenario: &pedirl::scenario::Scenario, real: TrajectorySet, path: &Path) -> anyhow::Result<TrajectorySet> {
-    let selection = scenario
-        .demo_selection
-        .select(&real)
-        .with_context(|| format!("selecting demonstrations from {}", path.display()))?;
-    if selection.set.trajectories.is_empty() {
-        bail!(
-            "none of the {} traces in {} passes the scenario's [demo_selection] (use --all-real to compare with all)",
-            real.trajectories.len(),
-            path.display()
-        );
-    }
-    Ok(selection.set)
-}
-
 /// P and P_random of the best iteration of the IRL run in `dir`.
 fn feature_comparison(dir: &Path, draws: usize, seed: u64) -> anyhow::Result<FeatureComparison> {
-    let model_path = dir.join("model.json");
-    let text = std::fs::read_to_string(&model_path).with_context(|| format!("reading {}", model_path.display()))?;
-    let model: IrlModel =
-        serde_json::from_str(&text).with_context(|| format!("{}: not an IRL model", model_path.display()))?;
-    let records_path = dir.join("iterations.jsonl");
-    let file = std::fs::File::open(&records_path).with_context(|| format!("reading {}", records_path.display()))?;
-    let mut records = Vec::new();
-    for (i, line) in BufReader::new(file).lines().enumerate() {
-        let line = line.with_context(|| format!("reading {}", records_path.display()))?;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let record: IterationRecord = serde_json::from_str(&line)
-            .with_context(|| format!("{} line {}: not an iteration record", records_path.display(), i + 1))?;
-        records.push(record);
-    }
+    let files = IrlFiles { dir: dir.to_path_buf() };
+    let model = files.load_model()?;
+    let records = files.load_records()?;
+    let records_path = files.iterations_jsonl();
     let best = BestIteration::select(&records)
         .with_context(|| format!("{}: no iterations recorded", records_path.display()))?;
     let f_pi = records
@@ -158,7 +132,7 @@ fn feature_comparison(dir: &Path, draws: usize, seed: u64) -> anyhow::Result<Fea
             records_path.display(),
             best.iteration,
             f_pi.len(),
-            model_path.display(),
+            files.model().display(),
             model.f_demo.mean.len()
         );
     }

@@ -6,8 +6,11 @@ mod demos;
 mod import;
 mod irl;
 mod replay;
+mod report;
 mod rollout;
+mod run;
 mod scenario;
+mod study;
 mod train;
 
 use std::path::{Path, PathBuf};
@@ -49,6 +52,11 @@ enum Command {
     /// Compare learned paths with real traces (Procrustes, speed, Frechet,
     /// DTW, ...) and an IRL run's feature expectations with f_demo.
     Compare(compare::CompareArgs),
+    /// The whole study: baseline, IRL, report, rollouts and replay, with
+    /// the headline numbers (default maze and demonstrations).
+    Run(run::RunArgs),
+    /// Figures and a Markdown report for an IRL run directory.
+    Report(report::ReportArgs),
     /// Measure steps per second of the hot loops and peak memory.
     Bench(bench::BenchArgs),
 }
@@ -64,6 +72,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Rollout(args) => rollout::run(args),
         Command::Irl(args) => irl::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Run(args) => run::run(args),
+        Command::Report(args) => report::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

@@ -9,6 +9,7 @@
 
 pub mod expectations;
 pub mod features;
+mod load;
 pub mod prototypes;
 pub mod run;
 

@@ -360,6 +360,16 @@ pub enum IrlRunError {
     /// Another run holds the output directory.
     #[error(transparent)]
     Lock(#[from] LockError),
+    /// A run file that does not parse.
+    #[error("{file}{}: {message}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    Parse {
+        /// The file.
+        file: String,
+        /// 1-based line, for line-oriented files.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
     /// A quantity became NaN or infinite.
     #[error("iteration {iteration}: {quantity} diverged (NaN or infinite); {hint}")]
     Diverged {
@@ -605,7 +615,7 @@ fn save_best(
 }
 
 /// Maps an I/O error on `path` to [`IrlRunError::Io`] naming the file.
-fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
+pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
     let file = path.display().to_string();
     move |source| IrlRunError::Io { file, source }
 }

@@ -2,7 +2,7 @@
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{EpisodeStats, Policy};
 use crate::qfunction::hash::episode_seed;
@@ -149,7 +149,7 @@ pub fn run_policy_episode(
 }
 
 /// Aggregate results of evaluating a policy.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
     /// Episodes run.
     pub episodes: u64,
@@ -239,4 +239,35 @@ pub fn evaluate(
         all.push(stats);
     }
     Evaluation::from_stats(&all, &routes)
+}
+
+/// [`evaluate`] recording every episode in full and handing its trajectory
+/// (id = episode index, source `origin`) to `sink`, e.g. an MCAP writer or
+/// a vector. After the first error of `sink` the episodes still run (the
+/// evaluation stays the same) but nothing more is handed over, and that
+/// error is returned.
+#[allow(clippy::too_many_arguments)]
+pub fn record_episodes<E>(
+    env: &mut Env,
+    q: &QFunction,
+    policy: &dyn Policy,
+    episodes: u64,
+    seed: u64,
+    origin: &str,
+    mut sink: impl FnMut(Trajectory) -> Result<(), E>,
+    mut progress: impl FnMut(u64),
+) -> Result<Evaluation, E> {
+    let mut failure = None;
+    let evaluation = evaluate(env, q, policy, episodes, seed, &mut EpisodeRecorder::full(), |stats, rec| {
+        progress(stats.episode);
+        if failure.is_none() {
+            if let Some(t) = rec.take_trajectory(stats.episode, origin) {
+                failure = sink(t).err();
+            }
+        }
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(evaluation),
+    }
 }

@@ -5,3 +5,4 @@ pub mod checkpoint;
 pub mod lock;
 pub mod mcap;
 pub mod plot;
+pub mod report;

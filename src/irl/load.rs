@@ -1,0 +1,80 @@
+//! Reading back the files of a finished IRL run directory (for reports and
+//! comparisons), with errors that name the file and line.
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+
+use serde::de::DeserializeOwned;
+
+use super::run::{io_at, IrlFiles, IrlModel, IrlRunError, IterationRecord, LearnedReward};
+
+impl IrlFiles {
+    /// `best/reward.json`.
+    pub fn best_reward(&self) -> std::path::PathBuf {
+        self.best_dir().join("reward.json")
+    }
+
+    /// Reads `model.json`.
+    pub fn load_model(&self) -> Result<IrlModel, IrlRunError> {
+        let mut model: IrlModel = read_json(&self.model())?;
+        model.features = model.features.rebuilt();
+        Ok(model)
+    }
+
+    /// Reads `best/reward.json`.
+    pub fn load_best_reward(&self) -> Result<LearnedReward, IrlRunError> {
+        let path = self.best_reward();
+        let mut reward: LearnedReward = read_json(&path)?;
+        reward.features = reward.features.rebuilt();
+        if reward.theta.0.len() != reward.features.len() {
+            return Err(IrlRunError::Parse {
+                file: path.display().to_string(),
+                line: None,
+                message: format!(
+                    "theta has {} weights for {} features",
+                    reward.theta.0.len(),
+                    reward.features.len()
+                ),
+            });
+        }
+        Ok(reward)
+    }
+
+    /// Reads every record of `iterations.jsonl`; fails on an empty file.
+    pub fn load_records(&self) -> Result<Vec<IterationRecord>, IrlRunError> {
+        let path = self.iterations_jsonl();
+        let file = std::fs::File::open(&path).map_err(io_at(&path))?;
+        let mut records = Vec::new();
+        for (i, line) in BufReader::new(file).lines().enumerate() {
+            let line = line.map_err(io_at(&path))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let record = serde_json::from_str(&line).map_err(|e| IrlRunError::Parse {
+                file: path.display().to_string(),
+                line: Some(i + 1),
+                message: format!("not an iteration record: {e}"),
+            })?;
+            records.push(record);
+        }
+        if records.is_empty() {
+            return Err(IrlRunError::Parse {
+                file: path.display().to_string(),
+                line: None,
+                message: "no iterations recorded".into(),
+            });
+        }
+        Ok(records)
+    }
+}
+
+/// Reads and parses one JSON file.
+fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, IrlRunError> {
+    let text = std::fs::read_to_string(path).map_err(io_at(path))?;
+    serde_json::from_str(&text).map_err(|e| IrlRunError::Parse {
+        file: path.display().to_string(),
+        // serde_json's message gives the line and column.
+        line: None,
+        message: e.to_string(),
+    })
+}
