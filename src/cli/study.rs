@@ -294,24 +294,29 @@ pub fn load_policy(scenario: &Scenario, path: &Path) -> anyhow::Result<QFunction
 }
 
 /// Applies the scenario's [demo_selection] to real traces read from `path`
-/// (the demonstrations `pedirl replay`, `irl` and `compare` use).
+/// (the demonstrations `pedirl replay`, `irl` and `compare` use); fails
+/// when none is left.
 pub fn select_real(scenario: &Scenario, real: TrajectorySet, path: &Path) -> anyhow::Result<TrajectorySet> {
+    let total = real.trajectories.len();
+    let selected = select_demonstrations(scenario, real, path)?;
+    if selected.trajectories.is_empty() {
+        anyhow::bail!("none of the {total} traces in {} passes the scenario's [demo_selection]", path.display());
+    }
+    Ok(selected)
+}
+
+/// The scenario's [demo_selection] applied to `set` (read from `path`),
+/// saying on stderr how many were kept.
+fn select_demonstrations(scenario: &Scenario, set: TrajectorySet, path: &Path) -> anyhow::Result<TrajectorySet> {
     let selection = scenario
         .demo_selection
-        .select(&real)
-        .with_context(|| format!("selecting demonstrations from {}", path.display()))?;
-    if selection.set.trajectories.is_empty() {
-        anyhow::bail!(
-            "none of the {} traces in {} passes the scenario's [demo_selection]",
-            real.trajectories.len(),
-            path.display()
-        );
-    }
-    if selection.set.trajectories.len() < real.trajectories.len() {
+        .select(&set)
+        .with_context(|| format!("invalid [demo_selection] in the scenario (selecting from {})", path.display()))?;
+    if selection.set.trajectories.len() < set.trajectories.len() {
         eprintln!(
             "selected {} of {} demonstrations by the scenario's [demo_selection]",
             selection.set.trajectories.len(),
-            real.trajectories.len()
+            set.trajectories.len()
         );
     }
     Ok(selection.set)
@@ -320,7 +325,8 @@ pub fn select_real(scenario: &Scenario, real: TrajectorySet, path: &Path) -> any
 /// Reads, selects, replays and converts demonstrations; returns them and
 /// how many were flagged for wall penetration.
 fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demonstrations, usize)> {
-    let set = select_real(scenario, read_trajectories(path)?, path)?;
+    // An empty selection is refused after replay, as no demonstrations.
+    let set = select_demonstrations(scenario, read_trajectories(path)?, path)?;
     let replay = replay_trajectories(scenario, &set, &ReplayOptions::default())
         .with_context(|| format!("replaying {}", path.display()))?;
     let flagged = replay.flagged().count();
