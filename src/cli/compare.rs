@@ -12,6 +12,7 @@ use pedirl::analysis::compare::{
 };
 use pedirl::irl::run::{BestIteration, IrlFiles};
 use pedirl::output::mcap::read_trajectories;
+use pedirl::output::report::format_metric as number;
 
 use super::study::select_real;
 
@@ -195,16 +196,5 @@ fn print_report(report: &CompareReport) {
             "  feature expectations, best iteration {} ({} features): P = {:.3e}, P_random = {:.3e} (mean of {} draws)",
             f.iteration, f.features, f.p, f.p_random, f.random_draws
         );
-    }
-}
-
-/// Fixed four decimals, or scientific notation for the small values
-/// Procrustes disparities often are (which four decimals would show as 0).
-fn number(v: f64) -> String {
-    const SMALL: f64 = 1e-3;
-    if v != 0.0 && v.abs() < SMALL {
-        format!("{v:.2e}")
-    } else {
-        format!("{v:.4}")
     }
 }

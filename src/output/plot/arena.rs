@@ -1,11 +1,12 @@
 //! Arena drawings: walls as thick segments, regions as discs, and many
 //! paths coloured by group.
 
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::line::LEGEND_SAMPLE;
-use super::{bounds, padded, Figure, FigureStyle, Labels, PlotError, Span};
+use super::{
+    axes, bounds, legend, padded, render, Chart, Figure, FigureStyle, Labels, PlotError, Span,
+};
 
 /// Fraction of the arena's extent left blank around it.
 const ARENA_PAD: f64 = 0.03;
@@ -107,10 +108,6 @@ pub struct ArenaPlot {
     pub groups: Vec<PathGroup>,
 }
 
-/// The chart type arena drawings and heat maps draw on.
-pub(super) type MetreChart<'a, 'b> =
-    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
 /// x and y ranges covering `points`, padded.
 pub(super) fn metre_ranges(figure: &str, points: &[[f64; 2]]) -> Result<(Span, Span), PlotError> {
     let xs = bounds(points.iter().map(|p| p[0]));
@@ -123,7 +120,7 @@ pub(super) fn metre_ranges(figure: &str, points: &[[f64; 2]]) -> Result<(Span, S
 
 /// Draws walls and regions (with legend entries for the regions).
 pub(super) fn draw_arena(
-    chart: &mut MetreChart<'_, '_>,
+    chart: &mut Chart<'_, '_>,
     arena: &Arena,
     style: &FigureStyle,
     figure: &str,
@@ -169,22 +166,6 @@ pub(super) fn draw_arena(
     Ok(())
 }
 
-/// Draws the legend box of a metre chart.
-pub(super) fn draw_legend<'a, 'b: 'a>(
-    chart: &mut MetreChart<'a, 'b>,
-    style: &FigureStyle,
-    figure: &str,
-) -> Result<(), PlotError> {
-    chart
-        .configure_series_labels()
-        .label_font(style.label_font())
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(PlotError::draw(figure))
-}
-
 impl Figure for ArenaPlot {
     fn to_svg(&self, style: &FigureStyle) -> Result<String, PlotError> {
         let title = self.labels.title.as_str();
@@ -202,25 +183,8 @@ impl Figure for ArenaPlot {
         let (xs, ys) = metre_ranges(title, &points)?;
         let height = style.aspect_height(xs.1 - xs.0, ys.1 - ys.0, 0);
         let err = PlotError::draw(title);
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (style.width, height)).into_drawing_area();
-            root.fill(&WHITE).map_err(&err)?;
-            let mut chart = ChartBuilder::on(&root)
-                .caption(title, style.title_font())
-                .margin(style.margin)
-                .x_label_area_size(style.x_label_area)
-                .y_label_area_size(style.y_label_area)
-                .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
-                .map_err(&err)?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_desc(self.labels.x.as_str())
-                .y_desc(self.labels.y.as_str())
-                .label_style(style.label_font())
-                .draw()
-                .map_err(&err)?;
+        render(title, style.width, height, |root| {
+            let mut chart = axes(root, &self.labels, style, (xs, ys), false)?;
             draw_arena(&mut chart, &self.arena, style, title)?;
             for (i, group) in self.groups.iter().enumerate() {
                 let line = style
@@ -240,10 +204,8 @@ impl Figure for ArenaPlot {
                     }
                 }
             }
-            draw_legend(&mut chart, style, title)?;
-            root.present().map_err(&err)?;
-        }
-        Ok(svg)
+            legend(&mut chart, style, title)
+        })
     }
 }
 

@@ -3,8 +3,8 @@
 
 use plotters::prelude::*;
 
-use super::arena::{draw_arena, draw_legend, metre_ranges, Arena};
-use super::{bounds, Figure, FigureStyle, Labels, PlotError};
+use super::arena::{draw_arena, metre_ranges, Arena};
+use super::{axes, bounds, legend, render, Figure, FigureStyle, Labels, PlotError};
 
 /// Values on a regular grid of cells covering a rectangle.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,27 +101,10 @@ impl Figure for HeatMap {
         let (xs, ys) = metre_ranges(title, &corners)?;
         let height = style.aspect_height(xs.1 - xs.0, ys.1 - ys.0, style.colour_bar_width);
         let err = PlotError::draw(title);
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (style.width, height)).into_drawing_area();
-            root.fill(&WHITE).map_err(&err)?;
+        render(title, style.width, height, |root| {
             let split = style.width.saturating_sub(style.colour_bar_width);
             let (main, bar) = root.split_horizontally(split);
-            let mut chart = ChartBuilder::on(&main)
-                .caption(title, style.title_font())
-                .margin(style.margin)
-                .x_label_area_size(style.x_label_area)
-                .y_label_area_size(style.y_label_area)
-                .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
-                .map_err(&err)?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_desc(self.labels.x.as_str())
-                .y_desc(self.labels.y.as_str())
-                .label_style(style.label_font())
-                .draw()
-                .map_err(&err)?;
+            let mut chart = axes(&main, &self.labels, style, (xs, ys), false)?;
             let cells = (0..g.rows).flat_map(|r| (0..g.columns).map(move |c| (c, r)));
             chart
                 .draw_series(cells.map(|(c, r)| {
@@ -137,7 +120,7 @@ impl Figure for HeatMap {
                 .map_err(&err)?;
             draw_arena(&mut chart, &self.arena, style, title)?;
             if !self.arena.regions.is_empty() {
-                draw_legend(&mut chart, style, title)?;
+                legend(&mut chart, style, title)?;
             }
 
             let mut scale = ChartBuilder::on(&bar)
@@ -167,9 +150,8 @@ impl Figure for HeatMap {
                     Rectangle::new([(0.0, v0), (1.0, v0 + step)], colour.filled())
                 }))
                 .map_err(&err)?;
-            root.present().map_err(&err)?;
-        }
-        Ok(svg)
+            Ok(())
+        })
     }
 }
 

@@ -3,7 +3,7 @@
 use plotters::prelude::*;
 
 use super::line::LEGEND_SAMPLE;
-use super::{bounds, padded, Figure, FigureStyle, Labels, PlotError};
+use super::{axes, bounds, legend, padded, render, Figure, FigureStyle, Labels, PlotError};
 
 /// Fraction of the tallest bar left blank above it.
 const BAR_HEADROOM: f64 = 0.1;
@@ -102,25 +102,8 @@ impl Figure for Histogram {
         };
         let xs = padded((lo, lo + width * self.bins as f64), BAR_HEADROOM / 2.0);
         let err = PlotError::draw(title);
-        let mut svg = String::new();
-        {
-            let root =
-                SVGBackend::with_string(&mut svg, (style.width, style.height)).into_drawing_area();
-            root.fill(&WHITE).map_err(&err)?;
-            let mut chart = ChartBuilder::on(&root)
-                .caption(title, style.title_font())
-                .margin(style.margin)
-                .x_label_area_size(style.x_label_area)
-                .y_label_area_size(style.y_label_area)
-                .build_cartesian_2d(xs.0..xs.1, 0.0..top)
-                .map_err(&err)?;
-            chart
-                .configure_mesh()
-                .x_desc(self.labels.x.as_str())
-                .y_desc(self.labels.y.as_str())
-                .label_style(style.label_font())
-                .draw()
-                .map_err(&err)?;
+        render(title, style.width, style.height, |root| {
+            let mut chart = axes(root, &self.labels, style, (xs, (0.0, top)), true)?;
             for (i, (sample, bars)) in self.samples.iter().zip(&heights).enumerate() {
                 let colour = style.colour(i);
                 let fill = colour.mix(style.bar_opacity).filled();
@@ -148,16 +131,8 @@ impl Figure for Histogram {
                     )
                     .map_err(&err)?;
             }
-            chart
-                .configure_series_labels()
-                .label_font(style.label_font())
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(&err)?;
-            root.present().map_err(&err)?;
-        }
-        Ok(svg)
+            legend(&mut chart, style, title)
+        })
     }
 }
 

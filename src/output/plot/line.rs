@@ -2,7 +2,7 @@
 
 use plotters::prelude::*;
 
-use super::{bounds, padded, Figure, FigureStyle, Labels, PlotError};
+use super::{axes, bounds, legend, padded, render, Figure, FigureStyle, Labels, PlotError};
 
 /// Fraction of the data range left blank around a line chart's data.
 const LINE_PAD: f64 = 0.05;
@@ -67,25 +67,8 @@ impl Figure for LineChart {
         };
         let (xs, ys) = (padded(xs, LINE_PAD), padded(ys, LINE_PAD));
         let err = PlotError::draw(title);
-        let mut svg = String::new();
-        {
-            let root =
-                SVGBackend::with_string(&mut svg, (style.width, style.height)).into_drawing_area();
-            root.fill(&WHITE).map_err(&err)?;
-            let mut chart = ChartBuilder::on(&root)
-                .caption(title, style.title_font())
-                .margin(style.margin)
-                .x_label_area_size(style.x_label_area)
-                .y_label_area_size(style.y_label_area)
-                .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
-                .map_err(&err)?;
-            chart
-                .configure_mesh()
-                .x_desc(self.labels.x.as_str())
-                .y_desc(self.labels.y.as_str())
-                .label_style(style.label_font())
-                .draw()
-                .map_err(&err)?;
+        render(title, style.width, style.height, |root| {
+            let mut chart = axes(root, &self.labels, style, (xs, ys), true)?;
             for (i, s) in self.series.iter().enumerate() {
                 let line = style.colour(i).stroke_width(style.line_width);
                 chart
@@ -107,16 +90,8 @@ impl Figure for LineChart {
                         .map_err(&err)?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .label_font(style.label_font())
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(&err)?;
-            root.present().map_err(&err)?;
-        }
-        Ok(svg)
+            legend(&mut chart, style, title)
+        })
     }
 }
 

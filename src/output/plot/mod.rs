@@ -15,6 +15,10 @@ mod style;
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
 pub use arena::{Arena, ArenaPlot, PathGroup, Region, Segment};
 pub use error::PlotError;
 pub use heatmap::{Grid, HeatMap};
@@ -37,6 +41,74 @@ pub trait Figure {
             source,
         })
     }
+}
+
+/// The chart type every figure draws on: metres or plain numbers on both
+/// axes.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Renders an SVG document of `width` x `height` on a white background,
+/// with `draw` filling it in.
+fn render<F>(title: &str, width: u32, height: u32, draw: F) -> Result<String, PlotError>
+where
+    F: FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), PlotError>,
+{
+    let err = PlotError::draw(title);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(&err)?;
+        draw(&root)?;
+        root.present().map_err(&err)?;
+    }
+    Ok(svg)
+}
+
+/// A chart over `xs` x `ys` in `area`, captioned with the labels' title,
+/// its axes described (and a grid drawn when `grid`).
+fn axes<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    labels: &Labels,
+    style: &FigureStyle,
+    (xs, ys): (Span, Span),
+    grid: bool,
+) -> Result<Chart<'a, 'b>, PlotError> {
+    let err = PlotError::draw(&labels.title);
+    let mut chart = ChartBuilder::on(area)
+        .caption(labels.title.as_str(), style.title_font())
+        .margin(style.margin)
+        .x_label_area_size(style.x_label_area)
+        .y_label_area_size(style.y_label_area)
+        .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
+        .map_err(&err)?;
+    {
+        let mut mesh = chart.configure_mesh();
+        if !grid {
+            mesh.disable_mesh();
+        }
+        mesh.x_desc(labels.x.as_str())
+            .y_desc(labels.y.as_str())
+            .label_style(style.label_font())
+            .draw()
+            .map_err(&err)?;
+    }
+    Ok(chart)
+}
+
+/// Draws the legend box of the labelled series of `chart`.
+fn legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    style: &FigureStyle,
+    figure: &str,
+) -> Result<(), PlotError> {
+    chart
+        .configure_series_labels()
+        .label_font(style.label_font())
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(PlotError::draw(figure))
 }
 
 /// An interval `(low, high)` on one axis.

@@ -6,9 +6,10 @@ use super::reward_map::map_speed;
 use super::Report;
 use crate::analysis::compare::{PathComparison, Stats};
 
-/// A number for the table: four decimals, or scientific notation for the
-/// small values Procrustes disparities often are.
-fn number(v: f64) -> String {
+/// A metric for a table: four decimals, or scientific notation for the
+/// small values Procrustes disparities often are (which four decimals
+/// would show as 0).
+pub fn number(v: f64) -> String {
     const SMALL: f64 = 1e-3;
     if v != 0.0 && v.abs() < SMALL {
         format!("{v:.2e}")

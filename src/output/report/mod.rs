@@ -23,6 +23,7 @@ use crate::output::plot::{FigureStyle, Grid, PlotError};
 use crate::scenario::Scenario;
 use crate::trajectory::TrajectorySet;
 
+pub use markdown::number as format_metric;
 pub use reward_map::{reward_grid, RewardMapConfig};
 
 /// Settings of a report.
