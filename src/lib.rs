@@ -28,7 +28,8 @@ pub mod trajectory;
 /// replaying them in a scenario; synthetic reference walks.
 pub mod demos;
 
-/// Files a run writes: atomic writes, MCAP trajectories.
+/// Files a run writes: atomic writes, MCAP trajectories, and (with the
+/// `rerun` feature) rerun recordings.
 pub mod output;
 
 /// Comparing learned and real behaviour: Procrustes shape distances and

@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
-use pedirl::demos::replay::{replay_trajectories, ReplayOptions};
+use pedirl::demos::replay::{replay_trajectories, ReplayOptions, ReplaySet};
 use pedirl::irl::run::{run_irl_locked, IrlConfig, IrlFiles, IrlSummary};
 use pedirl::irl::Demonstrations;
 use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
@@ -20,7 +20,7 @@ use pedirl::scenario::Scenario;
 use pedirl::world::Env;
 
 /// Demonstrations shipped for the default maze.
-const DEFAULT_DEMOS: &str = "data/maze-demos.mcap";
+pub(crate) const DEFAULT_DEMOS: &str = "data/maze-demos.mcap";
 
 #[derive(Debug, Args)]
 pub struct IrlArgs {
@@ -240,6 +240,14 @@ const COMPARE_STREAM: u64 = 0xc0_3a_7e;
 /// Reads, replays and converts demonstrations; returns them and how many
 /// were flagged for wall penetration.
 fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demonstrations, usize)> {
+    let replay = replay_demonstrations(scenario, path)?;
+    Ok((Demonstrations::from_replay(&replay, scenario), replay.flagged().count()))
+}
+
+/// Reads the demonstrations in `path`, selects them by the scenario's
+/// `[demo_selection]` and replays them in the scenario, warning on stderr
+/// about every one that walks into a wall.
+pub(crate) fn replay_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<ReplaySet> {
     let set = read_trajectories(path)?;
     // The scenario's [demo_selection] picks the trajectories of its task
     // (e.g. one direction of travel), as `pedirl replay` does by default.
@@ -253,7 +261,6 @@ fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demo
     }
     let replay = replay_trajectories(scenario, &selection.set, &ReplayOptions::default())
         .with_context(|| format!("replaying {}", path.display()))?;
-    let flagged = replay.flagged().count();
     for demo in replay.flagged() {
         eprintln!(
             "warning: demonstration {} of {} walks {:.3} m into a wall{}",
@@ -263,7 +270,7 @@ fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demo
             demo.stats.max_penetration_time.map(|t| format!(" at t = {t:.2} s")).unwrap_or_default()
         );
     }
-    Ok((Demonstrations::from_replay(&replay, scenario), flagged))
+    Ok(replay)
 }
 
 fn record_rollouts(

@@ -9,6 +9,7 @@ mod replay;
 mod rollout;
 mod scenario;
 mod train;
+mod view;
 
 use std::path::{Path, PathBuf};
 
@@ -49,6 +50,10 @@ enum Command {
     /// Compare learned paths with real traces (Procrustes, speed, Frechet,
     /// DTW, ...) and an IRL run's feature expectations with f_demo.
     Compare(compare::CompareArgs),
+    /// Log an IRL run into a rerun recording (.rrd): walls, goal,
+    /// demonstrations and learned paths, reward and speed plots (needs the
+    /// `rerun` feature).
+    View(view::ViewArgs),
     /// Measure steps per second of the hot loops and peak memory.
     Bench(bench::BenchArgs),
 }
@@ -64,6 +69,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Rollout(args) => rollout::run(args),
         Command::Irl(args) => irl::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::View(args) => view::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

@@ -424,6 +424,30 @@ pub struct LearnedReward {
     pub goal_bonus: f64,
 }
 
+impl LearnedReward {
+    /// Reads `best/reward.json` (as written by the IRL run) and rebuilds the
+    /// features' cached layout.
+    pub fn load(path: &Path) -> Result<Self, IrlRunError> {
+        let text = std::fs::read_to_string(path).map_err(io_at(path))?;
+        let reward: Self = serde_json::from_str(&text)
+            .map_err(|e| io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+        if reward.theta.0.len() != reward.features.len() {
+            let message = format!(
+                "theta has {} weights but the features number {}",
+                reward.theta.0.len(),
+                reward.features.len()
+            );
+            return Err(io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, message)));
+        }
+        Ok(Self { features: reward.features.rebuilt(), ..reward })
+    }
+
+    /// `R_theta(s)`, without the goal bonus.
+    pub fn reward(&self) -> LinearReward<'_> {
+        LinearReward { features: &self.features, weights: &self.theta }
+    }
+}
+
 /// Progress callback: (iteration done, total, its record).
 pub type IrlProgress<'a> = dyn FnMut(u32, u32, &IterationRecord) + 'a;
 

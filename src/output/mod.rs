@@ -4,3 +4,5 @@ pub mod atomic;
 pub mod checkpoint;
 pub mod lock;
 pub mod mcap;
+#[cfg(feature = "rerun")]
+pub mod rerun;
