@@ -12,6 +12,7 @@ mod run;
 mod scenario;
 mod study;
 mod train;
+mod view;
 
 use std::path::{Path, PathBuf};
 
@@ -57,6 +58,10 @@ enum Command {
     Run(run::RunArgs),
     /// Figures and a Markdown report for an IRL run directory.
     Report(report::ReportArgs),
+    /// Log an IRL run into a rerun recording (.rrd): walls, goal,
+    /// demonstrations and learned paths, reward and speed plots (needs the
+    /// `rerun` feature).
+    View(view::ViewArgs),
     /// Measure steps per second of the hot loops and peak memory.
     Bench(bench::BenchArgs),
 }
@@ -74,6 +79,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Compare(args) => compare::run(args),
         Command::Run(args) => run::run(args),
         Command::Report(args) => report::run(args),
+        Command::View(args) => view::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

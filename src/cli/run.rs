@@ -3,7 +3,7 @@
 //! and data/maze-demos.mcap without flags), the report, the rollouts as
 //! MCAP and the .rrd replay, with the headline numbers in summary.json.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
 
@@ -24,7 +24,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let report_dir = args.out.join("report");
     eprintln!("writing the report into {}", report_dir.display());
     let headline = write_report(&args.out, &report_dir, args.study.scenario.as_deref(), args.study.demos.as_deref())?;
-    let replay = write_replay(&args.out);
+    let replay = write_replay(&args)?;
     study.headline = Some(headline);
     write_summary(&study, &args.out)?;
     drop(lock);
@@ -41,17 +41,31 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     println!("  rollouts: {out}/baseline/rollouts.mcap (Sarsa baseline), {out}/best/rollouts.mcap (IRL)");
     match replay {
         Some(path) => println!("  replay:   {}", path.display()),
-        None => println!("  replay:   not written by this build; `pedirl view {out}` makes it (see docs/report.md)"),
+        None => println!("  replay:   needs the `rerun` feature: `cargo run --release --features rerun -- view {out}`"),
     }
     println!("  summary:  {out}/summary.json");
     Ok(())
 }
 
-/// The .rrd replay of the run in `out`, if this build can write one.
-///
-/// The rerun recording comes from `pedirl view` (a separate branch, behind
-/// the `rerun` cargo feature); until it is merged, `run` writes none and
-/// says so.
-fn write_replay(_out: &Path) -> Option<PathBuf> {
-    None
+/// The .rrd replay of the run (`OUT/replay.rrd`, written by `pedirl
+/// view`'s recorder), when this build has the `rerun` feature.
+#[cfg(feature = "rerun")]
+fn write_replay(args: &RunArgs) -> anyhow::Result<Option<PathBuf>> {
+    let view = super::view::ViewArgs {
+        run_dir: args.out.clone(),
+        out: None,
+        spawn: false,
+        scenario: args.study.scenario.clone(),
+        demos: args.study.demos.clone(),
+        episodes: super::view::DEFAULT_EPISODES,
+        seed: args.study.seed,
+    };
+    Ok(Some(super::view::record_run(&view)?.path))
+}
+
+/// Without the `rerun` feature there is no recorder: `run` says so and
+/// `pedirl view` (built with the feature) writes the replay later.
+#[cfg(not(feature = "rerun"))]
+fn write_replay(_args: &RunArgs) -> anyhow::Result<Option<PathBuf>> {
+    Ok(None)
 }

@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 use serde::{Deserialize, Serialize};
 
-use pedirl::demos::replay::{replay_trajectories, ReplayOptions};
+use pedirl::demos::replay::{replay_trajectories, ReplayOptions, ReplaySet};
 use pedirl::irl::run::{run_irl_locked, IrlConfig, IrlFiles, IrlSummary};
 use pedirl::irl::Demonstrations;
 use pedirl::learners::rollout::record_episodes;
@@ -325,11 +325,18 @@ fn select_demonstrations(scenario: &Scenario, set: TrajectorySet, path: &Path) -
 /// Reads, selects, replays and converts demonstrations; returns them and
 /// how many were flagged for wall penetration.
 fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demonstrations, usize)> {
+    let replay = replay_demonstrations(scenario, path)?;
+    Ok((Demonstrations::from_replay(&replay, scenario), replay.flagged().count()))
+}
+
+/// Reads the demonstrations in `path`, selects them by the scenario's
+/// `[demo_selection]` and replays them in the scenario, warning on stderr
+/// about every one that walks into a wall.
+pub(crate) fn replay_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<ReplaySet> {
     // An empty selection is refused after replay, as no demonstrations.
     let set = select_demonstrations(scenario, read_trajectories(path)?, path)?;
     let replay = replay_trajectories(scenario, &set, &ReplayOptions::default())
         .with_context(|| format!("replaying {}", path.display()))?;
-    let flagged = replay.flagged().count();
     for demo in replay.flagged() {
         eprintln!(
             "warning: demonstration {} of {} walks {:.3} m into a wall{}",
@@ -339,7 +346,7 @@ fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demo
             demo.stats.max_penetration_time.map(|t| format!(" at t = {t:.2} s")).unwrap_or_default()
         );
     }
-    Ok((Demonstrations::from_replay(&replay, scenario), flagged))
+    Ok(replay)
 }
 
 /// Rolls `policy` out `episodes` times and hands every trajectory to

@@ -23,21 +23,7 @@ impl IrlFiles {
 
     /// Reads `best/reward.json`.
     pub fn load_best_reward(&self) -> Result<LearnedReward, IrlRunError> {
-        let path = self.best_reward();
-        let mut reward: LearnedReward = read_json(&path)?;
-        reward.features = reward.features.rebuilt();
-        if reward.theta.0.len() != reward.features.len() {
-            return Err(IrlRunError::Parse {
-                file: path.display().to_string(),
-                line: None,
-                message: format!(
-                    "theta has {} weights for {} features",
-                    reward.theta.0.len(),
-                    reward.features.len()
-                ),
-            });
-        }
-        Ok(reward)
+        LearnedReward::load(&self.best_reward())
     }
 
     /// Reads every record of `iterations.jsonl`; fails on an empty file.

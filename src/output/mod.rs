@@ -6,3 +6,5 @@ pub mod lock;
 pub mod mcap;
 pub mod plot;
 pub mod report;
+#[cfg(feature = "rerun")]
+pub mod rerun;

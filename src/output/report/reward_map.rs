@@ -2,7 +2,7 @@
 //! senses at each point, for an agent walking towards the goal.
 
 use crate::irl::run::LearnedReward;
-use crate::irl::{IrlModel, LinearReward};
+use crate::irl::IrlModel;
 use crate::learners::StateReward;
 use crate::output::plot::Grid;
 use crate::scenario::Scenario;
@@ -53,7 +53,7 @@ pub fn reward_grid(scenario: &Scenario, model: &IrlModel, reward: &LearnedReward
     };
     let (columns, rows) = (cells(x_range), cells(y_range));
     let speed = map_speed(model, config);
-    let r = LinearReward { features: &reward.features, weights: &reward.theta };
+    let r = reward.reward();
     Grid::sample(x_range, y_range, columns, rows, |position| {
         if sensor.penetration(position) > 0.0 {
             return f64::NAN;
