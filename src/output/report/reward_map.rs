@@ -62,3 +62,50 @@ pub fn reward_grid(scenario: &Scenario, model: &IrlModel, reward: &LearnedReward
         r.reward(&sensor.observe(&AgentState { position, speed, heading }))
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::irl::{FeatureExpectations, Prototypes, RbfFeatures, RewardWeights, StateNormaliser};
+
+    /// One prototype at the mean state, plus the bias feature.
+    fn model_and_reward(scenario: &Scenario, theta: Vec<f64>) -> (IrlModel, LearnedReward) {
+        let dims = scenario.state_len();
+        let mut mean = vec![0.0; dims];
+        mean[0] = 1.25;
+        let prototypes = Prototypes { normaliser: StateNormaliser { mean, scale: vec![1.0; dims] }, centres: vec![vec![0.0; dims]] };
+        let features = RbfFeatures::new(prototypes, Some(1.0), true);
+        let model = IrlModel {
+            features: features.clone(),
+            f_demo: FeatureExpectations { mean: vec![0.0; 2], std_error: vec![0.0; 2], samples: 1 },
+            demonstrated_route: None,
+            demonstrations: 1,
+            demonstration_states: 1,
+        };
+        (model, LearnedReward { iteration: 0, features, theta: RewardWeights(theta), goal_bonus: 0.0 })
+    }
+
+    #[test]
+    fn covers_the_walls_marks_cells_inside_them_and_evaluates_the_reward_elsewhere() {
+        let scenario = Scenario::default_maze().unwrap();
+        // Only the bias weight: R = 1 wherever the body fits.
+        let (model, reward) = model_and_reward(&scenario, vec![0.0, 1.0]);
+        let config = RewardMapConfig::default();
+        assert_eq!(map_speed(&model, &config), 1.25, "the demonstrations' mean speed");
+        let grid = reward_grid(&scenario, &model, &reward, &config);
+        let walls = scenario.wall_segments();
+        let xs: Vec<f64> = walls.iter().flat_map(|w| [w.a[0], w.b[0]]).collect();
+        assert_eq!(grid.x_range.0, xs.iter().copied().fold(f64::INFINITY, f64::min));
+        assert_eq!(grid.columns, ((grid.x_range.1 - grid.x_range.0) / config.cell).ceil() as usize);
+        let missing = grid.values.iter().filter(|v| v.is_nan()).count();
+        assert!(missing > 0 && missing < grid.values.len() / 2, "{missing} of {} cells in walls", grid.values.len());
+        assert!(grid.values.iter().filter(|v| !v.is_nan()).all(|&v| v == 1.0));
+
+        // With the RBF weight the reward varies with the sensed state.
+        let (model, reward) = model_and_reward(&scenario, vec![1.0, 0.0]);
+        let grid = reward_grid(&scenario, &model, &reward, &config);
+        let finite: Vec<f64> = grid.values.iter().copied().filter(|v| v.is_finite()).collect();
+        let (lo, hi) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(lo >= 0.0 && hi <= 1.0 && hi > lo, "RBF values in [0, 1] that vary: {lo}..{hi}");
+    }
+}
