@@ -7,9 +7,13 @@ mod grid;
 mod import;
 mod irl;
 mod replay;
+mod report;
 mod rollout;
+mod run;
 mod scenario;
+mod study;
 mod train;
+mod view;
 
 use std::path::{Path, PathBuf};
 
@@ -50,6 +54,15 @@ enum Command {
     /// Compare learned paths with real traces (Procrustes, speed, Frechet,
     /// DTW, ...) and an IRL run's feature expectations with f_demo.
     Compare(compare::CompareArgs),
+    /// The whole study: baseline, IRL, report, rollouts and replay, with
+    /// the headline numbers (default maze and demonstrations).
+    Run(run::RunArgs),
+    /// Figures and a Markdown report for an IRL run directory.
+    Report(report::ReportArgs),
+    /// Log an IRL run into a rerun recording (.rrd): walls, goal,
+    /// demonstrations and learned paths, reward and speed plots (needs the
+    /// `rerun` feature).
+    View(view::ViewArgs),
     /// IRL experiments on finite grid worlds with known rewards.
     #[command(subcommand)]
     Grid(grid::GridCommand),
@@ -68,6 +81,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Rollout(args) => rollout::run(args),
         Command::Irl(args) => irl::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Run(args) => run::run(args),
+        Command::Report(args) => report::run(args),
+        Command::View(args) => view::run(args),
         Command::Grid(cmd) => grid::run(cmd),
         Command::Bench(args) => bench::run(args),
     }

@@ -370,6 +370,16 @@ pub enum IrlRunError {
     /// Another run holds the output directory.
     #[error(transparent)]
     Lock(#[from] LockError),
+    /// A run file that does not parse.
+    #[error("{file}{}: {message}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    Parse {
+        /// The file.
+        file: String,
+        /// 1-based line, for line-oriented files.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
     /// A quantity became NaN or infinite.
     #[error("iteration {iteration}: {quantity} diverged (NaN or infinite); {hint}")]
     Diverged {
@@ -483,6 +493,30 @@ pub struct LearnedReward {
     pub theta: RewardWeights,
     /// Goal bonus used with it.
     pub goal_bonus: f64,
+}
+
+impl LearnedReward {
+    /// Reads `best/reward.json` (as written by the IRL run) and rebuilds the
+    /// features' cached layout.
+    pub fn load(path: &Path) -> Result<Self, IrlRunError> {
+        let text = std::fs::read_to_string(path).map_err(io_at(path))?;
+        let reward: Self = serde_json::from_str(&text)
+            .map_err(|e| io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+        if reward.theta.0.len() != reward.features.len() {
+            let message = format!(
+                "theta has {} weights but the features number {}",
+                reward.theta.0.len(),
+                reward.features.len()
+            );
+            return Err(io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, message)));
+        }
+        Ok(Self { features: reward.features.rebuilt(), ..reward })
+    }
+
+    /// `R_theta(s)`, without the goal bonus.
+    pub fn reward(&self) -> LinearReward<'_> {
+        LinearReward { features: &self.features, weights: &self.theta }
+    }
 }
 
 /// Progress callback: (iteration done, total, its record).
@@ -671,7 +705,7 @@ fn save_best(
 }
 
 /// Maps an I/O error on `path` to [`IrlRunError::Io`] naming the file.
-fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
+pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
     let file = path.display().to_string();
     move |source| IrlRunError::Io { file, source }
 }

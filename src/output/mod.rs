@@ -5,3 +5,6 @@ pub mod checkpoint;
 pub mod lock;
 pub mod mcap;
 pub mod plot;
+pub mod report;
+#[cfg(feature = "rerun")]
+pub mod rerun;
