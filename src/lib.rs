@@ -34,3 +34,6 @@ pub mod output;
 /// Comparing learned and real behaviour: Procrustes shape distances and
 /// trajectory metrics.
 pub mod analysis;
+
+/// Finite MDPs, grid worlds and tabular inverse RL algorithms.
+pub mod tabular;

@@ -1,0 +1,3 @@
+//! Finite MDPs and tabular inverse RL.
+
+pub mod optim;
