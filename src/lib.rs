@@ -35,5 +35,6 @@ pub mod output;
 /// trajectory metrics.
 pub mod analysis;
 
-/// Finite MDPs, grid worlds and tabular inverse RL algorithms.
+/// Inverse RL on finite MDPs with known answers: grid worlds, exact
+/// planners, classic IRL algorithms, their experiments and metrics.
 pub mod tabular;
