@@ -40,6 +40,10 @@ pub enum TabularError {
     /// terminates under gamma = 1).
     #[error("{0}: the linear system is singular")]
     Singular(&'static str),
+    /// A linear, quadratic or conic program failed (infeasible, unbounded
+    /// or not solved).
+    #[error("optimisation failed: {0}")]
+    Optimisation(String),
     /// A value became NaN or infinite.
     #[error("{0} became non-finite")]
     NonFinite(&'static str),

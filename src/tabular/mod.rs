@@ -4,21 +4,31 @@
 //! [`IrlSolver`] trait, and the metrics that compare a recovered reward
 //! with the truth. Independent of the continuous world.
 
+pub mod apprenticeship;
+pub mod birl;
 pub mod demos;
 pub mod error;
 pub mod features;
 pub mod grid;
 pub mod irl;
+pub mod learned_model;
+pub mod lp_irl;
 pub mod mdp;
 pub mod metrics;
+pub mod optim;
 pub mod policy;
 pub mod solve;
 
+pub use apprenticeship::{Apprenticeship, ApprenticeshipConfig, ApprenticeshipMethod, ApprenticeshipResult};
+pub use birl::{policy_walk, Birl, BirlConfig, BirlResult, RewardPrior};
 pub use demos::{Demo, DemoConfig};
 pub use error::TabularError;
 pub use features::FeatureMap;
 pub use grid::{Cell, GridWorld, Move, SlipModel, StartCells};
 pub use irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
+pub use learned_model::{learn_with_model, LearnedModelConfig, LearnedModelResult};
+pub use lp_irl::{lp_irl, LpIrlConfig, LpIrlResult, SampledLpIrl, SampledLpIrlConfig};
 pub use mdp::{Mdp, Transition};
+pub use optim::{OptimConfig, OptimError, Program};
 pub use policy::{Policy, QValues};
 pub use solve::{SoftConfig, SolverConfig, TerminalSoftValue};

@@ -44,9 +44,15 @@ pub enum OptimError {
     NotSolved(SolverStatus),
 }
 
+impl From<OptimError> for super::TabularError {
+    fn from(e: OptimError) -> Self {
+        super::TabularError::Optimisation(e.to_string())
+    }
+}
+
 /// Solver settings.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SolverConfig {
+pub struct OptimConfig {
     /// Interior-point iteration limit.
     pub max_iter: u32,
     /// Absolute and relative gap tolerance.
@@ -57,13 +63,13 @@ pub struct SolverConfig {
     pub accept_almost_solved: bool,
 }
 
-impl Default for SolverConfig {
+impl Default for OptimConfig {
     fn default() -> Self {
         Self { max_iter: 200, gap_tolerance: 1e-8, feasibility_tolerance: 1e-8, accept_almost_solved: true }
     }
 }
 
-impl SolverConfig {
+impl OptimConfig {
     fn settings(&self) -> Result<DefaultSettings<f64>, OptimError> {
         DefaultSettingsBuilder::default()
             .verbose(false)
@@ -229,7 +235,7 @@ impl Program {
     }
 
     /// Solves the program.
-    pub fn solve(&self, config: &SolverConfig) -> Result<Solution, OptimError> {
+    pub fn solve(&self, config: &OptimConfig) -> Result<Solution, OptimError> {
         // Rows in cone order: equalities (zero cone), inequalities
         // (nonnegative cone), then one block per norm bound.
         let mut rows_i = Vec::new();
@@ -322,7 +328,7 @@ mod tests {
         p.le(&[(0, 3.0), (1, 1.0)], 6.0).unwrap();
         p.ge(&[(0, 1.0)], 0.0).unwrap();
         p.ge(&[(1, 1.0)], 0.0).unwrap();
-        let s = p.solve(&SolverConfig::default()).unwrap();
+        let s = p.solve(&OptimConfig::default()).unwrap();
         assert!(close(s.x[0], 1.6) && close(s.x[1], 1.2), "{:?}", s.x);
         assert!(close(s.objective, -2.8));
     }
@@ -337,7 +343,7 @@ mod tests {
             p.ge(&[(i, 1.0)], 0.0).unwrap();
         }
         p.eq(&[(0, 1.0), (1, 1.0)], 1.0).unwrap();
-        let s = p.solve(&SolverConfig::default()).unwrap();
+        let s = p.solve(&OptimConfig::default()).unwrap();
         assert!(close(s.x[0], 0.8) && close(s.x[1], 0.2), "{:?}", s.x);
     }
 
@@ -349,7 +355,7 @@ mod tests {
         p.add_quadratic(1, 0, 1.0).unwrap();
         p.add_quadratic(1, 1, 1.0).unwrap();
         p.add_linear(0, -3.0).unwrap();
-        let s = p.solve(&SolverConfig::default()).unwrap();
+        let s = p.solve(&OptimConfig::default()).unwrap();
         assert!(close(s.x[0], 2.0) && close(s.x[1], -1.0), "{:?}", s.x);
     }
 
@@ -360,7 +366,7 @@ mod tests {
         p.add_linear(0, -3.0).unwrap();
         p.add_linear(1, -4.0).unwrap();
         p.norm_le_const(&[0, 1], 2.0).unwrap();
-        let s = p.solve(&SolverConfig::default()).unwrap();
+        let s = p.solve(&OptimConfig::default()).unwrap();
         assert!(close(s.x[0], 1.2) && close(s.x[1], 1.6), "{:?}", s.x);
         // Same with the bound as a variable fixed to 2.
         let mut p = Program::new(3);
@@ -368,7 +374,7 @@ mod tests {
         p.add_linear(1, -4.0).unwrap();
         p.eq(&[(2, 1.0)], 2.0).unwrap();
         p.norm_le_var(&[0, 1], 2).unwrap();
-        let s = p.solve(&SolverConfig::default()).unwrap();
+        let s = p.solve(&OptimConfig::default()).unwrap();
         assert!(close(s.objective, -10.0), "{}", s.objective);
     }
 
@@ -377,10 +383,10 @@ mod tests {
         let mut p = Program::new(1);
         p.ge(&[(0, 1.0)], 2.0).unwrap();
         p.le(&[(0, 1.0)], 1.0).unwrap();
-        assert!(matches!(p.solve(&SolverConfig::default()), Err(OptimError::Infeasible(_))));
+        assert!(matches!(p.solve(&OptimConfig::default()), Err(OptimError::Infeasible(_))));
         let mut p = Program::new(1);
         p.add_linear(0, -1.0).unwrap();
-        assert!(matches!(p.solve(&SolverConfig::default()), Err(OptimError::Unbounded(_))));
+        assert!(matches!(p.solve(&OptimConfig::default()), Err(OptimError::Unbounded(_))));
     }
 
     #[test]
