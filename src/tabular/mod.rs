@@ -8,6 +8,7 @@ pub mod apprenticeship;
 pub mod birl;
 pub mod demos;
 pub mod error;
+pub mod experiment;
 pub mod features;
 pub mod gradient;
 pub mod grid;
@@ -20,6 +21,7 @@ pub mod mdp;
 pub mod metrics;
 pub mod optim;
 pub mod policy;
+pub mod report;
 pub mod solve;
 
 pub use apprenticeship::{Apprenticeship, ApprenticeshipConfig, ApprenticeshipMethod, ApprenticeshipResult};
