@@ -4,12 +4,15 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+
+/// The LP-IRL, apprenticeship, BIRL and learned-model experiments.
+mod papers;
 use clap::{Args, Subcommand, ValueEnum};
 
 use pedirl::output::plot::FigureStyle;
 use pedirl::tabular::experiment::{self, ExperimentRun};
 use pedirl::tabular::metrics::reward_loss;
-use pedirl::tabular::report::{write_report, Report};
+use pedirl::tabular::report::{write_report_with_sections, Report, Section};
 use pedirl::tabular::{
     Cell, DemoConfig, FeatureMap, GradientConfig, GridWorld, IrlSolver, MaxCausalEnt, MaxEnt, MaxEntConfig, MceConfig,
     MceHorizon, SlipModel, SolverConfig, StartCells,
@@ -26,6 +29,27 @@ pub enum GridCommand {
     /// structure is the same, the scale is not.
     #[command(name = "maxent-scale")]
     MaxentScale(EntropyArgs),
+    /// LP-IRL (Ng and Russell 2000) on the 5x5 grid with 30% noise: the
+    /// recovered reward for several L1 weights lambda, and the
+    /// sampled-trajectory version.
+    #[command(name = "lp-irl")]
+    LpIrl(papers::LpIrlArgs),
+    /// Max-margin apprenticeship learning on the 5x5 grid with 30% random
+    /// moves: the margin per iteration until it is below epsilon.
+    #[command(name = "max-margin")]
+    MaxMargin(papers::MaxMarginArgs),
+    /// The projection method on a 32x32 grid with 64 macro-cells, 10 of
+    /// them rewarded: distance and policy loss per iteration over seeds.
+    #[command(name = "projection-32x32")]
+    Projection32(papers::ProjectionArgs),
+    /// Bayesian IRL (PolicyWalk) against apprenticeship learning on
+    /// chaotic and nice 4x4 worlds.
+    #[command(name = "birl-vs-al")]
+    BirlVsAl(papers::BirlArgs),
+    /// Apprenticeship learning with a learned model: value against the
+    /// number of expert trials.
+    #[command(name = "learned-model")]
+    LearnedModel(papers::LearnedArgs),
 }
 
 /// The entropy IRL method an experiment runs.
@@ -90,6 +114,11 @@ pub fn run(cmd: GridCommand) -> anyhow::Result<()> {
     match cmd {
         GridCommand::Maxent5x5(args) => maxent_5x5(&args),
         GridCommand::MaxentScale(args) => maxent_scale(&args),
+        GridCommand::LpIrl(args) => papers::lp_irl(&args),
+        GridCommand::MaxMargin(args) => papers::max_margin(&args),
+        GridCommand::Projection32(args) => papers::projection(&args),
+        GridCommand::BirlVsAl(args) => papers::birl_vs_al(&args),
+        GridCommand::LearnedModel(args) => papers::learned_model(&args),
     }
 }
 
@@ -133,7 +162,12 @@ fn one_run(label: &str, grid: &GridWorld, args: &EntropyArgs) -> anyhow::Result<
 }
 
 fn finish(dir: &Path, report: &Report) -> anyhow::Result<()> {
-    let files = write_report(dir, report, &FigureStyle::default())
+    finish_with_sections(dir, report, &[])
+}
+
+/// Writes the report with extra sections and prints its summary.
+fn finish_with_sections(dir: &Path, report: &Report, sections: &[Section]) -> anyhow::Result<()> {
+    let files = write_report_with_sections(dir, report, sections, &FigureStyle::default())
         .with_context(|| format!("cannot write the report into {}", dir.display()))?;
     for run in &report.runs {
         let (t, r) = (run.true_peak(), run.recovered_peak());

@@ -23,6 +23,7 @@ pub mod optim;
 pub mod policy;
 pub mod report;
 pub mod solve;
+pub mod studies;
 
 pub use apprenticeship::{Apprenticeship, ApprenticeshipConfig, ApprenticeshipMethod, ApprenticeshipResult};
 pub use birl::{policy_walk, Birl, BirlConfig, BirlResult, RewardPrior};

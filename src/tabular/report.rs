@@ -46,6 +46,27 @@ pub struct Report {
     pub findings: Vec<String>,
 }
 
+/// An extra part of a report beyond the per-run table: a heading, a
+/// markdown body (usually a table), an optional chart (written as
+/// `<file>.svg`) and the section's numbers for summary.json.
+#[derive(Debug, Clone)]
+pub struct Section {
+    /// Heading.
+    pub title: String,
+    /// Markdown body.
+    pub markdown: String,
+    /// A chart and its file stem.
+    pub chart: Option<(String, LineChart)>,
+    /// The measured numbers behind the section.
+    pub data: serde_json::Value,
+}
+
+#[derive(Debug, Serialize)]
+struct SectionSummary<'a> {
+    title: &'a str,
+    data: &'a serde_json::Value,
+}
+
 /// One run in summary.json.
 #[derive(Debug, Serialize)]
 struct RunSummary<'a> {
@@ -69,6 +90,8 @@ struct Summary<'a> {
     experiment: &'a str,
     runs: Vec<RunSummary<'a>>,
     findings: &'a [String],
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    sections: Vec<SectionSummary<'a>>,
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
@@ -112,6 +135,16 @@ fn reward_table(run: &ExperimentRun, reward: &[f64]) -> String {
 
 /// Writes the report into `dir` (created if missing); returns the files.
 pub fn write_report(dir: &Path, report: &Report, style: &FigureStyle) -> Result<Vec<PathBuf>, ReportError> {
+    write_report_with_sections(dir, report, &[], style)
+}
+
+/// [`write_report`] with extra sections after the findings.
+pub fn write_report_with_sections(
+    dir: &Path,
+    report: &Report,
+    sections: &[Section],
+    style: &FigureStyle,
+) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.to_path_buf(), source })?;
     let mut files = Vec::new();
     let mut md = format!("# {}\n\n{}\n\n", report.name, report.description);
@@ -131,6 +164,15 @@ pub fn write_report(dir: &Path, report: &Report, style: &FigureStyle) -> Result<
         md.push_str("\n## Findings\n\n");
         for f in &report.findings {
             let _ = writeln!(md, "- {f}");
+        }
+    }
+    for section in sections {
+        let _ = write!(md, "\n## {}\n\n{}", section.title, section.markdown);
+        if let Some((stem, chart)) = &section.chart {
+            let file = format!("{stem}.svg");
+            chart.write_svg(&dir.join(&file), style)?;
+            let _ = writeln!(md, "\n![{}]({file})", section.title);
+            files.push(dir.join(file));
         }
     }
     let mut series = Vec::new();
@@ -166,6 +208,7 @@ pub fn write_report(dir: &Path, report: &Report, style: &FigureStyle) -> Result<
         experiment: &report.name,
         runs: report.runs.iter().map(run_summary).collect(),
         findings: &report.findings,
+        sections: sections.iter().map(|s| SectionSummary { title: &s.title, data: &s.data }).collect(),
     };
     write(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
     files.push(dir.join("summary.json"));
