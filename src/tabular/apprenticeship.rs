@@ -89,6 +89,8 @@ pub struct ApprenticeshipResult {
     pub mixture: Vec<f64>,
     /// Per-iteration margins and weights.
     pub iterations: Vec<ApprenticeshipIteration>,
+    /// The reward weights each policy after the first was planned for.
+    pub policy_weights: Vec<Vec<f64>>,
     /// True if the margin fell to `epsilon` or below.
     pub converged: bool,
 }
@@ -100,9 +102,11 @@ impl ApprenticeshipResult {
         &self.policies[self.policies.len() - 1]
     }
 
-    /// The reward weights of the last iteration.
+    /// The reward weights the last policy was planned for (`None` if no
+    /// iteration planned one). The weights of a final, converged iteration
+    /// are only the residual `mu_E - mu` and plan nothing.
     pub fn last_weights(&self) -> Option<&[f64]> {
-        self.iterations.last().map(|it| it.weights.as_slice())
+        self.policy_weights.last().map(Vec::as_slice)
     }
 
     /// Feature expectations of the mixture, `sum_j lambda_j mu_j`.
@@ -188,6 +192,7 @@ pub fn apprenticeship(
     let mut mu_bar = mu0;
     let mut lambda = vec![1.0];
     let mut iterations = Vec::new();
+    let mut policy_weights = Vec::new();
     let mut converged = false;
     for iteration in 1..=config.max_iterations + 1 {
         let (margin, weights) = match config.method {
@@ -236,9 +241,10 @@ pub fn apprenticeship(
             lambda.push(beta);
         }
         policies.push(policy);
+        policy_weights.push(weights);
         mus.push(mu);
     }
-    Ok(ApprenticeshipResult { policies, feature_expectations: mus, mixture: lambda, iterations, converged })
+    Ok(ApprenticeshipResult { policies, feature_expectations: mus, mixture: lambda, iterations, policy_weights, converged })
 }
 
 /// Apprenticeship learning as an [`IrlSolver`]: `mu_E` comes from the

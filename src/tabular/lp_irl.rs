@@ -31,13 +31,18 @@ pub struct LpIrlConfig {
     pub r_max: f64,
     /// Weight `lambda` of the L1 penalty.
     pub l1_penalty: f64,
+    /// Rewards smaller than this in magnitude are set to 0: the
+    /// interior-point solution carries residuals of the order of the
+    /// solver's tolerance, which would otherwise decide the greedy policy
+    /// of an all-zero reward.
+    pub zero_tolerance: f64,
     /// LP solver settings.
     pub solver: OptimConfig,
 }
 
 impl Default for LpIrlConfig {
     fn default() -> Self {
-        Self { r_max: 1.0, l1_penalty: 0.0, solver: OptimConfig::default() }
+        Self { r_max: 1.0, l1_penalty: 0.0, zero_tolerance: 1e-7, solver: OptimConfig::default() }
     }
 }
 
@@ -130,7 +135,8 @@ pub fn lp_irl(mdp: &Mdp, policy: &Policy, config: &LpIrlConfig) -> Result<LpIrlR
         }
     }
     let solution = lp.solve(&config.solver)?;
-    let reward = solution.x[r..r + n].to_vec();
+    let reward: Vec<f64> =
+        solution.x[r..r + n].iter().map(|&x| if x.abs() < config.zero_tolerance { 0.0 } else { x }).collect();
     let mut margins = vec![f64::INFINITY; n];
     for (s, row) in &rows {
         let m: f64 = row.iter().zip(&reward).map(|(c, x)| c * x).sum();

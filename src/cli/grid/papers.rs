@@ -28,7 +28,7 @@ pub struct LpIrlArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// L1 weights lambda to try, comma separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.1, 0.25, 0.5, 1.0, 1.05, 2.0, 5.0])]
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.25, 0.5, 0.75, 1.0, 1.05, 1.5, 2.0])]
     lambdas: Vec<f64>,
     /// Expert demonstrations of the sampled-trajectory version.
     #[arg(long, default_value_t = 200)]

@@ -8,17 +8,17 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::Serialize;
 
-use crate::tabular::apprenticeship::{Apprenticeship, ApprenticeshipConfig};
+use crate::tabular::apprenticeship::{apprenticeship, ApprenticeshipConfig};
 use crate::tabular::birl::{Birl, BirlConfig};
-use crate::tabular::demos::DemoConfig;
+use crate::tabular::demos::{self, DemoConfig};
 use crate::tabular::error::TabularError;
-use crate::tabular::experiment::{self, ExperimentRun};
+use crate::tabular::experiment;
 use crate::tabular::features::FeatureMap;
 use crate::tabular::grid::{GridWorld, SlipModel};
-use crate::tabular::irl::IrlSolver;
 use crate::tabular::report::{Report, Section};
-use crate::tabular::solve::SolverConfig;
+use crate::tabular::solve::{value_iteration, SolverConfig};
 
+use super::max_margin::apprenticeship_run;
 use super::{markdown_table, Spread};
 
 /// How the true reward of a world is drawn.
@@ -66,7 +66,7 @@ impl Default for BirlVsAlStudy {
             gamma: 0.9,
             runs: 10,
             seed: 0,
-            demos: DemoConfig { count: 40, max_steps: 20, seed: 0 },
+            demos: DemoConfig { count: 20, max_steps: 50, seed: 0 },
             birl: BirlConfig::default(),
             apprenticeship: ApprenticeshipConfig::default(),
             planner: SolverConfig::default(),
@@ -123,31 +123,48 @@ impl BirlVsAlStudy {
         let mut shown = Vec::new();
         let mut scores = Vec::new();
         for kind in [WorldKind::Chaotic, WorldKind::Nice] {
-            let mut per_method: Vec<(String, Vec<ExperimentRun>)> = Vec::new();
+            // (method, [(policy loss, reward loss) per run]).
+            let mut per_method: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
             for i in 0..self.runs {
                 let seed = self.seed.wrapping_add(i as u64);
                 let grid = self.world(kind, seed);
                 let demos = DemoConfig { seed, ..self.demos };
                 let birl = Birl { config: BirlConfig { seed, ..self.birl.clone() } };
-                let apprentice = Apprenticeship { config: self.apprenticeship.clone() };
                 let macro_cells = FeatureMap::macro_cells(&grid, self.block)?;
                 let one_hot = FeatureMap::one_hot(grid.n_states());
-                let fits: [(&dyn IrlSolver, &FeatureMap); 2] = [(&apprentice, &macro_cells), (&birl, &one_hot)];
-                for (k, (solver, features)) in fits.into_iter().enumerate() {
-                    let run = experiment::run(format!("{kind:?} world {i}"), &grid, features, &demos, solver, &self.planner)?;
-                    if per_method.len() <= k {
-                        per_method.push((run.solver.clone(), Vec::new()));
+                // Apprenticeship learning on the same demonstrations as
+                // experiment::run draws for BIRL (same expert, same seed).
+                let mdp = grid.mdp()?;
+                let expert = value_iteration(&mdp, &grid.reward(), &self.planner)?.policy;
+                let trials = demos::generate(&mdp, &expert, &demos)?;
+                let expert_mu = demos::feature_expectations(&trials, &macro_cells, mdp.gamma())?;
+                let result = apprenticeship(&mdp, &macro_cells, &expert_mu, &self.apprenticeship)?;
+                let label = format!("{kind:?} world {i}");
+                let (al, mixture_loss) =
+                    apprenticeship_run(label.clone(), &grid, &mdp, &macro_cells, &result, trials.len(), &self.apprenticeship)?;
+                progress();
+                let bayes = experiment::run(label, &grid, &one_hot, &demos, &birl, &self.planner)?;
+                progress();
+                if i == 0 {
+                    shown.push(al.clone());
+                    shown.push(bayes.clone());
+                }
+                let mixture = format!("{} (mixture)", al.solver);
+                let last = format!("{} (last policy)", al.solver);
+                for (method, policy_loss, reward_loss) in [
+                    (mixture, mixture_loss, al.reward_loss),
+                    (last, al.policy_loss, al.reward_loss),
+                    (bayes.solver.clone(), bayes.policy_loss, bayes.reward_loss),
+                ] {
+                    match per_method.iter_mut().find(|(m, _)| *m == method) {
+                        Some((_, v)) => v.push((policy_loss, reward_loss)),
+                        None => per_method.push((method, vec![(policy_loss, reward_loss)])),
                     }
-                    if i == 0 {
-                        shown.push(run.clone());
-                    }
-                    per_method[k].1.push(run);
-                    progress();
                 }
             }
             for (method, runs) in per_method {
-                let pl: Vec<f64> = runs.iter().map(|r| r.policy_loss).collect();
-                let rl: Vec<f64> = runs.iter().map(|r| r.reward_loss).collect();
+                let pl: Vec<f64> = runs.iter().map(|r| r.0).collect();
+                let rl: Vec<f64> = runs.iter().map(|r| r.1).collect();
                 scores.push(MethodScore { world: kind, method, policy_loss: Spread::of(&pl), reward_loss: Spread::of(&rl) });
             }
         }
@@ -165,7 +182,8 @@ impl BirlVsAlStudy {
         let mut findings = Vec::new();
         for kind in [WorldKind::Chaotic, WorldKind::Nice] {
             let of = |m: &str| scores.iter().find(|s| s.world == kind && s.method == m);
-            if let (Some(b), Some(a)) = (of("birl"), of("projection").or_else(|| of("max-margin"))) {
+            let al = scores.iter().find(|s| s.world == kind && s.method.ends_with("(mixture)"));
+            if let (Some(b), Some(a)) = (of("birl"), al) {
                 let winner = |x: f64, y: f64| if x < y { "BIRL" } else { "apprenticeship learning" };
                 findings.push(format!(
                     "{kind:?} world: policy loss BIRL {:.4} vs {} {:.4} ({} wins); reward loss {:.4} vs {:.4} ({} wins).",
@@ -213,6 +231,6 @@ mod tests {
         assert_ne!(chaotic[0], chaotic[5]);
         let (report, sections) = study.run(&mut || {}).unwrap();
         assert_eq!(report.runs.len(), 4);
-        assert_eq!(sections[0].data.as_array().unwrap().len(), 4);
+        assert_eq!(sections[0].data.as_array().unwrap().len(), 6);
     }
 }

@@ -46,8 +46,6 @@ pub struct LpLambdaStudy {
     pub demos: DemoConfig,
     /// Sampled-trajectory LP-IRL settings.
     pub sampled: SampledLpIrlConfig,
-    /// A reward counts as non-zero above this magnitude.
-    pub zero_tolerance: f64,
     /// Planner.
     pub planner: SolverConfig,
 }
@@ -56,11 +54,10 @@ impl Default for LpLambdaStudy {
     fn default() -> Self {
         Self {
             grid: corner_goal(5, 5, 0.7, SlipModel::UniformRandom, 0.9),
-            lambdas: vec![0.0, 0.1, 0.25, 0.5, 1.0, 1.05, 2.0, 5.0],
+            lambdas: vec![0.0, 0.25, 0.5, 0.75, 1.0, 1.05, 1.5, 2.0],
             lp: LpIrlConfig::default(),
             demos: DemoConfig { count: 200, max_steps: 50, seed: 0 },
             sampled: SampledLpIrlConfig::default(),
-            zero_tolerance: 1e-6,
             planner: SolverConfig::default(),
         }
     }
@@ -76,7 +73,7 @@ impl LpLambdaStudy {
         for &lambda in &self.lambdas {
             let result = lp_irl(&mdp, &expert, &LpIrlConfig { l1_penalty: lambda, ..self.lp.clone() })?;
             let l1_norm: f64 = result.reward.iter().map(|r| r.abs()).sum();
-            let nonzero_states = result.reward.iter().filter(|r| r.abs() > self.zero_tolerance).count();
+            let nonzero_states = result.reward.iter().filter(|&&r| r != 0.0).count();
             let margin_sum: f64 = result.margins.iter().sum();
             let policy = value_iteration(&mdp, &result.reward, &self.planner)?.policy;
             let solution = IrlSolution { reward: result.reward, weights: None, policy, curves: Vec::new() };

@@ -12,7 +12,8 @@ use crate::tabular::grid::{GridWorld, SlipModel};
 use crate::tabular::irl::{Curve, IrlSolution};
 use crate::tabular::mdp::Mdp;
 use crate::tabular::report::{Report, Section};
-use crate::tabular::solve::{feature_expectations, value_iteration};
+use crate::tabular::features::dot;
+use crate::tabular::solve::{expected_return, feature_expectations, state_visitation, value_iteration};
 
 use super::{corner_goal, markdown_table, scored_run};
 
@@ -69,15 +70,19 @@ pub struct MethodTrace {
     pub mixture: Vec<f64>,
     /// Policy loss of the mixture (weights times each policy's loss).
     pub mixture_policy_loss: f64,
+    /// Policy loss of the last policy found.
+    pub last_policy_loss: f64,
 }
 
-/// The scored run of an apprenticeship result and its mixture's policy loss.
+/// The scored run of an apprenticeship result (`demos` demonstrations
+/// behind it) and its mixture's policy loss.
 pub(crate) fn apprenticeship_run(
     label: String,
     grid: &GridWorld,
     mdp: &Mdp,
     features: &FeatureMap,
     result: &ApprenticeshipResult,
+    demos: usize,
     config: &ApprenticeshipConfig,
 ) -> Result<(ExperimentRun, f64), TabularError> {
     let weights = result.last_weights().map_or_else(|| vec![0.0; features.n_features()], <[f64]>::to_vec);
@@ -94,12 +99,16 @@ pub(crate) fn apprenticeship_run(
         ApprenticeshipMethod::MaxMargin => "max-margin",
         ApprenticeshipMethod::Projection => "projection",
     };
-    let run = scored_run(label, name, grid, mdp, solution, 0, &config.planning)?;
+    let run = scored_run(label, name, grid, mdp, solution, demos, &config.planning)?;
+    // Each policy's return from its discounted visitation counts (sparse,
+    // unlike a dense solve per policy on large grids).
     let true_reward = grid.reward();
+    let best = expected_return(mdp, &value_iteration(mdp, &true_reward, &config.planning)?.values);
     let mut mixture_loss = 0.0;
     for (policy, &weight) in result.policies.iter().zip(&result.mixture) {
         if weight > 0.0 {
-            mixture_loss += weight * crate::tabular::metrics::policy_loss(mdp, &true_reward, policy, &config.planning)?;
+            let visits = state_visitation(mdp, policy, mdp.start(), mdp.gamma(), &config.planning)?;
+            mixture_loss += weight * (best - dot(&visits, &true_reward));
         }
     }
     Ok((run, mixture_loss))
@@ -119,7 +128,7 @@ impl MaxMarginStudy {
             let config = ApprenticeshipConfig { method, ..self.apprenticeship.clone() };
             let result = apprenticeship(&mdp, &features, &expert_mu, &config)?;
             let (run, mixture_policy_loss) =
-                apprenticeship_run(format!("{method:?}"), &self.grid, &mdp, &features, &result, &config)?;
+                apprenticeship_run(format!("{method:?}"), &self.grid, &mdp, &features, &result, 0, &config)?;
             let margins: Vec<f64> = result.iterations.iter().map(|i| i.margin).collect();
             traces.push(MethodTrace {
                 method: run.solver.clone(),
@@ -127,6 +136,7 @@ impl MaxMarginStudy {
                 margins,
                 mixture: result.mixture.clone(),
                 mixture_policy_loss,
+                last_policy_loss: run.policy_loss,
             });
             runs.push(run);
         }
@@ -135,12 +145,13 @@ impl MaxMarginStudy {
             .iter()
             .map(|t| match t.iterations_to_epsilon {
                 Some(n) => format!(
-                    "{}: margin {:.4} at iteration {n} (<= epsilon {eps}) after {:.4} at iteration 1; {} policies carry mixture weight; mixture policy loss {:.2e}.",
+                    "{}: margin {:.4} at iteration {n} (<= epsilon {eps}) after {:.4} at iteration 1; {} policies carry mixture weight; policy loss of the mixture {:.2e}, of the last policy {:.4}.",
                     t.method,
                     t.margins[n - 1],
                     t.margins[0],
                     t.mixture.iter().filter(|&&l| l > 1e-6).count(),
-                    t.mixture_policy_loss
+                    t.mixture_policy_loss,
+                    t.last_policy_loss
                 ),
                 None => format!("{}: the margin stayed above epsilon {eps} for {} iterations.", t.method, t.margins.len()),
             })

@@ -58,6 +58,15 @@ impl Default for ProjectionStudy {
     }
 }
 
+/// A table cell: the value, or a dash where no policy was planned.
+fn dash(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        "-".into()
+    }
+}
+
 /// Per-iteration statistics over the seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IterationSpread {
@@ -65,7 +74,8 @@ pub struct IterationSpread {
     pub iteration: usize,
     /// `||mu_E - mu_bar||`.
     pub distance: Spread,
-    /// Policy loss of the policy found in this iteration.
+    /// Policy loss of the policy planned in this iteration (NaN in the
+    /// final iteration, which only measures the distance).
     pub policy_loss: Spread,
 }
 
@@ -117,7 +127,7 @@ impl ProjectionStudy {
             losses.push(
                 result.feature_expectations[1..].iter().map(|mu| best - dot(&true_weights, mu)).collect::<Vec<f64>>(),
             );
-            let (run, _) = apprenticeship_run(format!("seed {seed}"), &grid, &mdp, &features, &result, &self.apprenticeship)?;
+            let (run, _) = apprenticeship_run(format!("seed {seed}"), &grid, &mdp, &features, &result, 0, &self.apprenticeship)?;
             runs.push(run);
             progress();
         }
@@ -138,9 +148,9 @@ impl ProjectionStudy {
                     format!("{:.4}", s.distance.mean),
                     format!("{:.4}", s.distance.min),
                     format!("{:.4}", s.distance.max),
-                    format!("{:.4}", s.policy_loss.mean),
-                    format!("{:.4}", s.policy_loss.min),
-                    format!("{:.4}", s.policy_loss.max),
+                    dash(s.policy_loss.mean),
+                    dash(s.policy_loss.min),
+                    dash(s.policy_loss.max),
                 ]
             })
             .collect();
@@ -159,11 +169,12 @@ impl ProjectionStudy {
             ],
         );
         let mut findings = Vec::new();
-        if let (Some(first), Some(last)) = (spreads.first(), spreads.last()) {
+        let last_planned = spreads.iter().rev().find(|s| s.policy_loss.mean.is_finite());
+        if let (Some(first), Some(last), Some(planned)) = (spreads.first(), spreads.last(), last_planned) {
             findings.push(format!(
-                "Over {} seeds the distance falls from {:.3} (mean) at iteration 1 to {:.4} (mean; {:.4} to {:.4}) at iteration {}; the policy loss of the newest policy is then {:.4} on average (at most {:.4}).",
+                "Over {} seeds the distance falls from {:.3} (mean) at iteration 1 to {:.4} (mean; {:.4} to {:.4}) at iteration {}; the policy planned at iteration {} loses {:.4} on average (at most {:.4}), the one of iteration 1 {:.4}.",
                 self.seeds.len(), first.distance.mean, last.distance.mean, last.distance.min, last.distance.max, last.iteration,
-                last.policy_loss.mean, last.policy_loss.max
+                planned.iteration, planned.policy_loss.mean, planned.policy_loss.max, first.policy_loss.mean
             ));
         }
         let section = Section {
