@@ -141,9 +141,9 @@ impl BirlVsAlStudy {
                 let result = apprenticeship(&mdp, &macro_cells, &expert_mu, &self.apprenticeship)?;
                 let label = format!("{kind:?} world {i}");
                 let (al, mixture_loss) =
-                    apprenticeship_run(label.clone(), &grid, &mdp, &macro_cells, &result, trials.len(), &self.apprenticeship)?;
+                    apprenticeship_run(format!("{label}, apprenticeship"), &grid, &mdp, &macro_cells, &result, trials.len(), &self.apprenticeship)?;
                 progress();
-                let bayes = experiment::run(label, &grid, &one_hot, &demos, &birl, &self.planner)?;
+                let bayes = experiment::run(format!("{label}, BIRL"), &grid, &one_hot, &demos, &birl, &self.planner)?;
                 progress();
                 if i == 0 {
                     shown.push(al.clone());
