@@ -4,6 +4,8 @@
 //! [`IrlSolver`] trait, and the metrics that compare a recovered reward
 //! with the truth. Independent of the continuous world.
 
+pub mod apprenticeship;
+pub mod birl;
 pub mod demos;
 pub mod error;
 pub mod experiment;
@@ -11,14 +13,20 @@ pub mod features;
 pub mod gradient;
 pub mod grid;
 pub mod irl;
+pub mod learned_model;
+pub mod lp_irl;
 pub mod maxent;
 pub mod mce;
 pub mod mdp;
 pub mod metrics;
+pub mod optim;
 pub mod policy;
 pub mod report;
 pub mod solve;
+pub mod studies;
 
+pub use apprenticeship::{Apprenticeship, ApprenticeshipConfig, ApprenticeshipMethod, ApprenticeshipResult};
+pub use birl::{policy_walk, Birl, BirlConfig, BirlResult, RewardPrior};
 pub use demos::{Demo, DemoConfig};
 pub use error::TabularError;
 pub use features::FeatureMap;
@@ -27,6 +35,9 @@ pub use gradient::GradientConfig;
 pub use maxent::{MaxEnt, MaxEntConfig};
 pub use mce::{MaxCausalEnt, MceConfig, MceHorizon};
 pub use irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
+pub use learned_model::{learn_with_model, LearnedModelConfig, LearnedModelResult};
+pub use lp_irl::{lp_irl, LpIrlConfig, LpIrlResult, SampledLpIrl, SampledLpIrlConfig};
 pub use mdp::{Mdp, Transition};
+pub use optim::{OptimConfig, OptimError, Program};
 pub use policy::{Policy, QValues};
 pub use solve::{SoftConfig, SolverConfig, TerminalSoftValue};
