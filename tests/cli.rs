@@ -367,3 +367,13 @@ fn compare_needs_learned_paths_or_an_irl_run_and_reads_an_irl_run() {
     let err = String::from_utf8_lossy(&err.get_output().stderr).to_string();
     assert!(err.contains("model.json"), "{err}");
 }
+
+#[test]
+fn an_error_names_its_cause_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.mcap");
+    let out = pedirl().args(["irl", "--demos"]).arg(&missing).arg("--out").arg(dir.path().join("out")).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("missing.mcap"), "{err}");
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+}

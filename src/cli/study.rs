@@ -42,10 +42,15 @@ pub struct StudyArgs {
     /// `pedirl demos synth`); default data/maze-demos.mcap.
     #[arg(long)]
     pub demos: Option<PathBuf>,
-    /// Run the reference study's protocol (100 iterations x 20,000
-    /// episodes from scratch) instead of the fast one.
-    #[arg(long)]
+    /// Run the reference study's budget (100 iterations x up to 20,000
+    /// episodes, warm-started, each ended by the stop rule) instead of the
+    /// fast protocol.
+    #[arg(long, conflicts_with = "study")]
     pub full: bool,
+    /// Run the reference study's protocol as published: 100 iterations x
+    /// 20,000 episodes from scratch, constant learning rate (about 85 min).
+    #[arg(long)]
+    pub study: bool,
     /// IRL iterations (overrides the protocol).
     #[arg(long)]
     pub iterations: Option<u32>,
@@ -108,7 +113,13 @@ pub struct StudyArgs {
 impl StudyArgs {
     /// The IRL settings: the protocol with the flags' overrides.
     pub fn config(&self) -> IrlConfig {
-        let mut c = if self.full { IrlConfig::full() } else { IrlConfig::fast() };
+        let mut c = if self.study {
+            IrlConfig::study()
+        } else if self.full {
+            IrlConfig::full()
+        } else {
+            IrlConfig::fast()
+        };
         if let Some(v) = self.iterations {
             c.iterations = v;
         }

@@ -72,7 +72,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
 }
 
 #[cfg(feature = "rerun")]
-pub(crate) use recorded::{record_run, RecordedRun};
+pub(crate) use recorded::record_run;
 
 #[cfg(feature = "rerun")]
 mod recorded {

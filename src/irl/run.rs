@@ -95,17 +95,29 @@ impl IrlConfig {
         }
     }
 
-    /// The reference study's protocol: 100 iterations of 20,000 episodes
-    /// from scratch, 128 prototypes, constant learning rate.
+    /// The reference study's budget: 100 iterations of up to 20,000 Soft Q
+    /// episodes each, 128 prototypes, 64 tilings. Each iteration starts
+    /// from the previous Q-function and ends once its learning curve is
+    /// flat ([`ConvergenceRule::default`]); the learning rate decays as in
+    /// the fast protocol. The study's own choices are [`Self::study`]:
+    /// learning from scratch takes 51 s per iteration here (85 minutes in
+    /// all), and with a constant learning rate the route share, once at
+    /// 100%, collapses again (measured at iteration 14 of a warm-started
+    /// run), the oscillation the study reported.
     pub fn full() -> Self {
         Self {
             iterations: 100,
             first_episodes: 20_000,
             episodes: 20_000,
-            warm_start: false,
-            learning_rate_decay: 0.0,
+            early_stop: Some(ConvergenceRule::default()),
             ..Self::fast()
         }
+    }
+
+    /// The reference study's protocol as published: 100 iterations of
+    /// 20,000 episodes from scratch, constant learning rate, no stop rule.
+    pub fn study() -> Self {
+        Self { warm_start: false, learning_rate_decay: 0.0, early_stop: None, ..Self::full() }
     }
 
     /// Checks the settings; the message names the field.

@@ -101,10 +101,10 @@ pub type Rgba = [u8; 4];
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordingConfig {
     /// Application id shown in the viewer.
-    pub application_id: String,
+    pub application_id: &'static str,
     /// Name of the timeline the agents move on (seconds since each path's
     /// start).
-    pub timeline: String,
+    pub timeline: &'static str,
     /// Colour of the demonstrations.
     pub demonstration_colour: Rgba,
     /// Colour of the baseline's paths.
@@ -126,8 +126,8 @@ pub struct RecordingConfig {
 impl Default for RecordingConfig {
     fn default() -> Self {
         Self {
-            application_id: "pedirl".into(),
-            timeline: "time".into(),
+            application_id: "pedirl",
+            timeline: "time",
             // Semi-transparent paths, so overlapping ones stay readable.
             demonstration_colour: [40, 160, 60, 160],
             baseline_colour: [220, 110, 30, 200],
@@ -260,7 +260,7 @@ impl Recording {
         config: &RecordingConfig,
         name: &str,
     ) -> Result<Self, RerunError> {
-        let (rec, storage) = RecordingStreamBuilder::new(config.application_id.as_str())
+        let (rec, storage) = RecordingStreamBuilder::new(config.application_id)
             // Regardless of the RERUN environment variable: the user asked
             // for the file.
             .enabled(true)
@@ -403,7 +403,7 @@ fn log_path(
     let reward = entity::reward(walker, id);
     let radius = scenario.agent.radius as f32;
     for sample in &trajectory.samples {
-        rec.set_duration_secs(config.timeline.as_str(), sample.time - first.time);
+        rec.set_duration_secs(config.timeline, sample.time - first.time);
         rec.log(agent.as_str(), &Points2D::new([point(sample.position)]).with_radii([radius]).with_colors([c]))?;
         if let Some(v) = sample.velocity {
             rec.log(speed.as_str(), &Scalars::single(v[0].hypot(v[1])))?;
