@@ -77,8 +77,9 @@ impl Env {
     }
 
     /// Turns gliding off (`false`) so that every step runs rapier's whole
-    /// pipeline; on by default. Results are the same either way (tests and
-    /// `pedirl bench` compare them); only the speed differs.
+    /// pipeline; on by default. Free moves are the same either way, bit for
+    /// bit; later wall contacts may differ in the last bits (see
+    /// [`physics::Physics::glide`]; tests/world.rs compares the two).
     pub fn set_gliding(&mut self, glide: bool) {
         self.glide = glide;
     }
