@@ -70,6 +70,20 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// A walk at constant `velocity` from `from` for `seconds`, sampled at
+    /// `rate` Hz (positions only): a synthetic reference for tests and
+    /// examples.
+    pub fn straight(id: u64, from: [f64; 2], velocity: [f64; 2], seconds: f64, rate: f64, source: TrajectorySource) -> Self {
+        let frames = (seconds * rate).round() as usize;
+        let samples = (0..=frames)
+            .map(|i| {
+                let t = i as f64 / rate;
+                TrajectorySample::at(t, [from[0] + velocity[0] * t, from[1] + velocity[1] * t])
+            })
+            .collect();
+        Self { id, samples, source }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.samples.len()

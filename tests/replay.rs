@@ -14,7 +14,7 @@ use pedirl::demos::synth::{synthesize, WalkerConfig, SYNTH_KIND};
 use pedirl::demos::DatasetTransform;
 use pedirl::output::mcap::{read_trajectories, write_trajectories};
 use pedirl::scenario::{Scenario, ScenarioError};
-use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
+use pedirl::trajectory::{Trajectory, TrajectorySet, TrajectorySource};
 use pedirl::world::Sensor;
 
 /// The committed synthetic walks and how data/README.md says they were made.
@@ -28,20 +28,8 @@ fn repo_file(rel: &str) -> PathBuf {
 
 /// A walk at constant velocity, sampled at 16 Hz like a recording.
 fn straight(id: u64, from: [f64; 2], velocity: [f64; 2], seconds: f64) -> Trajectory {
-    let frames = (seconds * 16.0).round() as usize;
-    Trajectory {
-        id,
-        samples: (0..=frames)
-            .map(|i| {
-                let t = i as f64 / 16.0;
-                TrajectorySample::at(t, [from[0] + velocity[0] * t, from[1] + velocity[1] * t])
-            })
-            .collect(),
-        source: TrajectorySource {
-            origin: "test".into(),
-            kind: "test".into(),
-        },
-    }
+    let source = TrajectorySource { origin: "test".into(), kind: "test".into() };
+    Trajectory::straight(id, from, velocity, seconds, 16.0, source)
 }
 
 fn set_of(trajectories: Vec<Trajectory>) -> TrajectorySet {

@@ -978,23 +978,10 @@ fn write_json<T: Serialize>(path: &Path, value: &T, pretty: bool) -> Result<(), 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trajectory::TrajectorySample;
 
     fn walk(id: u64, from: Point, velocity: [f64; 2], seconds: f64) -> Trajectory {
-        let frames = (seconds * 16.0).round() as usize;
-        Trajectory {
-            id,
-            samples: (0..=frames)
-                .map(|i| {
-                    let t = i as f64 / 16.0;
-                    TrajectorySample::at(t, [from[0] + velocity[0] * t, from[1] + velocity[1] * t])
-                })
-                .collect(),
-            source: TrajectorySource {
-                origin: "test".into(),
-                kind: "test".into(),
-            },
-        }
+        let source = TrajectorySource { origin: "test".into(), kind: "test".into() };
+        Trajectory::straight(id, from, velocity, seconds, 16.0, source)
     }
 
     #[test]
