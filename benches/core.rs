@@ -23,7 +23,7 @@ fn maze() -> Scenario {
 
 fn env_step(c: &mut Criterion) {
     let scenario = maze();
-    let mut env = Env::new(&scenario);
+    let mut env = Env::new(&scenario.world());
     let mut rng = Pcg64::seed_from_u64(1);
     env.reset(0);
     let mut episode = 0;
@@ -41,8 +41,8 @@ fn env_step(c: &mut Criterion) {
 
 fn q_row_sum(c: &mut Criterion) {
     let scenario = maze();
-    let mut env = Env::new(&scenario);
-    let q = QFunction::for_scenario(&scenario);
+    let mut env = Env::new(&scenario.world());
+    let q = QFunction::new(&scenario.q_spec());
     // A spread of realistic states from a random walk.
     let mut rng = Pcg64::seed_from_u64(2);
     let mut states = vec![env.reset(0)];
@@ -88,19 +88,19 @@ fn time_training_steps(learner: &mut SarsaLambda, env: &mut Env, next_episode: &
 
 fn sarsa(c: &mut Criterion) {
     let scenario = maze();
-    let mut env = Env::new(&scenario);
+    let mut env = Env::new(&scenario.world());
     let mut group = c.benchmark_group("sarsa_step");
     group.throughput(Throughput::Elements(1));
 
     // The start of training: long random-walk episodes, full traces.
-    let mut early = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(&scenario), vec![]);
+    let mut early = SarsaLambda::new(SarsaConfig::default(), QFunction::new(&scenario.q_spec()), vec![]);
     let mut episode = 0;
     group.bench_function("untrained", |b| {
         b.iter_custom(|steps| time_training_steps(&mut early, &mut env, &mut episode, steps))
     });
 
     // After 3,000 episodes: short goal-directed episodes, as in most of a run.
-    let mut late = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(&scenario), scenario.routes());
+    let mut late = SarsaLambda::new(SarsaConfig::default(), QFunction::new(&scenario.q_spec()), scenario.routes());
     let mut episode = 0;
     while episode < 3_000 {
         episode += 1;

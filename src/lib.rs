@@ -1,40 +1,75 @@
 //! pedirl: a pedestrian navigation simulator that learns walking behaviour
 //! from real trajectories with inverse reinforcement learning.
 //!
-//! The modules follow the pipeline, in this order.
+//! The modules are listed in the direction of use: each one uses only the
+//! modules listed before it.
 
-/// Walls, start, goal and parameters of a task, read from TOML.
-pub mod scenario;
+// Foundations.
 
-/// rapier2d physics, the agent's senses and the `reset` / `step` interface.
-pub mod world;
+/// Points, discs, walls, and named routes through gates.
+pub mod geometry;
 
 /// The 81 speed x heading changes.
 pub mod actions;
 
+/// Stable seeds and content fingerprints.
+pub mod seeds;
+
+/// Walked paths, real or simulated; selecting and transforming them.
+pub mod trajectory;
+
+/// Storage that knows no algorithm: atomic writes, the run-directory lock,
+/// checkpoints, MCAP trajectory files.
+pub mod store;
+
+/// SVG charts: line charts, histograms, arenas, heat maps.
+pub mod plot;
+
+/// rapier2d physics, the agent's senses and the `reset` / `step` interface,
+/// built from a [`world::WorldSpec`].
+pub mod world;
+
 /// Tile coding and the hashed linear Q-function.
 pub mod qfunction;
+
+// The task.
+
+/// A scenario file: the aggregate of the world's, the Q-function's, the
+/// routes' and the demonstrations' sections.
+pub mod scenario;
+
+// Learners, demonstrations and analysis.
 
 /// Sarsa(lambda), Soft Q-learning, policies, rollouts, learning curves.
 pub mod learners;
 
-/// Inverse RL: prototypes, RBF reward features, feature expectations, loop.
-pub mod irl;
-
-/// Walked paths, real or simulated.
-pub mod trajectory;
-
-/// Demonstrations: importing recorded traces, selecting, resampling and
-/// replaying them in a scenario; synthetic reference walks.
+/// Demonstrations: importing recorded traces, resampling and replaying them
+/// in a scenario; synthetic reference walks.
 pub mod demos;
-
-/// Files a run writes: atomic writes, MCAP trajectories, SVG figures and
-/// the study report, and (with the `rerun` feature) rerun recordings.
-pub mod output;
 
 /// Comparing learned and real behaviour: Procrustes shape distances and
 /// trajectory metrics.
 pub mod analysis;
+
+// Inverse RL.
+
+/// Inverse RL: prototypes, RBF reward features, feature expectations, loop.
+pub mod irl;
+
+// The study.
+
+/// The whole study as a library type: the baseline, IRL, the comparison
+/// rollouts and `summary.json`, and the run directory it leaves.
+pub mod study;
+
+// Presentation.
+
+/// The study report: figures and a Markdown page.
+pub mod report;
+
+/// rerun recordings (.rrd) of a study (with the `rerun` feature).
+#[cfg(feature = "rerun")]
+pub mod view;
 
 /// Inverse RL on finite MDPs with known answers: grid worlds, exact
 /// planners, classic IRL algorithms, their experiments and metrics.

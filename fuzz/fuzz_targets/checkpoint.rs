@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use pedirl::irl::run::{check_checkpoint_state, IrlFiles};
+use pedirl::irl::run::check_checkpoint_state;
+use pedirl::irl::IrlFiles;
 use pedirl::scenario::Scenario;
 
 /// The default maze's (fingerprint, state length), computed once.
@@ -17,6 +18,6 @@ fn maze() -> Option<(u64, usize)> {
 
 fuzz_target!(|data: &[u8]| {
     let Some((fingerprint, state_len)) = maze() else { return };
-    let files = IrlFiles { dir: PathBuf::from("fuzz") };
+    let files = IrlFiles::new(std::path::Path::new("fuzz"));
     let _ = check_checkpoint_state(&files, data, fingerprint, state_len);
 });

@@ -11,7 +11,7 @@ use pedirl::world::Env;
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     if let Ok(scenario) = Scenario::from_toml_str(text, "fuzz.toml") {
-        let mut env = Env::new(&scenario);
+        let mut env = Env::new(&scenario.world());
         env.reset(0);
         env.step(Action::KEEP);
     }

@@ -11,7 +11,8 @@ use super::metrics::{
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
 use super::AnalysisError;
-use crate::scenario::{routes::classify, Point, Scenario};
+use crate::geometry::{routes::classify, Point};
+use crate::scenario::Scenario;
 use crate::trajectory::{Trajectory, TrajectorySet};
 
 /// Points per path after arc-length resampling, by default.
@@ -289,7 +290,7 @@ fn share(count: usize, total: usize) -> f64 {
     }
 }
 
-fn route_shares(real: &[Option<&str>], learned: &[PathMetrics], routes: &[crate::scenario::routes::Route]) -> Vec<RouteShare> {
+fn route_shares(real: &[Option<&str>], learned: &[PathMetrics], routes: &[crate::geometry::routes::Route]) -> Vec<RouteShare> {
     const NO_ROUTE: &str = "none";
     let names = routes.iter().map(|r| r.name.as_str()).chain(std::iter::once(NO_ROUTE));
     names

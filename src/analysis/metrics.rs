@@ -6,7 +6,7 @@
 
 use super::procrustes::procrustes;
 use super::AnalysisError;
-use crate::scenario::{Disc, Point, Wall};
+use crate::geometry::{Disc, Point, Wall};
 use crate::trajectory::Trajectory;
 
 /// The positions of a trajectory, in time order.

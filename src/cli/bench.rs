@@ -11,7 +11,7 @@ use pedirl::irl::{RbfFeatures, RewardWeights};
 use pedirl::learners::policy::random_action;
 use pedirl::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use pedirl::learners::{Learner, SarsaConfig, SarsaLambda, SoftQConfig, SoftQLearning, Softmax};
-use pedirl::qfunction::hash::episode_seed;
+use pedirl::seeds::episode_seed;
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
 use pedirl::world::Env;
@@ -122,7 +122,7 @@ fn measure(scenario: &Scenario, mode: Mode, threads: usize, budget: Duration) ->
 /// One worker: steps of `mode` until `budget` is spent (checked between
 /// episodes, so the last episode finishes).
 fn worker(scenario: &Scenario, mode: Mode, worker: u64, budget: Duration) -> u64 {
-    let mut env = Env::new(scenario);
+    let mut env = Env::new(&scenario.world());
     let started = Instant::now();
     let mut steps = 0u64;
     let mut episode = 0u64;
@@ -130,9 +130,9 @@ fn worker(scenario: &Scenario, mode: Mode, worker: u64, budget: Duration) -> u64
     let features = bench_features(scenario);
     let theta = RewardWeights(vec![0.1; features.len()]);
     let reward = pedirl::irl::LinearReward { features: &features, weights: &theta };
-    let mut sarsa = SarsaLambda::new(SarsaConfig::default(), QFunction::for_scenario(scenario), scenario.routes());
-    let mut soft = SoftQLearning::new(SoftQConfig::default(), QFunction::for_scenario(scenario), &reward, scenario.routes());
-    let q = QFunction::for_scenario(scenario);
+    let mut sarsa = SarsaLambda::new(SarsaConfig::default(), QFunction::new(&scenario.q_spec()), scenario.routes());
+    let mut soft = SoftQLearning::new(SoftQConfig::default(), QFunction::new(&scenario.q_spec()), &reward, scenario.routes());
+    let q = QFunction::new(&scenario.q_spec());
     let mut recorder = EpisodeRecorder::path_only();
     let routes = scenario.routes();
     let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(worker);
@@ -160,7 +160,7 @@ fn worker(scenario: &Scenario, mode: Mode, worker: u64, budget: Duration) -> u64
 }
 
 fn bench_features(scenario: &Scenario) -> RbfFeatures {
-    let mut env = Env::new(scenario);
+    let mut env = Env::new(&scenario.world());
     let states: Vec<_> = (0..256).map(|i| env.reset(i)).collect();
     let count = 128.min(states.len());
     let prototypes = pedirl::irl::Prototypes::fit(&states, &pedirl::irl::PrototypeConfig { count, ..Default::default() })

@@ -3,18 +3,18 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use clap::{ArgGroup, Args};
 use serde::Serialize;
 
 use pedirl::analysis::compare::{
     compare_paths, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
 };
-use pedirl::irl::run::{BestIteration, IrlFiles};
-use pedirl::output::mcap::read_trajectories;
-use pedirl::output::report::format_metric as number;
-
-use super::study::select_real;
+use pedirl::irl::IrlFiles;
+use pedirl::report::format_metric as number;
+use pedirl::store::mcap::read_trajectories;
+use pedirl::study::analysis::best_feature_comparison;
+use pedirl::study::SelectedTraces;
 
 #[derive(Debug, Args)]
 #[command(group(ArgGroup::new("what").required(true).multiple(true).args(["learned", "irl"])))]
@@ -84,7 +84,18 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         let real = if args.all_real {
             real
         } else {
-            select_real(&scenario, real, real_path).context("use --all-real to compare with every trace")?
+            let selected = SelectedTraces::select(&scenario, real, real_path)?;
+            if let Some(note) = selected.note() {
+                eprintln!("{note}");
+            }
+            if selected.set.trajectories.is_empty() {
+                return Err(pedirl::study::StudyError::NoneSelected {
+                    total: selected.total,
+                    file: real_path.display().to_string(),
+                })
+                .context("use --all-real to compare with every trace");
+            }
+            selected.set
         };
         let learned = read_trajectories(learned_path)?;
         let comparison = compare_paths(&scenario, &real, &learned, args.points)
@@ -100,7 +111,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
 
     let json = serde_json::to_vec_pretty(&report)?;
     if let Some(out) = &args.out {
-        pedirl::output::atomic::write_bytes_atomically(out, &json)
+        pedirl::store::atomic::write_bytes_atomically(out, &json)
             .with_context(|| format!("writing {}", out.display()))?;
     }
     if args.json {
@@ -116,29 +127,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
 
 /// P and P_random of the best iteration of the IRL run in `dir`.
 fn feature_comparison(dir: &Path, draws: usize, seed: u64) -> anyhow::Result<FeatureComparison> {
-    let files = IrlFiles { dir: dir.to_path_buf() };
+    let files = IrlFiles::new(dir);
     let model = files.load_model()?;
     let records = files.load_records()?;
-    let records_path = files.iterations_jsonl();
-    let best = BestIteration::select(&records)
-        .with_context(|| format!("{}: no iterations recorded", records_path.display()))?;
-    let f_pi = records
-        .iter()
-        .find(|r| r.iteration == best.iteration)
-        .map(|r| r.f_pi.as_slice())
-        .unwrap_or_default();
-    if f_pi.len() != model.f_demo.mean.len() {
-        bail!(
-            "{}: iteration {} has {} features but f_demo in {} has {}",
-            records_path.display(),
-            best.iteration,
-            f_pi.len(),
-            files.model().display(),
-            model.f_demo.mean.len()
-        );
-    }
-    FeatureComparison::compute(&model.f_demo.mean, f_pi, best.iteration, draws, seed)
-        .with_context(|| format!("comparing feature expectations of {}", dir.display()))
+    best_feature_comparison(&model, &records, draws, seed).with_context(|| {
+        format!("comparing feature expectations of {} ({})", dir.display(), files.iterations_jsonl().display())
+    })
 }
 
 fn print_report(report: &CompareReport) {

@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use pedirl::demos::synth::{synthesize_with_progress, WalkerConfig};
-use pedirl::output::mcap::{write_trajectories, Scene};
+use pedirl::store::mcap::{write_trajectories, Scene};
 
 #[derive(Debug, Subcommand)]
 pub enum DemosCommand {

@@ -9,7 +9,7 @@ use anyhow::Context;
 mod papers;
 use clap::{Args, Subcommand, ValueEnum};
 
-use pedirl::output::plot::FigureStyle;
+use pedirl::plot::FigureStyle;
 use pedirl::tabular::experiment::{self, ExperimentRun};
 use pedirl::tabular::metrics::reward_loss;
 use pedirl::tabular::report::{write_report_with_sections, Report, Section};

@@ -6,8 +6,8 @@ use anyhow::{bail, Context};
 use clap::Args;
 
 use pedirl::demos::import::{import_file, ImportOptions, ImportReport, TraceFormat};
-use pedirl::demos::DatasetTransform;
-use pedirl::output::mcap::{write_trajectories, Scene};
+use pedirl::trajectory::DatasetTransform;
+use pedirl::store::mcap::{write_trajectories, Scene};
 use pedirl::scenario::Scenario;
 
 #[derive(Debug, Args)]

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::study::{print_summary, run_study, StudyArgs};
+use super::study::{print_summary, StudyArgs, StudyProgress};
 
 #[derive(Debug, Args)]
 pub struct IrlArgs {
@@ -20,11 +20,13 @@ pub struct IrlArgs {
 }
 
 pub fn run(args: IrlArgs) -> anyhow::Result<()> {
-    let (study, _lock) = run_study(&args.study, &args.out)?;
+    let study = args.study.study()?;
+    let mut progress = StudyProgress::new();
+    let (summary, _lock) = study.run(&args.out, args.study.resume, &mut |e| progress.show(e))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&study)?);
+        println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_summary(&study, &args.out);
+        print_summary(&summary, &args.out);
     }
     Ok(())
 }

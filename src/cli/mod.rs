@@ -17,7 +17,6 @@ mod view;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -91,10 +90,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 
 /// Loads `--scenario FILE`, or the embedded default maze without it.
 fn load_scenario(path: Option<&Path>) -> anyhow::Result<Scenario> {
-    match path {
-        Some(p) => Scenario::load(p).map_err(anyhow::Error::from),
-        None => Scenario::default_maze().context("the embedded default scenario is invalid"),
-    }
+    Ok(pedirl::study::load_scenario(path)?)
 }
 
 /// A progress bar for `total` units (hidden when stderr is not a terminal).

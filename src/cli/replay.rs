@@ -8,8 +8,8 @@ use clap::Args;
 use pedirl::demos::replay::{
     replay_trajectories_with_progress, ReplayOptions, ReplaySummary, REPLAY_FILE, SUMMARY_FILE,
 };
-use pedirl::demos::select::TrajectoryFilter;
-use pedirl::output::mcap::read_trajectories;
+use pedirl::trajectory::select::TrajectoryFilter;
+use pedirl::store::mcap::read_trajectories;
 
 #[derive(Debug, Args)]
 pub struct ReplayArgs {

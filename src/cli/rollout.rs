@@ -7,7 +7,7 @@ use clap::{Args, ValueEnum};
 
 use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
 use pedirl::learners::{Greedy, Policy, Softmax};
-use pedirl::output::mcap::{Scene, TrajectorySetMeta, TrajectoryWriter};
+use pedirl::store::mcap::{Scene, TrajectorySetMeta, TrajectoryWriter};
 use pedirl::qfunction::QFunction;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -49,7 +49,7 @@ pub struct RolloutArgs {
 pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let q = QFunction::load(&args.policy)?;
-    q.check_fits(&scenario, &args.policy.display().to_string())?;
+    q.check_fits(&scenario.q_spec(), &args.policy.display().to_string())?;
     if !(args.temperature.is_finite() && args.temperature > 0.0) {
         anyhow::bail!("--temperature must be positive, got {}", args.temperature);
     }
@@ -71,12 +71,12 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         ),
     };
     let mut writer = TrajectoryWriter::create(&args.out, meta, Some(&scene))?;
-    let mut env = pedirl::world::Env::new(&scenario);
+    let mut env = pedirl::world::Env::new(&scenario.world());
     let mut recorder = EpisodeRecorder::full();
     let origin = args.policy.display().to_string();
     let bar = super::progress_bar(args.episodes, "episodes");
     let mut write_error = None;
-    let evaluation = evaluate(&mut env, &q, policy.as_ref(), args.episodes, args.seed, &mut recorder, |stats, rec| {
+    let evaluation = evaluate(&mut env, &scenario.routes(), &q, policy.as_ref(), args.episodes, args.seed, &mut recorder, |stats, rec| {
         bar.inc(1);
         if write_error.is_some() {
             return;

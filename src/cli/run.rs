@@ -7,8 +7,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::report::{print_headline, write_report};
-use super::study::{run_study, write_summary, StudyArgs};
+use pedirl::report::write_study_report;
+use pedirl::study::{OpenOptions, StudyRun};
+
+use super::report::print_headline;
+use super::study::{StudyArgs, StudyProgress};
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -20,21 +23,25 @@ pub struct RunArgs {
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
-    let (mut study, lock) = run_study(&args.study, &args.out)?;
-    let report_dir = args.out.join("report");
+    let study = args.study.study()?;
+    let mut progress = StudyProgress::new();
+    let (mut summary, lock) = study.run(&args.out, args.study.resume, &mut |e| progress.show(e))?;
+    let finished = StudyRun::open(&args.out, &OpenOptions::default())?;
+    let report_dir = finished.files.report_dir();
     eprintln!("writing the report into {}", report_dir.display());
-    let headline = write_report(&args.out, &report_dir, args.study.scenario.as_deref(), args.study.demos.as_deref())?;
-    let replay = write_replay(&args)?;
-    study.headline = Some(headline);
-    write_summary(&study, &args.out)?;
+    let real = finished.real()?;
+    let headline = write_study_report(&finished, &real.set, &report_dir)?;
+    let replay = write_replay(&finished, study.config().seed)?;
+    summary.headline = Some(headline);
+    summary.write(&finished.files.summary())?;
     drop(lock);
 
     let out = args.out.display();
     println!(
         "study on `{}`: {} IRL iterations, best iteration {}, {:.1} s",
-        study.irl.scenario, study.irl.iterations, study.irl.best.iteration, study.irl.wall_time_s
+        summary.irl.scenario, summary.irl.iterations, summary.irl.best.iteration, summary.irl.wall_time_s
     );
-    if let Some(h) = &study.headline {
+    if let Some(h) = &summary.headline {
         print_headline(h);
     }
     println!("  report:   {}", report_dir.join("report.md").display());
@@ -47,25 +54,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The .rrd replay of the run (`OUT/replay.rrd`, written by `pedirl
-/// view`'s recorder), when this build has the `rerun` feature.
+/// The .rrd replay of the run (`OUT/replay.rrd`), when this build has the
+/// `rerun` feature.
 #[cfg(feature = "rerun")]
-fn write_replay(args: &RunArgs) -> anyhow::Result<Option<PathBuf>> {
-    let view = super::view::ViewArgs {
-        run_dir: args.out.clone(),
-        out: None,
-        spawn: false,
-        scenario: args.study.scenario.clone(),
-        demos: args.study.demos.clone(),
-        episodes: super::view::DEFAULT_EPISODES,
-        seed: args.study.seed,
-    };
-    Ok(Some(super::view::record_run(&view)?.path))
+fn write_replay(run: &StudyRun, seed: u64) -> anyhow::Result<Option<PathBuf>> {
+    Ok(Some(pedirl::view::record_study(run, None, super::view::DEFAULT_EPISODES, seed)?.path))
 }
 
 /// Without the `rerun` feature there is no recorder: `run` says so and
 /// `pedirl view` (built with the feature) writes the replay later.
 #[cfg(not(feature = "rerun"))]
-fn write_replay(_args: &RunArgs) -> anyhow::Result<Option<PathBuf>> {
+fn write_replay(_run: &StudyRun, _seed: u64) -> anyhow::Result<Option<PathBuf>> {
     Ok(None)
 }

@@ -1,40 +1,29 @@
-//! What `pedirl irl` and `pedirl run` share: the protocol flags, the
-//! baseline, the IRL loop, the comparison rollouts and `summary.json`.
+//! What `pedirl irl` and `pedirl run` share: the study's flags, turned into
+//! a [`StudyConfig`] (protocol, then `--config FILE`, then the flags, then
+//! `--set`), the progress bars of a running study, and its summary.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use serde::{Deserialize, Serialize};
+use indicatif::ProgressBar;
 
-use pedirl::demos::replay::{replay_trajectories, ReplayOptions, ReplaySet};
-use pedirl::irl::run::{run_irl_locked, IrlConfig, IrlFiles, IrlSummary};
-use pedirl::irl::Demonstrations;
-use pedirl::learners::rollout::record_episodes;
-use pedirl::learners::session::{train_sarsa, TrainingOptions};
-use pedirl::learners::{Evaluation, Greedy, Policy, Softmax};
-use pedirl::output::lock::DirLock;
-use pedirl::output::mcap::{read_trajectories, Scene, TrajectorySetMeta, TrajectoryWriter};
-use pedirl::output::report::Headline;
-use pedirl::qfunction::QFunction;
-use pedirl::scenario::Scenario;
-use pedirl::trajectory::{Trajectory, TrajectorySet};
-use pedirl::world::Env;
-
-/// Demonstrations shipped for the default maze.
-pub const DEFAULT_DEMOS: &str = "data/maze-demos.mcap";
-
-/// Salt of the comparison's seed stream.
-const COMPARE_STREAM: u64 = 0xc0_3a_7e;
-
-/// Seed of the comparison rollouts of a study with master seed `seed`.
-pub fn compare_seed(seed: u64) -> u64 {
-    pedirl::qfunction::hash::mix64(seed ^ COMPARE_STREAM)
-}
+use pedirl::learners::ConvergenceRule;
+use pedirl::study::config::{set_assignment, set_key};
+use pedirl::study::{Protocol, Study, StudyConfig, StudyEvent, StudySummary};
 
 /// Scenario, demonstrations, IRL protocol, baseline and comparison flags.
 #[derive(Debug, Args)]
 pub struct StudyArgs {
+    /// Study settings file (TOML, see docs/config.md); the flags below
+    /// override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Set any study setting, e.g. `--set irl.soft_q.gamma=0.95` or
+    /// `--set baseline.training.sarsa.lambda=0.8` (repeatable; applied
+    /// after the file and the other flags).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Scenario TOML file (default: the embedded assets/maze.toml).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
@@ -92,9 +81,9 @@ pub struct StudyArgs {
     /// Reward bonus on reaching the goal.
     #[arg(long)]
     pub goal_bonus: Option<f64>,
-    /// Master seed.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Master seed [default: 0].
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Continue the interrupted run in --out.
     #[arg(long)]
     pub resume: bool,
@@ -102,321 +91,147 @@ pub struct StudyArgs {
     /// training one into OUT/baseline.
     #[arg(long)]
     pub baseline: Option<PathBuf>,
-    /// Episodes of the baseline when it is trained here.
-    #[arg(long, default_value_t = 20_000)]
-    pub baseline_episodes: u64,
-    /// Rollouts for the final comparison of baseline and IRL.
-    #[arg(long, default_value_t = 200)]
-    pub compare_rollouts: u64,
+    /// Episodes of the baseline when it is trained here [default: 20000].
+    #[arg(long)]
+    pub baseline_episodes: Option<u64>,
+    /// Rollouts for the final comparison of baseline and IRL [default: 200].
+    #[arg(long)]
+    pub compare_rollouts: Option<u64>,
 }
 
 impl StudyArgs {
-    /// The IRL settings: the protocol with the flags' overrides.
-    pub fn config(&self) -> IrlConfig {
-        let mut c = if self.study {
-            IrlConfig::study()
+    /// The study's settings: the protocol's defaults, then the config file,
+    /// then the flags, then `--set`.
+    pub fn config(&self) -> anyhow::Result<StudyConfig> {
+        let protocol = if self.study {
+            Some(Protocol::Study)
         } else if self.full {
-            IrlConfig::full()
+            Some(Protocol::Full)
         } else {
-            IrlConfig::fast()
+            None
         };
-        if let Some(v) = self.iterations {
-            c.iterations = v;
+        let mut overrides = toml::Table::new();
+        let numbers: [(&str, Option<toml::Value>); 13] = [
+            ("irl.iterations", self.iterations.map(|v| toml::Value::from(i64::from(v)))),
+            ("irl.prototypes.count", integer(self.prototypes.map(|v| v as u64), "--prototypes")?),
+            ("irl.learning_rate", self.lr.map(toml::Value::from)),
+            ("irl.learning_rate_decay", self.lr_decay.map(toml::Value::from)),
+            ("irl.episodes", integer(self.episodes, "--episodes")?),
+            ("irl.first_episodes", integer(self.first_episodes, "--first-episodes")?),
+            ("irl.warm_start", self.no_warm_start.then_some(toml::Value::from(false))),
+            ("irl.rollouts", integer(self.rollouts, "--rollouts")?),
+            ("irl.sigma", self.sigma.map(toml::Value::from)),
+            ("irl.soft_q.temperature", self.temperature.map(toml::Value::from)),
+            ("irl.soft_q.goal_bonus", self.goal_bonus.map(toml::Value::from)),
+            ("baseline.training.episodes", integer(self.baseline_episodes, "--baseline-episodes")?),
+            ("compare_rollouts", integer(self.compare_rollouts, "--compare-rollouts")?),
+        ];
+        for (key, value) in numbers {
+            if let Some(value) = value {
+                set_key(&mut overrides, key, value);
+            }
         }
-        if let Some(v) = self.prototypes {
-            c.prototypes.count = v;
+        for assignment in &self.set {
+            set_assignment(&mut overrides, assignment)?;
         }
-        if let Some(v) = self.lr {
-            c.learning_rate = v;
-        }
-        if let Some(v) = self.lr_decay {
-            c.learning_rate_decay = v;
-        }
-        if let Some(v) = self.episodes {
-            c.episodes = v;
-        }
-        if let Some(v) = self.first_episodes {
-            c.first_episodes = v;
-        }
-        if self.no_warm_start {
-            c.warm_start = false;
+        let mut config = match &self.config {
+            Some(path) => StudyConfig::load(path, protocol, overrides)?,
+            None => StudyConfig::layered(protocol, None, overrides)?,
+        };
+        // Paths, absent values and the seed (beyond TOML's integers) are
+        // set directly.
+        if let Some(seed) = self.seed {
+            config.set_seed(seed);
         }
         if self.early_stop {
-            c.early_stop = Some(pedirl::learners::ConvergenceRule::default());
+            config.irl.early_stop = Some(ConvergenceRule::default());
         }
         if self.no_early_stop {
-            c.early_stop = None;
+            config.irl.early_stop = None;
         }
-        if let Some(v) = self.rollouts {
-            c.rollouts = v;
+        if self.scenario.is_some() {
+            config.scenario.clone_from(&self.scenario);
         }
-        if let Some(v) = self.temperature {
-            c.soft_q.temperature = v;
+        if self.demos.is_some() {
+            config.demos.clone_from(&self.demos);
         }
-        if let Some(v) = self.goal_bonus {
-            c.soft_q.goal_bonus = v;
+        if self.baseline.is_some() {
+            config.baseline.dir.clone_from(&self.baseline);
         }
-        c.sigma = self.sigma.or(c.sigma);
-        c.seed = self.seed;
-        c
+        Ok(config)
     }
 
-    /// The demonstrations file.
-    pub fn demos_path(&self) -> PathBuf {
-        self.demos.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DEMOS))
+    /// Loads the study these flags describe, printing what reading the
+    /// demonstrations had to say.
+    pub fn study(&self) -> anyhow::Result<Study> {
+        let study = Study::new(self.config()?, self.resume)?;
+        for note in study.demonstrations().notes() {
+            eprintln!("{note}");
+        }
+        Ok(study)
     }
 }
 
-/// `summary.json` of an IRL run.
-#[derive(Debug, Serialize)]
-pub struct StudySummary {
-    pub irl: IrlSummary,
-    /// The Sarsa(lambda) baseline, greedy policy.
-    pub baseline: Evaluation,
-    /// The IRL best iteration, soft policy.
-    pub irl_best: Evaluation,
-    /// Demonstrations replayed, and how many of them penetrated a wall.
-    pub demonstrations: usize,
-    pub flagged_demonstrations: usize,
-    pub baseline_dir: String,
-    /// Scenario file (absent: the embedded default maze).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub scenario_file: Option<String>,
-    /// Demonstrations file.
-    pub demos_file: String,
-    /// Headline numbers (`pedirl run`, after the report).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub headline: Option<Headline>,
+/// A count flag as a TOML integer (which stops at `i64::MAX`).
+fn integer(value: Option<u64>, flag: &str) -> anyhow::Result<Option<toml::Value>> {
+    value
+        .map(|v| i64::try_from(v).map(toml::Value::from).with_context(|| format!("{flag} {v} is too large")))
+        .transpose()
 }
 
-/// The parts of `summary.json` that `pedirl report` reads back.
-#[derive(Debug, Deserialize)]
-pub struct SummaryFile {
-    pub irl: SummaryIrl,
-    pub baseline: Evaluation,
-    pub irl_best: Evaluation,
-    pub baseline_dir: String,
-    #[serde(default)]
-    pub scenario_file: Option<String>,
-    #[serde(default)]
-    pub demos_file: Option<String>,
+/// Progress bars for a running study's events.
+pub struct StudyProgress {
+    bar: Option<ProgressBar>,
 }
 
-/// The IRL part of [`SummaryFile`].
-#[derive(Debug, Deserialize)]
-pub struct SummaryIrl {
-    pub config: IrlConfig,
-}
-
-/// Writes `summary.json` into `out` atomically.
-pub fn write_summary(summary: &StudySummary, out: &Path) -> anyhow::Result<Vec<u8>> {
-    let json = serde_json::to_vec_pretty(summary)?;
-    let path = out.join("summary.json");
-    pedirl::output::atomic::write_bytes_atomically(&path, &json).with_context(|| format!("writing {}", path.display()))?;
-    Ok(json)
-}
-
-/// The baseline, the IRL loop and the comparison into `out`, holding its
-/// lock throughout; writes `summary.json` (without a headline).
-pub fn run_study(args: &StudyArgs, out: &Path) -> anyhow::Result<(StudySummary, DirLock)> {
-    let scenario = super::load_scenario(args.scenario.as_deref())?;
-    let config = args.config();
-    config.validate()?;
-    let demos_path = args.demos_path();
-    let (demos, flagged) = load_demonstrations(&scenario, &demos_path)?;
-    // Fail on impossible settings before anything is trained or written.
-    if demos.states.is_empty() {
-        return Err(pedirl::irl::IrlError::NoDemonstrations).with_context(|| format!("demonstrations {}", demos_path.display()));
-    }
-    if !args.resume {
-        let states: Vec<_> = demos.states.iter().flatten().copied().collect();
-        pedirl::irl::Prototypes::check_count(&states, config.prototypes.count)?;
-    }
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    // Held for the whole command, so the baseline and the final comparison
-    // are covered too.
-    let lock = DirLock::acquire(out)?;
-    if args.resume {
-        // Refuse a checkpoint of another scenario or version before the
-        // baseline is trained (the state itself is checked by the run).
-        IrlFiles { dir: out.to_path_buf() }.checkpoint().load::<serde_json::Value>(scenario.fingerprint())?;
+impl StudyProgress {
+    /// No bar shown yet.
+    pub fn new() -> Self {
+        Self { bar: None }
     }
 
-    // The baseline: trained here (about 10 s) or loaded.
-    let baseline_dir = match &args.baseline {
-        Some(dir) => dir.clone(),
-        None => {
-            let dir = out.join("baseline");
-            if dir.join("q.bin").exists() {
+    /// Shows `event`.
+    pub fn show(&mut self, event: StudyEvent<'_>) {
+        match event {
+            StudyEvent::BaselineReused { dir } => {
                 eprintln!("using the Sarsa(lambda) baseline already trained in {}", dir.display());
-            } else {
-                eprintln!("training the Sarsa(lambda) baseline ({} episodes) into {}", args.baseline_episodes, dir.display());
-                let options = TrainingOptions { episodes: args.baseline_episodes, seed: args.seed, ..Default::default() };
-                let bar = super::progress_bar(args.baseline_episodes, "baseline episodes");
-                train_sarsa(&scenario, &options, &dir, false, &mut |done, _, _| {
-                    if done % 100 == 0 {
-                        bar.set_position(done);
-                    }
-                })?;
-                bar.finish_and_clear();
             }
-            dir
+            StudyEvent::BaselineStarted { episodes, dir } => {
+                eprintln!("training the Sarsa(lambda) baseline ({episodes} episodes) into {}", dir.display());
+                self.bar = Some(super::progress_bar(episodes, "baseline episodes"));
+            }
+            StudyEvent::BaselineProgress { done } => self.with_bar(|b| b.set_position(done)),
+            StudyEvent::IrlStarted { iterations } => {
+                self.bar = Some(super::progress_bar(u64::from(iterations), "iterations"));
+            }
+            StudyEvent::Iteration { done, record: r } => self.with_bar(|b| {
+                b.set_position(u64::from(done));
+                b.set_message(format!(
+                    "|f_demo - f_pi| {:.3}, success {:.0}%, route {:.0}%",
+                    r.gradient_norm,
+                    100.0 * r.success_rate,
+                    100.0 * r.route_share
+                ));
+            }),
+            StudyEvent::RolloutsStarted { total } => self.bar = Some(super::progress_bar(total, "rollouts")),
+            StudyEvent::Rollout => self.with_bar(|b| b.inc(1)),
+            StudyEvent::BaselineFinished | StudyEvent::IrlFinished | StudyEvent::RolloutsFinished => {
+                if let Some(bar) = self.bar.take() {
+                    bar.finish_and_clear();
+                }
+            }
         }
-    };
-    let baseline_q = load_policy(&scenario, &baseline_dir.join("q.bin"))?;
-
-    let bar = super::progress_bar(u64::from(config.iterations), "iterations");
-    let summary = run_irl_locked(&lock, &scenario, &demos, &config, args.resume, &mut |done, _, r| {
-        bar.set_position(u64::from(done));
-        bar.set_message(format!(
-            "|f_demo - f_pi| {:.3}, success {:.0}%, route {:.0}%",
-            r.gradient_norm,
-            100.0 * r.success_rate,
-            100.0 * r.route_share
-        ));
-    })?;
-    bar.finish_and_clear();
-
-    // Compare on fresh rollouts from the same start draws: the baseline
-    // acts greedily, the IRL pedestrian with its soft policy; both sets of
-    // rollouts are kept as MCAP for analysis and replay.
-    let seed = compare_seed(args.seed);
-    let baseline_out = out.join("baseline").join("rollouts.mcap");
-    std::fs::create_dir_all(out.join("baseline")).with_context(|| format!("creating {}", out.join("baseline").display()))?;
-    let baseline = record_rollouts(&scenario, &baseline_q, &Greedy, "Sarsa(lambda) baseline, greedy policy", args.compare_rollouts, seed, &baseline_out)?;
-    let best_q = load_policy(&scenario, &out.join("best").join("q.bin"))?;
-    let temperature = config.soft_q.temperature;
-    let irl_best = record_rollouts(
-        &scenario,
-        &best_q,
-        &Softmax { temperature },
-        &format!("IRL best policy, soft policy T = {temperature}"),
-        args.compare_rollouts,
-        seed,
-        &out.join("best").join("rollouts.mcap"),
-    )?;
-
-    let study = StudySummary {
-        irl: summary,
-        baseline,
-        irl_best,
-        demonstrations: demos.states.len(),
-        flagged_demonstrations: flagged,
-        baseline_dir: baseline_dir.display().to_string(),
-        scenario_file: args.scenario.as_ref().map(|p| p.display().to_string()),
-        demos_file: demos_path.display().to_string(),
-        headline: None,
-    };
-    write_summary(&study, out)?;
-    Ok((study, lock))
-}
-
-/// Loads a Q-function and checks that it fits the scenario.
-pub fn load_policy(scenario: &Scenario, path: &Path) -> anyhow::Result<QFunction> {
-    let q = QFunction::load(path)?;
-    q.check_fits(scenario, &path.display().to_string())?;
-    Ok(q)
-}
-
-/// Applies the scenario's [demo_selection] to real traces read from `path`
-/// (the demonstrations `pedirl replay`, `irl` and `compare` use); fails
-/// when none is left.
-pub fn select_real(scenario: &Scenario, real: TrajectorySet, path: &Path) -> anyhow::Result<TrajectorySet> {
-    let total = real.trajectories.len();
-    let selected = select_demonstrations(scenario, real, path)?;
-    if selected.trajectories.is_empty() {
-        anyhow::bail!("none of the {total} traces in {} passes the scenario's [demo_selection]", path.display());
     }
-    Ok(selected)
-}
 
-/// The scenario's [demo_selection] applied to `set` (read from `path`),
-/// saying on stderr how many were kept.
-fn select_demonstrations(scenario: &Scenario, set: TrajectorySet, path: &Path) -> anyhow::Result<TrajectorySet> {
-    let selection = scenario
-        .demo_selection
-        .select(&set)
-        .with_context(|| format!("invalid [demo_selection] in the scenario (selecting from {})", path.display()))?;
-    if selection.set.trajectories.len() < set.trajectories.len() {
-        eprintln!(
-            "selected {} of {} demonstrations by the scenario's [demo_selection]",
-            selection.set.trajectories.len(),
-            set.trajectories.len()
-        );
+    fn with_bar(&self, f: impl FnOnce(&ProgressBar)) {
+        if let Some(bar) = &self.bar {
+            f(bar);
+        }
     }
-    Ok(selection.set)
-}
-
-/// Reads, selects, replays and converts demonstrations; returns them and
-/// how many were flagged for wall penetration.
-fn load_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<(Demonstrations, usize)> {
-    let replay = replay_demonstrations(scenario, path)?;
-    Ok((Demonstrations::from_replay(&replay, scenario), replay.flagged().count()))
-}
-
-/// Reads the demonstrations in `path`, selects them by the scenario's
-/// `[demo_selection]` and replays them in the scenario, warning on stderr
-/// about every one that walks into a wall.
-pub(crate) fn replay_demonstrations(scenario: &Scenario, path: &Path) -> anyhow::Result<ReplaySet> {
-    // An empty selection is refused after replay, as no demonstrations.
-    let set = select_demonstrations(scenario, read_trajectories(path)?, path)?;
-    let replay = replay_trajectories(scenario, &set, &ReplayOptions::default())
-        .with_context(|| format!("replaying {}", path.display()))?;
-    for demo in replay.flagged() {
-        eprintln!(
-            "warning: demonstration {} of {} walks {:.3} m into a wall{}",
-            demo.trajectory_id,
-            path.display(),
-            demo.stats.max_penetration,
-            demo.stats.max_penetration_time.map(|t| format!(" at t = {t:.2} s")).unwrap_or_default()
-        );
-    }
-    Ok(replay)
-}
-
-/// Rolls `policy` out `episodes` times and hands every trajectory to
-/// `sink`; `label` describes the policy.
-pub fn roll_out(
-    scenario: &Scenario,
-    q: &QFunction,
-    policy: &dyn Policy,
-    label: &str,
-    episodes: u64,
-    seed: u64,
-    sink: impl FnMut(Trajectory) -> anyhow::Result<()>,
-) -> anyhow::Result<Evaluation> {
-    let mut env = Env::new(scenario);
-    let bar = super::progress_bar(episodes, "rollouts");
-    let evaluation = record_episodes(&mut env, q, policy, episodes, seed, label, sink, |_| bar.inc(1));
-    bar.finish_and_clear();
-    evaluation
-}
-
-/// [`roll_out`] into an MCAP file with the scenario's scene.
-fn record_rollouts(
-    scenario: &Scenario,
-    q: &QFunction,
-    policy: &dyn Policy,
-    label: &str,
-    episodes: u64,
-    seed: u64,
-    out: &Path,
-) -> anyhow::Result<Evaluation> {
-    let walls = scenario.wall_segments();
-    let scene = Scene { walls: &walls, goal: Some(scenario.goal), agent_radius: scenario.agent.radius };
-    let meta = TrajectorySetMeta {
-        frame_rate: Some(1.0 / scenario.simulation.dt),
-        description: format!("pedirl rollouts on `{}`: {label}", scenario.name),
-    };
-    let mut writer = TrajectoryWriter::create(out, meta, Some(&scene))?;
-    let evaluation = roll_out(scenario, q, policy, label, episodes, seed, |t| Ok(writer.write_trajectory(&t)?))
-        .with_context(|| format!("writing {}", out.display()))?;
-    writer.finish()?;
-    Ok(evaluation)
 }
 
 /// The run's summary in a few lines.
-pub fn print_summary(s: &StudySummary, out: &Path) {
+pub fn print_summary(s: &StudySummary, out: &std::path::Path) {
     let route = s.irl.demonstrated_route.as_deref().unwrap_or("none");
     println!(
         "IRL on `{}`: {} iterations in {:.1} s ({:.1} s per iteration), {} demonstrations ({} states), {} prototypes, sigma {:.3}",

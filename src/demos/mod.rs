@@ -5,10 +5,10 @@
 //! The pipeline is import, select, resample:
 //!
 //! 1. [`import`] reads a recording (Juelich/PeTrack text, CSV, ETH/UCY),
-//!    converts it to metres and seconds, applies a [`DatasetTransform`] that
+//!    converts it to metres and seconds, applies a [`DatasetTransform`](crate::trajectory::DatasetTransform) that
 //!    puts it into the scenario's frame, repairs what can be repaired safely
 //!    and counts every repair in an [`ImportReport`](import::ImportReport).
-//! 2. [`select`] keeps the trajectories that match a scenario's flow
+//! 2. [`select`](crate::trajectory::select) keeps the trajectories that match a scenario's flow
 //!    (direction of travel, start and end regions, time window, length).
 //! 3. [`resample`] smooths tracking noise and puts each trajectory on the
 //!    simulator's control step, so per-step feature expectations of the
@@ -23,8 +23,4 @@
 pub mod import;
 pub mod replay;
 pub mod resample;
-pub mod select;
 pub mod synth;
-pub mod transform;
-
-pub use transform::DatasetTransform;

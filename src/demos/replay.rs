@@ -45,10 +45,11 @@ use thiserror::Error;
 
 use crate::actions::{wrap_angle, Action};
 use crate::demos::resample::{resample, ResampleError, ResampleOptions, Smoothing};
-use crate::demos::select::{Rejection, Selection};
-use crate::output::atomic::write_atomically;
-use crate::scenario::routes::classify;
-use crate::scenario::{Point, Scenario};
+use crate::trajectory::select::{Rejection, Selection};
+use crate::store::atomic::write_atomically;
+use crate::geometry::routes::classify;
+use crate::geometry::Point;
+use crate::scenario::Scenario;
 use crate::trajectory::{Trajectory, TrajectorySet, TrajectorySource};
 use crate::world::{feature_names, AgentState, Sensor, StateVector};
 
@@ -524,7 +525,7 @@ struct Replayer<'a> {
     scenario: &'a Scenario,
     options: &'a ReplayOptions,
     sensor: Sensor,
-    routes: Vec<crate::scenario::Route>,
+    routes: Vec<crate::geometry::Route>,
     /// Bounding box of the walls: [min x, min y, max x, max y].
     extent: [f64; 4],
 }

@@ -59,8 +59,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::actions::wrap_angle;
-use crate::qfunction::hash::episode_seed;
-use crate::scenario::{Gate, Point, Route, Scenario};
+use crate::seeds::episode_seed;
+use crate::geometry::{Gate, Point, Route};
+use crate::scenario::Scenario;
 use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
 use crate::world::{sample_region, Sensor};
 

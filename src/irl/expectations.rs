@@ -9,7 +9,7 @@ use super::features::RbfFeatures;
 use crate::learners::policy::Softmax;
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use crate::learners::{EpisodeStats, Evaluation};
-use crate::qfunction::hash::episode_seed;
+use crate::seeds::episode_seed;
 use crate::qfunction::QFunction;
 use crate::scenario::Scenario;
 use crate::world::{Env, StateVector};
@@ -121,7 +121,7 @@ pub fn estimate_policy(
     let results: Vec<(EpisodeStats, Vec<f64>)> = (0..rollouts)
         .into_par_iter()
         .map_init(
-            || (Env::new(scenario), EpisodeRecorder::path_only(), vec![0.0; features.len()]),
+            || (Env::new(&scenario.world()), EpisodeRecorder::path_only(), vec![0.0; features.len()]),
             |(env, recorder, phi), i| {
                 let mut sum = vec![0.0; features.len()];
                 let mut weight = 1.0;

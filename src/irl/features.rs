@@ -25,8 +25,11 @@ use crate::world::state::{StateVector, MAX_STATE_LEN};
 /// the working window for all three sizes.
 pub const DEFAULT_SIGMA_PER_SPACING: f64 = 2.0;
 
-/// RBF features on fixed prototypes.
+/// RBF features on fixed prototypes. Deserialising rebuilds the cached
+/// prototype layout, so a read model computes the same rewards as the one
+/// written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "RbfFeaturesFile")]
 pub struct RbfFeatures {
     /// Prototypes and the state normalisation.
     pub prototypes: Prototypes,
@@ -44,6 +47,21 @@ pub struct RbfFeatures {
     flat: Vec<f64>,
 }
 
+/// The stored fields of [`RbfFeatures`], from which the cache is rebuilt.
+#[derive(Deserialize)]
+struct RbfFeaturesFile {
+    prototypes: Prototypes,
+    sigma: f64,
+    #[serde(default)]
+    bias: bool,
+}
+
+impl From<RbfFeaturesFile> for RbfFeatures {
+    fn from(file: RbfFeaturesFile) -> Self {
+        Self::new(file.prototypes, Some(file.sigma), file.bias)
+    }
+}
+
 impl RbfFeatures {
     /// Features with width `sigma`, or the default derived from the
     /// prototype spacing when `None`.
@@ -51,11 +69,6 @@ impl RbfFeatures {
         let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
         let flat = prototypes.centres.iter().flatten().copied().collect();
         Self { prototypes, sigma, bias, flat }
-    }
-
-    /// Rebuilds the cached layout after deserialisation.
-    pub fn rebuilt(self) -> Self {
-        Self::new(self.prototypes, Some(self.sigma), self.bias)
     }
 
     /// Number of features (prototypes, plus one with the bias feature).

@@ -6,19 +6,19 @@ use std::path::Path;
 
 use serde::de::DeserializeOwned;
 
-use super::run::{io_at, IrlFiles, IrlModel, IrlRunError, IterationRecord, LearnedReward};
+use super::model::{IrlModel, LearnedReward};
+use super::records::IterationRecord;
+use super::run::{io_at, IrlFiles, IrlRunError};
 
 impl IrlFiles {
     /// `best/reward.json`.
     pub fn best_reward(&self) -> std::path::PathBuf {
-        self.best_dir().join("reward.json")
+        self.dir.child(super::run::BEST_DIR).file(super::run::REWARD_FILE)
     }
 
     /// Reads `model.json`.
     pub fn load_model(&self) -> Result<IrlModel, IrlRunError> {
-        let mut model: IrlModel = read_json(&self.model())?;
-        model.features = model.features.rebuilt();
-        Ok(model)
+        read_json(&self.model())
     }
 
     /// Reads `best/reward.json`.

@@ -2,21 +2,37 @@
 //! Q-learning over K-means RBF prototypes (the reference study's
 //! Algorithms 1 and 2).
 //!
-//! [`prototypes`] fits the prototypes to the demonstration states,
-//! [`features`] turns them into reward features and the linear reward,
-//! [`expectations`] estimates discounted feature expectations, and
-//! [`run`] is the IRL loop with its checkpoints and outputs.
+//! [`config`] holds the settings (checked into [`IrlParams`]),
+//! [`demonstrations`] the replayed demonstration states, [`prototypes`]
+//! fits the prototypes to them, [`features`] turns them into reward
+//! features and the linear reward, [`expectations`] estimates discounted
+//! feature expectations, [`model`] holds what is fitted and learned,
+//! [`solver`] is the forward problem's seam, [`step`] one pure iteration,
+//! [`records`] what iterations measure, and [`run`] the checkpointed
+//! driver with its files.
 
+pub mod config;
+pub mod demonstrations;
 pub mod expectations;
 pub mod features;
 mod load;
+pub mod model;
 pub mod prototypes;
+pub mod records;
 pub mod run;
+pub mod solver;
+pub mod step;
 
+pub use config::{IrlConfig, IrlParams};
+pub use demonstrations::Demonstrations;
 pub use expectations::{estimate_policy, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RbfFeatures, RewardWeights};
+pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
-pub use run::{run_irl, run_irl_locked, Demonstrations, IrlConfig, IrlModel, IrlRunError, IrlSummary, IterationRecord};
+pub use records::{BestIteration, IrlSummary, IterationRecord};
+pub use run::{run_irl, run_irl_locked, IrlFiles, IrlRunError};
+pub use solver::{ForwardSolution, ForwardSolver, SoftQSolver};
+pub use step::IrlProblem;
 
 /// Errors of the IRL pipeline.
 #[derive(Debug, thiserror::Error)]

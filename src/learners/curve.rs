@@ -88,6 +88,6 @@ impl LearningCurve {
             writer.serialize(w).map_err(std::io::Error::other)?;
         }
         let bytes = writer.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
-        crate::output::atomic::write_bytes_atomically(path, &bytes)
+        crate::store::atomic::write_bytes_atomically(path, &bytes)
     }
 }

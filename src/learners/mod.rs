@@ -58,7 +58,7 @@ pub trait Learner {
     fn q_function(&self) -> &QFunction;
 
     /// Runs and learns from episode `episode` of `total`; `seed` is the
-    /// episode's own seed (see [`crate::qfunction::hash::episode_seed`]).
+    /// episode's own seed (see [`crate::seeds::episode_seed`]).
     fn run_episode(&mut self, env: &mut Env, episode: u64, total: u64, seed: u64) -> EpisodeStats;
 }
 
@@ -91,7 +91,7 @@ pub fn train_until<L: Learner + ?Sized>(
     mut stop: impl FnMut(&L, &EpisodeStats) -> bool,
 ) -> u64 {
     for episode in first..total {
-        let episode_seed = crate::qfunction::hash::episode_seed(seed, episode);
+        let episode_seed = crate::seeds::episode_seed(seed, episode);
         let stats = learner.run_episode(env, episode, total, episode_seed);
         if stop(learner, &stats) {
             return episode + 1 - first;

@@ -5,9 +5,9 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::{EpisodeStats, Policy};
-use crate::qfunction::hash::episode_seed;
+use crate::seeds::episode_seed;
 use crate::qfunction::QFunction;
-use crate::scenario::routes::{classify, Route};
+use crate::geometry::routes::{classify, Route};
 use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySource};
 use crate::world::{Env, StepOutcome, Termination};
 
@@ -130,7 +130,7 @@ pub fn run_policy_episode(
     let mut rng = Pcg64::seed_from_u64(episode_seed(seed, u64::MAX));
     let mut state = env.reset(seed);
     recorder.start(env.agent().position, env.agent().heading);
-    let dt = env.scenario().simulation.dt;
+    let dt = env.spec().simulation.dt;
     let mut tiles = Vec::with_capacity(q.coder().tilings());
     let mut total_reward = 0.0;
     let termination = loop {
@@ -223,6 +223,7 @@ impl Evaluation {
 /// write its trajectory out).
 pub fn evaluate(
     env: &mut Env,
+    routes: &[Route],
     q: &QFunction,
     policy: &dyn Policy,
     episodes: u64,
@@ -230,15 +231,14 @@ pub fn evaluate(
     recorder: &mut EpisodeRecorder,
     mut on_episode: impl FnMut(&EpisodeStats, &mut EpisodeRecorder),
 ) -> Evaluation {
-    let routes = env.scenario().routes();
     let mut all = Vec::with_capacity(episodes as usize);
     for episode in 0..episodes {
         let stats =
-            run_policy_episode(env, q, policy, episode, episode_seed(seed, episode), &routes, recorder, &mut |_| {});
+            run_policy_episode(env, q, policy, episode, episode_seed(seed, episode), routes, recorder, &mut |_| {});
         on_episode(&stats, recorder);
         all.push(stats);
     }
-    Evaluation::from_stats(&all, &routes)
+    Evaluation::from_stats(&all, routes)
 }
 
 /// [`evaluate`] recording every episode in full and handing its trajectory
@@ -249,6 +249,7 @@ pub fn evaluate(
 #[allow(clippy::too_many_arguments)]
 pub fn record_episodes<E>(
     env: &mut Env,
+    routes: &[Route],
     q: &QFunction,
     policy: &dyn Policy,
     episodes: u64,
@@ -258,7 +259,7 @@ pub fn record_episodes<E>(
     mut progress: impl FnMut(u64),
 ) -> Result<Evaluation, E> {
     let mut failure = None;
-    let evaluation = evaluate(env, q, policy, episodes, seed, &mut EpisodeRecorder::full(), |stats, rec| {
+    let evaluation = evaluate(env, routes, q, policy, episodes, seed, &mut EpisodeRecorder::full(), |stats, rec| {
         progress(stats.episode);
         if failure.is_none() {
             if let Some(t) = rec.take_trajectory(stats.episode, origin) {

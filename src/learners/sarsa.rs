@@ -10,7 +10,7 @@ use super::traces::Traces;
 use super::rollout::EpisodeRecorder;
 use super::{EpisodeStats, Learner};
 use crate::qfunction::QFunction;
-use crate::scenario::routes::Route;
+use crate::geometry::routes::Route;
 use crate::world::{Env, Termination};
 
 /// Sarsa(lambda) settings.
@@ -143,10 +143,10 @@ impl Learner for SarsaLambda {
         let epsilon = self.config.epsilon(episode, total);
         let policy = EpsilonGreedy { epsilon };
         // The start draw uses `seed` itself; the policy its own stream.
-        let mut rng = Pcg64::seed_from_u64(crate::qfunction::hash::mix64(seed ^ POLICY_STREAM));
+        let mut rng = Pcg64::seed_from_u64(crate::seeds::mix64(seed ^ POLICY_STREAM));
         let gamma = self.config.gamma as f32;
         let step_size = (self.config.alpha / self.q.coder().tilings() as f64) as f32;
-        let dt = env.scenario().simulation.dt;
+        let dt = env.spec().simulation.dt;
 
         self.traces.clear();
         let state = env.reset(seed);

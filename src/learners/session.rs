@@ -7,7 +7,7 @@
 //! - `summary.json`: [`TrainingSummary`];
 //! - `checkpoint.json` + `checkpoint-q-<episodes>.bin`: the state to resume
 //!   from (removed when the run completes);
-//! - `.lock`: the run directory lock (see [`crate::output::lock`]).
+//! - `.lock`: the run directory lock (see [`crate::store::lock`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -16,9 +16,10 @@ use serde::{Deserialize, Serialize};
 
 use super::rollout::{evaluate, EpisodeRecorder, Evaluation};
 use super::{train, EpisodeStats, Greedy, Learner, LearningCurve, SarsaConfig, SarsaLambda};
-use crate::output::atomic::write_bytes_atomically;
-use crate::output::checkpoint::{Checkpoint, CheckpointError};
-use crate::output::lock::{DirLock, LockError};
+use crate::store::atomic::write_bytes_atomically;
+use crate::store::checkpoint::{Checkpoint, CheckpointError};
+use crate::store::lock::{DirLock, LockError};
+use crate::store::run_dir::{RunDir, RunFile};
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
 use crate::world::Env;
@@ -53,6 +54,7 @@ pub enum SessionError {
 
 /// Settings of one training run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrainingOptions {
     /// Episodes to train.
     pub episodes: u64,
@@ -167,33 +169,40 @@ impl From<&EpisodeRecord> for EpisodeStats {
     }
 }
 
-/// Paths of the files in a run directory.
+/// `q.bin`: the learned Q-function.
+pub const Q_FILE: RunFile = RunFile::new("q.bin");
+/// `curve.csv`: the learning curve.
+pub const CURVE_FILE: RunFile = RunFile::new("curve.csv");
+/// `summary.json`: the [`TrainingSummary`].
+pub const SUMMARY_FILE: RunFile = RunFile::new("summary.json");
+
+/// Paths of the files in a training run directory.
 #[derive(Debug, Clone)]
 pub struct RunFiles {
     /// The directory.
-    pub dir: PathBuf,
+    pub dir: RunDir,
 }
 
 impl RunFiles {
     /// Files under `dir`.
     pub fn new(dir: &Path) -> Self {
-        Self { dir: dir.to_path_buf() }
+        Self { dir: RunDir::new(dir) }
     }
     /// Learned Q-function.
     pub fn q(&self) -> PathBuf {
-        self.dir.join("q.bin")
+        self.dir.file(Q_FILE)
     }
     /// Learning curve.
     pub fn curve(&self) -> PathBuf {
-        self.dir.join("curve.csv")
+        self.dir.file(CURVE_FILE)
     }
     /// Summary.
     pub fn summary(&self) -> PathBuf {
-        self.dir.join("summary.json")
+        self.dir.file(SUMMARY_FILE)
     }
     /// Checkpoints of the run.
     pub fn checkpoint(&self) -> Checkpoint {
-        Checkpoint::new(&self.dir, "train", CHECKPOINT_VERSION)
+        Checkpoint::new(self.dir.path(), "train", CHECKPOINT_VERSION)
     }
 }
 
@@ -233,13 +242,13 @@ pub fn train_sarsa(
                     .into(),
             }));
         }
-        q.check_fits(scenario, &checkpoint.q_path(next_episode).display().to_string())?;
+        q.check_fits(&scenario.q_spec(), &checkpoint.q_path(next_episode).display().to_string())?;
         (q, state.curve, next_episode, state.recent)
     } else {
-        (QFunction::for_scenario(scenario), LearningCurve::new(options.window), 0, Vec::new())
+        (QFunction::new(&scenario.q_spec()), LearningCurve::new(options.window), 0, Vec::new())
     };
     let mut learner = SarsaLambda::new(options.sarsa.clone(), q, scenario.routes());
-    let mut env = Env::new(scenario);
+    let mut env = Env::new(&scenario.world());
     let checkpoint_every = round_up(options.checkpoint_every, options.window);
 
     let started = Instant::now();
@@ -274,10 +283,11 @@ pub fn train_sarsa(
     let mut recorder = EpisodeRecorder::path_only();
     let greedy_evaluation = evaluate(
         &mut env,
+        &routes,
         learner.q_function(),
         &Greedy,
         options.eval_episodes,
-        crate::qfunction::hash::mix64(options.seed ^ EVALUATION_STREAM),
+        crate::seeds::mix64(options.seed ^ EVALUATION_STREAM),
         &mut recorder,
         |_, _| {},
     );

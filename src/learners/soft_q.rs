@@ -12,7 +12,7 @@ use super::rollout::EpisodeRecorder;
 use super::traces::Traces;
 use super::{EpisodeStats, Learner};
 use crate::qfunction::{ActionValues, QFunction};
-use crate::scenario::routes::Route;
+use crate::geometry::routes::Route;
 use crate::world::{Env, StateVector, Termination};
 
 /// A reward that depends on the state only (IRL's `R_theta(s)`).
@@ -243,10 +243,10 @@ impl Learner for SoftQLearning<'_> {
     }
 
     fn run_episode(&mut self, env: &mut Env, episode: u64, _total: u64, seed: u64) -> EpisodeStats {
-        let mut rng = Pcg64::seed_from_u64(crate::qfunction::hash::mix64(seed ^ POLICY_STREAM));
+        let mut rng = Pcg64::seed_from_u64(crate::seeds::mix64(seed ^ POLICY_STREAM));
         let backup = self.config.backup();
         let step_size = self.config.alpha / self.q.coder().tilings() as f64;
-        let dt = env.scenario().simulation.dt;
+        let dt = env.spec().simulation.dt;
         // The goal's value beyond the bonus (already counted in the reward).
         let goal_extra = self.config.goal_value() - self.config.goal_bonus;
 

@@ -19,7 +19,7 @@
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-use super::{QFunction, QTable, TileCoder};
+use super::{QFunction, QFunctionSpec, QTable, TileCoder};
 use crate::actions::NUM_ACTIONS;
 use crate::world::state::MAX_STATE_LEN;
 
@@ -77,7 +77,7 @@ impl QFunction {
     /// (a 42 MB table is not copied into memory first).
     pub fn save(&self, path: &Path) -> Result<(), QFunctionError> {
         let file = path.display().to_string();
-        crate::output::atomic::write_atomically(path, |out| {
+        crate::store::atomic::write_atomically(path, |out| {
             let mut out = ChecksummedWriter { inner: BufWriter::new(out), crc: crc32fast::Hasher::new() };
             out.write_all(MAGIC)?;
             for v in [
@@ -165,26 +165,32 @@ impl QFunction {
         Ok(QFunction::from_parts(TileCoder::new(tilings as usize, &widths, rows), table, fingerprint))
     }
 
-    /// Checks that this Q-function was made for `scenario`.
-    pub fn check_fits(&self, scenario: &crate::scenario::Scenario, file: &str) -> Result<(), QFunctionError> {
-        let expected = QFunction::for_scenario_shape(scenario);
+    /// Checks that this Q-function was made for the scenario `spec`
+    /// describes.
+    pub fn check_fits(&self, spec: &QFunctionSpec, file: &str) -> Result<(), QFunctionError> {
         let mismatch = |reason: String| QFunctionError::Mismatch { file: file.to_string(), reason };
-        if self.scenario_fingerprint != scenario.fingerprint() {
+        if self.scenario_fingerprint != spec.scenario_fingerprint {
             return Err(mismatch(format!(
                 "it was trained on another scenario (fingerprint {:016x}, this scenario `{}` is {:016x})",
-                self.scenario_fingerprint,
-                scenario.name,
-                scenario.fingerprint()
+                self.scenario_fingerprint, spec.scenario_name, spec.scenario_fingerprint
             )));
         }
-        if self.coder != expected {
+        if self.coder != spec.coder {
             return Err(mismatch("its tile coding differs from the scenario's".into()));
         }
         Ok(())
     }
+}
 
-    fn for_scenario_shape(scenario: &crate::scenario::Scenario) -> TileCoder {
-        let tc = &scenario.tile_coding;
-        TileCoder::new(tc.tilings, &super::tile_widths(scenario), tc.table_rows as u32)
+/// A Q-function is the binary half of a run's checkpoint.
+impl crate::store::checkpoint::Snapshot for QFunction {
+    type Error = QFunctionError;
+
+    fn save_snapshot(&self, path: &Path) -> Result<(), QFunctionError> {
+        self.save(path)
+    }
+
+    fn load_snapshot(path: &Path) -> Result<Self, QFunctionError> {
+        Self::load(path)
     }
 }

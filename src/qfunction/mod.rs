@@ -1,6 +1,7 @@
 //! The linear Q-function over tile-coded states: `Q(s, a)` is the sum of
 //! one weight per tiling, looked up in a hashed table.
 
+pub mod config;
 pub mod hash;
 mod io;
 pub mod table;
@@ -10,7 +11,8 @@ pub use io::QFunctionError;
 pub use table::{ActionValues, QTable};
 pub use tiles::{TileCoder, MAX_TILINGS};
 
-use crate::scenario::Scenario;
+pub use config::{FeatureWidths, TileCodingConfig};
+
 use crate::world::StateVector;
 
 /// A tile coder and the weight table it indexes.
@@ -21,12 +23,38 @@ pub struct QFunction {
     scenario_fingerprint: u64,
 }
 
+/// What a Q-function is made for: the tile coder and table a scenario's
+/// tile coding gives, and the scenario it belongs to (a saved Q-function
+/// refuses to load against another).
+#[derive(Debug, Clone, PartialEq)]
+pub struct QFunctionSpec {
+    /// The tile coder.
+    pub coder: TileCoder,
+    /// Rows of the hashed table.
+    pub table_rows: usize,
+    /// Fingerprint of the scenario.
+    pub scenario_fingerprint: u64,
+    /// Name of the scenario, for messages.
+    pub scenario_name: String,
+}
+
+impl QFunctionSpec {
+    /// The spec of `config` for states that sense `nearest_walls` walls,
+    /// made for the scenario `scenario_name` with `scenario_fingerprint`.
+    pub fn new(config: &TileCodingConfig, nearest_walls: usize, scenario_fingerprint: u64, scenario_name: &str) -> Self {
+        let coder = TileCoder::new(config.tilings, &config.widths_for(nearest_walls), config.table_rows as u32);
+        Self { coder, table_rows: config.table_rows, scenario_fingerprint, scenario_name: scenario_name.to_string() }
+    }
+}
+
 impl QFunction {
-    /// A zero-initialised Q-function shaped by the scenario's tile coding.
-    pub fn for_scenario(scenario: &Scenario) -> Self {
-        let tc = &scenario.tile_coding;
-        let coder = TileCoder::new(tc.tilings, &tile_widths(scenario), tc.table_rows as u32);
-        Self { coder, table: QTable::new(tc.table_rows, 0.0), scenario_fingerprint: scenario.fingerprint() }
+    /// A zero-initialised Q-function of `spec`'s shape.
+    pub fn new(spec: &QFunctionSpec) -> Self {
+        Self {
+            coder: spec.coder.clone(),
+            table: QTable::new(spec.table_rows, 0.0),
+            scenario_fingerprint: spec.scenario_fingerprint,
+        }
     }
 
     /// Assembles a Q-function from parts (used by the file reader).
@@ -66,15 +94,4 @@ impl QFunction {
         self.coder.tiles_into(state, &mut tiles);
         self.table.action_values(&tiles)
     }
-}
-
-/// The tile width of every state dimension, in state layout order.
-pub fn tile_widths(scenario: &Scenario) -> Vec<f32> {
-    let w = &scenario.tile_coding.widths;
-    let mut widths = vec![w.speed as f32, w.goal_angle as f32, w.goal_distance as f32];
-    for _ in 0..scenario.simulation.nearest_walls {
-        widths.push(w.wall_distance as f32);
-        widths.push(w.wall_angle as f32);
-    }
-    widths
 }

@@ -1,23 +1,27 @@
 //! Scenarios: the walls, start region, goal and parameters of one task.
 //!
-//! A scenario is read from TOML (see `docs/scenario.md`), checked by
-//! [`Scenario::validate`] and then handed, immutable, to every later stage.
-//! All numbers that shape a run live here or in a learner's config, never
-//! in the code that uses them.
+//! A scenario file is an aggregate of sections each owned by the module it
+//! configures: the world's (`agent`, `simulation`, `reward`, `start`,
+//! `goal`, `walls`; [`crate::world::spec`]), the Q-function's
+//! (`tile_coding`; [`crate::qfunction::config`]), the routes'
+//! ([`crate::geometry::routes`]) and the demonstrations' (`demo_transform`,
+//! `demo_selection`; [`crate::trajectory`]). It is read from TOML (see
+//! `docs/scenario.md`), checked by [`Scenario::validate`] and then handed,
+//! immutable, to every later stage. All numbers that shape a run live here
+//! or in a learner's config, never in the code that uses them.
 
-pub mod geometry;
-pub mod routes;
 mod validate;
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::demos::select::TrajectoryFilter;
-use crate::demos::DatasetTransform;
+use crate::geometry::{Disc, Route, RouteSpec, Wall};
+use crate::qfunction::{QFunctionSpec, TileCodingConfig};
+use crate::trajectory::select::TrajectoryFilter;
+use crate::trajectory::DatasetTransform;
+use crate::world::spec::{AgentConfig, RewardConfig, SimulationConfig, StartConfig, WallSpec, WorldSpec};
 
-pub use geometry::{Disc, Point, Wall};
-pub use routes::{Gate, Route, RouteSpec};
 pub use validate::ScenarioSummary;
 
 /// The default scenario (`assets/maze.toml`), embedded so the binary runs
@@ -61,168 +65,6 @@ pub enum ScenarioError {
         /// What is wrong and, where possible, how to fix it.
         reason: String,
     },
-}
-
-/// The pedestrian agent's body and limits.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AgentConfig {
-    /// Radius of the circular body, metres.
-    #[serde(default = "defaults::agent_radius")]
-    pub radius: f64,
-    /// Maximum walking speed, m/s (humans walk freely at about 1.34 m/s).
-    #[serde(default = "defaults::max_speed")]
-    pub max_speed: f64,
-    /// Speed at the start of an episode, m/s.
-    #[serde(default)]
-    pub initial_speed: f64,
-}
-
-impl Default for AgentConfig {
-    fn default() -> Self {
-        Self {
-            radius: defaults::agent_radius(),
-            max_speed: defaults::max_speed(),
-            initial_speed: 0.0,
-        }
-    }
-}
-
-/// Time stepping and episode limits.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimulationConfig {
-    /// Control time step, seconds: one action per step.
-    pub dt: f64,
-    /// Physics sub-steps per control step.
-    #[serde(default = "defaults::substeps")]
-    pub substeps: u32,
-    /// Episode step limit.
-    pub max_steps: u32,
-    /// Number of nearest walls the agent senses (k).
-    #[serde(default = "defaults::nearest_walls")]
-    pub nearest_walls: usize,
-    /// A step ends in wall contact when the body's edge is within this
-    /// distance of a wall, metres.
-    #[serde(default = "defaults::contact_distance")]
-    pub contact_distance: f64,
-}
-
-/// The baseline's reward: only reaching the goal pays.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RewardConfig {
-    /// Reward for the step that reaches the goal.
-    #[serde(default = "defaults::goal_reward")]
-    pub goal: f64,
-    /// Reward added for each step that ends touching a wall (use a small
-    /// negative number to penalise contacts; 0 disables it).
-    #[serde(default)]
-    pub wall_contact: f64,
-}
-
-impl Default for RewardConfig {
-    fn default() -> Self {
-        Self {
-            goal: defaults::goal_reward(),
-            wall_contact: 0.0,
-        }
-    }
-}
-
-/// Where an episode starts.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
-pub enum Region {
-    /// A single point.
-    Point {
-        /// The point, metres.
-        at: Point,
-    },
-    /// An axis-aligned box sampled uniformly.
-    Box {
-        /// Lower-left corner.
-        min: Point,
-        /// Upper-right corner.
-        max: Point,
-    },
-    /// A disc sampled uniformly by area.
-    Disc {
-        /// Centre.
-        center: Point,
-        /// Radius.
-        radius: f64,
-    },
-}
-
-/// How the initial heading is chosen.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
-pub enum HeadingRule {
-    /// Face the goal centre, plus uniform jitter in [-jitter, jitter] rad.
-    TowardsGoal {
-        /// Half-width of the uniform jitter, radians.
-        #[serde(default)]
-        jitter: f64,
-    },
-    /// A fixed heading, radians (0 = +x, counter-clockwise positive).
-    Fixed {
-        /// The heading, radians.
-        angle: f64,
-    },
-    /// Uniform over (-pi, pi].
-    Uniform,
-}
-
-/// Start region and heading rule.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StartConfig {
-    /// Region the start position is drawn from.
-    pub region: Region,
-    /// Initial heading rule.
-    pub heading: HeadingRule,
-}
-
-/// One wall polyline: consecutive points are joined by wall segments.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WallSpec {
-    /// At least two points, metres.
-    pub points: Vec<Point>,
-    /// Wall thickness, metres.
-    #[serde(default = "defaults::wall_thickness")]
-    pub thickness: f64,
-}
-
-/// Tile widths per state feature (one tile of one tiling spans this much).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FeatureWidths {
-    /// Own speed, m/s.
-    pub speed: f64,
-    /// Heading relative to the goal line, radians.
-    pub goal_angle: f64,
-    /// Distance to the goal, metres.
-    pub goal_distance: f64,
-    /// Distance to a nearest wall, metres.
-    pub wall_distance: f64,
-    /// Angle of a nearest wall point relative to the goal line, radians.
-    pub wall_angle: f64,
-}
-
-/// Tile coding of the Q-function.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TileCodingConfig {
-    /// Number of tilings.
-    #[serde(default = "defaults::tilings")]
-    pub tilings: usize,
-    /// Rows of the hashed table (each row holds the 81 action values).
-    #[serde(default = "defaults::table_rows")]
-    pub table_rows: usize,
-    /// Tile widths.
-    pub widths: FeatureWidths,
 }
 
 /// A complete, validated task description.
@@ -319,6 +161,23 @@ impl Scenario {
             .collect()
     }
 
+    /// The world's sections, gathered for [`Env::new`](crate::world::Env::new).
+    pub fn world(&self) -> WorldSpec {
+        WorldSpec {
+            agent: self.agent.clone(),
+            simulation: self.simulation.clone(),
+            reward: self.reward.clone(),
+            start: self.start.clone(),
+            goal: self.goal,
+            walls: self.wall_segments(),
+        }
+    }
+
+    /// The shape and owner of this scenario's Q-functions.
+    pub fn q_spec(&self) -> QFunctionSpec {
+        QFunctionSpec::new(&self.tile_coding, self.simulation.nearest_walls, self.fingerprint(), &self.name)
+    }
+
     /// Routes with their gates, ready for [`Route::taken_by`].
     pub fn routes(&self) -> Vec<Route> {
         self.routes.iter().map(Route::from_spec).collect()
@@ -336,46 +195,7 @@ impl Scenario {
         // serde_json of the parsed struct is canonical (field order fixed),
         // so formatting or comments in the TOML do not change it.
         let canonical = serde_json::to_string(self).unwrap_or_default();
-        crate::qfunction::hash::fingerprint_bytes(canonical.as_bytes())
+        crate::seeds::fingerprint_bytes(canonical.as_bytes())
     }
 }
 
-/// Default values, named so the TOML documentation can point at them.
-pub mod defaults {
-    /// Agent radius, metres.
-    pub fn agent_radius() -> f64 {
-        0.3
-    }
-    /// Maximum speed, m/s.
-    pub fn max_speed() -> f64 {
-        1.8
-    }
-    /// Physics sub-steps per control step.
-    pub fn substeps() -> u32 {
-        1
-    }
-    /// Sensed walls.
-    pub fn nearest_walls() -> usize {
-        3
-    }
-    /// Wall contact distance, metres.
-    pub fn contact_distance() -> f64 {
-        0.01
-    }
-    /// Goal reward of the baseline.
-    pub fn goal_reward() -> f64 {
-        100.0
-    }
-    /// Wall thickness, metres.
-    pub fn wall_thickness() -> f64 {
-        0.2
-    }
-    /// Tilings.
-    pub fn tilings() -> usize {
-        64
-    }
-    /// Hashed table rows: 2^17 rows x 81 actions x 4 bytes = 42.5 MB.
-    pub fn table_rows() -> usize {
-        1 << 17
-    }
-}

@@ -8,7 +8,9 @@ use parry2d::query;
 use parry2d::shape::{Ball, Capsule, Cuboid, Shape};
 use serde::Serialize;
 
-use super::{Disc, Point, Region, Scenario, ScenarioError, Wall};
+use super::{Scenario, ScenarioError};
+use crate::geometry::{Disc, Point, Wall};
+use crate::world::spec::Region;
 
 /// Smallest wall segment length accepted, metres.
 const MIN_SEGMENT_LENGTH: f64 = 1e-6;
@@ -202,7 +204,7 @@ impl Scenario {
                 ));
             }
         }
-        if let super::HeadingRule::TowardsGoal { jitter } | super::HeadingRule::Fixed { angle: jitter } =
+        if let crate::world::spec::HeadingRule::TowardsGoal { jitter } | crate::world::spec::HeadingRule::Fixed { angle: jitter } =
             self.start.heading
         {
             if !jitter.is_finite() {

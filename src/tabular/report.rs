@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::experiment::{ExperimentRun, Peak};
-use crate::output::atomic::write_bytes_atomically;
-use crate::output::plot::{Arena, Figure, FigureStyle, Grid, HeatMap, Labels, LineChart, PlotError, Series};
+use crate::store::atomic::write_bytes_atomically;
+use crate::plot::{Arena, Figure, FigureStyle, Grid, HeatMap, Labels, LineChart, PlotError, Series};
 
 /// Why a report could not be written.
 #[derive(Debug, thiserror::Error)]

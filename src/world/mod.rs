@@ -3,6 +3,7 @@
 
 pub mod physics;
 pub mod sensing;
+pub mod spec;
 pub mod state;
 
 use rand::{Rng, SeedableRng};
@@ -10,10 +11,11 @@ use rand_pcg::Pcg64;
 
 pub use physics::{Physics, PhysicsStep};
 pub use sensing::{Sensor, WallReading};
+pub use spec::WorldSpec;
 pub use state::{feature_names, state_len, AgentState, StateVector, MAX_SENSED_WALLS};
 
 use crate::actions::{wrap_angle, Action};
-use crate::scenario::{HeadingRule, Region, Scenario};
+use spec::{HeadingRule, Region};
 
 /// Why an episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -54,7 +56,7 @@ pub struct StepOutcome {
 
 /// One episode-based environment for one agent in one scenario.
 pub struct Env {
-    scenario: Scenario,
+    spec: WorldSpec,
     physics: Physics,
     sensor: Sensor,
     agent: AgentState,
@@ -66,14 +68,13 @@ pub struct Env {
 }
 
 impl Env {
-    /// Builds the world for a validated scenario.
-    pub fn new(scenario: &Scenario) -> Self {
-        let walls = scenario.wall_segments();
-        let substep_dt = scenario.simulation.dt / f64::from(scenario.simulation.substeps);
-        let physics = Physics::new(&walls, scenario.agent.radius, substep_dt);
-        let sensor = Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
-        let agent = AgentState { position: scenario.goal.center, speed: 0.0, heading: 0.0 };
-        Self { scenario: scenario.clone(), physics, sensor, agent, steps: 0, clearance: f64::INFINITY, glide: true }
+    /// Builds the world of a validated scenario's [`WorldSpec`].
+    pub fn new(spec: &WorldSpec) -> Self {
+        let substep_dt = spec.simulation.dt / f64::from(spec.simulation.substeps);
+        let physics = Physics::new(&spec.walls, spec.agent.radius, substep_dt);
+        let sensor = Sensor::new(&spec.walls, spec.goal, spec.agent.radius, spec.simulation.nearest_walls);
+        let agent = AgentState { position: spec.goal.center, speed: 0.0, heading: 0.0 };
+        Self { spec: spec.clone(), physics, sensor, agent, steps: 0, clearance: f64::INFINITY, glide: true }
     }
 
     /// Turns gliding off (`false`) so that every step runs rapier's whole
@@ -84,9 +85,9 @@ impl Env {
         self.glide = glide;
     }
 
-    /// The scenario this world simulates.
-    pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+    /// What this world simulates.
+    pub fn spec(&self) -> &WorldSpec {
+        &self.spec
     }
 
     /// The agent now.
@@ -108,8 +109,8 @@ impl Env {
     /// scenario's start rule with an RNG seeded by `seed`.
     pub fn reset(&mut self, seed: u64) -> StateVector {
         let mut rng = Pcg64::seed_from_u64(seed);
-        let position = sample_region(&self.scenario.start.region, &mut rng);
-        let heading = match self.scenario.start.heading {
+        let position = sample_region(&self.spec.start.region, &mut rng);
+        let heading = match self.spec.start.heading {
             HeadingRule::TowardsGoal { jitter } => {
                 let towards = self.sensor.goal_direction(position);
                 let noise = if jitter > 0.0 { rng.random_range(-jitter..=jitter) } else { 0.0 };
@@ -118,7 +119,7 @@ impl Env {
             HeadingRule::Fixed { angle } => wrap_angle(angle),
             HeadingRule::Uniform => wrap_angle(rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)),
         };
-        self.reset_to(AgentState { position, speed: self.scenario.agent.initial_speed, heading })
+        self.reset_to(AgentState { position, speed: self.spec.agent.initial_speed, heading })
     }
 
     /// Starts an episode from a given agent state (tests, replays).
@@ -133,10 +134,10 @@ impl Env {
 
     /// Applies `action` for one control step.
     pub fn step(&mut self, action: Action) -> StepOutcome {
-        let (speed, heading) = action.apply(self.agent.speed, self.agent.heading, self.scenario.agent.max_speed);
+        let (speed, heading) = action.apply(self.agent.speed, self.agent.heading, self.spec.agent.max_speed);
         self.agent.speed = speed;
         self.agent.heading = heading;
-        let sim = &self.scenario.simulation;
+        let sim = &self.spec.simulation;
         // Far from every wall, the ball moves freely: skip rapier's pipeline.
         let moved = if self.glide && self.physics.is_free_move(self.clearance, speed, sim.dt) {
             self.physics.glide(self.agent.desired_velocity(), sim.substeps)
@@ -148,15 +149,15 @@ impl Env {
 
         let state = self.sensor.observe(&self.agent);
         self.clearance = self.sensor.clearance();
-        let wall_contact = self.clearance <= self.scenario.simulation.contact_distance;
-        let reached = self.scenario.goal.contains(self.agent.position);
-        let mut reward = if reached { self.scenario.reward.goal } else { 0.0 };
+        let wall_contact = self.clearance <= self.spec.simulation.contact_distance;
+        let reached = self.spec.goal.contains(self.agent.position);
+        let mut reward = if reached { self.spec.reward.goal } else { 0.0 };
         if wall_contact {
-            reward += self.scenario.reward.wall_contact;
+            reward += self.spec.reward.wall_contact;
         }
         let done = if reached {
             Some(Termination::Goal)
-        } else if self.steps >= self.scenario.simulation.max_steps {
+        } else if self.steps >= self.spec.simulation.max_steps {
             Some(Termination::StepLimit)
         } else {
             None

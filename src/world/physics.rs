@@ -3,7 +3,7 @@
 
 use rapier2d::prelude::*;
 
-use crate::scenario::Wall;
+use crate::geometry::Wall;
 
 /// Result of driving the agent for one control step.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,7 +7,7 @@ use parry2d::shape::Capsule;
 
 use super::state::{AgentState, StateVector, MAX_SENSED_WALLS};
 use crate::actions::wrap_angle;
-use crate::scenario::{Disc, Wall};
+use crate::geometry::{Disc, Wall};
 
 /// One sensed wall: distance from the agent's edge to the wall's surface
 /// and the angle of the wall's nearest point relative to the goal line.

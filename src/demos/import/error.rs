@@ -237,7 +237,7 @@ pub enum ImportError {
     /// and what is damaged).
     /// Boxed because it is large; it names the file itself.
     #[error(transparent)]
-    Mcap(Box<crate::output::mcap::McapError>),
+    Mcap(Box<crate::store::mcap::McapError>),
     /// The CSV reader failed for another reason.
     #[error("{}: line {line}: {source}", .path.display())]
     Csv {

@@ -13,8 +13,8 @@ use super::error::ImportError;
 use super::options::{ImportOptions, OptionsError};
 use super::report::ImportReport;
 use super::TraceFormat;
-use crate::demos::DatasetTransform;
-use crate::output::mcap::{read_trajectories, read_trajectories_from_bytes, FORMAT_VERSION};
+use crate::trajectory::DatasetTransform;
+use crate::store::mcap::{read_trajectories, read_trajectories_from_bytes, FORMAT_VERSION};
 use crate::trajectory::TrajectorySet;
 
 /// Reads `path` with [`read_trajectories`] and transforms it.

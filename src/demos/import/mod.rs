@@ -2,7 +2,7 @@
 //!
 //! [`import_file`] reads one file in one of the [`TraceFormat`]s and returns
 //! a [`TrajectorySet`] in metres and seconds, transformed into the scenario
-//! frame by the options' [`DatasetTransform`](crate::demos::DatasetTransform),
+//! frame by the options' [`DatasetTransform`](crate::trajectory::DatasetTransform),
 //! together with an [`ImportReport`] that counts everything read, repaired
 //! and dropped. Nothing is dropped or changed without being counted there.
 //!

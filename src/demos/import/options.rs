@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::TraceFormat;
-use crate::demos::transform::{DatasetTransform, TransformError};
+use crate::trajectory::transform::{DatasetTransform, TransformError};
 
 /// Frames interpolated at most in one gap by default: half a second of a
 /// 16 fps PeTrack recording, short enough that a straight line is a fair

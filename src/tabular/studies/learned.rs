@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::output::plot::{Labels, LineChart, Series};
+use crate::plot::{Labels, LineChart, Series};
 use crate::tabular::demos::{self, DemoConfig};
 use crate::tabular::error::TabularError;
 use crate::tabular::grid::{Cell, GridWorld, SlipModel, StartCells};

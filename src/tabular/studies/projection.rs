@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::Serialize;
 
-use crate::output::plot::{Labels, LineChart, Series};
+use crate::plot::{Labels, LineChart, Series};
 use crate::tabular::apprenticeship::{apprenticeship, ApprenticeshipConfig, ApprenticeshipMethod};
 use crate::tabular::error::TabularError;
 use crate::tabular::features::{dot, FeatureMap};

@@ -1,0 +1,65 @@
+//! Plain geometric primitives a scenario is made of, in metres, and the
+//! named routes (ordered gates) that classify a walked path.
+
+pub mod routes;
+
+pub use routes::{Gate, Route, RouteSpec};
+
+use serde::{Deserialize, Serialize};
+
+/// A point or vector on the floor, metres.
+pub type Point = [f64; 2];
+
+/// One straight piece of wall: the segment from `a` to `b`, `thickness`
+/// metres thick (the solid is the segment swept by a disc of radius
+/// `thickness / 2`, i.e. a capsule).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Wall {
+    /// First end point.
+    pub a: Point,
+    /// Second end point.
+    pub b: Point,
+    /// Full thickness, metres.
+    pub thickness: f64,
+}
+
+impl Wall {
+    /// Length of the centre line, metres.
+    pub fn length(&self) -> f64 {
+        (self.b[0] - self.a[0]).hypot(self.b[1] - self.a[1])
+    }
+
+    /// Distance from `p` to the wall's solid surface (negative inside).
+    pub fn surface_distance(&self, p: Point) -> f64 {
+        segment_distance(self.a, self.b, p) - self.thickness / 2.0
+    }
+}
+
+/// A disc on the floor (goal regions, start regions).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Disc {
+    /// Centre, metres.
+    pub center: Point,
+    /// Radius, metres.
+    pub radius: f64,
+}
+
+impl Disc {
+    /// True when `p` lies inside or on the disc.
+    pub fn contains(&self, p: Point) -> bool {
+        (p[0] - self.center[0]).hypot(p[1] - self.center[1]) <= self.radius
+    }
+}
+
+/// Distance from point `p` to the segment `a`-`b`.
+pub fn segment_distance(a: Point, b: Point, p: Point) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let ap = [p[0] - a[0], p[1] - a[1]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let t = if len2 > 0.0 {
+        ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (ap[0] - t * ab[0]).hypot(ap[1] - t * ab[1])
+}

@@ -1,0 +1,184 @@
+//! IRL settings: [`IrlConfig`] as read from a file or a flag (unchecked),
+//! and [`IrlParams`], the same settings once checked, which is all a run
+//! accepts (linfa's `ParamGuard` pattern).
+
+use serde::{Deserialize, Serialize};
+
+use super::prototypes::PrototypeConfig;
+use super::IrlError;
+use crate::learners::{ConvergenceRule, SoftQConfig};
+
+/// Settings of an IRL run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IrlConfig {
+    /// IRL iterations.
+    pub iterations: u32,
+    /// Soft Q-learning episodes of the first iteration (from zero).
+    pub first_episodes: u64,
+    /// Soft Q-learning episodes of later iterations.
+    pub episodes: u64,
+    /// Start each iteration's Soft Q-learning from the previous Q-function
+    /// (the reward changes little between iterations).
+    pub warm_start: bool,
+    /// Base learning rate of the reward weights.
+    pub learning_rate: f64,
+    /// Learning-rate decay: `lr_i = learning_rate / (1 + decay * i)`.
+    pub learning_rate_decay: f64,
+    /// Monte-Carlo rollouts of the soft policy per iteration for f_pi and
+    /// the behaviour statistics.
+    pub rollouts: u64,
+    /// Prototypes (K-means).
+    pub prototypes: PrototypeConfig,
+    /// RBF width; `None` derives it from the prototype spacing.
+    pub sigma: Option<f64>,
+    /// Add the constant bias feature (see [`RbfFeatures::bias`]).
+    pub bias_feature: bool,
+    /// Soft Q-learning settings (its gamma is also the discount of the
+    /// feature expectations).
+    pub soft_q: SoftQConfig,
+    /// End an iteration's Soft Q-learning once its learning curve is flat
+    /// (`None`: always the whole episode budget).
+    #[serde(default)]
+    pub early_stop: Option<ConvergenceRule>,
+    /// Master seed.
+    pub seed: u64,
+}
+
+impl IrlConfig {
+    /// The fast protocol: a few minutes on a 2-core laptop.
+    pub fn fast() -> Self {
+        Self {
+            iterations: 30,
+            first_episodes: 3_000,
+            episodes: 600,
+            warm_start: true,
+            learning_rate: 0.6,
+            learning_rate_decay: 0.05,
+            rollouts: 200,
+            prototypes: PrototypeConfig::default(),
+            sigma: None,
+            bias_feature: true,
+            soft_q: SoftQConfig::default(),
+            // 600 episodes per iteration are below any sensible minimum.
+            early_stop: None,
+            seed: 0,
+        }
+    }
+
+    /// The reference study's budget: 100 iterations of up to 20,000 Soft Q
+    /// episodes each, 128 prototypes, 64 tilings. Each iteration starts
+    /// from the previous Q-function and ends once its learning curve is
+    /// flat ([`ConvergenceRule::default`]); the learning rate decays as in
+    /// the fast protocol. The study's own choices are [`Self::study`]:
+    /// learning from scratch takes 51 s per iteration here (85 minutes in
+    /// all), and with a constant learning rate the route share, once at
+    /// 100%, collapses again (measured at iteration 14 of a warm-started
+    /// run), the oscillation the study reported.
+    pub fn full() -> Self {
+        Self {
+            iterations: 100,
+            first_episodes: 20_000,
+            episodes: 20_000,
+            early_stop: Some(ConvergenceRule::default()),
+            ..Self::fast()
+        }
+    }
+
+    /// The reference study's protocol as published: 100 iterations of
+    /// 20,000 episodes from scratch, constant learning rate, no stop rule.
+    pub fn study() -> Self {
+        Self { warm_start: false, learning_rate_decay: 0.0, early_stop: None, ..Self::full() }
+    }
+
+    /// Checks the settings; the message names the field.
+    pub fn validate(&self) -> Result<(), IrlError> {
+        let bad = |m: String| Err(IrlError::Config(m));
+        if self.iterations == 0 {
+            return bad("iterations must be at least 1".into());
+        }
+        if self.first_episodes == 0 || self.episodes == 0 {
+            return bad("episodes per iteration must be at least 1".into());
+        }
+        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
+            return bad(format!("the learning rate must be positive, got {}", self.learning_rate));
+        }
+        if !(self.learning_rate_decay.is_finite() && self.learning_rate_decay >= 0.0) {
+            return bad(format!("the learning-rate decay must be non-negative, got {}", self.learning_rate_decay));
+        }
+        if self.rollouts < 2 {
+            return bad("rollouts must be at least 2 (for a standard error)".into());
+        }
+        if let Some(sigma) = self.sigma {
+            if !(sigma.is_finite() && sigma > 0.0) {
+                return bad(format!("sigma must be positive, got {sigma}"));
+            }
+        }
+        if let Some(rule) = &self.early_stop {
+            rule.validate().map_err(IrlError::Config)?;
+        }
+        self.soft_q.validate().map_err(IrlError::Config)
+    }
+
+    /// Learning rate of iteration `i`.
+    pub fn learning_rate_at(&self, i: u32) -> f64 {
+        self.learning_rate / (1.0 + self.learning_rate_decay * f64::from(i))
+    }
+
+    /// Soft Q-learning episodes of iteration `i`.
+    pub fn episodes_at(&self, i: u32) -> u64 {
+        if i == 0 || !self.warm_start {
+            self.first_episodes
+        } else {
+            self.episodes
+        }
+    }
+}
+
+
+/// IRL settings that passed [`IrlConfig::check`]: only these start a run,
+/// so no run ever validates by convention. The discount `gamma` (also that
+/// of the feature expectations), the soft-max temperature and the goal
+/// bonus are the run's own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IrlParams(IrlConfig);
+
+impl IrlConfig {
+    /// Checks the settings and returns them as [`IrlParams`]; the message
+    /// names the field.
+    pub fn check(self) -> Result<IrlParams, IrlError> {
+        self.validate()?;
+        Ok(IrlParams(self))
+    }
+}
+
+impl IrlParams {
+    /// The settings.
+    pub fn config(&self) -> &IrlConfig {
+        &self.0
+    }
+
+    /// Discount per control step of the forward learner and of the feature
+    /// expectations.
+    pub fn gamma(&self) -> f64 {
+        self.0.soft_q.gamma
+    }
+
+    /// Soft-max temperature of the learned policy.
+    pub fn temperature(&self) -> f64 {
+        self.0.soft_q.temperature
+    }
+
+    /// Reward bonus on reaching the goal.
+    pub fn goal_bonus(&self) -> f64 {
+        self.0.soft_q.goal_bonus
+    }
+}
+
+impl std::ops::Deref for IrlParams {
+    type Target = IrlConfig;
+
+    fn deref(&self) -> &IrlConfig {
+        &self.0
+    }
+}

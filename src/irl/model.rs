@@ -1,0 +1,156 @@
+//! What IRL fits and learns: the reward model (features and f_demo), the
+//! best iteration's reward, and the learned policy.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::config::IrlConfig;
+use super::demonstrations::Demonstrations;
+use super::expectations::FeatureExpectations;
+use super::features::{LinearReward, RbfFeatures, RewardWeights};
+use super::prototypes::Prototypes;
+use super::run::{io_at, IrlRunError};
+use super::IrlError;
+use crate::learners::Softmax;
+use crate::qfunction::{QFunction, QFunctionSpec};
+use crate::world::StateVector;
+
+/// The fitted model: what turns states into rewards, and the target.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IrlModel {
+    /// RBF features (prototypes, normalisation, sigma).
+    pub features: RbfFeatures,
+    /// f_demo.
+    pub f_demo: FeatureExpectations,
+    /// Route most demonstrations take; the route test of the run.
+    pub demonstrated_route: Option<String>,
+    /// Demonstrations used.
+    pub demonstrations: usize,
+    /// Demonstration states clustered.
+    pub demonstration_states: usize,
+}
+
+impl IrlModel {
+    /// Fits prototypes and computes f_demo.
+    pub fn fit(demos: &Demonstrations, config: &IrlConfig) -> Result<Self, IrlError> {
+        if demos.states.is_empty() || demos.states.iter().all(Vec::is_empty) {
+            return Err(IrlError::NoDemonstrations);
+        }
+        let all: Vec<StateVector> = demos.states.iter().flatten().copied().collect();
+        let prototypes = Prototypes::fit(&all, &config.prototypes)?;
+        let features = RbfFeatures::new(prototypes, config.sigma, config.bias_feature);
+        let f_demo = FeatureExpectations::of_demonstrations(&demos.states, &features, config.soft_q.gamma);
+        Ok(Self {
+            features,
+            f_demo,
+            demonstrated_route: demos.main_route(),
+            demonstrations: demos.states.len(),
+            demonstration_states: all.len(),
+        })
+    }
+}
+
+
+/// The best iteration's reward, as written to `best/reward.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LearnedReward {
+    /// Iteration it comes from.
+    pub iteration: u32,
+    /// Features.
+    pub features: RbfFeatures,
+    /// Weights.
+    pub theta: RewardWeights,
+    /// Goal bonus used with it.
+    pub goal_bonus: f64,
+}
+
+impl LearnedReward {
+    /// Reads `best/reward.json` (as written by the IRL run), checking that
+    /// theta has one weight per feature.
+    pub fn load(path: &Path) -> Result<Self, IrlRunError> {
+        let text = std::fs::read_to_string(path).map_err(io_at(path))?;
+        let reward: Self = serde_json::from_str(&text)
+            .map_err(|e| io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
+        if reward.theta.0.len() != reward.features.len() {
+            let message = format!(
+                "theta has {} weights but the features number {}",
+                reward.theta.0.len(),
+                reward.features.len()
+            );
+            return Err(io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, message)));
+        }
+        Ok(reward)
+    }
+
+    /// `R_theta(s)`, without the goal bonus.
+    pub fn reward(&self) -> LinearReward<'_> {
+        LinearReward { features: &self.features, weights: &self.theta }
+    }
+}
+
+
+/// Name of the learned policy's settings file in `best/`.
+pub const POLICY_FILE: &str = "policy.json";
+/// Name of the learned policy's Q-function file in `best/`.
+pub const POLICY_Q_FILE: &str = "q.bin";
+
+/// The learned pedestrian: the best iteration's Q-function and the
+/// soft-max temperature it acts with, saved together in `best/`
+/// (`q.bin` and `policy.json`), so no reader rebuilds the policy by hand.
+#[derive(Debug, Clone)]
+pub struct LearnedPolicy {
+    /// The Q-function.
+    pub q: QFunction,
+    /// What acts on it.
+    pub settings: PolicySettings,
+}
+
+/// `best/policy.json`: how the saved Q-function acts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicySettings {
+    /// Iteration the policy comes from.
+    pub iteration: u32,
+    /// Soft-max temperature.
+    pub temperature: f64,
+}
+
+impl LearnedPolicy {
+    /// Saves `q` acting at `temperature` (from `iteration`) into `dir`.
+    pub fn save(dir: &Path, q: &QFunction, temperature: f64, iteration: u32) -> Result<(), IrlRunError> {
+        q.save(&dir.join(POLICY_Q_FILE))?;
+        let path = dir.join(POLICY_FILE);
+        let json = serde_json::to_vec_pretty(&PolicySettings { iteration, temperature })
+            .map_err(|e| io_at(&path)(std::io::Error::other(e)))?;
+        crate::store::atomic::write_bytes_atomically(&path, &json).map_err(io_at(&path))
+    }
+
+    /// Reads the policy saved in `dir`, checking that its Q-function fits
+    /// `spec`.
+    pub fn load(dir: &Path, spec: &QFunctionSpec) -> Result<Self, IrlRunError> {
+        let q_path = dir.join(POLICY_Q_FILE);
+        let q = QFunction::load(&q_path)?;
+        q.check_fits(spec, &q_path.display().to_string())?;
+        let path = dir.join(POLICY_FILE);
+        let text = std::fs::read_to_string(&path).map_err(io_at(&path))?;
+        let settings: PolicySettings = serde_json::from_str(&text).map_err(|e| IrlRunError::Parse {
+            file: path.display().to_string(),
+            line: Some(e.line()),
+            message: e.to_string(),
+        })?;
+        if !(settings.temperature.is_finite() && settings.temperature > 0.0) {
+            return Err(IrlRunError::Parse {
+                file: path.display().to_string(),
+                line: None,
+                message: format!("temperature must be positive, got {}", settings.temperature),
+            });
+        }
+        Ok(Self { q, settings })
+    }
+
+    /// The soft-max policy it acts with.
+    pub fn policy(&self) -> Softmax {
+        Softmax { temperature: self.settings.temperature }
+    }
+}

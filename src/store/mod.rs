@@ -1,0 +1,9 @@
+//! Storage that knows no algorithm: atomic writes, the run-directory lock,
+//! checkpoints of anything that can snapshot itself, and MCAP trajectory
+//! files.
+
+pub mod atomic;
+pub mod checkpoint;
+pub mod lock;
+pub mod mcap;
+pub mod run_dir;

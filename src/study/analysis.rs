@@ -1,0 +1,181 @@
+//! The analysis of a finished study: its paths against the real traces,
+//! the best iteration's feature expectations against the demonstrations'
+//! (the reference study's P), and the headline numbers the report leads
+//! with and `summary.json` keeps.
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::compare::{compare_paths, FeatureComparison, PathComparison, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS};
+use crate::analysis::AnalysisError;
+use crate::irl::{BestIteration, IrlModel, IterationRecord, LearnedReward};
+use crate::learners::Evaluation;
+use crate::scenario::Scenario;
+use crate::trajectory::TrajectorySet;
+
+/// Settings of the analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisConfig {
+    /// Points per path after arc-length resampling (path metrics).
+    pub points: usize,
+    /// Random vectors averaged for P_random.
+    pub random_draws: usize,
+    /// Seed of those vectors.
+    pub seed: u64,
+}
+
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        Self { points: DEFAULT_POINTS, random_draws: DEFAULT_RANDOM_DRAWS, seed: 0 }
+    }
+}
+
+/// What a finished study produced, as read from its run directory.
+#[derive(Debug, Clone, Copy)]
+pub struct StudyResults<'a> {
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// Real traces (the demonstrations after the scenario's selection).
+    pub real: &'a TrajectorySet,
+    /// Rollouts of the Sarsa(lambda) baseline's greedy policy.
+    pub baseline_paths: &'a TrajectorySet,
+    /// Rollouts of the best IRL iteration's soft policy.
+    pub irl_paths: &'a TrajectorySet,
+    /// The baseline's evaluation on the comparison rollouts.
+    pub baseline: &'a Evaluation,
+    /// The IRL policy's evaluation on the comparison rollouts.
+    pub irl: &'a Evaluation,
+    /// The fitted model (features, f_demo, demonstrated route).
+    pub model: &'a IrlModel,
+    /// Every iteration's record.
+    pub records: &'a [IterationRecord],
+    /// The best iteration's reward.
+    pub reward: &'a LearnedReward,
+}
+
+/// The numbers a study is summed up by.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Headline {
+    /// Demonstrated route (the route test).
+    pub route: Option<String>,
+    /// Share of baseline rollouts taking the route to the goal.
+    pub route_share_baseline: f64,
+    /// Share of IRL rollouts taking the route to the goal.
+    pub route_share_irl: f64,
+    /// Baseline success rate.
+    pub success_baseline: f64,
+    /// IRL success rate.
+    pub success_irl: f64,
+    /// Best IRL iteration (its f_pi gives P).
+    pub best_iteration: u32,
+    /// The study's P: Procrustes disparity of the f_pi curve onto f_demo.
+    pub p: f64,
+    /// P_random.
+    pub p_random: f64,
+    /// Mean Procrustes disparity of IRL paths to their nearest real trace.
+    pub procrustes_irl_vs_real: Option<f64>,
+    /// The same for the baseline's paths.
+    pub procrustes_baseline_vs_real: Option<f64>,
+    /// Mean disparity of each real trace to its nearest other real trace.
+    pub procrustes_real_vs_real: Option<f64>,
+}
+
+/// Why a study could not be analysed.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyAnalysisError {
+    /// A comparison failed.
+    #[error("{what}: {source}")]
+    Analysis {
+        /// Which comparison.
+        what: String,
+        /// Cause.
+        source: AnalysisError,
+    },
+    /// The run has no iteration records.
+    #[error("the run has no IRL iterations to report")]
+    NoIterations,
+    /// The best iteration's f_pi does not match f_demo.
+    #[error("iteration {iteration} has {got} features but f_demo has {expected}")]
+    FeatureCount {
+        /// Iteration.
+        iteration: u32,
+        /// f_pi length.
+        got: usize,
+        /// f_demo length.
+        expected: usize,
+    },
+}
+
+/// The comparisons of a study and its headline.
+#[derive(Debug, Clone)]
+pub struct StudyAnalysis {
+    /// The best iteration.
+    pub best: BestIteration,
+    /// Baseline paths against the real traces.
+    pub baseline_vs_real: PathComparison,
+    /// IRL paths against the real traces.
+    pub irl_vs_real: PathComparison,
+    /// P and P_random of the best iteration.
+    pub features: FeatureComparison,
+    /// The headline numbers.
+    pub headline: Headline,
+}
+
+/// The best iteration of `records` and its f_pi, checked against f_demo.
+pub fn best_f_pi<'a>(
+    model: &IrlModel,
+    records: &'a [IterationRecord],
+) -> Result<(BestIteration, &'a [f64]), StudyAnalysisError> {
+    let best = BestIteration::select(records).ok_or(StudyAnalysisError::NoIterations)?;
+    let f_pi = records.iter().find(|r| r.iteration == best.iteration).map(|r| r.f_pi.as_slice()).unwrap_or_default();
+    let expected = model.f_demo.mean.len();
+    if f_pi.len() != expected {
+        return Err(StudyAnalysisError::FeatureCount { iteration: best.iteration, got: f_pi.len(), expected });
+    }
+    Ok((best, f_pi))
+}
+
+/// P and P_random of the best iteration of `records` (the reference
+/// study's comparison of f_pi with f_demo).
+pub fn best_feature_comparison(
+    model: &IrlModel,
+    records: &[IterationRecord],
+    random_draws: usize,
+    seed: u64,
+) -> Result<FeatureComparison, StudyAnalysisError> {
+    let (best, f_pi) = best_f_pi(model, records)?;
+    FeatureComparison::compute(&model.f_demo.mean, f_pi, best.iteration, random_draws, seed)
+        .map_err(|source| StudyAnalysisError::Analysis { what: "P and P_random".into(), source })
+}
+
+impl StudyAnalysis {
+    /// Compares the study's paths and feature expectations.
+    pub fn compute(results: &StudyResults<'_>, config: &AnalysisConfig) -> Result<Self, StudyAnalysisError> {
+        let (best, _) = best_f_pi(results.model, results.records)?;
+        let analysis = |what: &str| {
+            let what = what.to_string();
+            move |source| StudyAnalysisError::Analysis { what, source }
+        };
+        let features = best_feature_comparison(results.model, results.records, config.random_draws, config.seed)?;
+        let scenario = results.scenario;
+        let baseline_vs_real = compare_paths(scenario, results.real, results.baseline_paths, config.points)
+            .map_err(analysis("comparing the baseline's paths with the real traces"))?;
+        let irl_vs_real = compare_paths(scenario, results.real, results.irl_paths, config.points)
+            .map_err(analysis("comparing the IRL paths with the real traces"))?;
+        let route = results.model.demonstrated_route.clone();
+        let share = |e: &Evaluation| route.as_deref().map_or(0.0, |r| e.route_goal_share(r));
+        let headline = Headline {
+            route_share_baseline: share(results.baseline),
+            route_share_irl: share(results.irl),
+            route: route.clone(),
+            success_baseline: results.baseline.success_rate,
+            success_irl: results.irl.success_rate,
+            best_iteration: best.iteration,
+            p: features.p,
+            p_random: features.p_random,
+            procrustes_irl_vs_real: irl_vs_real.learned.procrustes_nearest_real.map(|s| s.mean),
+            procrustes_baseline_vs_real: baseline_vs_real.learned.procrustes_nearest_real.map(|s| s.mean),
+            procrustes_real_vs_real: irl_vs_real.real_spread.procrustes_nearest_other.map(|s| s.mean),
+        };
+        Ok(Self { best, baseline_vs_real, irl_vs_real, features, headline })
+    }
+}

@@ -1,0 +1,530 @@
+//! The study as a library type: the Sarsa(lambda) baseline, inverse RL
+//! from demonstrations, and the comparison of both on fresh rollouts, with
+//! `summary.json` and the run directory they leave.
+//!
+//! [`Study::new`] checks a [`StudyConfig`] and loads the scenario and the
+//! demonstrations; [`Study::run`] trains and compares into a directory,
+//! reporting progress as [`StudyEvent`]s (the library never prints); and
+//! [`StudyRun::open`] reads a finished study back, for the report, the
+//! rerun view and the comparisons.
+
+pub mod analysis;
+pub mod config;
+pub mod demonstrations;
+pub mod files;
+pub mod paths;
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+
+pub use analysis::{AnalysisConfig, Headline, StudyAnalysis, StudyAnalysisError, StudyResults};
+pub use config::{BaselineConfig, Protocol, StudyConfig, DEFAULT_DEMOS};
+pub use demonstrations::{ReplayedDemonstrations, SelectedTraces};
+pub use files::StudyFiles;
+pub use summary::StudySummary;
+
+use crate::demos::replay::ReplayError;
+use crate::irl::{
+    run_irl_locked, Demonstrations, IrlError, IrlModel, IrlParams, IrlRunError, IterationRecord, LearnedPolicy,
+    LearnedReward, Prototypes,
+};
+use crate::learners::rollout::record_episodes;
+use crate::learners::session::{train_sarsa, SessionError};
+use crate::learners::{Evaluation, Greedy, Policy};
+use crate::qfunction::{QFunction, QFunctionError};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::seeds::mix64;
+use crate::store::lock::{DirLock, LockError};
+use crate::store::mcap::{read_trajectories, McapError, Scene, TrajectorySetMeta, TrajectoryWriter};
+use crate::trajectory::select::FilterError;
+use crate::trajectory::TrajectorySet;
+use crate::world::Env;
+
+/// Salt of the comparison's seed stream.
+const COMPARE_STREAM: u64 = 0xc0_3a_7e;
+
+/// Seed of the comparison rollouts of a study with master seed `seed`.
+pub fn compare_seed(seed: u64) -> u64 {
+    mix64(seed ^ COMPARE_STREAM)
+}
+
+/// Label of the baseline's comparison rollouts.
+pub const BASELINE_LABEL: &str = "Sarsa(lambda) baseline, greedy policy";
+
+/// Errors of a study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A study config that cannot be used.
+    #[error("{file}: {message}")]
+    Config {
+        /// The config file (or the flag).
+        file: String,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+    /// A file could not be read.
+    #[error("cannot read {file}: {source}")]
+    Read {
+        /// The file.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A file could not be written.
+    #[error("writing {file}: {source}")]
+    Write {
+        /// The file.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// The directory holds no study.
+    #[error("reading {file} (is it a `pedirl irl` or `pedirl run` directory?): {source}")]
+    NotAStudy {
+        /// `summary.json`.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A study file that does not parse.
+    #[error("{file}: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The embedded default scenario does not load (a build defect).
+    #[error("the embedded default scenario is invalid: {0}")]
+    DefaultScenario(ScenarioError),
+    /// A trajectory file.
+    #[error(transparent)]
+    Mcap(#[from] McapError),
+    /// The scenario's `[demo_selection]` cannot be applied.
+    #[error("invalid [demo_selection] in the scenario (selecting from {file}): {source}")]
+    Selection {
+        /// The demonstrations file.
+        file: String,
+        /// Cause.
+        source: FilterError,
+    },
+    /// No trace passes the selection.
+    #[error("none of the {total} traces in {file} passes the scenario's [demo_selection]")]
+    NoneSelected {
+        /// Traces in the file.
+        total: usize,
+        /// The file.
+        file: String,
+    },
+    /// Replaying the demonstrations failed.
+    #[error("replaying {file}: {source}")]
+    Replay {
+        /// The demonstrations file.
+        file: String,
+        /// Cause.
+        source: ReplayError,
+    },
+    /// Nothing to learn from.
+    #[error("demonstrations {file}: {source}")]
+    Demonstrations {
+        /// The demonstrations file.
+        file: String,
+        /// Cause.
+        source: IrlError,
+    },
+    /// IRL settings or model.
+    #[error(transparent)]
+    Irl(#[from] IrlError),
+    /// The IRL run.
+    #[error(transparent)]
+    IrlRun(#[from] IrlRunError),
+    /// The baseline's training.
+    #[error(transparent)]
+    Baseline(#[from] SessionError),
+    /// A Q-function file.
+    #[error(transparent)]
+    QFunction(#[from] QFunctionError),
+    /// Another run holds the directory.
+    #[error(transparent)]
+    Lock(#[from] LockError),
+    /// No baseline Q-function where the study says it is.
+    #[error("no baseline Q-function: neither {recorded} (the run's baseline_dir) nor {local} exists")]
+    NoBaseline {
+        /// The recorded baseline directory's q.bin.
+        recorded: String,
+        /// `RUN_DIR/baseline/q.bin`.
+        local: String,
+    },
+    /// Writing comparison rollouts failed.
+    #[error("writing {file}: {source}")]
+    Rollouts {
+        /// The MCAP file.
+        file: String,
+        /// Cause.
+        source: McapError,
+    },
+}
+
+impl StudyError {
+    fn parse(path: &Path, message: String) -> Self {
+        Self::Parse { file: path.display().to_string(), message }
+    }
+}
+
+/// What a running study reports, in order.
+#[derive(Debug, Clone, Copy)]
+pub enum StudyEvent<'a> {
+    /// The baseline already trained in `dir` is used.
+    BaselineReused {
+        /// Its directory.
+        dir: &'a Path,
+    },
+    /// The baseline's training starts.
+    BaselineStarted {
+        /// Episodes to train.
+        episodes: u64,
+        /// Where.
+        dir: &'a Path,
+    },
+    /// Baseline episodes done (every 100 episodes).
+    BaselineProgress {
+        /// Episodes done.
+        done: u64,
+    },
+    /// The baseline's training ended.
+    BaselineFinished,
+    /// The IRL loop starts.
+    IrlStarted {
+        /// Iterations.
+        iterations: u32,
+    },
+    /// An IRL iteration finished.
+    Iteration {
+        /// Iterations done.
+        done: u32,
+        /// Its record.
+        record: &'a IterationRecord,
+    },
+    /// The IRL loop ended.
+    IrlFinished,
+    /// Comparison rollouts of one policy start.
+    RolloutsStarted {
+        /// Rollouts.
+        total: u64,
+    },
+    /// A comparison rollout finished.
+    Rollout,
+    /// Comparison rollouts of one policy ended.
+    RolloutsFinished,
+}
+
+/// A study ready to run: checked settings, the scenario, and the replayed
+/// demonstrations.
+#[derive(Debug)]
+pub struct Study {
+    config: StudyConfig,
+    params: IrlParams,
+    scenario: Scenario,
+    demos: ReplayedDemonstrations,
+    demonstrations: Demonstrations,
+}
+
+impl Study {
+    /// Checks `config` and loads its scenario and demonstrations. With
+    /// `resume`, the prototype count is not checked again (the run's model
+    /// is in its checkpoint).
+    pub fn new(config: StudyConfig, resume: bool) -> Result<Self, StudyError> {
+        let scenario = load_scenario(config.scenario.as_deref())?;
+        let params = config.irl_params()?;
+        let demos_path = config.demos_path();
+        let demos = ReplayedDemonstrations::load(&scenario, &demos_path)?;
+        let demonstrations = demos.demonstrations(&scenario);
+        // Fail on impossible settings before anything is trained or written.
+        let file = demos_path.display().to_string();
+        if demonstrations.states.is_empty() {
+            return Err(StudyError::Demonstrations { file, source: IrlError::NoDemonstrations });
+        }
+        if !resume {
+            let states: Vec<_> = demonstrations.states.iter().flatten().copied().collect();
+            Prototypes::check_count(&states, params.prototypes.count)?;
+        }
+        Ok(Self { config, params, scenario, demos, demonstrations })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &StudyConfig {
+        &self.config
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The demonstrations as read and replayed (with their notes).
+    pub fn demonstrations(&self) -> &ReplayedDemonstrations {
+        &self.demos
+    }
+
+    /// Trains the baseline (or reuses it), runs IRL and compares both on
+    /// fresh rollouts into `out`, holding its lock throughout (returned, so
+    /// that later steps into `out` stay covered); writes `summary.json`
+    /// without a headline.
+    pub fn run(
+        &self,
+        out: &Path,
+        resume: bool,
+        on_event: &mut dyn FnMut(StudyEvent<'_>),
+    ) -> Result<(StudySummary, DirLock), StudyError> {
+        let scenario = &self.scenario;
+        let files = StudyFiles::new(out);
+        std::fs::create_dir_all(out).map_err(|source| StudyError::Write { file: out.display().to_string(), source })?;
+        let lock = DirLock::acquire(out)?;
+        if resume {
+            // Refuse a checkpoint of another scenario or version before the
+            // baseline is trained (the state itself is checked by the run).
+            files
+                .irl()
+                .checkpoint()
+                .load::<serde_json::Value, QFunction>(scenario.fingerprint())
+                .map_err(IrlRunError::from)?;
+        }
+
+        let baseline_dir = match &self.config.baseline.dir {
+            Some(dir) => dir.clone(),
+            None => {
+                let dir = files.baseline_dir();
+                if dir.join(files::BASELINE_Q_FILE.name()).exists() {
+                    on_event(StudyEvent::BaselineReused { dir: &dir });
+                } else {
+                    let options = &self.config.baseline.training;
+                    on_event(StudyEvent::BaselineStarted { episodes: options.episodes, dir: &dir });
+                    train_sarsa(scenario, options, &dir, false, &mut |done, _, _| {
+                        if done % 100 == 0 {
+                            on_event(StudyEvent::BaselineProgress { done });
+                        }
+                    })?;
+                    on_event(StudyEvent::BaselineFinished);
+                }
+                dir
+            }
+        };
+        let baseline_q = load_q(scenario, &baseline_dir.join(files::BASELINE_Q_FILE.name()))?;
+
+        on_event(StudyEvent::IrlStarted { iterations: self.params.iterations });
+        let irl = run_irl_locked(&lock, scenario, &self.demonstrations, &self.params, resume, &mut |done, _, record| {
+            on_event(StudyEvent::Iteration { done, record });
+        })?;
+        on_event(StudyEvent::IrlFinished);
+
+        // Compare on fresh rollouts from the same start draws: the baseline
+        // acts greedily, the IRL pedestrian with its soft policy; both sets
+        // of rollouts are kept as MCAP for analysis and replay.
+        let seed = compare_seed(self.config.seed);
+        let rollouts = self.config.compare_rollouts;
+        std::fs::create_dir_all(files.baseline_dir())
+            .map_err(|source| StudyError::Write { file: files.baseline_dir().display().to_string(), source })?;
+        let baseline = record_rollouts(
+            scenario,
+            &baseline_q,
+            &Greedy,
+            BASELINE_LABEL,
+            rollouts,
+            seed,
+            &files.baseline_rollouts(),
+            on_event,
+        )?;
+        let learned = LearnedPolicy::load(&files.irl().best_dir(), &scenario.q_spec())?;
+        let temperature = learned.settings.temperature;
+        let irl_best = record_rollouts(
+            scenario,
+            &learned.q,
+            &learned.policy(),
+            &format!("IRL best policy, soft policy T = {temperature}"),
+            rollouts,
+            seed,
+            &files.irl_rollouts(),
+            on_event,
+        )?;
+
+        let summary = StudySummary {
+            irl,
+            baseline,
+            irl_best,
+            demonstrations: self.demonstrations.states.len(),
+            flagged_demonstrations: self.demos.flagged(),
+            baseline_dir: baseline_dir.display().to_string(),
+            scenario_file: self.config.scenario.as_ref().map(|p| p.display().to_string()),
+            demos_file: self.config.demos_path().display().to_string(),
+            headline: None,
+        };
+        summary.write(&files.summary())?;
+        Ok((summary, lock))
+    }
+}
+
+/// Loads the scenario file at `path`, or the embedded default maze.
+pub fn load_scenario(path: Option<&Path>) -> Result<Scenario, StudyError> {
+    match path {
+        Some(p) => Ok(Scenario::load(p)?),
+        None => Scenario::default_maze().map_err(StudyError::DefaultScenario),
+    }
+}
+
+/// Loads a Q-function and checks that it fits the scenario.
+pub fn load_q(scenario: &Scenario, path: &Path) -> Result<QFunction, StudyError> {
+    let q = QFunction::load(path)?;
+    q.check_fits(&scenario.q_spec(), &path.display().to_string())?;
+    Ok(q)
+}
+
+/// Rolls `policy` out `episodes` times into the MCAP file `out` (with the
+/// scenario's scene for Foxglove); returns the evaluation.
+#[allow(clippy::too_many_arguments)]
+fn record_rollouts(
+    scenario: &Scenario,
+    q: &QFunction,
+    policy: &dyn Policy,
+    label: &str,
+    episodes: u64,
+    seed: u64,
+    out: &Path,
+    on_event: &mut dyn FnMut(StudyEvent<'_>),
+) -> Result<Evaluation, StudyError> {
+    let walls = scenario.wall_segments();
+    let scene = Scene { walls: &walls, goal: Some(scenario.goal), agent_radius: scenario.agent.radius };
+    let meta = TrajectorySetMeta {
+        frame_rate: Some(1.0 / scenario.simulation.dt),
+        description: format!("pedirl rollouts on `{}`: {label}", scenario.name),
+    };
+    let rollouts_error = |source| StudyError::Rollouts { file: out.display().to_string(), source };
+    let mut writer = TrajectoryWriter::create(out, meta, Some(&scene))?;
+    let mut env = Env::new(&scenario.world());
+    on_event(StudyEvent::RolloutsStarted { total: episodes });
+    let evaluation = record_episodes(
+        &mut env,
+        &scenario.routes(),
+        q,
+        policy,
+        episodes,
+        seed,
+        label,
+        |t| writer.write_trajectory(&t),
+        |_| on_event(StudyEvent::Rollout),
+    )
+    .map_err(rollouts_error)?;
+    on_event(StudyEvent::RolloutsFinished);
+    writer.finish()?;
+    Ok(evaluation)
+}
+
+/// Where a finished study's files are read from when they are not where
+/// the study recorded them (or to use other ones).
+#[derive(Debug, Clone, Default)]
+pub struct OpenOptions {
+    /// Scenario file (default: the one recorded in summary.json).
+    pub scenario: Option<PathBuf>,
+    /// Real traces (default: the demonstrations recorded in summary.json).
+    pub demos: Option<PathBuf>,
+}
+
+/// A finished study read back from its run directory.
+#[derive(Debug)]
+pub struct StudyRun {
+    /// Its files.
+    pub files: StudyFiles,
+    /// `summary.json`.
+    pub summary: StudySummary,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The scenario file (None: the embedded default maze).
+    pub scenario_file: Option<PathBuf>,
+    /// The demonstrations file.
+    pub demos_file: PathBuf,
+    /// The fitted model.
+    pub model: IrlModel,
+    /// Every iteration's record.
+    pub records: Vec<IterationRecord>,
+    /// The best iteration's reward.
+    pub reward: LearnedReward,
+    /// The comparison rollouts of the baseline.
+    pub baseline_paths: TrajectorySet,
+    /// The comparison rollouts of the best IRL policy.
+    pub irl_paths: TrajectorySet,
+}
+
+impl StudyRun {
+    /// Reads the study in `dir`: its summary, the scenario it recorded
+    /// (unless `options` names another), the IRL model, records and reward,
+    /// and both sets of comparison rollouts.
+    pub fn open(dir: &Path, options: &OpenOptions) -> Result<Self, StudyError> {
+        let files = StudyFiles::new(dir);
+        let summary = StudySummary::read(&files.summary())?;
+        let scenario_file = options.scenario.clone().or(summary.scenario_file.as_ref().map(PathBuf::from));
+        let scenario = load_scenario(scenario_file.as_deref())?;
+        let demos_file = options.demos.clone().unwrap_or_else(|| PathBuf::from(&summary.demos_file));
+        let irl = files.irl();
+        Ok(Self {
+            model: irl.load_model()?,
+            records: irl.load_records()?,
+            reward: irl.load_best_reward()?,
+            baseline_paths: read_trajectories(&files.baseline_rollouts())?,
+            irl_paths: read_trajectories(&files.irl_rollouts())?,
+            files,
+            summary,
+            scenario,
+            scenario_file,
+            demos_file,
+        })
+    }
+
+    /// The real traces: the demonstrations file after the scenario's
+    /// selection.
+    pub fn real(&self) -> Result<SelectedTraces, StudyError> {
+        SelectedTraces::read(&self.scenario, &self.demos_file)
+    }
+
+    /// The demonstrations replayed in the scenario.
+    pub fn replayed_demonstrations(&self) -> Result<ReplayedDemonstrations, StudyError> {
+        ReplayedDemonstrations::load(&self.scenario, &self.demos_file)
+    }
+
+    /// The baseline's Q-function: in the baseline directory the study
+    /// recorded, else in `RUN_DIR/baseline`.
+    pub fn baseline_q(&self) -> Result<QFunction, StudyError> {
+        let recorded = PathBuf::from(&self.summary.baseline_dir).join(files::BASELINE_Q_FILE.name());
+        let local = self.files.baseline_dir().join(files::BASELINE_Q_FILE.name());
+        let found = [&recorded, &local].into_iter().find(|p| p.is_file()).cloned();
+        match found {
+            Some(path) => load_q(&self.scenario, &path),
+            None => Err(StudyError::NoBaseline {
+                recorded: recorded.display().to_string(),
+                local: local.display().to_string(),
+            }),
+        }
+    }
+
+    /// The best iteration's learned policy.
+    pub fn learned_policy(&self) -> Result<LearnedPolicy, StudyError> {
+        Ok(LearnedPolicy::load(&self.files.irl().best_dir(), &self.scenario.q_spec())?)
+    }
+
+    /// The results the analysis and the report work on, with `real` (see
+    /// [`Self::real`]).
+    pub fn results<'a>(&'a self, real: &'a TrajectorySet) -> StudyResults<'a> {
+        StudyResults {
+            scenario: &self.scenario,
+            real,
+            baseline_paths: &self.baseline_paths,
+            irl_paths: &self.irl_paths,
+            baseline: &self.summary.baseline,
+            irl: &self.summary.irl_best,
+            model: &self.model,
+            records: &self.records,
+            reward: &self.reward,
+        }
+    }
+}

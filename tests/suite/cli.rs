@@ -1,0 +1,379 @@
+//! The `pedirl` binary end to end: exit codes, outputs and error messages.
+
+use crate::common;
+
+use assert_cmd::Command;
+
+fn pedirl() -> Command {
+    Command::cargo_bin("pedirl").expect("binary is built")
+}
+
+#[test]
+fn scenario_check_accepts_the_default_maze() {
+    let out = pedirl().args(["scenario", "check", "assets/maze.toml"]).assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(text.contains("scenario `maze` is valid"), "{text}");
+    assert!(text.contains("6 segments"), "{text}");
+}
+
+#[test]
+fn scenario_check_rejects_a_bad_file_naming_it_and_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(common::fixture("scenarios/open.toml")).unwrap().replace("dt = 0.25", "dt = -0.1");
+    std::fs::write(&bad, text).unwrap();
+    let out = pedirl().args(["scenario", "check"]).arg(&bad).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("bad.toml") && err.contains("simulation.dt"), "{err}");
+}
+
+#[test]
+fn train_writes_its_outputs_and_prints_a_json_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = pedirl()
+        .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "150", "--seed", "2"])
+        .args(["--eval-episodes", "10", "--json", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let summary: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(summary["episodes"], 150);
+    assert_eq!(summary["algo"], "sarsa");
+    assert!(summary["env_steps"].as_u64().unwrap() > 150);
+    assert!(summary["steps_per_second"].as_f64().unwrap() > 0.0);
+    for file in ["q.bin", "curve.csv", "summary.json"] {
+        assert!(dir.path().join(file).exists(), "{file} missing");
+    }
+    let curve = std::fs::read_to_string(dir.path().join("curve.csv")).unwrap();
+    assert_eq!(curve.lines().count(), 1 + 2, "header plus two windows of 100 and 50:\n{curve}");
+}
+
+#[test]
+fn rollout_records_episodes_that_read_back_from_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    pedirl()
+        .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "100", "--eval-episodes", "1", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let mcap = dir.path().join("rollout.mcap");
+    pedirl()
+        .args(["rollout", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "5", "--policy"])
+        .arg(dir.path().join("q.bin"))
+        .arg("--out")
+        .arg(&mcap)
+        .assert()
+        .success();
+    let set = pedirl::store::mcap::read_trajectories(&mcap).unwrap();
+    assert_eq!(set.trajectories.len(), 5);
+    for t in &set.trajectories {
+        assert!(t.len() >= 2);
+        assert!(t.samples[1..].iter().all(|s| s.action.is_some() && s.reward.is_some() && s.heading.is_some()));
+    }
+}
+
+#[test]
+fn rollout_refuses_a_policy_from_another_scenario_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    pedirl()
+        .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "10", "--eval-episodes", "1", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let mcap = dir.path().join("rollout.mcap");
+    let out = pedirl()
+        .args(["rollout", "--episodes", "2", "--policy"])
+        .arg(dir.path().join("q.bin"))
+        .arg("--out")
+        .arg(&mcap)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("q.bin") && err.contains("another scenario"), "{err}");
+    assert!(!mcap.exists());
+}
+
+#[test]
+fn import_writes_a_readable_mcap_and_reports_repairs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("good.mcap");
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/juelich_good.txt", "--out"])
+        .arg(&mcap)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(text.contains("pedestrians: 3 read, 2 kept"), "{text}");
+    assert!(text.contains("duplicate_removed") && text.contains("gap_interpolated"), "{text}");
+    let set = pedirl::store::mcap::read_trajectories(&mcap).unwrap();
+    assert_eq!(set.trajectories.len(), 2);
+
+    // --json prints the report itself.
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/juelich_good.txt", "--json", "--out"])
+        .arg(&mcap)
+        .assert()
+        .success();
+    let report: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(report["pedestrians_kept"], 2);
+    assert_eq!(report["format"], "juelich");
+}
+
+#[test]
+fn import_applies_the_scenarios_transform_and_round_trips_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("shifted.toml");
+    let text = std::fs::read_to_string(common::fixture("scenarios/open.toml")).unwrap();
+    std::fs::write(&scenario, format!("{text}\n[demo_transform]\noffset = [3.0, 1.0]\n")).unwrap();
+    let (plain, shifted) = (dir.path().join("plain.mcap"), dir.path().join("shifted.mcap"));
+    for (out, with_scenario) in [(&plain, false), (&shifted, true)] {
+        let mut cmd = pedirl();
+        cmd.args(["import", "--format", "juelich", "tests/fixtures/import/juelich_4col.txt", "--out"]).arg(out);
+        if with_scenario {
+            cmd.arg("--scenario").arg(&scenario);
+        }
+        cmd.assert().success();
+    }
+    let (a, b) = (
+        pedirl::store::mcap::read_trajectories(&plain).unwrap(),
+        pedirl::store::mcap::read_trajectories(&shifted).unwrap(),
+    );
+    let (p, q) = (a.trajectories[0].samples[0].position, b.trajectories[0].samples[0].position);
+    assert!((q[0] - p[0] - 3.0).abs() < 1e-12 && (q[1] - p[1] - 1.0).abs() < 1e-12, "{p:?} {q:?}");
+
+    // MCAP in, MCAP out: the same trajectories.
+    let again = dir.path().join("again.mcap");
+    pedirl().args(["import", "--format", "mcap"]).arg(&shifted).arg("--out").arg(&again).assert().success();
+    assert_eq!(pedirl::store::mcap::read_trajectories(&again).unwrap(), b);
+}
+
+#[test]
+fn import_of_a_malformed_file_fails_naming_file_and_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let mcap = dir.path().join("bad.mcap");
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/not_numeric.txt", "--out"])
+        .arg(&mcap)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("not_numeric.txt") && err.contains("line 2"), "{err}");
+    assert!(!mcap.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file left");
+
+    // A broken options file names itself.
+    let options = dir.path().join("options.toml");
+    std::fs::write(&options, "frame_rate = 16.0\nframe_rat = 2\n").unwrap();
+    let out = pedirl()
+        .args(["import", "--format", "juelich", "tests/fixtures/import/juelich_4col.txt", "--options"])
+        .arg(&options)
+        .arg("--out")
+        .arg(&mcap)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("options.toml") && err.contains("frame_rat"), "{err}");
+    assert!(!mcap.exists());
+}
+
+#[test]
+fn replay_writes_its_files_and_warns_about_walks_through_walls() {
+    use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("replay");
+    let run = pedirl()
+        .args(["replay", "--scenario", "assets/maze.toml", "--traces", "data/maze-demos.mcap", "--json", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let summary: serde_json::Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+    assert_eq!(summary["replayed"], 30);
+    assert_eq!(summary["penetration_free_share"], 1.0);
+    assert!(out.join("summary.json").exists());
+    let replay = pedirl::demos::replay::ReplaySet::load(&out).unwrap();
+    assert_eq!(replay.demos.len(), 30);
+
+    // A walk straight up through the corridor's walls.
+    let through = Trajectory {
+        id: 42,
+        samples: (0..=56).map(|i| TrajectorySample::at(i as f64 / 16.0, [5.0, 3.0 + i as f64 / 16.0])).collect(),
+        source: TrajectorySource { origin: "test".into(), kind: "test".into() },
+    };
+    let traces = dir.path().join("through.mcap");
+    let set = TrajectorySet { trajectories: vec![through], frame_rate: Some(16.0), description: "test".into() };
+    pedirl::store::mcap::write_trajectories(&traces, &set, None).unwrap();
+    let run = pedirl()
+        .args(["replay", "--all", "--traces"])
+        .arg(&traces)
+        .arg("--out")
+        .arg(dir.path().join("through"))
+        .assert()
+        .success();
+    let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
+    assert!(err.contains("warning: trajectory 42") && err.contains("t = 1.00 s"), "{err}");
+    let text = String::from_utf8_lossy(&run.get_output().stdout).to_string();
+    assert!(text.contains("0 of 1 (0.0%)"), "{text}");
+}
+
+#[test]
+fn demos_synth_is_seeded_and_writes_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+    for out in [&a, &b] {
+        pedirl()
+            .args(["demos", "synth", "--scenario", "assets/maze.toml", "--walkers", "3", "--seed", "9", "--out"])
+            .arg(out)
+            .assert()
+            .success();
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let set = pedirl::store::mcap::read_trajectories(&a).unwrap();
+    assert_eq!(set.trajectories.len(), 3);
+    // A scenario without a route is refused, and nothing is written.
+    let c = dir.path().join("c.mcap");
+    let out = pedirl()
+        .args(["demos", "synth", "--scenario", "tests/fixtures/scenarios/open.toml", "--out"])
+        .arg(&c)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("routes"), "{err}");
+    assert!(!c.exists());
+}
+
+#[test]
+fn import_takes_csv_columns_and_frame_rate_from_flags_or_an_options_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let by_flags = dir.path().join("flags.mcap");
+    pedirl()
+        .args(["import", "--format", "csv", "tests/fixtures/import/tracks_custom.csv", "--frame-rate", "10"])
+        .args(["--csv-delimiter", ";", "--csv-id", "person", "--csv-frame", "frame_no", "--csv-x", "pos_x"])
+        .args(["--csv-y", "pos_y", "--out"])
+        .arg(&by_flags)
+        .assert()
+        .success();
+    let options = dir.path().join("options.toml");
+    std::fs::write(
+        &options,
+        "frame_rate = 10.0\n[csv]\ndelimiter = ';'\nid = 'person'\nframe = 'frame_no'\nx = 'pos_x'\ny = 'pos_y'\n",
+    )
+    .unwrap();
+    let by_file = dir.path().join("file.mcap");
+    pedirl()
+        .args(["import", "--format", "csv", "tests/fixtures/import/tracks_custom.csv", "--options"])
+        .arg(&options)
+        .arg("--out")
+        .arg(&by_file)
+        .assert()
+        .success();
+    let a = pedirl::store::mcap::read_trajectories(&by_flags).unwrap();
+    let b = pedirl::store::mcap::read_trajectories(&by_file).unwrap();
+    assert_eq!(a.trajectories, b.trajectories);
+    assert_eq!(a.trajectories[0].id, 7);
+    assert!((a.trajectories[0].samples[2].time - 10.2).abs() < 1e-12);
+}
+
+#[test]
+fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = [
+        "--iterations", "2", "--first-episodes", "100", "--episodes", "40", "--rollouts", "10", "--prototypes", "16",
+        "--baseline-episodes", "200", "--compare-rollouts", "5", "--json",
+    ];
+    let out = pedirl().arg("irl").args(small).arg("--out").arg(dir.path()).assert().success();
+    let summary: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(summary["irl"]["iterations"], 2);
+    assert_eq!(summary["irl"]["prototypes"], 16);
+    assert_eq!(summary["irl"]["demonstrated_route"], "corridor");
+    assert_eq!(summary["demonstrations"], 30);
+    assert_eq!(summary["baseline"]["episodes"], 5);
+    for file in ["summary.json", "iterations.csv", "iterations.jsonl", "model.json", "best/q.bin", "best/reward.json", "best/rollouts.mcap", "baseline/q.bin"] {
+        assert!(dir.path().join(file).exists(), "{file} missing");
+    }
+    assert_eq!(std::fs::read_to_string(dir.path().join("iterations.csv")).unwrap().lines().count(), 3);
+    let rollouts = pedirl::store::mcap::read_trajectories(&dir.path().join("best/rollouts.mcap")).unwrap();
+    assert_eq!(rollouts.trajectories.len(), 5);
+
+    // `pedirl compare` reads the run: P of the best iteration, P_random,
+    // and the best rollouts against the demonstrations.
+    let out = pedirl()
+        .args(["compare", "--real", "data/maze-demos.mcap", "--random-draws", "50", "--json", "--irl"])
+        .arg(dir.path())
+        .arg("--learned")
+        .arg(dir.path().join("best/rollouts.mcap"))
+        .assert()
+        .success();
+    let report: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(report["features"]["iteration"], summary["irl"]["best"]["iteration"]);
+    assert_eq!(report["features"]["features"], 17, "16 prototypes and the bias feature");
+    let p = report["features"]["p"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p), "{p}");
+    assert!(report["features"]["p_random"].as_f64().unwrap() > 0.0);
+    assert_eq!(report["paths"]["learned_paths"], 5);
+
+    // A finished run leaves no checkpoint, so --resume says why it cannot.
+    let out = pedirl().arg("irl").args(small).arg("--resume").arg("--out").arg(dir.path()).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("checkpoint.json"), "{err}");
+}
+
+#[test]
+fn irl_refuses_more_prototypes_than_demonstration_states() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = pedirl()
+        .args(["irl", "--prototypes", "5000", "--baseline-episodes", "10", "--out"])
+        .arg(dir.path())
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("5000 prototypes") && err.contains("701 distinct states"), "{err}");
+    assert!(!dir.path().join("baseline").exists(), "nothing is trained before the settings are checked");
+}
+
+#[test]
+fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_file = dir.path().join("compare.json");
+    let out = pedirl()
+        .args(["compare", "--real", "data/maze-demos.mcap", "--learned", "data/maze-demos.mcap", "--points", "40"])
+        .arg("--out")
+        .arg(&out_file)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    assert!(text.contains("Procrustes to nearest real") && text.contains("30 learned paths vs 30 real traces"), "{text}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&out_file).unwrap()).unwrap();
+    let paths = &report["paths"];
+    assert_eq!(paths["points"], 40);
+    assert_eq!(paths["paths"].as_array().unwrap().len(), 30);
+    for p in paths["paths"].as_array().unwrap() {
+        for key in ["procrustes_nearest_real", "frechet_nearest_real", "dtw_nearest_real"] {
+            assert!(p[key].as_f64().unwrap().abs() < 1e-9, "{key}: {p}");
+        }
+        assert_eq!(p["nearest_real_id"], p["id"]);
+    }
+    let learned = &paths["learned"];
+    assert!((learned["path_length_ratio"]["mean"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert_eq!(learned["speed_ks_pooled"].as_f64().unwrap(), 0.0);
+    assert_eq!(learned["goal_share"].as_f64().unwrap(), 1.0);
+}
+
+#[test]
+fn compare_needs_learned_paths_or_an_irl_run_and_reads_an_irl_run() {
+    pedirl().args(["compare"]).assert().failure();
+    pedirl().args(["compare", "--real", "data/maze-demos.mcap"]).assert().failure();
+    let dir = tempfile::tempdir().unwrap();
+    let err = pedirl().args(["compare", "--irl"]).arg(dir.path()).assert().failure();
+    let err = String::from_utf8_lossy(&err.get_output().stderr).to_string();
+    assert!(err.contains("model.json"), "{err}");
+}
+
+#[test]
+fn an_error_names_its_cause_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.mcap");
+    let out = pedirl().args(["irl", "--demos"]).arg(&missing).arg("--out").arg(dir.path().join("out")).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("missing.mcap"), "{err}");
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+}

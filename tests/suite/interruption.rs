@@ -1,0 +1,292 @@
+//! Interruption (issue 8): an IRL run killed with SIGKILL (mid-iteration,
+//! or inside a checkpoint write) and resumed ends bit for bit where an
+//! uninterrupted run ends; a kill between the two writes of a checkpoint is
+//! harmless; a damaged checkpoint is refused, never read; and a failing
+//! write (a full disk) ends the run with a clear error and leaves the
+//! previous checkpoint intact.
+
+use crate::common;
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command as Process, Stdio};
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+
+use pedirl::learners::session::{train_sarsa, TrainingOptions};
+use pedirl::store::atomic::{PAUSED_MARKER, PAUSE_IN_WRITE_ENV};
+use pedirl::store::checkpoint::Checkpoint;
+use pedirl::qfunction::QFunction;
+
+/// Small IRL budget with enough iterations to be killed in the middle.
+const IRL: [&str; 14] = [
+    "--iterations", "6", "--first-episodes", "200", "--episodes", "60", "--rollouts", "20", "--prototypes", "16",
+    "--compare-rollouts", "2", "--seed", "3",
+];
+/// How long the killed run may take to reach its first checkpoint.
+const KILL_DEADLINE: Duration = Duration::from_secs(60);
+/// Polling interval while waiting for the first checkpoint.
+const POLL: Duration = Duration::from_millis(5);
+
+fn irl_args(baseline: &Path, out: &Path) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = ["irl".into()].into_iter().chain(IRL.iter().map(Into::into)).collect();
+    args.extend(["--baseline".into(), baseline.into(), "--out".into(), out.into()]);
+    args
+}
+
+/// iterations.jsonl without the wall times, one JSON text per record.
+fn records_without_wall_time(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("iterations.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|line| {
+            let mut v: serde_json::Value = serde_json::from_str(line).unwrap();
+            v.as_object_mut().unwrap().remove("wall_time_s");
+            v.to_string()
+        })
+        .collect()
+}
+
+/// Every file under `dir` whose name matches `pred`.
+fn files_matching(dir: &Path, pred: &dyn Fn(&str) -> bool) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            found.extend(files_matching(&path, pred));
+        } else if entry.file_name().to_str().is_some_and(pred) {
+            found.push(path);
+        }
+    }
+    found
+}
+
+/// Iterations recorded so far (rows of iterations.csv after the header).
+fn iterations_done(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("iterations.csv")).map_or(0, |t| t.lines().count().saturating_sub(1))
+}
+
+/// Where the killed run is stopped.
+#[derive(Debug, Clone, Copy)]
+enum Kill {
+    /// In the middle of an iteration: once the first checkpoint is in
+    /// place, while the second iteration trains.
+    MidIteration,
+    /// Inside the atomic write of this file (the n-th write of that name),
+    /// paused there by the `PEDIRL_TEST_PAUSE_IN_WRITE` hook.
+    MidWrite(&'static str),
+}
+
+/// Starts `pedirl irl` into `out`, kills it with SIGKILL at `kill`, and
+/// checks that it was stopped in the middle of the run.
+fn start_and_kill(baseline: &Path, out: &Path, kill: Kill) {
+    let mut command = Process::new(env!("CARGO_BIN_EXE_pedirl"));
+    command.args(irl_args(baseline, out)).stdout(Stdio::null()).stderr(Stdio::piped());
+    if let Kill::MidWrite(spec) = kill {
+        command.env(PAUSE_IN_WRITE_ENV, spec);
+    }
+    let mut child = command.spawn().unwrap();
+    match kill {
+        Kill::MidIteration => {
+            let started = Instant::now();
+            loop {
+                if let Some(status) = child.try_wait().unwrap() {
+                    panic!("the run ended ({status}) before it could be killed; raise the budget");
+                }
+                if out.join("checkpoint.json").exists() && iterations_done(out) >= 1 {
+                    break;
+                }
+                assert!(started.elapsed() < KILL_DEADLINE, "no checkpoint after {KILL_DEADLINE:?}");
+                std::thread::sleep(POLL);
+            }
+        }
+        Kill::MidWrite(spec) => {
+            // The hook prints its marker once the temporary file is half
+            // written, and then waits for the kill.
+            let stderr = BufReader::new(child.stderr.take().unwrap());
+            let paused = stderr.lines().map_while(Result::ok).any(|line| line.starts_with(PAUSED_MARKER));
+            assert!(paused, "the run ended without reaching the write of {spec}");
+            let temps = files_matching(out, &pedirl::store::atomic::is_temp_name);
+            assert_eq!(temps.len(), 1, "one half-written temporary file: {temps:?}");
+        }
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let at_kill = iterations_done(out);
+    assert!((1..6).contains(&at_kill), "killed after {at_kill} iterations, i.e. not in the middle");
+}
+
+/// Kills and resumes a run at each of the three moments and compares it
+/// with an uninterrupted one: a kill mid-iteration, one inside the write of
+/// a checkpoint's Q file, and one inside the write of its state file (the
+/// previous checkpoint's state is then the one read).
+#[test]
+fn irl_killed_with_sigkill_anywhere_resumes_to_the_uninterrupted_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    let baseline = tmp.path().join("baseline");
+    Command::cargo_bin("pedirl")
+        .unwrap()
+        .args(["train", "--episodes", "200", "--eval-episodes", "1", "--out"])
+        .arg(&baseline)
+        .assert()
+        .success();
+
+    let whole = tmp.path().join("whole");
+    Command::cargo_bin("pedirl").unwrap().args(irl_args(&baseline, &whole)).assert().success();
+
+    for (name, kill) in [
+        ("mid-iteration", Kill::MidIteration),
+        ("mid-q-write", Kill::MidWrite("checkpoint-q-2.bin")),
+        ("mid-state-write", Kill::MidWrite("checkpoint.json:2")),
+    ] {
+        let killed = tmp.path().join(name);
+        start_and_kill(&baseline, &killed, kill);
+        if let Kill::MidWrite(_) = kill {
+            // What resume will read is the complete checkpoint after
+            // iteration 1, whatever the half-written file is.
+            let state: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(killed.join("checkpoint.json")).unwrap()).unwrap();
+            assert_eq!(state["step"], 1, "{name}");
+            QFunction::load(&killed.join("checkpoint-q-1.bin")).unwrap();
+        }
+
+        Command::cargo_bin("pedirl").unwrap().args(irl_args(&baseline, &killed)).arg("--resume").assert().success();
+
+        assert_eq!(records_without_wall_time(&killed), records_without_wall_time(&whole), "{name}");
+        for file in ["model.json", "best/q.bin", "best/reward.json"] {
+            let (a, b) = (std::fs::read(whole.join(file)).unwrap(), std::fs::read(killed.join(file)).unwrap());
+            assert!(a == b, "{file} differs after kill ({name}) and resume");
+        }
+        let leftovers =
+            files_matching(&killed, &|n| pedirl::store::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
+        assert!(leftovers.is_empty(), "left behind ({name}): {leftovers:?}");
+    }
+}
+
+/// A kill after the checkpoint's Q file is written but before its state
+/// file is replaced leaves an extra `checkpoint-q-N.bin` (and perhaps a
+/// temporary file): loading uses the state's step, and the resumed run ends
+/// where an uninterrupted one does.
+#[test]
+fn a_kill_between_the_checkpoint_q_file_and_its_state_is_harmless() {
+    let scenario = common::open_room();
+    let options = TrainingOptions { episodes: 400, checkpoint_every: 100, eval_episodes: 5, seed: 4, ..Default::default() };
+
+    let whole = tempfile::tempdir().unwrap();
+    train_sarsa(&scenario, &options, whole.path(), false, &mut |_, _, _| {}).unwrap();
+
+    // Stop the run after its checkpoint at episode 200 (a panic in the
+    // progress callback stands in for the kill).
+    let cut = tempfile::tempdir().unwrap();
+    let stopped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        train_sarsa(&scenario, &options, cut.path(), false, &mut |done, _, _| {
+            assert!(done < 250, "killed");
+        })
+    }));
+    assert!(stopped.is_err());
+    let checkpoint = Checkpoint::new(cut.path(), "train", 1);
+    let good_q = std::fs::read(checkpoint.q_path(200)).unwrap();
+
+    // The next checkpoint got as far as its Q file (here a different Q),
+    // and an atomic write was cut short.
+    QFunction::new(&scenario.q_spec()).save(&checkpoint.q_path(300)).unwrap();
+    std::fs::write(cut.path().join(".pedirl-killed.tmp"), b"half a file").unwrap();
+    let (step, _, q): (u64, serde_json::Value, QFunction) = checkpoint.load(scenario.fingerprint()).unwrap();
+    assert_eq!(step, 200, "the state's step decides which Q file is read");
+    let reread = cut.path().join("reread.bin");
+    q.save(&reread).unwrap();
+    assert!(std::fs::read(&reread).unwrap() == good_q, "the step-200 Q file is loaded");
+    std::fs::remove_file(&reread).unwrap();
+
+    train_sarsa(&scenario, &options, cut.path(), true, &mut |_, _, _| {}).unwrap();
+    for file in ["q.bin", "curve.csv"] {
+        let (a, b) = (std::fs::read(whole.path().join(file)).unwrap(), std::fs::read(cut.path().join(file)).unwrap());
+        assert!(a == b, "{file} differs after the simulated kill");
+    }
+    let leftovers = files_matching(cut.path(), &|n| pedirl::store::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
+    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+}
+
+/// `pedirl train` on the open room with checkpoints every 100 episodes.
+fn train_args(out: &Path) -> Vec<std::ffi::OsString> {
+    let mut args: Vec<std::ffi::OsString> = ["train", "--episodes", "400", "--checkpoint-every", "100", "--eval-episodes", "5", "--seed", "4"]
+        .into_iter()
+        .map(Into::into)
+        .collect();
+    args.extend(["--scenario".into(), common::fixture("scenarios/open.toml").into(), "--out".into(), out.into()]);
+    args
+}
+
+/// Runs `pedirl train --resume` into `dir` and returns its stderr, which
+/// must come with a failure.
+fn failing_resume(dir: &Path) -> String {
+    let output = Command::cargo_bin("pedirl").unwrap().args(train_args(dir)).arg("--resume").assert().failure();
+    String::from_utf8_lossy(&output.get_output().stderr).into_owned()
+}
+
+/// A damaged checkpoint is never read: resume refuses with the name of the
+/// damaged file (there is no older checkpoint to fall back to, as a new
+/// checkpoint replaces the old one). A write that fails (a full disk; here
+/// the file-size limit, which fails the write the same way) ends the run
+/// with an error naming the file and leaves the previous checkpoint as it
+/// was, so that a later resume still ends where an uninterrupted run ends.
+#[test]
+fn a_damaged_checkpoint_is_refused_and_a_failed_write_keeps_the_previous_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let whole = tmp.path().join("whole");
+    Command::cargo_bin("pedirl").unwrap().args(train_args(&whole)).assert().success();
+
+    // Stop a run for good inside the write of its third checkpoint.
+    let dir = tmp.path().join("cut");
+    let mut child = Process::new(env!("CARGO_BIN_EXE_pedirl"))
+        .args(train_args(&dir))
+        .env(PAUSE_IN_WRITE_ENV, "checkpoint-q-300.bin")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = BufReader::new(child.stderr.take().unwrap());
+    assert!(stderr.lines().map_while(Result::ok).any(|l| l.starts_with(PAUSED_MARKER)));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let (state_path, q_path) = (dir.join("checkpoint.json"), dir.join("checkpoint-q-200.bin"));
+    let (state, q) = (std::fs::read(&state_path).unwrap(), std::fs::read(&q_path).unwrap());
+
+    let damaged: [(&Path, Vec<u8>, &str); 3] = [
+        (&state_path, state[..state.len() / 2].to_vec(), "not a valid checkpoint"),
+        (&q_path, q[..q.len() - 100].to_vec(), "truncated"),
+        (&q_path, q.iter().enumerate().map(|(i, b)| if i == q.len() / 2 { b ^ 1 } else { *b }).collect(), "checksum mismatch"),
+    ];
+    for (file, bytes, reason) in damaged {
+        std::fs::write(file, bytes).unwrap();
+        let stderr = failing_resume(&dir);
+        let name = file.file_name().unwrap().to_str().unwrap();
+        assert!(stderr.contains(name) && stderr.contains(reason), "{name}, {reason}: {stderr}");
+        std::fs::write(&state_path, &state).unwrap();
+        std::fs::write(&q_path, &q).unwrap();
+    }
+
+    // Writes beyond 1024 blocks fail (EFBIG instead of ENOSPC, through the
+    // same error path); SIGXFSZ is ignored so the write returns the error.
+    let output = Process::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 1024; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_pedirl"))
+        .args(train_args(&dir))
+        .arg("--resume")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "the write should have failed: {stderr}");
+    assert!(stderr.contains("checkpoint-q-300.bin") && stderr.contains("File too large"), "{stderr}");
+    assert!(std::fs::read(&state_path).unwrap() == state && std::fs::read(&q_path).unwrap() == q, "the previous checkpoint changed");
+    let temps = files_matching(&dir, &pedirl::store::atomic::is_temp_name);
+    assert!(temps.is_empty(), "the failed write left {temps:?}");
+
+    Command::cargo_bin("pedirl").unwrap().args(train_args(&dir)).arg("--resume").assert().success();
+    for file in ["q.bin", "curve.csv"] {
+        let (a, b) = (std::fs::read(whole.join(file)).unwrap(), std::fs::read(dir.join(file)).unwrap());
+        assert!(a == b, "{file} differs after the failed write and resume");
+    }
+}

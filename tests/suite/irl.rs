@@ -1,0 +1,240 @@
+//! Inverse RL: prototypes, features, feature expectations and the loop's
+//! reproducibility and resume, on the small open room.
+
+use crate::common;
+
+use pedirl::irl::{run_irl, Demonstrations, IrlConfig, IrlRunError};
+use pedirl::irl::{estimate_policy, FeatureExpectations, IrlError, PrototypeConfig, Prototypes, RbfFeatures};
+use pedirl::qfunction::QFunction;
+use pedirl::scenario::Scenario;
+use pedirl::world::{AgentState, Sensor, StateVector};
+
+/// Straight walks from near the start to the goal at 1.2 m/s, sensed in
+/// the scenario: stand-ins for replayed demonstrations.
+fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
+    let walls = scenario.wall_segments();
+    let mut sensor = Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
+    let goal = scenario.goal.center;
+    let mut demos = Demonstrations::default();
+    for k in 0..count {
+        let start = [1.0 + 0.05 * k as f64, 1.3 - 0.04 * k as f64];
+        let (dx, dy) = (goal[0] - start[0], goal[1] - start[1]);
+        let len = dx.hypot(dy);
+        let heading = dy.atan2(dx);
+        let step = 1.2 * scenario.simulation.dt;
+        let states: Vec<StateVector> = (0..)
+            .map(|i| i as f64 * step)
+            .take_while(|d| *d < len - scenario.goal.radius)
+            .map(|d| {
+                let p = [start[0] + d * heading.cos(), start[1] + d * heading.sin()];
+                sensor.observe(&AgentState { position: p, speed: 1.2, heading })
+            })
+            .collect();
+        demos.states.push(states);
+        demos.routes.push(None);
+    }
+    demos
+}
+
+fn small_config() -> IrlConfig {
+    IrlConfig {
+        iterations: 3,
+        first_episodes: 150,
+        episodes: 50,
+        rollouts: 20,
+        prototypes: PrototypeConfig { count: 16, ..PrototypeConfig::default() },
+        ..IrlConfig::fast()
+    }
+}
+
+#[test]
+fn more_prototypes_than_distinct_states_is_an_error_that_says_so() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 2);
+    let states: Vec<StateVector> = demos.states.concat();
+    let n = states.len();
+    let err = Prototypes::fit(&states, &PrototypeConfig { count: n + 1, ..Default::default() }).unwrap_err();
+    match &err {
+        IrlError::TooManyPrototypes { requested, distinct } => {
+            assert_eq!(*requested, n + 1);
+            assert_eq!(*distinct, n);
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    assert!(err.to_string().contains(&format!("only {n} distinct states")), "{err}");
+}
+
+#[test]
+fn prototypes_find_well_separated_clusters() {
+    // Two tight clusters of states: K-means with 2 prototypes must put one
+    // prototype on each.
+    let mut states = Vec::new();
+    for i in 0..50 {
+        let e = i as f32 * 1e-3;
+        states.push(StateVector::from_slice(&[0.2 + e, -1.0, 2.0]).unwrap());
+        states.push(StateVector::from_slice(&[1.5 - e, 1.0, 8.0]).unwrap());
+    }
+    let p = Prototypes::fit(&states, &PrototypeConfig { count: 2, ..Default::default() }).unwrap();
+    let features = RbfFeatures::new(p, None, false);
+    let a = features.phi(&states[0]);
+    let b = features.phi(&states[1]);
+    // Each cluster lights up a different feature.
+    let top = |v: &[f64]| if v[0] > v[1] { 0 } else { 1 };
+    assert_ne!(top(&a), top(&b));
+    assert!(a[top(&a)] > 0.99 && b[top(&b)] > 0.99, "{a:?} {b:?}");
+}
+
+#[test]
+fn demonstration_expectations_are_discounted_sums() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 3);
+    let states: Vec<StateVector> = demos.states.concat();
+    let p = Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap();
+    let features = RbfFeatures::new(p, None, true);
+    let f = FeatureExpectations::of_demonstrations(&demos.states, &features, 0.9);
+    // The bias feature sums gamma^t over each demonstration's length.
+    let expected: f64 = demos.states.iter().map(|d| (0..d.len()).map(|t| 0.9f64.powi(t as i32)).sum::<f64>()).sum::<f64>() / 3.0;
+    assert!((f.mean[4] - expected).abs() < 1e-12, "{} vs {expected}", f.mean[4]);
+    assert_eq!(f.samples, 3);
+    assert!(f.mean[..4].iter().all(|v| *v > 0.0));
+}
+
+#[test]
+fn policy_estimate_does_not_depend_on_the_thread_count() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 3);
+    let states: Vec<StateVector> = demos.states.concat();
+    let features = RbfFeatures::new(Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap(), None, true);
+    let q = QFunction::new(&scenario.q_spec());
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| estimate_policy(&scenario, &q, 1.0, &features, 0.9, 24, 5))
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one, two);
+    assert_eq!(one.expectations.samples, 24);
+    assert!(one.expectations.std_error.iter().all(|s| s.is_finite()));
+}
+
+#[test]
+fn irl_runs_reproducibly_and_resumes_bit_identically() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let params = small_config().check().unwrap();
+
+    let straight = tempfile::tempdir().unwrap();
+    let full = run_irl(&scenario, &demos, &params, straight.path(), false, &mut |_, _, _| {}).unwrap();
+    assert_eq!(full.iterations, 3);
+
+    let broken = tempfile::tempdir().unwrap();
+    let dir = broken.path().to_path_buf();
+    let killed = std::panic::catch_unwind(|| {
+        let _ = run_irl(&scenario, &demos, &params, &dir, false, &mut |done, _, _| {
+            if done == 2 {
+                panic!("simulated kill after iteration 2");
+            }
+        });
+    });
+    assert!(killed.is_err());
+    assert!(broken.path().join("checkpoint.json").exists());
+    let resumed = run_irl(&scenario, &demos, &params, broken.path(), true, &mut |_, _, _| {}).unwrap();
+    assert_eq!(resumed.resumed_from, 1, "the kill came before iteration 2's checkpoint");
+
+    // Everything but wall-clock times is identical.
+    let records = |dir: &std::path::Path| -> Vec<serde_json::Value> {
+        std::fs::read_to_string(dir.join("iterations.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v.as_object_mut().unwrap().remove("wall_time_s");
+                v
+            })
+            .collect()
+    };
+    assert_eq!(records(straight.path()), records(broken.path()));
+    for file in ["model.json", "best/q.bin", "best/reward.json"] {
+        assert!(
+            std::fs::read(straight.path().join(file)).unwrap() == std::fs::read(broken.path().join(file)).unwrap(),
+            "{file} differs after resume"
+        );
+    }
+    assert_eq!(full.best, resumed.best);
+    assert!(!broken.path().join("checkpoint.json").exists());
+}
+
+#[test]
+fn invalid_irl_settings_are_refused() {
+    let scenario = common::open_room();
+    let dir = tempfile::tempdir().unwrap();
+    // Unchecked settings cannot reach a run: checking refuses them.
+    let bad_lr = IrlConfig { learning_rate: 0.0, ..small_config() };
+    let err = bad_lr.check().unwrap_err();
+    assert!(err.to_string().contains("learning rate must be positive"), "{err}");
+    let bad_sigma = IrlConfig { sigma: Some(-1.0), ..small_config() };
+    let err = bad_sigma.check().unwrap_err();
+    assert!(err.to_string().contains("sigma must be positive"), "{err}");
+    let params = small_config().check().unwrap();
+    let err = run_irl(&scenario, &Demonstrations::default(), &params, dir.path(), false, &mut |_, _, _| {})
+        .unwrap_err();
+    assert!(err.to_string().contains("no demonstrations"), "{err}");
+}
+
+/// Runs `config` and returns the iteration, quantity and message of the
+/// `Diverged` error it must end with.
+fn divergence(config: &IrlConfig) -> (u32, &'static str, String) {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let dir = tempfile::tempdir().unwrap();
+    match run_irl(&scenario, &demos, &config.clone().check().unwrap(), dir.path(), false, &mut |_, _, _| {}) {
+        Err(err @ IrlRunError::Diverged { iteration, quantity, .. }) => (iteration, quantity, err.to_string()),
+        other => panic!("expected a divergence, got {other:?}"),
+    }
+}
+
+/// Divergence stops the run with the iteration, the quantity and a hint:
+/// lr = f64::MAX makes `lr * gradient` overflow f64 in the first step; with
+/// lr = 1e200 theta stays finite, but rewards of order 1e200 overflow the
+/// f32 Q table in the next iteration's training.
+#[test]
+fn diverging_reward_weights_and_q_functions_stop_with_iteration_quantity_and_hint() {
+    for (learning_rate, iteration, quantity) in
+        [(f64::MAX, 0, "the reward weights theta"), (1e200, 1, "the Q-function")]
+    {
+        let config = IrlConfig { learning_rate, learning_rate_decay: 0.0, ..small_config() };
+        let (found_iteration, found_quantity, message) = divergence(&config);
+        assert_eq!((found_iteration, found_quantity), (iteration, quantity), "lr {learning_rate}");
+        let head = format!("iteration {iteration}: {quantity} diverged (NaN or infinite)");
+        assert!(message.starts_with(&head), "{message}");
+        assert!(message.contains("smaller learning rate (--lr)") && message.contains("larger sigma"), "{message}");
+    }
+}
+
+/// A checkpoint whose parts do not fit together (here: one reward weight
+/// missing, as a hand edit or damage would leave it) is refused on resume
+/// with the file and the reason, instead of being run.
+#[test]
+fn an_inconsistent_checkpoint_state_is_refused() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let params = small_config().check().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let killed = std::panic::catch_unwind(|| {
+        let _ = run_irl(&scenario, &demos, &params, &path, false, &mut |done, _, _| {
+            assert!(done < 2, "simulated kill after iteration 2");
+        });
+    });
+    assert!(killed.is_err());
+    let state_path = dir.path().join("checkpoint.json");
+    let mut state: serde_json::Value = serde_json::from_slice(&std::fs::read(&state_path).unwrap()).unwrap();
+    state["state"]["theta"].as_array_mut().unwrap().pop();
+    std::fs::write(&state_path, serde_json::to_vec(&state).unwrap()).unwrap();
+    let err = run_irl(&scenario, &demos, &params, dir.path(), true, &mut |_, _, _| {}).unwrap_err();
+    let message = err.to_string();
+    assert!(message.contains("checkpoint.json") && message.contains("one value per feature"), "{message}");
+}

@@ -1,0 +1,27 @@
+//! The integration tests, one binary (each test binary links the whole
+//! library, rerun included, so one link instead of twenty).
+
+mod common;
+
+mod analysis;
+mod bad_inputs;
+mod cli;
+mod grid_cli;
+mod grid_papers_cli;
+mod import;
+// Kills runs inside their file writes through the write-pause hook, which
+// only test builds have (the `test-hooks` feature, on for `cargo test`).
+#[cfg(feature = "test-hooks")]
+mod interruption;
+mod irl;
+mod layering;
+mod learning;
+mod mcap_roundtrip;
+mod qfunction_file;
+mod replay;
+mod report;
+mod scenario_validation;
+mod study;
+mod tabular;
+mod view;
+mod world;

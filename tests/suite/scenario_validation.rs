@@ -1,0 +1,138 @@
+//! Scenario files: the default maze is valid and every class of bad
+//! scenario is rejected with an error naming the file and field.
+
+use crate::common;
+
+use pedirl::scenario::{Scenario, ScenarioError, DEFAULT_SCENARIO_TOML};
+
+const ORIGIN: &str = "test.toml";
+
+fn open_toml() -> String {
+    std::fs::read_to_string(common::fixture("scenarios/open.toml")).unwrap()
+}
+
+/// Parses `text`, expecting an `Invalid` error on `field`.
+fn expect_invalid(text: &str, field: &str, reason_part: &str) {
+    match Scenario::from_toml_str(text, ORIGIN) {
+        Err(ScenarioError::Invalid { file, field: f, reason }) => {
+            assert_eq!(file, ORIGIN);
+            assert!(f.starts_with(field), "field `{f}`, expected `{field}` ({reason})");
+            assert!(reason.contains(reason_part), "reason `{reason}` lacks `{reason_part}`");
+        }
+        other => panic!("expected Invalid on {field}, got {other:?}"),
+    }
+}
+
+#[test]
+fn default_maze_is_valid_and_has_the_corridor_layout() {
+    let maze = Scenario::from_toml_str(DEFAULT_SCENARIO_TOML, ORIGIN).unwrap();
+    let summary = maze.summary(ORIGIN).unwrap();
+    assert_eq!(summary.wall_segments, 6);
+    assert_eq!(summary.state_len, 9);
+    assert_eq!(maze.routes[0].name, "corridor");
+    // Straight shortcut below the walls is about 11 m minus the goal radius.
+    assert!(summary.shortest_path > 9.5 && summary.shortest_path < 11.5, "{}", summary.shortest_path);
+}
+
+#[test]
+fn unknown_keys_are_rejected_with_their_name() {
+    let text = open_toml().replace("max_steps = 200", "max_steps = 200\nmax_stepz = 3");
+    match Scenario::from_toml_str(&text, ORIGIN) {
+        Err(ScenarioError::Parse { file, message }) => {
+            assert_eq!(file, ORIGIN);
+            assert!(message.contains("max_stepz"), "{message}");
+            assert!(message.contains("line"), "{message}");
+        }
+        other => panic!("expected Parse error, got {other:?}"),
+    }
+}
+
+#[test]
+fn missing_fields_are_rejected() {
+    let text = open_toml().replace("dt = 0.25\n", "");
+    let err = Scenario::from_toml_str(&text, ORIGIN).unwrap_err();
+    assert!(err.to_string().contains("dt"), "{err}");
+}
+
+#[test]
+fn non_positive_dt_is_rejected() {
+    expect_invalid(&open_toml().replace("dt = 0.25", "dt = 0.0"), "simulation.dt", "positive");
+    expect_invalid(&open_toml().replace("dt = 0.25", "dt = -1.0"), "simulation.dt", "positive");
+}
+
+#[test]
+fn zero_tile_width_is_rejected() {
+    expect_invalid(&open_toml().replace("speed = 0.45", "speed = 0.0"), "tile_coding.widths.speed", "positive");
+}
+
+#[test]
+fn degenerate_wall_is_rejected() {
+    let text = open_toml() + "\n[[walls]]\npoints = [[2.0, 2.0], [2.0, 2.0]]\n";
+    expect_invalid(&text, "walls[1].points", "degenerate");
+}
+
+#[test]
+fn start_inside_a_wall_is_rejected() {
+    let text = open_toml().replace("center = [1.2, 1.2], radius = 0.3", "center = [0.2, 1.2], radius = 0.1");
+    expect_invalid(&text, "start.region", "wall segment");
+}
+
+#[test]
+fn goal_overlapping_a_wall_is_rejected() {
+    let text = open_toml().replace("center = [4.5, 4.5]", "center = [5.8, 4.5]");
+    expect_invalid(&text, "goal", "overlaps wall");
+}
+
+#[test]
+fn unreachable_goal_is_rejected() {
+    // A wall across the room with a gap narrower than the agent.
+    let text = open_toml()
+        + "\n[[walls]]\npoints = [[0.0, 3.0], [2.9, 3.0]]\n\n[[walls]]\npoints = [[3.3, 3.0], [6.0, 3.0]]\n";
+    expect_invalid(&text, "goal", "cannot be reached");
+}
+
+#[test]
+fn unenclosed_arena_is_rejected() {
+    let text = open_toml().replace(
+        "points = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0], [0.0, 0.0]]",
+        "points = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0]]",
+    );
+    expect_invalid(&text, "walls", "not enclosed");
+}
+
+#[test]
+fn more_nearest_walls_than_walls_is_rejected() {
+    let text = open_toml().replace("nearest_walls = 2", "nearest_walls = 5");
+    expect_invalid(&text, "simulation.nearest_walls", "wall segments");
+}
+
+#[test]
+fn load_names_the_missing_file() {
+    let err = Scenario::load(std::path::Path::new("/nonexistent/maze.toml")).unwrap_err();
+    assert!(err.to_string().contains("/nonexistent/maze.toml"), "{err}");
+}
+
+#[test]
+fn oversized_tile_coding_is_rejected_before_any_allocation() {
+    expect_invalid(&open_toml().replace("table_rows = 16384", "table_rows = 4000000000"), "tile_coding.table_rows", "GB");
+    expect_invalid(&open_toml().replace("tilings = 16", "tilings = 100000"), "tile_coding.tilings", "must lie in");
+}
+
+/// A file far larger than any scenario is refused after the limit, without
+/// being read whole; non-UTF-8 bytes are refused with the file's name.
+#[test]
+fn an_oversized_or_binary_scenario_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.toml");
+    let mut text = open_toml();
+    text.push_str(&"#".repeat(pedirl::scenario::MAX_SCENARIO_BYTES as usize));
+    std::fs::write(&big, text).unwrap();
+    let err = Scenario::load(&big).unwrap_err();
+    assert!(matches!(err, ScenarioError::Read { .. }), "{err:?}");
+    assert!(err.to_string().contains("big.toml") && err.to_string().contains("too large for a scenario"), "{err}");
+
+    let binary = dir.path().join("binary.toml");
+    std::fs::write(&binary, b"name = \"\xff\"\n").unwrap();
+    let err = Scenario::load(&binary).unwrap_err();
+    assert!(err.to_string().contains("binary.toml") && err.to_string().contains("not UTF-8"), "{err}");
+}

@@ -1,0 +1,77 @@
+//! The study as a library type: `Study::run` on a tiny protocol, its
+//! summary written and read back by one type, and `StudyRun::open` finding
+//! everything (the recorded scenario, the comparison rollouts, the learned
+//! policy with its temperature) without being told again.
+
+use std::path::{Path, PathBuf};
+
+use pedirl::study::{OpenOptions, Protocol, Study, StudyConfig, StudyRun, StudySummary};
+
+/// A study small enough for a test on `scenario` (None: the default maze)
+/// with the shipped maze demonstrations.
+fn tiny(scenario: Option<&Path>) -> StudyConfig {
+    let file = format!(
+        "seed = 4\ncompare_rollouts = 5\n[irl]\niterations = 2\nfirst_episodes = 120\nepisodes = 40\nrollouts = 4\n\
+         [irl.prototypes]\ncount = 10\n[baseline.training]\nepisodes = 150\n"
+    );
+    let mut config = StudyConfig::layered(Some(Protocol::Fast), Some((&file, "tiny.toml")), toml::Table::new()).unwrap();
+    config.scenario = scenario.map(Path::to_path_buf);
+    config.demos = Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap"));
+    config
+}
+
+#[test]
+fn a_study_runs_writes_its_summary_and_opens_again() {
+    let dir = tempfile::tempdir().unwrap();
+    // The maze under another name: a run must come back with this scenario
+    // (from summary.json), not the embedded default.
+    let scenario_file = dir.path().join("renamed.toml");
+    let text = pedirl::scenario::DEFAULT_SCENARIO_TOML.replacen("name = \"maze\"", "name = \"maze-renamed\"", 1);
+    assert!(text.contains("maze-renamed"), "the maze's name line changed");
+    std::fs::write(&scenario_file, text).unwrap();
+    let config = tiny(Some(&scenario_file));
+    let study = Study::new(config.clone(), false).unwrap();
+    let out = dir.path().join("study");
+    let mut iterations = 0;
+    let (summary, lock) = study
+        .run(&out, false, &mut |e| {
+            if let pedirl::study::StudyEvent::Iteration { .. } = e {
+                iterations += 1;
+            }
+        })
+        .unwrap();
+    drop(lock);
+    assert_eq!(iterations, 2);
+    assert_eq!(summary.irl.config, config.irl);
+    assert_eq!(summary.baseline.episodes, 5);
+
+    // One type writes and reads summary.json.
+    let read = StudySummary::read(&out.join("summary.json")).unwrap();
+    assert_eq!(read, summary);
+
+    let run = StudyRun::open(&out, &OpenOptions::default()).unwrap();
+    assert_eq!(run.scenario.name, "maze-renamed");
+    assert_eq!(run.baseline_paths.trajectories.len(), 5);
+    assert_eq!(run.irl_paths.trajectories.len(), 5);
+    let policy = run.learned_policy().unwrap();
+    assert_eq!(policy.settings.temperature, config.irl.soft_q.temperature);
+    assert_eq!(policy.settings.iteration, summary.irl.best.iteration);
+    run.baseline_q().unwrap();
+    let real = run.real().unwrap();
+    assert!(!real.set.trajectories.is_empty());
+}
+
+#[test]
+fn a_missing_study_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let err = StudyRun::open(dir.path(), &OpenOptions::default()).unwrap_err().to_string();
+    assert!(err.contains("summary.json") && err.contains("pedirl run"), "{err}");
+}
+
+#[test]
+fn unchecked_settings_do_not_make_a_study() {
+    let mut config = tiny(None);
+    config.irl.rollouts = 1;
+    let err = Study::new(config, false).unwrap_err().to_string();
+    assert!(err.contains("rollouts must be at least 2"), "{err}");
+}
