@@ -16,30 +16,12 @@ pub const HEADING_CHANGES: usize = 9;
 pub const NUM_ACTIONS: usize = SPEED_CHANGES * HEADING_CHANGES;
 
 /// Speed changes as fractions of the maximum speed.
-pub const SPEED_FRACTIONS: [f64; SPEED_CHANGES] = [
-    -1.0 / 2.0,
-    -1.0 / 4.0,
-    -1.0 / 8.0,
-    -1.0 / 16.0,
-    0.0,
-    1.0 / 16.0,
-    1.0 / 8.0,
-    1.0 / 4.0,
-    1.0 / 2.0,
-];
+pub const SPEED_FRACTIONS: [f64; SPEED_CHANGES] =
+    [-1.0 / 2.0, -1.0 / 4.0, -1.0 / 8.0, -1.0 / 16.0, 0.0, 1.0 / 16.0, 1.0 / 8.0, 1.0 / 4.0, 1.0 / 2.0];
 
 /// Heading changes, radians (positive turns left, counter-clockwise).
-pub const HEADING_DELTAS: [f64; HEADING_CHANGES] = [
-    -PI / 4.0,
-    -PI / 8.0,
-    -PI / 16.0,
-    -PI / 32.0,
-    0.0,
-    PI / 32.0,
-    PI / 16.0,
-    PI / 8.0,
-    PI / 4.0,
-];
+pub const HEADING_DELTAS: [f64; HEADING_CHANGES] =
+    [-PI / 4.0, -PI / 8.0, -PI / 16.0, -PI / 32.0, 0.0, PI / 32.0, PI / 16.0, PI / 8.0, PI / 4.0];
 
 /// One of the 81 actions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -124,12 +106,7 @@ impl Action {
 }
 
 fn nearest_in(values: &[f64], x: f64) -> (usize, f64) {
-    values
-        .iter()
-        .enumerate()
-        .map(|(i, v)| (i, x - v))
-        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        .unwrap_or((0, x))
+    values.iter().enumerate().map(|(i, v)| (i, x - v)).min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())).unwrap_or((0, x))
 }
 
 impl TryFrom<u8> for Action {

@@ -18,13 +18,13 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
-use re_log_encoding::{DecoderApp, EncodeError, Encoder};
 use ::rerun::log::{Chunk, ChunkError, LogMsg};
 use ::rerun::sink::SinkFlushError;
 use ::rerun::{
     Boxes2D, Color, Ellipses2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder, RecordingStreamError,
     Scalars, SeriesLines,
 };
+use re_log_encoding::{DecoderApp, EncodeError, Encoder};
 
 use crate::learners::Greedy;
 use crate::scenario::Scenario;
@@ -197,9 +197,9 @@ pub enum RerunError {
         /// What the decoder said.
         message: String,
     },
-    /// The study's files.
+    /// The study's files (boxed: the error is large).
     #[error(transparent)]
-    Study(#[from] crate::study::StudyError),
+    Study(Box<crate::study::StudyError>),
     /// A path sample cannot be drawn.
     #[error("{walker} path {id}, sample {sample}: {problem}")]
     BadSample {
@@ -212,6 +212,12 @@ pub enum RerunError {
         /// What is wrong.
         problem: &'static str,
     },
+}
+
+impl From<crate::study::StudyError> for RerunError {
+    fn from(e: crate::study::StudyError) -> Self {
+        Self::Study(Box::new(e))
+    }
 }
 
 /// What a recording holds: rows per entity path, static and on a timeline.
@@ -297,7 +303,8 @@ impl Recording {
     /// Writes the recording to `path` atomically; returns the bytes written.
     pub fn save(&self, path: &Path) -> Result<usize, RerunError> {
         let bytes = self.encode()?;
-        write_bytes_atomically(path, &bytes).map_err(|source| RerunError::Io { file: path.display().to_string(), source })?;
+        write_bytes_atomically(path, &bytes)
+            .map_err(|source| RerunError::Io { file: path.display().to_string(), source })?;
         Ok(bytes.len())
     }
 }
@@ -383,7 +390,8 @@ fn log_path(
     let id = trajectory.id;
     let c = colour(config.colour(walker));
     let label = format!("{} {id}", walker.name());
-    let bad = |sample: usize, problem: &'static str| RerunError::BadSample { walker: walker.name(), id, sample, problem };
+    let bad =
+        |sample: usize, problem: &'static str| RerunError::BadSample { walker: walker.name(), id, sample, problem };
     let Some(first) = trajectory.samples.first() else {
         return Ok(());
     };

@@ -290,7 +290,11 @@ fn share(count: usize, total: usize) -> f64 {
     }
 }
 
-fn route_shares(real: &[Option<&str>], learned: &[PathMetrics], routes: &[crate::geometry::routes::Route]) -> Vec<RouteShare> {
+fn route_shares(
+    real: &[Option<&str>],
+    learned: &[PathMetrics],
+    routes: &[crate::geometry::routes::Route],
+) -> Vec<RouteShare> {
     const NO_ROUTE: &str = "none";
     let names = routes.iter().map(|r| r.name.as_str()).chain(std::iter::once(NO_ROUTE));
     names
@@ -355,7 +359,13 @@ pub struct FeatureComparison {
 
 impl FeatureComparison {
     /// P and P_random for `f_pi` of `iteration` against `f_demo`.
-    pub fn compute(f_demo: &[f64], f_pi: &[f64], iteration: u32, draws: usize, seed: u64) -> Result<Self, AnalysisError> {
+    pub fn compute(
+        f_demo: &[f64],
+        f_pi: &[f64],
+        iteration: u32,
+        draws: usize,
+        seed: u64,
+    ) -> Result<Self, AnalysisError> {
         Ok(Self {
             iteration,
             features: f_demo.len(),

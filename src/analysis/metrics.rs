@@ -35,7 +35,11 @@ pub fn resample_by_arc_length(path: &[Point], n: usize) -> Result<Vec<Point>, An
         return Err(AnalysisError::TooFewPoints { what: "arc-length resampling (output)", needed: MIN_POINTS, got: n });
     }
     if path.len() < MIN_POINTS {
-        return Err(AnalysisError::TooFewPoints { what: "arc-length resampling (path)", needed: MIN_POINTS, got: path.len() });
+        return Err(AnalysisError::TooFewPoints {
+            what: "arc-length resampling (path)",
+            needed: MIN_POINTS,
+            got: path.len(),
+        });
     }
     if path.iter().flatten().any(|v| !v.is_finite()) {
         return Err(AnalysisError::NonFinite { what: "the path" });
@@ -158,11 +162,7 @@ pub fn ks_statistic(a: &[f64], b: &[f64]) -> Result<f64, AnalysisError> {
 /// `goal`, seconds; `None` when the trajectory never reaches it.
 pub fn time_to_goal(trajectory: &Trajectory, goal: &Disc) -> Option<f64> {
     let start = trajectory.samples.first()?.time;
-    trajectory
-        .samples
-        .iter()
-        .find(|s| goal.contains(s.position))
-        .map(|s| s.time - start)
+    trajectory.samples.iter().find(|s| goal.contains(s.position)).map(|s| s.time - start)
 }
 
 /// The smallest distance between the edge of a body of radius
@@ -170,9 +170,7 @@ pub fn time_to_goal(trajectory: &Trajectory, goal: &Disc) -> Option<f64> {
 /// metres (negative when the body overlaps a wall); `None` without walls
 /// or samples.
 pub fn min_wall_clearance(path: &[Point], walls: &[Wall], agent_radius: f64) -> Option<f64> {
-    path.iter()
-        .flat_map(|&p| walls.iter().map(move |w| w.surface_distance(p) - agent_radius))
-        .min_by(f64::total_cmp)
+    path.iter().flat_map(|&p| walls.iter().map(move |w| w.surface_distance(p) - agent_radius)).min_by(f64::total_cmp)
 }
 
 /// Discrete Fréchet distance (Eiter and Mannila 1994): the shortest leash

@@ -48,14 +48,8 @@ impl ProcrustesFit {
     pub fn map_b(&self, p: [f64; 2]) -> [f64; 2] {
         let z = [(p[0] - self.b_centroid[0]) / self.b_norm, (p[1] - self.b_centroid[1]) / self.b_norm];
         let r = self.rotation;
-        let fitted = [
-            self.scale * (r[0][0] * z[0] + r[0][1] * z[1]),
-            self.scale * (r[1][0] * z[0] + r[1][1] * z[1]),
-        ];
-        [
-            self.a_centroid[0] + self.a_norm * fitted[0],
-            self.a_centroid[1] + self.a_norm * fitted[1],
-        ]
+        let fitted = [self.scale * (r[0][0] * z[0] + r[0][1] * z[1]), self.scale * (r[1][0] * z[0] + r[1][1] * z[1])];
+        [self.a_centroid[0] + self.a_norm * fitted[0], self.a_centroid[1] + self.a_norm * fitted[1]]
     }
 }
 
@@ -69,9 +63,7 @@ struct Standardised {
 /// Centres `points` and scales them to unit Frobenius norm.
 fn standardise(points: &[[f64; 2]], which: &'static str) -> Result<Standardised, AnalysisError> {
     let n = points.len() as f64;
-    let centroid = points
-        .iter()
-        .fold([0.0, 0.0], |acc, p| [acc[0] + p[0] / n, acc[1] + p[1] / n]);
+    let centroid = points.iter().fold([0.0, 0.0], |acc, p| [acc[0] + p[0] / n, acc[1] + p[1] / n]);
     let centred: Vec<[f64; 2]> = points.iter().map(|p| [p[0] - centroid[0], p[1] - centroid[1]]).collect();
     let norm = centred.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>().sqrt();
     if norm == 0.0 {
@@ -133,11 +125,7 @@ pub fn procrustes(a: &[[f64; 2]], b: &[[f64; 2]], allow_reflection: bool) -> Res
             [r[0], r[1]]
         })
         .collect();
-    let disparity = sa
-        .iter()
-        .zip(&b_fitted)
-        .map(|(p, q)| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2))
-        .sum();
+    let disparity = sa.iter().zip(&b_fitted).map(|(p, q)| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sum();
     Ok(ProcrustesFit {
         disparity,
         rotation: [[rotation[(0, 0)], rotation[(0, 1)]], [rotation[(1, 0)], rotation[(1, 1)]]],
@@ -257,10 +245,7 @@ mod tests {
     #[test]
     fn bad_inputs_are_typed_errors() {
         let two = [[0.0, 0.0], [1.0, 0.0]];
-        assert_eq!(
-            procrustes(&two, &SQUARE_ISH, true),
-            Err(AnalysisError::LengthMismatch { left: 2, right: 4 })
-        );
+        assert_eq!(procrustes(&two, &SQUARE_ISH, true), Err(AnalysisError::LengthMismatch { left: 2, right: 4 }));
         assert!(matches!(procrustes(&two[..1], &two[..1], true), Err(AnalysisError::TooFewPoints { got: 1, .. })));
         assert_eq!(
             procrustes(&two, &[[1.0, 1.0], [1.0, 1.0]], true),

@@ -11,9 +11,9 @@ use pedirl::irl::{RbfFeatures, RewardWeights};
 use pedirl::learners::policy::random_action;
 use pedirl::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use pedirl::learners::{Learner, SarsaConfig, SarsaLambda, SoftQConfig, SoftQLearning, Softmax};
-use pedirl::seeds::episode_seed;
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
+use pedirl::seeds::episode_seed;
 use pedirl::world::Env;
 
 #[derive(Debug, Args)]
@@ -131,7 +131,8 @@ fn worker(scenario: &Scenario, mode: Mode, worker: u64, budget: Duration) -> u64
     let theta = RewardWeights(vec![0.1; features.len()]);
     let reward = pedirl::irl::LinearReward { features: &features, weights: &theta };
     let mut sarsa = SarsaLambda::new(SarsaConfig::default(), QFunction::new(&scenario.q_spec()), scenario.routes());
-    let mut soft = SoftQLearning::new(SoftQConfig::default(), QFunction::new(&scenario.q_spec()), &reward, scenario.routes());
+    let mut soft =
+        SoftQLearning::new(SoftQConfig::default(), QFunction::new(&scenario.q_spec()), &reward, scenario.routes());
     let q = QFunction::new(&scenario.q_spec());
     let mut recorder = EpisodeRecorder::path_only();
     let routes = scenario.routes();
@@ -151,7 +152,9 @@ fn worker(scenario: &Scenario, mode: Mode, worker: u64, budget: Duration) -> u64
             Mode::SoftQ => u64::from(soft.run_episode(&mut env, episode, 20_000, seed).steps),
             Mode::Rollout => {
                 let policy = Softmax { temperature: 1.0 };
-                u64::from(run_policy_episode(&mut env, &q, &policy, episode, seed, &routes, &mut recorder, &mut |_| {}).steps)
+                u64::from(
+                    run_policy_episode(&mut env, &q, &policy, episode, seed, &routes, &mut recorder, &mut |_| {}).steps,
+                )
             }
         };
         episode += 1;
@@ -163,11 +166,12 @@ fn bench_features(scenario: &Scenario) -> RbfFeatures {
     let mut env = Env::new(&scenario.world());
     let states: Vec<_> = (0..256).map(|i| env.reset(i)).collect();
     let count = 128.min(states.len());
-    let prototypes = pedirl::irl::Prototypes::fit(&states, &pedirl::irl::PrototypeConfig { count, ..Default::default() })
-        .unwrap_or_else(|_| pedirl::irl::Prototypes {
-            normaliser: pedirl::irl::StateNormaliser::fit(&states),
-            centres: vec![vec![0.0; scenario.state_len()]],
-        });
+    let prototypes =
+        pedirl::irl::Prototypes::fit(&states, &pedirl::irl::PrototypeConfig { count, ..Default::default() })
+            .unwrap_or_else(|_| pedirl::irl::Prototypes {
+                normaliser: pedirl::irl::StateNormaliser::fit(&states),
+                centres: vec![vec![0.0; scenario.state_len()]],
+            });
     RbfFeatures::new(prototypes, None, true)
 }
 

@@ -49,23 +49,17 @@ fn synth(args: SynthArgs) -> anyhow::Result<()> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read walker config {}", path.display()))?;
-            toml::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("walker config {}: {e}", path.display()))?
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("walker config {}: {e}", path.display()))?
         }
         None => WalkerConfig::default(),
     };
     let bar = super::progress_bar(args.walkers as u64, "walkers");
-    let output = synthesize_with_progress(&scenario, args.walkers, args.seed, &config, |done| {
-        bar.set_position(done as u64)
-    });
+    let output =
+        synthesize_with_progress(&scenario, args.walkers, args.seed, &config, |done| bar.set_position(done as u64));
     bar.finish_and_clear();
     let output = output?;
     let walls = scenario.wall_segments();
-    let scene = Scene {
-        walls: &walls,
-        goal: Some(scenario.goal),
-        agent_radius: scenario.agent.radius,
-    };
+    let scene = Scene { walls: &walls, goal: Some(scenario.goal), agent_radius: scenario.agent.radius };
     write_trajectories(&args.out, &output.set, Some(&scene))?;
     let s = &output.summary;
     if args.json {

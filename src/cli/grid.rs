@@ -91,10 +91,16 @@ pub struct EntropyArgs {
 
 impl EntropyArgs {
     fn solver(&self) -> Box<dyn IrlSolver> {
-        let gradient = GradientConfig { learning_rate: self.learning_rate, iterations: self.iterations, ..GradientConfig::default() };
+        let gradient = GradientConfig {
+            learning_rate: self.learning_rate,
+            iterations: self.iterations,
+            ..GradientConfig::default()
+        };
         match self.method {
             EntropyMethod::Maxent => Box::new(MaxEnt { config: MaxEntConfig { gradient, ..MaxEntConfig::default() } }),
-            EntropyMethod::MceDiscounted => Box::new(MaxCausalEnt { config: MceConfig { gradient, ..MceConfig::default() } }),
+            EntropyMethod::MceDiscounted => {
+                Box::new(MaxCausalEnt { config: MceConfig { gradient, ..MceConfig::default() } })
+            }
             EntropyMethod::MceFinite => Box::new(MaxCausalEnt {
                 config: MceConfig { gradient, horizon: MceHorizon::Finite(None), ..MceConfig::default() },
             }),
@@ -145,13 +151,7 @@ fn five_by_five() -> GridWorld {
 /// The 3x3 world with a terminal goal of reward `goal` in the top right.
 fn three_by_three(goal_reward: f64) -> GridWorld {
     let goal = Cell { x: 2, y: 2 };
-    GridWorld {
-        width: 3,
-        height: 3,
-        terminal: vec![goal],
-        rewards: vec![(goal, goal_reward)],
-        ..five_by_five()
-    }
+    GridWorld { width: 3, height: 3, terminal: vec![goal], rewards: vec![(goal, goal_reward)], ..five_by_five() }
 }
 
 fn one_run(label: &str, grid: &GridWorld, args: &EntropyArgs) -> anyhow::Result<ExperimentRun> {
@@ -209,7 +209,9 @@ fn maxent_scale(args: &EntropyArgs) -> anyhow::Result<()> {
     let small = one_run("goal reward 1", &three_by_three(1.0), args)?;
     let large = one_run("goal reward 10", &three_by_three(10.0), args)?;
     let structure = reward_loss(&small.solution.reward, &large.solution.reward)?;
-    let spread = |r: &[f64]| r.iter().copied().fold(f64::NEG_INFINITY, f64::max) - r.iter().copied().fold(f64::INFINITY, f64::min);
+    let spread = |r: &[f64]| {
+        r.iter().copied().fold(f64::NEG_INFINITY, f64::max) - r.iter().copied().fold(f64::INFINITY, f64::min)
+    };
     let true_ratio = spread(&large.true_reward) / spread(&small.true_reward);
     let recovered_ratio = spread(&large.solution.reward) / spread(&small.solution.reward);
     let findings = vec![

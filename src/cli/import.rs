@@ -6,9 +6,9 @@ use anyhow::{bail, Context};
 use clap::Args;
 
 use pedirl::demos::import::{import_file, ImportOptions, ImportReport, TraceFormat};
-use pedirl::trajectory::DatasetTransform;
-use pedirl::store::mcap::{write_trajectories, Scene};
 use pedirl::scenario::Scenario;
+use pedirl::store::mcap::{write_trajectories, Scene};
+use pedirl::trajectory::DatasetTransform;
 
 #[derive(Debug, Args)]
 pub struct ImportArgs {
@@ -71,15 +71,8 @@ pub fn run(args: ImportArgs) -> anyhow::Result<()> {
     let options = import_options(&args, scenario.as_ref())?;
     let (mut set, report) = import_file(&args.input, args.format, &options)?;
 
-    let walls = scenario
-        .as_ref()
-        .map(Scenario::wall_segments)
-        .unwrap_or_default();
-    let scene = scenario.as_ref().map(|s| Scene {
-        walls: &walls,
-        goal: Some(s.goal),
-        agent_radius: s.agent.radius,
-    });
+    let walls = scenario.as_ref().map(Scenario::wall_segments).unwrap_or_default();
+    let scene = scenario.as_ref().map(|s| Scene { walls: &walls, goal: Some(s.goal), agent_radius: s.agent.radius });
     if let Some(s) = &scenario {
         if args.format != TraceFormat::Mcap {
             set.description = format!("{} in the frame of scenario `{}`", set.description, s.name);
@@ -97,11 +90,7 @@ pub fn run(args: ImportArgs) -> anyhow::Result<()> {
                 s.name
             );
         }
-        println!(
-            "wrote {} ({} trajectories)",
-            args.out.display(),
-            set.trajectories.len()
-        );
+        println!("wrote {} ({} trajectories)", args.out.display(), set.trajectories.len());
     }
     Ok(())
 }
@@ -158,57 +147,31 @@ fn import_options(args: &ImportArgs, scenario: Option<&Scenario>) -> anyhow::Res
 }
 
 fn read_options(path: &Path) -> anyhow::Result<ImportOptions> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read import options {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read import options {}", path.display()))?;
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("import options {}: {e}", path.display()))
 }
 
 fn print_report(r: &ImportReport) {
-    println!(
-        "imported {} ({}, layout {})",
-        r.file.display(),
-        r.format.name(),
-        r.layout
-    );
+    println!("imported {} ({}, layout {})", r.file.display(), r.format.name(), r.layout);
     let rate = match (r.frame_rate, r.frame_step) {
         (Some(rate), Some(step)) => format!("{rate} fps, frame step {step}, "),
         (Some(rate), None) => format!("{rate} Hz, "),
         _ => String::new(),
     };
-    println!(
-        "  {rate}unit {} m, {} comment/blank lines ignored",
-        r.unit_scale, r.lines_ignored
-    );
-    println!(
-        "  pedestrians: {} read, {} kept",
-        r.pedestrians_read, r.pedestrians_kept
-    );
-    println!(
-        "  samples: {} read, {} kept",
-        r.samples_read, r.samples_kept
-    );
+    println!("  {rate}unit {} m, {} comment/blank lines ignored", r.unit_scale, r.lines_ignored);
+    println!("  pedestrians: {} read, {} kept", r.pedestrians_read, r.pedestrians_kept);
+    println!("  samples: {} read, {} kept", r.samples_read, r.samples_kept);
     if r.repairs.is_empty() {
         println!("  repairs and drops: none");
     }
     for repair in &r.repairs {
-        let shown: Vec<String> = repair
-            .pedestrians
-            .iter()
-            .take(10)
-            .map(u64::to_string)
-            .collect();
+        let shown: Vec<String> = repair.pedestrians.iter().take(10).map(u64::to_string).collect();
         let more = repair.pedestrians.len().saturating_sub(shown.len());
-        let more = if more > 0 {
-            format!(" and {more} more")
-        } else {
-            String::new()
-        };
+        let more = if more > 0 { format!(" and {more} more") } else { String::new() };
         println!(
             "  {}: {} times, {} samples, pedestrians {}{more} ({})",
-            serde_json::to_value(repair.kind)
-                .ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default(),
+            serde_json::to_value(repair.kind).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
             repair.count,
             repair.samples,
             shown.join(", "),

@@ -20,6 +20,9 @@ pub struct IrlArgs {
 }
 
 pub fn run(args: IrlArgs) -> anyhow::Result<()> {
+    if args.study.printed_config()? {
+        return Ok(());
+    }
     let study = args.study.study()?;
     let mut progress = StudyProgress::new();
     let (summary, _lock) = study.run(&args.out, args.study.resume, &mut |e| progress.show(e))?;

@@ -8,8 +8,8 @@ use clap::Args;
 use pedirl::demos::replay::{
     replay_trajectories_with_progress, ReplayOptions, ReplaySummary, REPLAY_FILE, SUMMARY_FILE,
 };
-use pedirl::trajectory::select::TrajectoryFilter;
 use pedirl::store::mcap::read_trajectories;
+use pedirl::trajectory::select::TrajectoryFilter;
 
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
@@ -59,18 +59,15 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
     let traces = read_trajectories(&args.traces)?;
     let (to_replay, selection) = match filter {
         Some(filter) => {
-            let selection = filter
-                .select(&traces)
-                .with_context(|| "invalid selection")?;
+            let selection = filter.select(&traces).with_context(|| "invalid selection")?;
             (selection.set.clone(), Some(selection))
         }
         None => (traces, None),
     };
 
     let bar = super::progress_bar(to_replay.trajectories.len() as u64, "trajectories");
-    let replay = replay_trajectories_with_progress(&scenario, &to_replay, &options, |done| {
-        bar.set_position(done as u64)
-    });
+    let replay =
+        replay_trajectories_with_progress(&scenario, &to_replay, &options, |done| bar.set_position(done as u64));
     bar.finish_and_clear();
     let mut replay = replay?;
     if let Some(selection) = &selection {
@@ -88,21 +85,14 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
             options.penetration_tolerance
         );
     }
-    for demo in replay
-        .demos
-        .iter()
-        .filter(|d| d.stats.samples_outside_walls > 0)
-    {
+    for demo in replay.demos.iter().filter(|d| d.stats.samples_outside_walls > 0) {
         eprintln!(
             "warning: trajectory {} has {} samples outside the walls' bounding box; are the traces in this scenario's frame (pedirl import --scenario)?",
             demo.trajectory_id, demo.stats.samples_outside_walls
         );
     }
     for skip in &replay.skipped {
-        eprintln!(
-            "warning: trajectory {} ({}) skipped: {}",
-            skip.trajectory_id, skip.origin, skip.reason
-        );
+        eprintln!("warning: trajectory {} ({}) skipped: {}", skip.trajectory_id, skip.origin, skip.reason);
     }
 
     let summary = replay.write(&args.out)?;
@@ -115,27 +105,15 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
 }
 
 fn read_toml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> anyhow::Result<T> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read {what} {}", path.display()))?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("{what} {}: {e}", path.display()))
 }
 
 fn print_summary(s: &ReplaySummary, out: &Path) {
     if let Some(sel) = &s.selection {
-        let rejected: Vec<String> = sel
-            .rejected
-            .iter()
-            .map(|(r, n)| format!("{n} {r}"))
-            .collect();
-        let rejected = if rejected.is_empty() {
-            "none".to_string()
-        } else {
-            rejected.join(", ")
-        };
-        println!(
-            "selected {} of {} trajectories (rejected: {rejected})",
-            sel.selected, sel.considered
-        );
+        let rejected: Vec<String> = sel.rejected.iter().map(|(r, n)| format!("{n} {r}")).collect();
+        let rejected = if rejected.is_empty() { "none".to_string() } else { rejected.join(", ") };
+        println!("selected {} of {} trajectories (rejected: {rejected})", sel.selected, sel.considered);
     }
     println!(
         "replayed {} trajectories ({} states) in `{}`, {} skipped",
@@ -157,19 +135,12 @@ fn print_summary(s: &ReplaySummary, out: &Path) {
         "  action fit over {} actions: speed residual mean {:.4} max {:.4} v_max, heading residual mean {:.4} max {:.4} rad",
         r.actions, r.speed_mean, r.speed_max, r.heading_mean, r.heading_max
     );
-    let routes: Vec<String> = s
-        .routes
-        .iter()
-        .map(|(name, n)| format!("{name} {n}"))
-        .collect();
+    let routes: Vec<String> = s.routes.iter().map(|(name, n)| format!("{name} {n}")).collect();
     println!(
         "  routes: {}; reached goal: {}; states above max speed: {}",
         routes.join(", "),
         s.reached_goal,
         s.steps_above_max_speed
     );
-    println!(
-        "  wrote {}/{{{REPLAY_FILE}, {SUMMARY_FILE}}}",
-        out.display()
-    );
+    println!("  wrote {}/{{{REPLAY_FILE}, {SUMMARY_FILE}}}", out.display());
 }

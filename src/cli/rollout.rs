@@ -7,8 +7,8 @@ use clap::{Args, ValueEnum};
 
 use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
 use pedirl::learners::{Greedy, Policy, Softmax};
-use pedirl::store::mcap::{Scene, TrajectorySetMeta, TrajectoryWriter};
 use pedirl::qfunction::QFunction;
+use pedirl::store::mcap::{Scene, TrajectorySetMeta, TrajectoryWriter};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum PolicyKind {
@@ -76,17 +76,26 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     let origin = args.policy.display().to_string();
     let bar = super::progress_bar(args.episodes, "episodes");
     let mut write_error = None;
-    let evaluation = evaluate(&mut env, &scenario.routes(), &q, policy.as_ref(), args.episodes, args.seed, &mut recorder, |stats, rec| {
-        bar.inc(1);
-        if write_error.is_some() {
-            return;
-        }
-        if let Some(trajectory) = rec.take_trajectory(stats.episode, &origin) {
-            if let Err(e) = writer.write_trajectory(&trajectory) {
-                write_error = Some(e);
+    let evaluation = evaluate(
+        &mut env,
+        &scenario.routes(),
+        &q,
+        policy.as_ref(),
+        args.episodes,
+        args.seed,
+        &mut recorder,
+        |stats, rec| {
+            bar.inc(1);
+            if write_error.is_some() {
+                return;
             }
-        }
-    });
+            if let Some(trajectory) = rec.take_trajectory(stats.episode, &origin) {
+                if let Err(e) = writer.write_trajectory(&trajectory) {
+                    write_error = Some(e);
+                }
+            }
+        },
+    );
     bar.finish_and_clear();
     if let Some(e) = write_error {
         // Dropping the writer removes its temporary file: no partial output.

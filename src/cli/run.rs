@@ -23,6 +23,9 @@ pub struct RunArgs {
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
+    if args.study.printed_config()? {
+        return Ok(());
+    }
     let study = args.study.study()?;
     let mut progress = StudyProgress::new();
     let (mut summary, lock) = study.run(&args.out, args.study.resume, &mut |e| progress.show(e))?;

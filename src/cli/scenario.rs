@@ -33,7 +33,10 @@ pub fn run(cmd: ScenarioCommand) -> anyhow::Result<()> {
                 println!("  reachable area: {:.1} m^2", summary.reachable_area);
                 println!("  shortest start-goal path (grid): {:.2} m", summary.shortest_path);
                 println!("  state features: {}", summary.state_len);
-                println!("  routes: {}", scenario.routes.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", "));
+                println!(
+                    "  routes: {}",
+                    scenario.routes.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", ")
+                );
                 println!("  Q-table: {:.1} MB", summary.q_table_bytes as f64 / 1e6);
             }
             Ok(())

@@ -24,6 +24,10 @@ pub struct StudyArgs {
     /// after the file and the other flags).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Print the resolved settings as TOML (loadable with --config) and
+    /// exit without running.
+    #[arg(long)]
+    pub print_config: bool,
     /// Scenario TOML file (default: the embedded assets/maze.toml).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
@@ -159,6 +163,15 @@ impl StudyArgs {
             config.baseline.dir.clone_from(&self.baseline);
         }
         Ok(config)
+    }
+
+    /// With `--print-config`, prints the resolved settings and returns
+    /// true: the command has nothing more to do.
+    pub fn printed_config(&self) -> anyhow::Result<bool> {
+        if self.print_config {
+            print!("{}", self.config()?.to_toml()?);
+        }
+        Ok(self.print_config)
     }
 
     /// Loads the study these flags describe, printing what reading the

@@ -45,11 +45,11 @@ use thiserror::Error;
 
 use crate::actions::{wrap_angle, Action};
 use crate::demos::resample::{resample, ResampleError, ResampleOptions, Smoothing};
-use crate::trajectory::select::{Rejection, Selection};
-use crate::store::atomic::write_atomically;
 use crate::geometry::routes::classify;
 use crate::geometry::Point;
 use crate::scenario::Scenario;
+use crate::store::atomic::write_atomically;
+use crate::trajectory::select::{Rejection, Selection};
 use crate::trajectory::{Trajectory, TrajectorySet, TrajectorySource};
 use crate::world::{feature_names, AgentState, Sensor, StateVector};
 
@@ -345,11 +345,7 @@ impl SelectionCounts {
         Self {
             considered: selection.considered,
             selected: selection.set.trajectories.len(),
-            rejected: selection
-                .rejected
-                .iter()
-                .map(|(reason, count)| (rejection_name(*reason), *count))
-                .collect(),
+            rejected: selection.rejected.iter().map(|(reason, count)| (rejection_name(*reason), *count)).collect(),
         }
     }
 }
@@ -533,31 +529,18 @@ struct Replayer<'a> {
 impl<'a> Replayer<'a> {
     fn new(scenario: &'a Scenario, options: &'a ReplayOptions) -> Self {
         let walls = scenario.wall_segments();
-        let extent = walls.iter().fold(
+        let extent = walls.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |e, w| {
             [
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            ],
-            |e, w| {
-                [
-                    e[0].min(w.a[0]).min(w.b[0]),
-                    e[1].min(w.a[1]).min(w.b[1]),
-                    e[2].max(w.a[0]).max(w.b[0]),
-                    e[3].max(w.a[1]).max(w.b[1]),
-                ]
-            },
-        );
+                e[0].min(w.a[0]).min(w.b[0]),
+                e[1].min(w.a[1]).min(w.b[1]),
+                e[2].max(w.a[0]).max(w.b[0]),
+                e[3].max(w.a[1]).max(w.b[1]),
+            ]
+        });
         Self {
             scenario,
             options,
-            sensor: Sensor::new(
-                &walls,
-                scenario.goal,
-                scenario.agent.radius,
-                scenario.simulation.nearest_walls,
-            ),
+            sensor: Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls),
             routes: scenario.routes(),
             extent,
         }
@@ -565,12 +548,8 @@ impl<'a> Replayer<'a> {
 
     /// The replayed demonstration, or why the trajectory is skipped; an
     /// error only for broken input.
-    fn replay(
-        &mut self,
-        trajectory: &Trajectory,
-    ) -> Result<Result<ReplayedDemo, SkippedTrajectory>, ReplayError> {
-        let resample_options = ResampleOptions::new(self.scenario.simulation.dt)
-            .with_smoothing(self.options.smoothing);
+    fn replay(&mut self, trajectory: &Trajectory) -> Result<Result<ReplayedDemo, SkippedTrajectory>, ReplayError> {
+        let resample_options = ResampleOptions::new(self.scenario.simulation.dt).with_smoothing(self.options.smoothing);
         let resampled = match resample(trajectory, &resample_options) {
             Ok(r) => r,
             Err(e @ (ResampleError::TooShort { .. } | ResampleError::TooFewSamples { .. })) => {
@@ -606,14 +585,8 @@ impl<'a> Replayer<'a> {
         let mut states = Vec::with_capacity(samples.len());
         let mut penetrations = Vec::with_capacity(samples.len());
         let mut min_clearance = f64::INFINITY;
-        for ((&position, &(speed, _)), &heading) in
-            positions.iter().zip(&speeds_and_directions).zip(&headings)
-        {
-            let agent = AgentState {
-                position,
-                speed,
-                heading,
-            };
+        for ((&position, &(speed, _)), &heading) in positions.iter().zip(&speeds_and_directions).zip(&headings) {
+            let agent = AgentState { position, speed, heading };
             let state = self.sensor.observe(&agent);
             min_clearance = min_clearance.min(self.sensor.clearance());
             penetrations.push(self.sensor.penetration(position));
@@ -622,23 +595,10 @@ impl<'a> Replayer<'a> {
         }
         let (actions, residuals): (Vec<Action>, Vec<[f64; 2]>) = agents
             .windows(2)
-            .map(|w| {
-                Action::nearest(
-                    w[1].speed - w[0].speed,
-                    wrap_angle(w[1].heading - w[0].heading),
-                    max_speed,
-                )
-            })
+            .map(|w| Action::nearest(w[1].speed - w[0].speed, wrap_angle(w[1].heading - w[0].heading), max_speed))
             .unzip();
 
-        let stats = self.stats(
-            &times,
-            &agents,
-            &penetrations,
-            &residuals,
-            min_clearance,
-            &resampled,
-        );
+        let stats = self.stats(&times, &agents, &penetrations, &residuals, min_clearance, &resampled);
         Ok(Ok(ReplayedDemo {
             trajectory_id: trajectory.id,
             source: trajectory.source.clone(),
@@ -656,10 +616,7 @@ impl<'a> Replayer<'a> {
     /// moving, the previous heading while (nearly) still.
     fn headings(&self, motion: &[(f64, f64)], start: Point) -> Vec<f64> {
         let still = self.options.still_speed;
-        let first_moving = motion
-            .iter()
-            .find(|(speed, _)| *speed >= still)
-            .map(|&(_, dir)| dir);
+        let first_moving = motion.iter().find(|(speed, _)| *speed >= still).map(|&(_, dir)| dir);
         let mut heading = first_moving.unwrap_or_else(|| self.sensor.goal_direction(start));
         motion
             .iter()
@@ -682,15 +639,11 @@ impl<'a> Replayer<'a> {
         resampled: &Trajectory,
     ) -> DemoStats {
         let n = agents.len();
-        let (deepest_index, max_penetration) =
-            penetrations
-                .iter()
-                .copied()
-                .enumerate()
-                .fold(
-                    (0, 0.0),
-                    |best, (i, p)| if p > best.1 { (i, p) } else { best },
-                );
+        let (deepest_index, max_penetration) = penetrations
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, 0.0), |best, (i, p)| if p > best.1 { (i, p) } else { best });
         let max_speed_limit = self.scenario.agent.max_speed;
         let mean = |values: &mut dyn Iterator<Item = f64>| {
             let (sum, count) = values.fold((0.0, 0usize), |(s, c), v| (s + v, c + 1));
@@ -711,11 +664,7 @@ impl<'a> Replayer<'a> {
             max_speed: largest(&mut agents.iter().map(|a| a.speed)),
             steps_above_max_speed: agents.iter().filter(|a| a.speed > max_speed_limit).count(),
             max_penetration,
-            max_penetration_time: if max_penetration > 0.0 {
-                times.get(deepest_index).copied()
-            } else {
-                None
-            },
+            max_penetration_time: if max_penetration > 0.0 { times.get(deepest_index).copied() } else { None },
             min_clearance,
             flagged: max_penetration > self.options.penetration_tolerance,
             samples_outside_walls: path
@@ -760,11 +709,7 @@ impl ReplaySet {
         let pooled_max = |i: usize| all_residuals().map(|r| r[i].abs()).fold(0.0, f64::max);
         let mut routes = BTreeMap::new();
         for d in &self.demos {
-            let name = d
-                .stats
-                .route
-                .clone()
-                .unwrap_or_else(|| NO_ROUTE.to_string());
+            let name = d.stats.route.clone().unwrap_or_else(|| NO_ROUTE.to_string());
             *routes.entry(name).or_insert(0) += 1;
         }
         ReplaySummary {
@@ -776,11 +721,7 @@ impl ReplaySet {
             states: self.demos.iter().map(ReplayedDemo::len).sum(),
             penetration_tolerance: self.options.penetration_tolerance,
             penetration_free,
-            penetration_free_share: if replayed == 0 {
-                1.0
-            } else {
-                penetration_free as f64 / replayed as f64
-            },
+            penetration_free_share: if replayed == 0 { 1.0 } else { penetration_free as f64 / replayed as f64 },
             flagged: self
                 .flagged()
                 .map(|d| FlaggedTrajectory {
@@ -789,11 +730,7 @@ impl ReplaySet {
                     time: d.stats.max_penetration_time.unwrap_or(0.0),
                 })
                 .collect(),
-            max_penetration: self
-                .demos
-                .iter()
-                .map(|d| d.stats.max_penetration)
-                .fold(0.0, f64::max),
+            max_penetration: self.demos.iter().map(|d| d.stats.max_penetration).fold(0.0, f64::max),
             residuals: ResidualStats {
                 actions,
                 speed_mean: pooled_mean(0),
@@ -801,25 +738,14 @@ impl ReplaySet {
                 heading_mean: pooled_mean(1),
                 heading_max: pooled_max(1),
             },
-            steps_above_max_speed: self
-                .demos
-                .iter()
-                .map(|d| d.stats.steps_above_max_speed)
-                .sum(),
-            samples_outside_walls: self
-                .demos
-                .iter()
-                .map(|d| d.stats.samples_outside_walls)
-                .sum(),
+            steps_above_max_speed: self.demos.iter().map(|d| d.stats.steps_above_max_speed).sum(),
+            samples_outside_walls: self.demos.iter().map(|d| d.stats.samples_outside_walls).sum(),
             routes,
             reached_goal: self.demos.iter().filter(|d| d.stats.reached_goal).count(),
             trajectories: self
                 .demos
                 .iter()
-                .map(|d| TrajectorySummary {
-                    trajectory_id: d.trajectory_id,
-                    stats: d.stats.clone(),
-                })
+                .map(|d| TrajectorySummary { trajectory_id: d.trajectory_id, stats: d.stats.clone() })
                 .collect(),
         }
     }
@@ -854,21 +780,12 @@ impl ReplaySet {
             format_version: u32,
         }
         let version: Version =
-            serde_json::from_slice(&bytes).map_err(|source| ReplayError::Parse {
-                path: path.clone(),
-                source,
-            })?;
+            serde_json::from_slice(&bytes).map_err(|source| ReplayError::Parse { path: path.clone(), source })?;
         if version.format_version != REPLAY_FORMAT_VERSION {
-            return Err(ReplayError::UnsupportedVersion {
-                path,
-                found: version.format_version,
-            });
+            return Err(ReplayError::UnsupportedVersion { path, found: version.format_version });
         }
         let set: ReplaySet =
-            serde_json::from_slice(&bytes).map_err(|source| ReplayError::Parse {
-                path: path.clone(),
-                source,
-            })?;
+            serde_json::from_slice(&bytes).map_err(|source| ReplayError::Parse { path: path.clone(), source })?;
         set.check_consistent(&path)?;
         Ok(set)
     }
@@ -916,36 +833,20 @@ impl ReplaySet {
             if n == 0 {
                 return Err(fail("no states".into()));
             }
-            for (name, len) in [
-                ("times", d.times.len()),
-                ("agents", d.agents.len()),
-                ("penetrations", d.penetrations.len()),
-            ] {
+            for (name, len) in
+                [("times", d.times.len()), ("agents", d.agents.len()), ("penetrations", d.penetrations.len())]
+            {
                 if len != n {
                     return Err(fail(format!("{len} {name} for {n} states")));
                 }
             }
-            for (name, len) in [
-                ("actions", d.actions.len()),
-                ("residuals", d.residuals.len()),
-            ] {
+            for (name, len) in [("actions", d.actions.len()), ("residuals", d.residuals.len())] {
                 if len != n - 1 {
-                    return Err(fail(format!(
-                        "{len} {name} for {n} states (expected {})",
-                        n - 1
-                    )));
+                    return Err(fail(format!("{len} {name} for {n} states (expected {})", n - 1)));
                 }
             }
-            if let Some((k, s)) = d
-                .states
-                .iter()
-                .enumerate()
-                .find(|(_, s)| s.len() != features)
-            {
-                return Err(fail(format!(
-                    "state {k} has {} features, expected {features}",
-                    s.len()
-                )));
+            if let Some((k, s)) = d.states.iter().enumerate().find(|(_, s)| s.len() != features) {
+                return Err(fail(format!("state {k} has {} features, expected {features}", s.len())));
             }
         }
         Ok(())
@@ -954,26 +855,15 @@ impl ReplaySet {
 
 fn write_json<T: Serialize>(path: &Path, value: &T, pretty: bool) -> Result<(), ReplayError> {
     // Encode first, so an unencodable value leaves no file behind.
-    let bytes = if pretty {
-        serde_json::to_vec_pretty(value)
-    } else {
-        serde_json::to_vec(value)
-    }
-    .map_err(|source| ReplayError::Encode {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = if pretty { serde_json::to_vec_pretty(value) } else { serde_json::to_vec(value) }
+        .map_err(|source| ReplayError::Encode { path: path.to_path_buf(), source })?;
     write_atomically(path, |file| {
         let mut w = BufWriter::new(file);
         w.write_all(&bytes)?;
         w.write_all(b"\n")?;
         w.flush()
     })
-    .map_err(|source| ReplayError::Io {
-        path: path.to_path_buf(),
-        action: "cannot write",
-        source,
-    })
+    .map_err(|source| ReplayError::Io { path: path.to_path_buf(), action: "cannot write", source })
 }
 
 #[cfg(test)]
@@ -990,20 +880,14 @@ mod tests {
         let scenario = Scenario::default_maze().unwrap();
         let still = walk(1, [2.0, 2.0], [0.0, 0.0], 2.0);
         let short = walk(2, [2.0, 2.0], [1.0, 0.0], 0.125);
-        let set = TrajectorySet {
-            trajectories: vec![still, short],
-            ..Default::default()
-        };
+        let set = TrajectorySet { trajectories: vec![still, short], ..Default::default() };
         let replay = replay_trajectories(&scenario, &set, &ReplayOptions::default()).unwrap();
         assert_eq!(replay.demos.len(), 1);
         assert_eq!(replay.skipped.len(), 1);
         assert_eq!(replay.skipped[0].trajectory_id, 2);
         let demo = &replay.demos[0];
         // The goal (12.5, 2) lies straight ahead along +x.
-        assert!(demo
-            .agents
-            .iter()
-            .all(|a| a.heading.abs() < 1e-12 && a.speed < 1e-9));
+        assert!(demo.agents.iter().all(|a| a.heading.abs() < 1e-12 && a.speed < 1e-9));
         assert!(demo.actions.iter().all(|&a| a == Action::KEEP));
     }
 
@@ -1013,10 +897,7 @@ mod tests {
         let bad = ReplayOptions::default().with_penetration_tolerance(-1.0);
         assert!(matches!(
             replay_trajectories(&scenario, &TrajectorySet::default(), &bad),
-            Err(ReplayError::InvalidOptions {
-                field: "penetration_tolerance",
-                ..
-            })
+            Err(ReplayError::InvalidOptions { field: "penetration_tolerance", .. })
         ));
     }
 }

@@ -65,9 +65,7 @@ pub enum Smoothing {
 
 impl Default for Smoothing {
     fn default() -> Self {
-        Smoothing::SavitzkyGolay {
-            window: DEFAULT_SMOOTHING_WINDOW,
-        }
+        Smoothing::SavitzkyGolay { window: DEFAULT_SMOOTHING_WINDOW }
     }
 }
 
@@ -85,10 +83,7 @@ pub struct ResampleOptions {
 impl ResampleOptions {
     /// Resampling to `dt` with the default smoothing.
     pub fn new(dt: f64) -> Self {
-        Self {
-            dt,
-            smoothing: Smoothing::default(),
-        }
+        Self { dt, smoothing: Smoothing::default() }
     }
 
     /// Sets the smoothing.
@@ -136,10 +131,7 @@ pub enum ResampleError {
 }
 
 /// Resamples one trajectory to `options.dt` (see the module docs).
-pub fn resample(
-    trajectory: &Trajectory,
-    options: &ResampleOptions,
-) -> Result<Trajectory, ResampleError> {
+pub fn resample(trajectory: &Trajectory, options: &ResampleOptions) -> Result<Trajectory, ResampleError> {
     let dt = options.dt;
     if !(dt.is_finite() && dt > 0.0) {
         return Err(ResampleError::Step(dt));
@@ -147,20 +139,14 @@ pub fn resample(
     let id = trajectory.id;
     let samples = &trajectory.samples;
     if samples.len() < 2 {
-        return Err(ResampleError::TooFewSamples {
-            id,
-            count: samples.len(),
-        });
+        return Err(ResampleError::TooFewSamples { id, count: samples.len() });
     }
     let times: Vec<f64> = samples.iter().map(|s| s.time).collect();
     let positions: Vec<[f64; 2]> = samples.iter().map(|s| s.position).collect();
     for (index, pair) in times.windows(2).enumerate() {
         let increasing = pair[0].is_finite() && pair[1].is_finite() && pair[1] > pair[0];
         if !increasing {
-            return Err(ResampleError::TimeNotIncreasing {
-                id,
-                index: index + 1,
-            });
+            return Err(ResampleError::TimeNotIncreasing { id, index: index + 1 });
         }
     }
     let t0 = times[0];
@@ -173,10 +159,7 @@ pub fn resample(
             }
             let step = native_step(&times);
             let grid = uniform_grid(t0, times[times.len() - 1], step);
-            let native: Vec<[f64; 2]> = grid
-                .iter()
-                .map(|&t| interpolate(&times, &positions, t))
-                .collect();
+            let native: Vec<[f64; 2]> = grid.iter().map(|&t| interpolate(&times, &positions, t)).collect();
             // Nearest odd window: half-width in samples, rounded.
             let half_width = (window / (2.0 * step)).round() as usize;
             let xs: Vec<f64> = native.iter().map(|p| p[0]).collect();
@@ -190,16 +173,9 @@ pub fn resample(
     let end = curve_times[curve_times.len() - 1];
     let grid = uniform_grid(t0, end, dt);
     if grid.len() < 2 {
-        return Err(ResampleError::TooShort {
-            id,
-            duration: end - t0,
-            dt,
-        });
+        return Err(ResampleError::TooShort { id, duration: end - t0, dt });
     }
-    let points: Vec<[f64; 2]> = grid
-        .iter()
-        .map(|&t| interpolate(&curve_times, &curve, t))
-        .collect();
+    let points: Vec<[f64; 2]> = grid.iter().map(|&t| interpolate(&curve_times, &curve, t)).collect();
     let last = points.len() - 1;
     let resampled = grid
         .iter()
@@ -207,35 +183,19 @@ pub fn resample(
         .map(|(k, &t)| {
             let (before, after) = (k.saturating_sub(1), (k + 1).min(last));
             let span = (after - before) as f64 * dt;
-            let velocity = [
-                (points[after][0] - points[before][0]) / span,
-                (points[after][1] - points[before][1]) / span,
-            ];
-            TrajectorySample {
-                velocity: Some(velocity),
-                ..TrajectorySample::at(t, points[k])
-            }
+            let velocity =
+                [(points[after][0] - points[before][0]) / span, (points[after][1] - points[before][1]) / span];
+            TrajectorySample { velocity: Some(velocity), ..TrajectorySample::at(t, points[k]) }
         })
         .collect();
-    Ok(Trajectory {
-        id,
-        samples: resampled,
-        source: trajectory.source.clone(),
-    })
+    Ok(Trajectory { id, samples: resampled, source: trajectory.source.clone() })
 }
 
 /// Resamples every trajectory of `set`; the result's frame rate is `1/dt`.
 /// Fails on the first trajectory that cannot be resampled (select with a
 /// minimum duration of at least `dt` first).
-pub fn resample_set(
-    set: &TrajectorySet,
-    options: &ResampleOptions,
-) -> Result<TrajectorySet, ResampleError> {
-    let trajectories = set
-        .trajectories
-        .iter()
-        .map(|t| resample(t, options))
-        .collect::<Result<Vec<_>, _>>()?;
+pub fn resample_set(set: &TrajectorySet, options: &ResampleOptions) -> Result<TrajectorySet, ResampleError> {
+    let trajectories = set.trajectories.iter().map(|t| resample(t, options)).collect::<Result<Vec<_>, _>>()?;
     Ok(TrajectorySet {
         trajectories,
         frame_rate: Some(1.0 / options.dt),
@@ -276,11 +236,7 @@ pub fn savitzky_golay_quadratic(values: &[f64], half_width: usize) -> Vec<f64> {
                 edge = fit_weights(window, at as f64);
                 &edge
             };
-            weights
-                .iter()
-                .zip(&values[start..start + window])
-                .map(|(w, v)| w * v)
-                .sum()
+            weights.iter().zip(&values[start..start + window]).map(|(w, v)| w * v).sum()
         })
         .collect()
 }
@@ -299,9 +255,7 @@ fn fit_weights(window: usize, at: f64) -> Vec<f64> {
     let p2 = |v: f64| v * v - s2 / n;
     let norm2 = u.iter().map(|&v| p2(v) * p2(v)).sum::<f64>();
     let a = at - middle;
-    u.iter()
-        .map(|&v| 1.0 / n + a * v / s2 + p2(a) * p2(v) / norm2)
-        .collect()
+    u.iter().map(|&v| 1.0 / n + a * v / s2 + p2(a) * p2(v) / norm2).collect()
 }
 
 /// The recording's own step: the median time step, adjusted so that a
@@ -354,9 +308,7 @@ mod tests {
 
     #[test]
     fn parabolas_pass_through_unchanged_including_the_ends() {
-        let values: Vec<f64> = (0..20)
-            .map(|i| 0.3 * (i * i) as f64 - 2.0 * i as f64 + 1.0)
-            .collect();
+        let values: Vec<f64> = (0..20).map(|i| 0.3 * (i * i) as f64 - 2.0 * i as f64 + 1.0).collect();
         let smoothed = savitzky_golay_quadratic(&values, 4);
         for (a, b) in values.iter().zip(&smoothed) {
             assert!((a - b).abs() < 1e-9, "{a} vs {b}");
@@ -372,9 +324,7 @@ mod tests {
 
     #[test]
     fn jitter_is_reduced() {
-        let values: Vec<f64> = (0..40)
-            .map(|i| if i % 2 == 0 { 0.01 } else { -0.01 })
-            .collect();
+        let values: Vec<f64> = (0..40).map(|i| if i % 2 == 0 { 0.01 } else { -0.01 }).collect();
         let smoothed = savitzky_golay_quadratic(&values, 4);
         let interior = &smoothed[4..36];
         assert!(interior.iter().all(|v| v.abs() < 0.002));
@@ -407,20 +357,11 @@ mod tests {
             samples: vec![TrajectorySample::at(0.0, [0.0, 0.0])],
             source: TrajectorySource::default(),
         };
-        assert_eq!(
-            resample(&one, &ResampleOptions::new(0.1)),
-            Err(ResampleError::TooFewSamples { id: 3, count: 1 })
-        );
+        assert_eq!(resample(&one, &ResampleOptions::new(0.1)), Err(ResampleError::TooFewSamples { id: 3, count: 1 }));
         let mut two = one.clone();
         two.samples.push(TrajectorySample::at(0.05, [0.0, 0.1]));
-        assert!(matches!(
-            resample(&two, &ResampleOptions::new(0.1)),
-            Err(ResampleError::TooShort { id: 3, .. })
-        ));
-        assert_eq!(
-            resample(&two, &ResampleOptions::new(0.0)),
-            Err(ResampleError::Step(0.0))
-        );
+        assert!(matches!(resample(&two, &ResampleOptions::new(0.1)), Err(ResampleError::TooShort { id: 3, .. })));
+        assert_eq!(resample(&two, &ResampleOptions::new(0.0)), Err(ResampleError::Step(0.0)));
         two.samples[1].time = 0.0;
         assert!(matches!(
             resample(&two, &ResampleOptions::new(0.01)),

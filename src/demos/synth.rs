@@ -59,9 +59,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::actions::wrap_angle;
-use crate::seeds::episode_seed;
 use crate::geometry::{Gate, Point, Route};
 use crate::scenario::Scenario;
+use crate::seeds::episode_seed;
 use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
 use crate::world::{sample_region, Sensor};
 
@@ -181,9 +181,7 @@ pub enum SynthError {
         scenario: String,
     },
     /// No part of a gate leaves room for the body and the margin.
-    #[error(
-        "route `{route}` gate {gate}: no point on it keeps the body {margin} m from every wall"
-    )]
+    #[error("route `{route}` gate {gate}: no point on it keeps the body {margin} m from every wall")]
     GateBlocked {
         /// Route name.
         route: String,
@@ -284,26 +282,19 @@ pub struct SynthOutput {
 impl WalkerConfig {
     /// Checks the parameters against themselves and the scenario.
     pub fn validate(&self, scenario: &Scenario) -> Result<(), SynthError> {
-        let invalid =
-            |field: &'static str, reason: String| SynthError::InvalidConfig { field, reason };
+        let invalid = |field: &'static str, reason: String| SynthError::InvalidConfig { field, reason };
         let positive = |field: &'static str, value: f64| {
             if value.is_finite() && value > 0.0 {
                 Ok(())
             } else {
-                Err(invalid(
-                    field,
-                    format!("must be finite and positive, got {value}"),
-                ))
+                Err(invalid(field, format!("must be finite and positive, got {value}")))
             }
         };
         let non_negative = |field: &'static str, value: f64| {
             if value.is_finite() && value >= 0.0 {
                 Ok(())
             } else {
-                Err(invalid(
-                    field,
-                    format!("must be finite and >= 0, got {value}"),
-                ))
+                Err(invalid(field, format!("must be finite and >= 0, got {value}")))
             }
         };
         positive("speed_mean", self.speed_mean)?;
@@ -311,10 +302,7 @@ impl WalkerConfig {
         positive("speed_min", self.speed_min)?;
         positive("speed_max", self.speed_max)?;
         if self.speed_min > self.speed_max {
-            return Err(invalid(
-                "speed_min",
-                format!("{} exceeds speed_max {}", self.speed_min, self.speed_max),
-            ));
+            return Err(invalid("speed_min", format!("{} exceeds speed_max {}", self.speed_min, self.speed_max)));
         }
         if self.speed_max > scenario.agent.max_speed {
             return Err(invalid(
@@ -330,10 +318,7 @@ impl WalkerConfig {
         positive("lookahead", self.lookahead)?;
         non_negative("approach", self.approach)?;
         if !(0.0..=1.0).contains(&self.lateral_spread) {
-            return Err(invalid(
-                "lateral_spread",
-                format!("must lie in [0, 1], got {}", self.lateral_spread),
-            ));
+            return Err(invalid("lateral_spread", format!("must lie in [0, 1], got {}", self.lateral_spread)));
         }
         non_negative("wall_margin", self.wall_margin)?;
         if !self.min_clearance.is_finite() {
@@ -385,51 +370,28 @@ pub fn synthesize_with_progress(
     mut progress: impl FnMut(usize),
 ) -> Result<SynthOutput, SynthError> {
     config.validate(scenario)?;
-    let route = scenario
-        .routes()
-        .into_iter()
-        .next()
-        .ok_or_else(|| SynthError::NoRoute {
-            scenario: scenario.name.clone(),
-        })?;
-    let mut sensor = Sensor::new(
-        &scenario.wall_segments(),
-        scenario.goal,
-        scenario.agent.radius,
-        scenario.simulation.nearest_walls,
-    );
+    let route =
+        scenario.routes().into_iter().next().ok_or_else(|| SynthError::NoRoute { scenario: scenario.name.clone() })?;
+    let mut sensor =
+        Sensor::new(&scenario.wall_segments(), scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
     let lanes = route
         .gates
         .iter()
         .enumerate()
         .map(|(i, gate)| {
-            usable_part(gate, &mut sensor, config.wall_margin).ok_or_else(|| {
-                SynthError::GateBlocked {
-                    route: route.name.clone(),
-                    gate: i,
-                    margin: config.wall_margin,
-                }
+            usable_part(gate, &mut sensor, config.wall_margin).ok_or_else(|| SynthError::GateBlocked {
+                route: route.name.clone(),
+                gate: i,
+                margin: config.wall_margin,
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
 
-    let origin = format!(
-        "pedirl demos synth --seed {seed} (scenario `{}`)",
-        scenario.name
-    );
+    let origin = format!("pedirl demos synth --seed {seed} (scenario `{}`)", scenario.name);
     let mut trajectories = Vec::with_capacity(walkers);
     let mut per_walker = Vec::with_capacity(walkers);
     for i in 0..walkers as u64 {
-        let (trajectory, summary) = walk(
-            scenario,
-            &route,
-            &lanes,
-            &mut sensor,
-            config,
-            seed,
-            i,
-            &origin,
-        )?;
+        let (trajectory, summary) = walk(scenario, &route, &lanes, &mut sensor, config, seed, i, &origin)?;
         trajectories.push(trajectory);
         per_walker.push(summary);
         progress(i as usize + 1);
@@ -438,10 +400,7 @@ pub fn synthesize_with_progress(
     let n = per_walker.len().max(1) as f64;
     let mean_of = |f: fn(&WalkerSummary) -> f64| per_walker.iter().map(f).sum::<f64>() / n;
     let mean_preferred_speed = mean_of(|w| w.preferred_speed);
-    let variance = per_walker
-        .iter()
-        .map(|w| (w.preferred_speed - mean_preferred_speed).powi(2))
-        .sum::<f64>()
+    let variance = per_walker.iter().map(|w| (w.preferred_speed - mean_preferred_speed).powi(2)).sum::<f64>()
         / (per_walker.len().saturating_sub(1).max(1)) as f64;
     let set = TrajectorySet {
         trajectories,
@@ -463,10 +422,7 @@ pub fn synthesize_with_progress(
         sd_preferred_speed: variance.sqrt(),
         mean_speed: mean_of(|w| w.mean_speed),
         mean_duration: mean_of(|w| w.duration),
-        min_clearance: per_walker
-            .iter()
-            .map(|w| w.min_clearance)
-            .fold(f64::INFINITY, f64::min),
+        min_clearance: per_walker.iter().map(|w| w.min_clearance).fold(f64::INFINITY, f64::min),
         config: config.clone(),
         per_walker,
     };
@@ -478,10 +434,7 @@ pub fn synthesize_with_progress(
 /// half-length).
 fn usable_part(gate: &Gate, sensor: &mut Sensor, margin: f64) -> Option<(Point, Point, f64)> {
     let length = (gate.b[0] - gate.a[0]).hypot(gate.b[1] - gate.a[1]);
-    let direction = [
-        (gate.b[0] - gate.a[0]) / length,
-        (gate.b[1] - gate.a[1]) / length,
-    ];
+    let direction = [(gate.b[0] - gate.a[0]) / length, (gate.b[1] - gate.a[1]) / length];
     let points = ((length * GATE_SCAN_PER_METRE).ceil() as usize).max(1);
     let at = |k: usize| {
         let s = length * k as f64 / points as f64;
@@ -549,17 +502,10 @@ impl Path {
     /// The point at arc length `s` (clamped to the ends).
     fn at(&self, s: f64) -> Point {
         let s = s.clamp(0.0, self.length());
-        let i = self
-            .along
-            .partition_point(|&a| a <= s)
-            .clamp(1, self.points.len() - 1);
+        let i = self.along.partition_point(|&a| a <= s).clamp(1, self.points.len() - 1);
         let (a, b) = (self.points[i - 1], self.points[i]);
         let span = self.along[i] - self.along[i - 1];
-        let t = if span > 0.0 {
-            (s - self.along[i - 1]) / span
-        } else {
-            0.0
-        };
+        let t = if span > 0.0 { (s - self.along[i - 1]) / span } else { 0.0 };
         [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]
     }
 
@@ -569,11 +515,7 @@ impl Path {
         let (a, b) = (self.points[i], self.points[i + 1]);
         let ab = [b[0] - a[0], b[1] - a[1]];
         let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-        let t = if len2 > 0.0 {
-            ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2
-        } else {
-            1.0
-        };
+        let t = if len2 > 0.0 { ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2 } else { 1.0 };
         (self.along[i] + t.clamp(0.0, 1.0) * len2.sqrt(), t >= 1.0)
     }
 }
@@ -617,8 +559,8 @@ fn walk(
     origin: &str,
 ) -> Result<(Trajectory, WalkerSummary), SynthError> {
     let mut rng = Pcg64::seed_from_u64(episode_seed(seed, id));
-    let preferred_speed = (config.speed_mean + config.speed_sd * standard_normal(&mut rng))
-        .clamp(config.speed_min, config.speed_max);
+    let preferred_speed =
+        (config.speed_mean + config.speed_sd * standard_normal(&mut rng)).clamp(config.speed_min, config.speed_max);
     let lateral_offset = if config.lateral_spread > 0.0 {
         rng.random_range(-config.lateral_spread..=config.lateral_spread)
     } else {
@@ -636,28 +578,12 @@ fn walk(
     let (first, last) = (waypoints[0], waypoints[waypoints.len() - 1]);
     // Line up with the route: along the first-to-second waypoint direction
     // (or, for a single gate, the direction the walker arrives from).
-    let entry_direction = if waypoints.len() > 1 {
-        unit(first, waypoints[1])
-    } else {
-        unit(start, first)
-    };
-    let exit_direction = if waypoints.len() > 1 {
-        unit(waypoints[waypoints.len() - 2], last)
-    } else {
-        entry_direction
-    };
-    let mut points = vec![
-        start,
-        [
-            first[0] - entry_direction[0] * config.approach,
-            first[1] - entry_direction[1] * config.approach,
-        ],
-    ];
+    let entry_direction = if waypoints.len() > 1 { unit(first, waypoints[1]) } else { unit(start, first) };
+    let exit_direction = if waypoints.len() > 1 { unit(waypoints[waypoints.len() - 2], last) } else { entry_direction };
+    let mut points =
+        vec![start, [first[0] - entry_direction[0] * config.approach, first[1] - entry_direction[1] * config.approach]];
     points.extend_from_slice(&waypoints);
-    points.push([
-        last[0] + exit_direction[0] * config.approach,
-        last[1] + exit_direction[1] * config.approach,
-    ]);
+    points.push([last[0] + exit_direction[0] * config.approach, last[1] + exit_direction[1] * config.approach]);
     points.push(scenario.goal.center);
     let path = Path::new(points);
 
@@ -674,14 +600,8 @@ fn walk(
     // Like a recording: time, position and velocity, no simulator fields
     // (the direction of the velocity orients the walker in Foxglove).
     let record = |k: u64, position: Point, speed: f64, heading: f64| TrajectorySample {
-        velocity: Some(
-            [speed * heading.cos(), speed * heading.sin()]
-                .map(|v| quantize(v, config.velocity_resolution)),
-        ),
-        ..TrajectorySample::at(
-            k as f64 * sample_period,
-            position.map(|v| quantize(v, config.position_resolution)),
-        )
+        velocity: Some([speed * heading.cos(), speed * heading.sin()].map(|v| quantize(v, config.velocity_resolution))),
+        ..TrajectorySample::at(k as f64 * sample_period, position.map(|v| quantize(v, config.position_resolution)))
     };
     let mut step: u64 = 0;
     loop {
@@ -703,10 +623,7 @@ fn walk(
             }
         }
         if step as f64 * dt > config.max_duration {
-            return Err(SynthError::TimedOut {
-                walker: id,
-                limit: config.max_duration,
-            });
+            return Err(SynthError::TimedOut { walker: id, limit: config.max_duration });
         }
 
         // Pure pursuit: project on the path (never backwards), aim ahead.
@@ -734,27 +651,15 @@ fn walk(
         let wanted_speed = preferred_speed.min((2.0 * config.max_acceleration * remaining).sqrt());
         let max_change = config.max_acceleration * dt;
         speed = (speed + (wanted_speed - speed).clamp(-max_change, max_change)).max(0.0);
-        position = [
-            position[0] + speed * dt * heading.cos(),
-            position[1] + speed * dt * heading.sin(),
-        ];
+        position = [position[0] + speed * dt * heading.cos(), position[1] + speed * dt * heading.sin()];
         step += 1;
     }
 
-    let trajectory = Trajectory {
-        id,
-        samples,
-        source: TrajectorySource {
-            origin: origin.to_string(),
-            kind: SYNTH_KIND.into(),
-        },
-    };
+    let trajectory =
+        Trajectory { id, samples, source: TrajectorySource { origin: origin.to_string(), kind: SYNTH_KIND.into() } };
     let recorded: Vec<Point> = trajectory.samples.iter().map(|s| s.position).collect();
     if !route.taken_by(&recorded) {
-        return Err(SynthError::RouteMissed {
-            walker: id,
-            route: route.name.clone(),
-        });
+        return Err(SynthError::RouteMissed { walker: id, route: route.name.clone() });
     }
     let duration = trajectory.duration();
     let path_length = trajectory.path_length();
@@ -765,11 +670,7 @@ fn walk(
         start,
         duration,
         path_length,
-        mean_speed: if duration > 0.0 {
-            path_length / duration
-        } else {
-            0.0
-        },
+        mean_speed: if duration > 0.0 { path_length / duration } else { 0.0 },
         min_clearance,
     };
     Ok((trajectory, summary))
@@ -785,10 +686,7 @@ mod tests {
         let draws: Vec<f64> = (0..20_000).map(|_| standard_normal(&mut rng)).collect();
         let mean = draws.iter().sum::<f64>() / draws.len() as f64;
         let var = draws.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / draws.len() as f64;
-        assert!(
-            mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
-            "{mean} {var}"
-        );
+        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "{mean} {var}");
     }
 
     #[test]
@@ -798,38 +696,17 @@ mod tests {
         let route = &maze.routes()[0];
         let (centre, direction, half) = usable_part(&route.gates[0], &mut sensor, 0.1).unwrap();
         // Walls' surfaces at 4.1 and 5.5, body 0.3, margin 0.1: 4.5 .. 5.1.
-        assert!(
-            (centre[1] - 4.8).abs() < 2e-3 && (half - 0.3).abs() < 2e-3,
-            "{centre:?} {half}"
-        );
+        assert!((centre[1] - 4.8).abs() < 2e-3 && (half - 0.3).abs() < 2e-3, "{centre:?} {half}");
         assert!((direction[1] - 1.0).abs() < 1e-12);
     }
 
     #[test]
     fn config_is_checked_against_the_scenario() {
         let maze = Scenario::default_maze().unwrap();
-        let fast = WalkerConfig {
-            speed_max: 2.5,
-            ..WalkerConfig::default()
-        };
-        assert!(matches!(
-            fast.validate(&maze),
-            Err(SynthError::InvalidConfig {
-                field: "speed_max",
-                ..
-            })
-        ));
-        let odd = WalkerConfig {
-            time_step: 0.03,
-            ..WalkerConfig::default()
-        };
-        assert!(matches!(
-            odd.validate(&maze),
-            Err(SynthError::InvalidConfig {
-                field: "time_step",
-                ..
-            })
-        ));
+        let fast = WalkerConfig { speed_max: 2.5, ..WalkerConfig::default() };
+        assert!(matches!(fast.validate(&maze), Err(SynthError::InvalidConfig { field: "speed_max", .. })));
+        let odd = WalkerConfig { time_step: 0.03, ..WalkerConfig::default() };
+        assert!(matches!(odd.validate(&maze), Err(SynthError::InvalidConfig { field: "time_step", .. })));
         assert!(WalkerConfig::default().validate(&maze).is_ok());
     }
 }

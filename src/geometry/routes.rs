@@ -39,10 +39,7 @@ pub struct Route {
 impl Route {
     /// Builds a route from its file form.
     pub fn from_spec(spec: &RouteSpec) -> Self {
-        Self {
-            name: spec.name.clone(),
-            gates: spec.gates.iter().map(|[a, b]| Gate { a: *a, b: *b }).collect(),
-        }
+        Self { name: spec.name.clone(), gates: spec.gates.iter().map(|[a, b]| Gate { a: *a, b: *b }).collect() }
     }
 
     /// True when the polyline through `path` crosses all gates in order.
@@ -91,10 +88,7 @@ impl Gate {
 
 /// Name of the first route in `routes` taken by `path`, if any.
 pub fn classify<'a>(routes: &'a [Route], path: &[Point]) -> Option<&'a str> {
-    routes
-        .iter()
-        .find(|r| r.taken_by(path))
-        .map(|r| r.name.as_str())
+    routes.iter().find(|r| r.taken_by(path)).map(|r| r.name.as_str())
 }
 
 fn orientation(a: Point, b: Point, c: Point) -> f64 {

@@ -135,7 +135,6 @@ impl IrlConfig {
     }
 }
 
-
 /// IRL settings that passed [`IrlConfig::check`]: only these start a run,
 /// so no run ever validates by convention. The discount `gamma` (also that
 /// of the feature expectations), the soft-max temperature and the goal

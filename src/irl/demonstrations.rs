@@ -52,4 +52,3 @@ impl Demonstrations {
         best.map(|(n, _)| n)
     }
 }
-

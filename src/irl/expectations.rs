@@ -9,9 +9,9 @@ use super::features::RbfFeatures;
 use crate::learners::policy::Softmax;
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use crate::learners::{EpisodeStats, Evaluation};
-use crate::seeds::episode_seed;
 use crate::qfunction::QFunction;
 use crate::scenario::Scenario;
+use crate::seeds::episode_seed;
 use crate::world::{Env, StateVector};
 
 /// Discount weight below which further states add nothing measurable to an
@@ -75,7 +75,11 @@ impl FeatureExpectations {
 }
 
 /// `sum_t gamma^t phi(s_t)` over a sequence of states.
-pub fn discounted_sum<'a>(states: impl Iterator<Item = &'a StateVector>, features: &RbfFeatures, gamma: f64) -> Vec<f64> {
+pub fn discounted_sum<'a>(
+    states: impl Iterator<Item = &'a StateVector>,
+    features: &RbfFeatures,
+    gamma: f64,
+) -> Vec<f64> {
     let mut sum = vec![0.0; features.len()];
     let mut phi = vec![0.0; features.len()];
     let mut weight = 1.0;
@@ -125,15 +129,8 @@ pub fn estimate_policy(
             |(env, recorder, phi), i| {
                 let mut sum = vec![0.0; features.len()];
                 let mut weight = 1.0;
-                let stats = run_policy_episode(
-                    env,
-                    q,
-                    &policy,
-                    i,
-                    episode_seed(seed, i),
-                    &routes,
-                    recorder,
-                    &mut |state| {
+                let stats =
+                    run_policy_episode(env, q, &policy, i, episode_seed(seed, i), &routes, recorder, &mut |state| {
                         if weight >= DISCOUNT_CUTOFF {
                             features.phi_into(state, phi);
                             for (acc, p) in sum.iter_mut().zip(phi.iter()) {
@@ -141,8 +138,7 @@ pub fn estimate_policy(
                             }
                             weight *= gamma;
                         }
-                    },
-                );
+                    });
                 (stats, sum)
             },
         )

@@ -51,7 +51,6 @@ impl IrlModel {
     }
 }
 
-
 /// The best iteration's reward, as written to `best/reward.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LearnedReward {
@@ -73,11 +72,8 @@ impl LearnedReward {
         let reward: Self = serde_json::from_str(&text)
             .map_err(|e| io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
         if reward.theta.0.len() != reward.features.len() {
-            let message = format!(
-                "theta has {} weights but the features number {}",
-                reward.theta.0.len(),
-                reward.features.len()
-            );
+            let message =
+                format!("theta has {} weights but the features number {}", reward.theta.0.len(), reward.features.len());
             return Err(io_at(path)(std::io::Error::new(std::io::ErrorKind::InvalidData, message)));
         }
         Ok(reward)
@@ -88,7 +84,6 @@ impl LearnedReward {
         LinearReward { features: &self.features, weights: &self.theta }
     }
 }
-
 
 /// Name of the learned policy's settings file in `best/`.
 pub const POLICY_FILE: &str = "policy.json";

@@ -116,4 +116,3 @@ pub struct IrlSummary {
     /// Settings.
     pub config: IrlConfig,
 }
-

@@ -105,7 +105,10 @@ impl IrlState {
         let normaliser = &features.prototypes.normaliser;
         let n = features.len();
         if normaliser.mean.len() != state_len || normaliser.scale.len() != state_len {
-            return Err(format!("its state normalisation has {} values, the scenario's states {state_len}", normaliser.mean.len()));
+            return Err(format!(
+                "its state normalisation has {} values, the scenario's states {state_len}",
+                normaliser.mean.len()
+            ));
         }
         if features.prototypes.centres.iter().any(|c| c.len() != state_len) {
             return Err(format!("a prototype does not have the {state_len} values of a state"));
@@ -138,10 +141,9 @@ pub fn check_checkpoint_state(
 ) -> Result<u64, CheckpointError> {
     let checkpoint = files.checkpoint();
     let (step, state): (u64, IrlState) = checkpoint.parse_state(bytes, scenario_fingerprint)?;
-    state.checked(step, state_len).map_err(|reason| CheckpointError::Refused {
-        file: checkpoint.state_path().display().to_string(),
-        reason,
-    })?;
+    state
+        .checked(step, state_len)
+        .map_err(|reason| CheckpointError::Refused { file: checkpoint.state_path().display().to_string(), reason })?;
     Ok(step)
 }
 
@@ -250,11 +252,8 @@ pub fn run_irl_locked(
         (IrlState { config: config.clone(), model, theta, records: Vec::new(), best: None }, QFunction::new(&q_spec), 0)
     };
     let started = Instant::now();
-    let solver = SoftQSolver {
-        config: config.soft_q.clone(),
-        early_stop: config.early_stop.clone(),
-        routes: scenario.routes(),
-    };
+    let solver =
+        SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };
     let mut env = Env::new(&scenario.world());
     // The latest Q-function; moved into each warm-started solve and back
     // out, never copied.
@@ -365,4 +364,3 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
     write(files.iterations_csv(), &csv)?;
     write(files.iterations_jsonl(), &jsonl)
 }
-

@@ -23,7 +23,14 @@ pub struct ForwardSolution {
 pub trait ForwardSolver {
     /// Learns from `start` for `reward` with at most `episodes` episodes in
     /// `env`, episode seeds derived from `seed`.
-    fn solve(&self, env: &mut Env, start: QFunction, reward: &LinearReward<'_>, episodes: u64, seed: u64) -> ForwardSolution;
+    fn solve(
+        &self,
+        env: &mut Env,
+        start: QFunction,
+        reward: &LinearReward<'_>,
+        episodes: u64,
+        seed: u64,
+    ) -> ForwardSolution;
 }
 
 /// Soft Q-learning (the soft-max Bellman backup of maximum causal entropy)
@@ -40,7 +47,14 @@ pub struct SoftQSolver {
 }
 
 impl ForwardSolver for SoftQSolver {
-    fn solve(&self, env: &mut Env, start: QFunction, reward: &LinearReward<'_>, episodes: u64, seed: u64) -> ForwardSolution {
+    fn solve(
+        &self,
+        env: &mut Env,
+        start: QFunction,
+        reward: &LinearReward<'_>,
+        episodes: u64,
+        seed: u64,
+    ) -> ForwardSolution {
         let mut learner = SoftQLearning::new(self.config.clone(), start, reward, self.routes.clone());
         let mut steps = 0u64;
         let mut monitor = self.early_stop.clone().map(ConvergenceMonitor::new);

@@ -4,14 +4,14 @@ pub mod curve;
 pub mod policy;
 pub mod rollout;
 pub mod sarsa;
+pub mod session;
 pub mod soft_q;
 pub mod stop;
 mod traces;
-pub mod session;
 
 pub use curve::{CurveWindow, LearningCurve};
 pub use policy::{EpsilonGreedy, Greedy, Policy, Softmax};
-pub use rollout::{evaluate, Evaluation, EpisodeRecorder};
+pub use rollout::{evaluate, EpisodeRecorder, Evaluation};
 pub use sarsa::{SarsaConfig, SarsaLambda};
 pub use soft_q::{Behaviour, SoftQConfig, SoftQLearning, StateReward};
 pub use stop::{ConvergenceMonitor, ConvergenceRule};

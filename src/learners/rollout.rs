@@ -5,9 +5,9 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::{EpisodeStats, Policy};
-use crate::seeds::episode_seed;
-use crate::qfunction::QFunction;
 use crate::geometry::routes::{classify, Route};
+use crate::qfunction::QFunction;
+use crate::seeds::episode_seed;
 use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySource};
 use crate::world::{Env, StepOutcome, Termination};
 
@@ -185,10 +185,8 @@ impl Evaluation {
         let route_goal_shares = routes
             .iter()
             .map(|r| {
-                let count = stats
-                    .iter()
-                    .filter(|s| s.reached_goal() && s.route.as_deref() == Some(r.name.as_str()))
-                    .count();
+                let count =
+                    stats.iter().filter(|s| s.reached_goal() && s.route.as_deref() == Some(r.name.as_str())).count();
                 (r.name.clone(), count as f64 / n)
             })
             .collect();
@@ -221,6 +219,7 @@ impl Evaluation {
 /// Runs `episodes` episodes of `policy` (seeds derived from `seed`) and
 /// summarises them; `on_episode` sees each episode's recorder (e.g. to
 /// write its trajectory out).
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     env: &mut Env,
     routes: &[Route],

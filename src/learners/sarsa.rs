@@ -6,11 +6,11 @@ use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};
 
 use super::policy::{EpsilonGreedy, Policy};
-use super::traces::Traces;
 use super::rollout::EpisodeRecorder;
+use super::traces::Traces;
 use super::{EpisodeStats, Learner};
-use crate::qfunction::QFunction;
 use crate::geometry::routes::Route;
+use crate::qfunction::QFunction;
 use crate::world::{Env, Termination};
 
 /// Sarsa(lambda) settings.
@@ -98,11 +98,7 @@ impl SarsaLambda {
     /// `routes` (used to label episodes).
     pub fn new(config: SarsaConfig, q: QFunction, routes: Vec<Route>) -> Self {
         let tilings = q.coder().tilings();
-        let traces = Traces::new(
-            q.table().rows(),
-            (config.gamma * config.lambda) as f32,
-            config.trace_min as f32,
-        );
+        let traces = Traces::new(q.table().rows(), (config.gamma * config.lambda) as f32, config.trace_min as f32);
         Self {
             config,
             q,

@@ -16,12 +16,12 @@ use serde::{Deserialize, Serialize};
 
 use super::rollout::{evaluate, EpisodeRecorder, Evaluation};
 use super::{train, EpisodeStats, Greedy, Learner, LearningCurve, SarsaConfig, SarsaLambda};
+use crate::qfunction::{QFunction, QFunctionError};
+use crate::scenario::Scenario;
 use crate::store::atomic::write_bytes_atomically;
 use crate::store::checkpoint::{Checkpoint, CheckpointError};
 use crate::store::lock::{DirLock, LockError};
 use crate::store::run_dir::{RunDir, RunFile};
-use crate::qfunction::{QFunction, QFunctionError};
-use crate::scenario::Scenario;
 use crate::world::Env;
 
 /// Version of `checkpoint.json`; bumped when its meaning changes.

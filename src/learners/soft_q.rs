@@ -11,8 +11,8 @@ use super::policy::{random_action, SoftmaxWeights};
 use super::rollout::EpisodeRecorder;
 use super::traces::Traces;
 use super::{EpisodeStats, Learner};
-use crate::qfunction::{ActionValues, QFunction};
 use crate::geometry::routes::Route;
+use crate::qfunction::{ActionValues, QFunction};
 use crate::world::{Env, StateVector, Termination};
 
 /// A reward that depends on the state only (IRL's `R_theta(s)`).

@@ -52,7 +52,8 @@ impl ConvergenceRule {
         if self.patience == 0 {
             return Err("early_stop.patience must be at least 1 window".into());
         }
-        for (name, value) in [("success_tolerance", self.success_tolerance), ("steps_tolerance", self.steps_tolerance)] {
+        for (name, value) in [("success_tolerance", self.success_tolerance), ("steps_tolerance", self.steps_tolerance)]
+        {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(format!("early_stop.{name} must be a non-negative number, got {value}"));
             }

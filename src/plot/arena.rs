@@ -4,9 +4,7 @@
 use plotters::prelude::*;
 
 use super::line::LEGEND_SAMPLE;
-use super::{
-    axes, bounds, legend, padded, render, Chart, Figure, FigureStyle, Labels, PlotError, Span,
-};
+use super::{axes, bounds, legend, padded, render, Chart, Figure, FigureStyle, Labels, PlotError, Span};
 
 /// Fraction of the arena's extent left blank around it.
 const ARENA_PAD: f64 = 0.03;
@@ -59,17 +57,10 @@ impl Arena {
 
     /// Checks that every coordinate is finite.
     fn check(&self, figure: &str) -> Result<(), PlotError> {
-        if self
-            .walls
-            .iter()
-            .any(|w| !(w.a.iter().chain(&w.b).all(|v| v.is_finite()) && w.width.is_finite()))
-        {
+        if self.walls.iter().any(|w| !(w.a.iter().chain(&w.b).all(|v| v.is_finite()) && w.width.is_finite())) {
             return Err(PlotError::non_finite(figure, "walls"));
         }
-        if let Some(r) = self
-            .regions
-            .iter()
-            .find(|r| !(r.center.iter().all(|v| v.is_finite()) && r.radius.is_finite()))
+        if let Some(r) = self.regions.iter().find(|r| !(r.center.iter().all(|v| v.is_finite()) && r.radius.is_finite()))
         {
             return Err(PlotError::non_finite(figure, &r.name));
         }
@@ -90,10 +81,7 @@ pub struct PathGroup {
 impl PathGroup {
     /// A group from a name and its paths.
     pub fn new(name: impl Into<String>, paths: Vec<Vec<[f64; 2]>>) -> Self {
-        PathGroup {
-            name: name.into(),
-            paths,
-        }
+        PathGroup { name: name.into(), paths }
     }
 }
 
@@ -146,10 +134,7 @@ pub(super) fn draw_arena(
         let ring: Vec<(f64, f64)> = (0..DISC_VERTICES)
             .map(|k| {
                 let a = std::f64::consts::TAU * k as f64 / DISC_VERTICES as f64;
-                (
-                    region.center[0] + region.radius * a.cos(),
-                    region.center[1] + region.radius * a.sin(),
-                )
+                (region.center[0] + region.radius * a.cos(), region.center[1] + region.radius * a.sin())
             })
             .collect();
         let mut closed = ring.clone();
@@ -159,9 +144,7 @@ pub(super) fn draw_arena(
             .map_err(&err)?
             .label(region.name.as_str())
             .legend(move |(x, y)| Circle::new((x + LEGEND_SAMPLE / 2, y), 5, fill));
-        chart
-            .draw_series(std::iter::once(PathElement::new(closed, outline)))
-            .map_err(&err)?;
+        chart.draw_series(std::iter::once(PathElement::new(closed, outline))).map_err(&err)?;
     }
     Ok(())
 }
@@ -175,10 +158,7 @@ impl Figure for ArenaPlot {
                 return Err(PlotError::non_finite(title, &g.name));
             }
         }
-        let path_points = self
-            .groups
-            .iter()
-            .flat_map(|g| g.paths.iter().flatten().copied());
+        let path_points = self.groups.iter().flat_map(|g| g.paths.iter().flatten().copied());
         let points: Vec<[f64; 2]> = self.arena.extent_points().chain(path_points).collect();
         let (xs, ys) = metre_ranges(title, &points)?;
         let height = style.aspect_height(xs.1 - xs.0, ys.1 - ys.0, 0);
@@ -187,20 +167,16 @@ impl Figure for ArenaPlot {
             let mut chart = axes(root, &self.labels, style, (xs, ys), false)?;
             draw_arena(&mut chart, &self.arena, style, title)?;
             for (i, group) in self.groups.iter().enumerate() {
-                let line = style
-                    .colour(i)
-                    .mix(style.path_opacity)
-                    .stroke_width(style.line_width);
+                let line = style.colour(i).mix(style.path_opacity).stroke_width(style.line_width);
                 let legend_line = style.colour(i).stroke_width(style.line_width);
                 for (k, path) in group.paths.iter().enumerate() {
-                    let drawn = chart
-                        .draw_series(LineSeries::new(path.iter().map(|p| (p[0], p[1])), line))
-                        .map_err(&err)?;
+                    let drawn =
+                        chart.draw_series(LineSeries::new(path.iter().map(|p| (p[0], p[1])), line)).map_err(&err)?;
                     // One legend entry per group, however many paths it has.
                     if k == 0 {
-                        drawn.label(group.name.as_str()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], legend_line)
-                        });
+                        drawn
+                            .label(group.name.as_str())
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], legend_line));
                     }
                 }
             }
@@ -217,28 +193,12 @@ mod tests {
     fn arena() -> Arena {
         Arena {
             walls: vec![
-                Segment {
-                    a: [0.0, 0.0],
-                    b: [10.0, 0.0],
-                    width: 0.2,
-                },
-                Segment {
-                    a: [0.0, 5.0],
-                    b: [10.0, 5.0],
-                    width: 0.2,
-                },
+                Segment { a: [0.0, 0.0], b: [10.0, 0.0], width: 0.2 },
+                Segment { a: [0.0, 5.0], b: [10.0, 5.0], width: 0.2 },
             ],
             regions: vec![
-                Region {
-                    name: "start".into(),
-                    center: [1.0, 2.5],
-                    radius: 0.5,
-                },
-                Region {
-                    name: "goal".into(),
-                    center: [9.0, 2.5],
-                    radius: 0.5,
-                },
+                Region { name: "start".into(), center: [1.0, 2.5], radius: 0.5 },
+                Region { name: "goal".into(), center: [9.0, 2.5], radius: 0.5 },
             ],
         }
     }
@@ -249,21 +209,14 @@ mod tests {
             labels: Labels::new("paths", "x (m)", "y (m)"),
             arena: arena(),
             groups: vec![
-                PathGroup::new(
-                    "real",
-                    vec![vec![[1.0, 2.5], [9.0, 2.5]], vec![[1.0, 2.0], [9.0, 3.0]]],
-                ),
+                PathGroup::new("real", vec![vec![[1.0, 2.5], [9.0, 2.5]], vec![[1.0, 2.0], [9.0, 3.0]]]),
                 PathGroup::new("learned", vec![vec![[1.0, 3.0], [5.0, 4.0], [9.0, 2.0]]]),
             ],
         };
         let svg = plot.to_svg(&FigureStyle::default()).unwrap();
         let texts = svg_texts(&svg);
         for name in ["start", "goal", "real", "learned", "paths"] {
-            assert_eq!(
-                texts.iter().filter(|t| *t == name).count(),
-                1,
-                "{name} in {texts:?}"
-            );
+            assert_eq!(texts.iter().filter(|t| *t == name).count(), 1, "{name} in {texts:?}");
         }
         assert_eq!(svg_count(&svg, "polygon"), 2);
     }

@@ -22,9 +22,7 @@ pub enum PlotError {
         series: String,
     },
     /// A heat-map grid whose value count does not match its shape.
-    #[error(
-        "figure '{figure}': a grid of {columns} x {rows} cells needs {expected} values, got {got}"
-    )]
+    #[error("figure '{figure}': a grid of {columns} x {rows} cells needs {expected} values, got {got}")]
     GridShape {
         /// Figure title.
         figure: String,
@@ -58,25 +56,16 @@ pub enum PlotError {
 impl PlotError {
     /// A closure mapping any plotters error to [`PlotError::Draw`] for `figure`.
     pub(crate) fn draw<E: std::fmt::Display>(figure: &str) -> impl Fn(E) -> PlotError + '_ {
-        move |e| PlotError::Draw {
-            figure: figure.to_string(),
-            message: e.to_string(),
-        }
+        move |e| PlotError::Draw { figure: figure.to_string(), message: e.to_string() }
     }
 
     /// [`PlotError::NonFinite`] for `series` of `figure`.
     pub(crate) fn non_finite(figure: &str, series: &str) -> PlotError {
-        PlotError::NonFinite {
-            figure: figure.to_string(),
-            series: series.to_string(),
-        }
+        PlotError::NonFinite { figure: figure.to_string(), series: series.to_string() }
     }
 
     /// [`PlotError::Empty`] for `figure`.
     pub(crate) fn empty(figure: &str, what: &str) -> PlotError {
-        PlotError::Empty {
-            figure: figure.to_string(),
-            what: what.to_string(),
-        }
+        PlotError::Empty { figure: figure.to_string(), what: what.to_string() }
     }
 }

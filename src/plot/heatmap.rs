@@ -36,19 +36,10 @@ impl Grid {
         let mut values = Vec::with_capacity(columns * rows);
         for r in 0..rows {
             for c in 0..columns {
-                values.push(f([
-                    x_range.0 + (c as f64 + 0.5) * dx,
-                    y_range.0 + (r as f64 + 0.5) * dy,
-                ]));
+                values.push(f([x_range.0 + (c as f64 + 0.5) * dx, y_range.0 + (r as f64 + 0.5) * dy]));
             }
         }
-        Grid {
-            x_range,
-            y_range,
-            columns,
-            rows,
-            values,
-        }
+        Grid { x_range, y_range, columns, rows, values }
     }
 
     /// The rectangle of cell `(column, row)`.
@@ -88,10 +79,7 @@ impl Figure for HeatMap {
                 got: g.values.len(),
             });
         }
-        if ![g.x_range.0, g.x_range.1, g.y_range.0, g.y_range.1]
-            .iter()
-            .all(|v| v.is_finite())
-        {
+        if ![g.x_range.0, g.x_range.1, g.y_range.0, g.y_range.1].iter().all(|v| v.is_finite()) {
             return Err(PlotError::non_finite(title, "grid extent"));
         }
         let Some((lo, hi)) = bounds(g.values.iter().copied().filter(|v| v.is_finite())) else {
@@ -130,23 +118,13 @@ impl Figure for HeatMap {
                 .right_y_label_area_size(style.y_label_area)
                 .build_cartesian_2d(0.0..1.0, lo..hi)
                 .map_err(&err)?;
-            scale
-                .configure_mesh()
-                .disable_mesh()
-                .x_labels(0)
-                .label_style(style.label_font())
-                .draw()
-                .map_err(&err)?;
+            scale.configure_mesh().disable_mesh().x_labels(0).label_style(style.label_font()).draw().map_err(&err)?;
             let steps = style.colour_bar_steps.max(1);
             let step = (hi - lo) / steps as f64;
             scale
                 .draw_series((0..steps).map(|k| {
                     let v0 = lo + k as f64 * step;
-                    let colour = ViridisRGB.get_color_normalized(
-                        (v0 + step / 2.0) as f32,
-                        lo as f32,
-                        hi as f32,
-                    );
+                    let colour = ViridisRGB.get_color_normalized((v0 + step / 2.0) as f32, lo as f32, hi as f32);
                     Rectangle::new([(0.0, v0), (1.0, v0 + step)], colour.filled())
                 }))
                 .map_err(&err)?;
@@ -162,13 +140,7 @@ mod tests {
 
     #[test]
     fn one_rectangle_per_cell_and_a_colour_bar() {
-        let grid = Grid::sample((0.0, 4.0), (0.0, 2.0), 4, 2, |p| {
-            if p[0] < 1.0 {
-                f64::NAN
-            } else {
-                p[0] + p[1]
-            }
-        });
+        let grid = Grid::sample((0.0, 4.0), (0.0, 2.0), 4, 2, |p| if p[0] < 1.0 { f64::NAN } else { p[0] + p[1] });
         assert_eq!(grid.values.len(), 8);
         assert!(grid.values[0].is_nan());
         assert_eq!(grid.values[1], 1.5 + 0.5);
@@ -184,37 +156,19 @@ mod tests {
         assert!(texts.iter().any(|t| t == "value") && texts.iter().any(|t| t == "field"));
         // 8 cells, the colour bar's steps, the background and plot frames.
         assert!(svg_count(&svg, "rect") >= 8 + style.colour_bar_steps);
-        let grey = format!(
-            "#{:02X}{:02X}{:02X}",
-            style.missing_colour.0, style.missing_colour.1, style.missing_colour.2
-        );
-        assert!(
-            svg.contains(&grey),
-            "a NaN cell is drawn in the missing colour"
-        );
+        let grey =
+            format!("#{:02X}{:02X}{:02X}", style.missing_colour.0, style.missing_colour.1, style.missing_colour.2);
+        assert!(svg.contains(&grey), "a NaN cell is drawn in the missing colour");
     }
 
     #[test]
     fn a_grid_of_the_wrong_size_is_refused() {
         let map = HeatMap {
             labels: Labels::new("field", "x", "y"),
-            grid: Grid {
-                x_range: (0.0, 1.0),
-                y_range: (0.0, 1.0),
-                columns: 2,
-                rows: 2,
-                values: vec![1.0; 3],
-            },
+            grid: Grid { x_range: (0.0, 1.0), y_range: (0.0, 1.0), columns: 2, rows: 2, values: vec![1.0; 3] },
             colour_bar: String::new(),
             arena: Arena::default(),
         };
-        assert!(matches!(
-            map.to_svg(&FigureStyle::default()),
-            Err(PlotError::GridShape {
-                expected: 4,
-                got: 3,
-                ..
-            })
-        ));
+        assert!(matches!(map.to_svg(&FigureStyle::default()), Err(PlotError::GridShape { expected: 4, got: 3, .. })));
     }
 }

@@ -20,10 +20,7 @@ pub struct Sample {
 impl Sample {
     /// A sample from a name and its values.
     pub fn new(name: impl Into<String>, values: Vec<f64>) -> Self {
-        Sample {
-            name: name.into(),
-            values,
-        }
+        Sample { name: name.into(), values }
     }
 }
 
@@ -45,12 +42,7 @@ pub struct Histogram {
 impl Histogram {
     /// Densities of `samples` over `bins` bins.
     pub fn new(labels: Labels, samples: Vec<Sample>, bins: usize) -> Self {
-        Histogram {
-            labels,
-            samples,
-            bins,
-            density: true,
-        }
+        Histogram { labels, samples, bins, density: true }
     }
 
     /// Left edge, bin width and per-sample bar heights.
@@ -64,8 +56,7 @@ impl Histogram {
         if self.bins == 0 {
             return Err(PlotError::empty(title, "zero bins"));
         }
-        let Some((lo, hi)) = bounds(self.samples.iter().flat_map(|s| s.values.iter().copied()))
-        else {
+        let Some((lo, hi)) = bounds(self.samples.iter().flat_map(|s| s.values.iter().copied())) else {
             return Err(PlotError::empty(title, "no values in any sample"));
         };
         let width = (hi - lo) / self.bins as f64;
@@ -95,11 +86,7 @@ impl Figure for Histogram {
         let title = self.labels.title.as_str();
         let (lo, width, heights) = self.binned()?;
         let top = heights.iter().flatten().fold(0.0_f64, |a, &b| a.max(b));
-        let top = if top > 0.0 {
-            top * (1.0 + BAR_HEADROOM)
-        } else {
-            1.0
-        };
+        let top = if top > 0.0 { top * (1.0 + BAR_HEADROOM) } else { 1.0 };
         let xs = padded((lo, lo + width * self.bins as f64), BAR_HEADROOM / 2.0);
         let err = PlotError::draw(title);
         render(title, style.width, style.height, |root| {
@@ -113,23 +100,11 @@ impl Figure for Histogram {
                     [(x0, 0.0), (x0 + width, h)]
                 };
                 chart
-                    .draw_series(
-                        bars.iter()
-                            .enumerate()
-                            .map(|bar| Rectangle::new(rect(bar), fill)),
-                    )
+                    .draw_series(bars.iter().enumerate().map(|bar| Rectangle::new(rect(bar), fill)))
                     .map_err(&err)?
                     .label(sample.name.as_str())
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + LEGEND_SAMPLE, y + 5)], fill)
-                    });
-                chart
-                    .draw_series(
-                        bars.iter()
-                            .enumerate()
-                            .map(|bar| Rectangle::new(rect(bar), edge)),
-                    )
-                    .map_err(&err)?;
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + LEGEND_SAMPLE, y + 5)], fill));
+                chart.draw_series(bars.iter().enumerate().map(|bar| Rectangle::new(rect(bar), edge))).map_err(&err)?;
             }
             legend(&mut chart, style, title)
         })
@@ -145,10 +120,7 @@ mod tests {
     fn densities_integrate_to_one_and_share_edges() {
         let h = Histogram::new(
             Labels::new("speeds", "m/s", "density"),
-            vec![
-                Sample::new("a", vec![0.0, 0.5, 1.0, 1.0]),
-                Sample::new("b", vec![2.0]),
-            ],
+            vec![Sample::new("a", vec![0.0, 0.5, 1.0, 1.0]), Sample::new("b", vec![2.0])],
             4,
         );
         let (lo, width, heights) = h.binned().unwrap();
@@ -167,11 +139,7 @@ mod tests {
 
     #[test]
     fn rejects_infinite_values() {
-        let h = Histogram::new(
-            Labels::default(),
-            vec![Sample::new("a", vec![f64::INFINITY])],
-            3,
-        );
+        let h = Histogram::new(Labels::default(), vec![Sample::new("a", vec![f64::INFINITY])], 3);
         assert!(matches!(h.binned(), Err(PlotError::NonFinite { .. })));
     }
 }

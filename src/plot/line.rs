@@ -21,10 +21,7 @@ pub struct Series {
 impl Series {
     /// A series from a name and its points.
     pub fn new(name: impl Into<String>, points: Vec<[f64; 2]>) -> Self {
-        Series {
-            name: name.into(),
-            points,
-        }
+        Series { name: name.into(), points }
     }
 }
 
@@ -42,11 +39,7 @@ pub struct LineChart {
 impl LineChart {
     /// A chart without point markers.
     pub fn new(labels: Labels, series: Vec<Series>) -> Self {
-        LineChart {
-            labels,
-            series,
-            markers: false,
-        }
+        LineChart { labels, series, markers: false }
     }
 }
 
@@ -59,10 +52,7 @@ impl Figure for LineChart {
             }
         }
         let points = || self.series.iter().flat_map(|s| s.points.iter());
-        let (Some(xs), Some(ys)) = (
-            bounds(points().map(|p| p[0])),
-            bounds(points().map(|p| p[1])),
-        ) else {
+        let (Some(xs), Some(ys)) = (bounds(points().map(|p| p[0])), bounds(points().map(|p| p[1]))) else {
             return Err(PlotError::empty(title, "no points in any series"));
         };
         let (xs, ys) = (padded(xs, LINE_PAD), padded(ys, LINE_PAD));
@@ -75,19 +65,11 @@ impl Figure for LineChart {
                     .draw_series(LineSeries::new(s.points.iter().map(|p| (p[0], p[1])), line))
                     .map_err(&err)?
                     .label(s.name.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], line)
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], line));
                 if self.markers {
                     let dot = style.colour(i).filled();
                     let radius = style.line_width * 2;
-                    chart
-                        .draw_series(
-                            s.points
-                                .iter()
-                                .map(|p| Circle::new((p[0], p[1]), radius, dot)),
-                        )
-                        .map_err(&err)?;
+                    chart.draw_series(s.points.iter().map(|p| Circle::new((p[0], p[1]), radius, dot))).map_err(&err)?;
                 }
             }
             legend(&mut chart, style, title)
@@ -120,18 +102,9 @@ mod tests {
     #[test]
     fn rejects_nan_and_empty_input() {
         let labels = Labels::new("bad", "x", "y");
-        let nan = LineChart::new(
-            labels.clone(),
-            vec![Series::new("s", vec![[0.0, f64::NAN]])],
-        );
-        assert!(matches!(
-            nan.to_svg(&FigureStyle::default()),
-            Err(PlotError::NonFinite { .. })
-        ));
+        let nan = LineChart::new(labels.clone(), vec![Series::new("s", vec![[0.0, f64::NAN]])]);
+        assert!(matches!(nan.to_svg(&FigureStyle::default()), Err(PlotError::NonFinite { .. })));
         let empty = LineChart::new(labels, vec![Series::new("s", vec![])]);
-        assert!(matches!(
-            empty.to_svg(&FigureStyle::default()),
-            Err(PlotError::Empty { .. })
-        ));
+        assert!(matches!(empty.to_svg(&FigureStyle::default()), Err(PlotError::Empty { .. })));
     }
 }

@@ -36,10 +36,8 @@ pub trait Figure {
     /// Renders the figure and writes it to `path` atomically.
     fn write_svg(&self, path: &Path, style: &FigureStyle) -> Result<(), PlotError> {
         let svg = self.to_svg(style)?;
-        write_bytes_atomically(path, svg.as_bytes()).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        write_bytes_atomically(path, svg.as_bytes())
+            .map_err(|source| PlotError::Io { path: path.to_path_buf(), source })
     }
 }
 
@@ -96,11 +94,7 @@ fn axes<'a, 'b>(
 }
 
 /// Draws the legend box of the labelled series of `chart`.
-fn legend<'a, 'b: 'a>(
-    chart: &mut Chart<'a, 'b>,
-    style: &FigureStyle,
-    figure: &str,
-) -> Result<(), PlotError> {
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, style: &FigureStyle, figure: &str) -> Result<(), PlotError> {
     chart
         .configure_series_labels()
         .label_font(style.label_font())
@@ -117,11 +111,7 @@ type Span = (f64, f64);
 /// The smallest and largest of `values`, widened when they coincide so an
 /// axis never has zero length. `None` for no values.
 fn bounds<I: IntoIterator<Item = f64>>(values: I) -> Option<Span> {
-    let (lo, hi) = values
-        .into_iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
+    let (lo, hi) = values.into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if lo > hi {
         return None;
     }

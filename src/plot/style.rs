@@ -16,11 +16,7 @@ pub struct Labels {
 impl Labels {
     /// Labels from a title and the two axis descriptions.
     pub fn new(title: impl Into<String>, x: impl Into<String>, y: impl Into<String>) -> Self {
-        Labels {
-            title: title.into(),
-            x: x.into(),
-            y: y.into(),
-        }
+        Labels { title: title.into(), x: x.into(), y: y.into() }
     }
 }
 
@@ -121,16 +117,9 @@ impl FigureStyle {
     /// `x_span` by `y_span` rectangle, within the style's bounds.
     /// `extra_width` is taken off the width first (a colour bar).
     pub fn aspect_height(&self, x_span: f64, y_span: f64, extra_width: u32) -> u32 {
-        let plot_width = self
-            .width
-            .saturating_sub(2 * self.margin + self.y_label_area + extra_width)
-            as f64;
+        let plot_width = self.width.saturating_sub(2 * self.margin + self.y_label_area + extra_width) as f64;
         let chrome = 2 * self.margin + self.x_label_area + 2 * self.title_size;
-        let plot_height = if x_span > 0.0 {
-            plot_width * y_span / x_span
-        } else {
-            plot_width
-        };
+        let plot_height = if x_span > 0.0 { plot_width * y_span / x_span } else { plot_width };
         // Rounding to whole pixels is all that is wanted here.
         let height = (plot_height.round().max(0.0) as u32).saturating_add(chrome);
         height.clamp(self.min_height, self.max_height)

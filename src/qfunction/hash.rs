@@ -11,9 +11,9 @@ const COMBINE: u64 = 0x51_7c_c1_b7_27_22_0a_95;
 /// finaliser so that every output bit depends on every input bit.
 #[inline]
 pub fn hash_coords(tiling: u32, coords: &[i64]) -> u64 {
-    let h = coords.iter().fold(u64::from(tiling).wrapping_add(FNV_OFFSET), |h, &c| {
-        (h.rotate_left(5) ^ c as u64).wrapping_mul(COMBINE)
-    });
+    let h = coords
+        .iter()
+        .fold(u64::from(tiling).wrapping_add(FNV_OFFSET), |h, &c| (h.rotate_left(5) ^ c as u64).wrapping_mul(COMBINE));
     mix64(h)
 }
 

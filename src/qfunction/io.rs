@@ -139,10 +139,7 @@ impl QFunction {
         let weights_len = rows as usize * NUM_ACTIONS;
         let expected = HEADER_LEN + 4 * dims as usize + 4 * weights_len + CHECKSUM_LEN;
         if bytes.len() != expected {
-            return Err(format(format!(
-                "truncated or padded: {} bytes, the header implies {expected}",
-                bytes.len()
-            )));
+            return Err(format(format!("truncated or padded: {} bytes, the header implies {expected}", bytes.len())));
         }
         let body_end = expected - CHECKSUM_LEN;
         let stored = u64::from_le_bytes(bytes[body_end..].try_into().unwrap_or_default());

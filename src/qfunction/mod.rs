@@ -41,7 +41,12 @@ pub struct QFunctionSpec {
 impl QFunctionSpec {
     /// The spec of `config` for states that sense `nearest_walls` walls,
     /// made for the scenario `scenario_name` with `scenario_fingerprint`.
-    pub fn new(config: &TileCodingConfig, nearest_walls: usize, scenario_fingerprint: u64, scenario_name: &str) -> Self {
+    pub fn new(
+        config: &TileCodingConfig,
+        nearest_walls: usize,
+        scenario_fingerprint: u64,
+        scenario_name: &str,
+    ) -> Self {
         let coder = TileCoder::new(config.tilings, &config.widths_for(nearest_walls), config.table_rows as u32);
         Self { coder, table_rows: config.table_rows, scenario_fingerprint, scenario_name: scenario_name.to_string() }
     }

@@ -49,9 +49,7 @@ impl QTable {
     pub fn row(&self, row: u32) -> &ActionValues {
         let start = row as usize * NUM_ACTIONS;
         // Rows come from the tile coder, which stays below `rows`.
-        self.weights[start..start + NUM_ACTIONS]
-            .try_into()
-            .expect("row slice has NUM_ACTIONS weights")
+        self.weights[start..start + NUM_ACTIONS].try_into().expect("row slice has NUM_ACTIONS weights")
     }
 
     /// Sum of the given rows: Q(s, a) for every action a.
@@ -96,10 +94,7 @@ impl QTable {
     /// Sum of the given rows for one action.
     #[inline]
     pub fn value(&self, tiles: &[u32], action: usize) -> f32 {
-        tiles
-            .iter()
-            .map(|&r| self.weights[r as usize * NUM_ACTIONS + action])
-            .sum()
+        tiles.iter().map(|&r| self.weights[r as usize * NUM_ACTIONS + action]).sum()
     }
 
     /// Adds `delta` to the weight of `action` in every given row.

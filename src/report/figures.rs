@@ -32,18 +32,13 @@ pub(super) fn write_all(report: &Report<'_>, dir: &Path) -> Result<(), ReportErr
 /// the disc inscribed in it, a start point as a disc of the body's size.
 pub(super) fn arena(scenario: &Scenario) -> Arena {
     use crate::world::spec::Region as Start;
-    let walls = scenario
-        .wall_segments()
-        .iter()
-        .map(|w| Segment { a: w.a, b: w.b, width: w.thickness })
-        .collect();
+    let walls = scenario.wall_segments().iter().map(|w| Segment { a: w.a, b: w.b, width: w.thickness }).collect();
     let (center, radius) = match scenario.start.region {
         Start::Point { at } => (at, scenario.agent.radius),
         Start::Disc { center, radius } => (center, radius),
-        Start::Box { min, max } => (
-            [(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0],
-            (max[0] - min[0]).min(max[1] - min[1]) / 2.0,
-        ),
+        Start::Box { min, max } => {
+            ([(min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0], (max[0] - min[0]).min(max[1] - min[1]) / 2.0)
+        }
     };
     let regions = vec![
         Region { name: "start".into(), center, radius },
@@ -116,10 +111,7 @@ fn feature_curves(report: &Report<'_>) -> LineChart {
             "feature index (standardised)",
             "feature expectation (standardised)",
         ),
-        vec![
-            Series::new("f_demo", fit.a_standardised.clone()),
-            Series::new("f_pi (fitted)", fit.b_fitted.clone()),
-        ],
+        vec![Series::new("f_demo", fit.a_standardised.clone()), Series::new("f_pi (fitted)", fit.b_fitted.clone())],
     )
 }
 

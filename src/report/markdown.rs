@@ -34,8 +34,17 @@ fn metric_rows(baseline: &PathComparison, irl: &PathComparison) -> Vec<[String; 
         row(name, mean(f(baseline)), mean(f(irl)), mean(r))
     };
     vec![
-        row("paths compared", baseline.learned_paths.to_string(), irl.learned_paths.to_string(), irl.real_traces.to_string()),
-        both("Procrustes to nearest real (real: nearest other)", &|c| c.learned.procrustes_nearest_real, real.procrustes_nearest_other),
+        row(
+            "paths compared",
+            baseline.learned_paths.to_string(),
+            irl.learned_paths.to_string(),
+            irl.real_traces.to_string(),
+        ),
+        both(
+            "Procrustes to nearest real (real: nearest other)",
+            &|c| c.learned.procrustes_nearest_real,
+            real.procrustes_nearest_other,
+        ),
         both("Procrustes to mean real path", &|c| c.learned.procrustes_mean_real, real.procrustes_to_mean),
         both("path length ratio (to mean real)", &|c| c.learned.path_length_ratio, None),
         both("mean speed (m/s)", &|c| c.learned.mean_speed, real.mean_speed),
@@ -74,8 +83,14 @@ pub(super) fn render(report: &Report<'_>) -> String {
     );
     let _ = writeln!(s, "## Headline\n");
     let _ = writeln!(s, "| | Sarsa baseline | IRL |\n|---|---|---|");
-    let _ = writeln!(s, "| route `{route}` to the goal | {} | {} |", percent(h.route_share_baseline), percent(h.route_share_irl));
-    let _ = writeln!(s, "| success (reached the goal) | {} | {} |", percent(h.success_baseline), percent(h.success_irl));
+    let _ = writeln!(
+        s,
+        "| route `{route}` to the goal | {} | {} |",
+        percent(h.route_share_baseline),
+        percent(h.route_share_irl)
+    );
+    let _ =
+        writeln!(s, "| success (reached the goal) | {} | {} |", percent(h.success_baseline), percent(h.success_irl));
     let opt = |v: Option<f64>| v.map_or("-".to_string(), number);
     let _ = writeln!(
         s,
@@ -107,10 +122,8 @@ pub(super) fn render(report: &Report<'_>) -> String {
         "||f_demo - f_pi|| per iteration (the gradient of the reward weights) with the Monte-Carlo standard error \
          of f_pi.\n\n![behaviour](figures/convergence-behaviour.svg)\n"
     );
-    let _ = writeln!(
-        s,
-        "Share of the iteration's rollouts that reach the goal, and that take route `{route}` to it.\n"
-    );
+    let _ =
+        writeln!(s, "Share of the iteration's rollouts that reach the goal, and that take route `{route}` to it.\n");
     let _ = writeln!(s, "## Feature expectations after Procrustes\n\n![feature curves](figures/feature-curves.svg)\n");
     let _ = writeln!(
         s,
@@ -149,8 +162,15 @@ pub(super) fn render(report: &Report<'_>) -> String {
         .routes
         .iter()
         .map(|share| {
-            let baseline = report.baseline_vs_real.routes.iter().find(|b| b.route == share.route).map_or(0.0, |b| b.learned);
-            format!("| `{}` | {} | {} | {} |", share.route, percent(baseline), percent(share.learned), percent(share.real))
+            let baseline =
+                report.baseline_vs_real.routes.iter().find(|b| b.route == share.route).map_or(0.0, |b| b.learned);
+            format!(
+                "| `{}` | {} | {} | {} |",
+                share.route,
+                percent(baseline),
+                percent(share.learned),
+                percent(share.real)
+            )
         })
         .collect();
     let _ = writeln!(s, "\nRoutes taken (with or without reaching the goal):\n\n| route | Sarsa baseline | IRL | real |\n|---|---|---|---|");

@@ -15,8 +15,8 @@ use crate::analysis::compare::{FeatureComparison, PathComparison};
 use crate::analysis::{feature_curve_fit, AnalysisError};
 use crate::plot::{FigureStyle, Grid, PlotError};
 use crate::store::atomic::write_bytes_atomically;
-use crate::trajectory::TrajectorySet;
 use crate::study::{AnalysisConfig, Headline, StudyAnalysis, StudyAnalysisError, StudyResults, StudyRun};
+use crate::trajectory::TrajectorySet;
 
 pub use markdown::number as format_metric;
 pub use reward_map::{reward_grid, RewardMapConfig};
@@ -126,7 +126,8 @@ impl<'a> Report<'a> {
     /// file.
     pub fn write(&self, dir: &Path) -> Result<PathBuf, ReportError> {
         let figures_dir = dir.join("figures");
-        std::fs::create_dir_all(&figures_dir).map_err(|source| ReportError::Io { path: figures_dir.clone(), source })?;
+        std::fs::create_dir_all(&figures_dir)
+            .map_err(|source| ReportError::Io { path: figures_dir.clone(), source })?;
         figures::write_all(self, &figures_dir)?;
         let path = dir.join("report.md");
         write_bytes_atomically(&path, markdown::render(self).as_bytes())

@@ -1,8 +1,8 @@
 //! The learned reward over the arena: `R_theta` of the state the simulator
 //! senses at each point, for an agent walking towards the goal.
 
-use crate::irl::LearnedReward;
 use crate::irl::IrlModel;
+use crate::irl::LearnedReward;
 use crate::learners::StateReward;
 use crate::plot::Grid;
 use crate::scenario::Scenario;
@@ -73,7 +73,8 @@ mod tests {
         let dims = scenario.state_len();
         let mut mean = vec![0.0; dims];
         mean[0] = 1.25;
-        let prototypes = Prototypes { normaliser: StateNormaliser { mean, scale: vec![1.0; dims] }, centres: vec![vec![0.0; dims]] };
+        let prototypes =
+            Prototypes { normaliser: StateNormaliser { mean, scale: vec![1.0; dims] }, centres: vec![vec![0.0; dims]] };
         let features = RbfFeatures::new(prototypes, Some(1.0), true);
         let model = IrlModel {
             features: features.clone(),

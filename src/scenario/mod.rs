@@ -118,10 +118,8 @@ fn is_default<T: Default + PartialEq>(value: &T) -> bool {
 impl Scenario {
     /// Parses and validates TOML text; `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            file: origin.to_string(),
-            message: e.to_string(),
-        })?;
+        let scenario: Scenario = toml::from_str(text)
+            .map_err(|e| ScenarioError::Parse { file: origin.to_string(), message: e.to_string() })?;
         scenario.validate(origin)?;
         Ok(scenario)
     }
@@ -151,13 +149,7 @@ impl Scenario {
     pub fn wall_segments(&self) -> Vec<Wall> {
         self.walls
             .iter()
-            .flat_map(|spec| {
-                spec.points.windows(2).map(move |w| Wall {
-                    a: w[0],
-                    b: w[1],
-                    thickness: spec.thickness,
-                })
-            })
+            .flat_map(|spec| spec.points.windows(2).map(move |w| Wall { a: w[0], b: w[1], thickness: spec.thickness }))
             .collect()
     }
 
@@ -198,4 +190,3 @@ impl Scenario {
         crate::seeds::fingerprint_bytes(canonical.as_bytes())
     }
 }
-

@@ -105,7 +105,9 @@ impl Scenario {
         if tc.table_rows == 0 {
             return Err(invalid("tile_coding.table_rows", "must be at least 1".into()));
         }
-        if u32::try_from(tc.table_rows).is_err() || crate::qfunction::QTable::bytes_for(tc.table_rows) > MAX_Q_TABLE_BYTES {
+        if u32::try_from(tc.table_rows).is_err()
+            || crate::qfunction::QTable::bytes_for(tc.table_rows) > MAX_Q_TABLE_BYTES
+        {
             return Err(invalid(
                 "tile_coding.table_rows",
                 format!(
@@ -172,12 +174,8 @@ impl Scenario {
             }
         }
 
-        self.demo_transform
-            .validate()
-            .map_err(|e| invalid("demo_transform", e.to_string()))?;
-        self.demo_selection
-            .validate()
-            .map_err(|e| invalid("demo_selection", e.to_string()))?;
+        self.demo_transform.validate().map_err(|e| invalid("demo_transform", e.to_string()))?;
+        self.demo_selection.validate().map_err(|e| invalid("demo_selection", e.to_string()))?;
 
         let r = self.agent.radius;
         // The goal disc must be clear of every wall.
@@ -204,8 +202,8 @@ impl Scenario {
                 ));
             }
         }
-        if let crate::world::spec::HeadingRule::TowardsGoal { jitter } | crate::world::spec::HeadingRule::Fixed { angle: jitter } =
-            self.start.heading
+        if let crate::world::spec::HeadingRule::TowardsGoal { jitter }
+        | crate::world::spec::HeadingRule::Fixed { angle: jitter } = self.start.heading
         {
             if !jitter.is_finite() {
                 return Err(invalid("start.heading", "angles must be finite".into()));
@@ -218,30 +216,21 @@ impl Scenario {
         if reach.leaked {
             return Err(invalid(
                 "walls",
-                "the arena is not enclosed: an agent can walk from the start out of the walls' bounding box"
-                    .into(),
+                "the arena is not enclosed: an agent can walk from the start out of the walls' bounding box".into(),
             ));
         }
-        let shortest_path = grid
-            .goal_distance(&reach, &self.goal)
-            .ok_or_else(|| {
-                invalid(
-                    "goal",
-                    format!("the goal cannot be reached from the start by a disc of radius {r} m"),
-                )
-            })?;
+        let shortest_path = grid.goal_distance(&reach, &self.goal).ok_or_else(|| {
+            invalid("goal", format!("the goal cannot be reached from the start by a disc of radius {r} m"))
+        })?;
 
-        let extent = walls.iter().fold(
-            [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY],
-            |e, w| {
-                [
-                    e[0].min(w.a[0]).min(w.b[0]),
-                    e[1].min(w.a[1]).min(w.b[1]),
-                    e[2].max(w.a[0]).max(w.b[0]),
-                    e[3].max(w.a[1]).max(w.b[1]),
-                ]
-            },
-        );
+        let extent = walls.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |e, w| {
+            [
+                e[0].min(w.a[0]).min(w.b[0]),
+                e[1].min(w.a[1]).min(w.b[1]),
+                e[2].max(w.a[0]).max(w.b[0]),
+                e[3].max(w.a[1]).max(w.b[1]),
+            ]
+        });
         Ok(ScenarioSummary {
             name: self.name.clone(),
             wall_polylines: self.walls.len(),
@@ -425,10 +414,8 @@ impl OccupancyGrid {
             if !d.is_finite() {
                 continue;
             }
-            let p = [
-                self.origin[0] + (i % self.nx) as f64 * self.cell,
-                self.origin[1] + (i / self.nx) as f64 * self.cell,
-            ];
+            let p =
+                [self.origin[0] + (i % self.nx) as f64 * self.cell, self.origin[1] + (i / self.nx) as f64 * self.cell];
             if goal.contains(p) {
                 best = Some(best.map_or(*d, |b: f64| b.min(*d)));
             }

@@ -71,7 +71,9 @@ fn pause_if_requested(path: &Path, tmp: &File) -> io::Result<()> {
         Some((name, n)) => (name, n.parse().unwrap_or(1)),
         None => (&*spec, 1),
     };
-    if path.file_name().and_then(|n| n.to_str()) != Some(name) || WRITES_OF_NAME.fetch_add(1, Ordering::SeqCst) + 1 != nth {
+    if path.file_name().and_then(|n| n.to_str()) != Some(name)
+        || WRITES_OF_NAME.fetch_add(1, Ordering::SeqCst) + 1 != nth
+    {
         return Ok(());
     }
     tmp.set_len(tmp.metadata()?.len() / 2)?;

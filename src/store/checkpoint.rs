@@ -94,7 +94,8 @@ impl Checkpoint {
     ) -> Result<(), CheckpointError> {
         let q_path = self.q_path(step);
         model.save_snapshot(&q_path).map_err(|e| CheckpointError::Snapshot(Box::new(e)))?;
-        let envelope = Envelope { version: self.version, kind: self.kind.to_string(), scenario_fingerprint, step, state };
+        let envelope =
+            Envelope { version: self.version, kind: self.kind.to_string(), scenario_fingerprint, step, state };
         let json = serde_json::to_vec(&envelope).map_err(|e| self.io(&self.state_path(), std::io::Error::other(e)))?;
         write_bytes_atomically(&self.state_path(), &json).map_err(|e| self.io(&self.state_path(), e))?;
         for old in self.q_files() {
@@ -107,7 +108,10 @@ impl Checkpoint {
 
     /// Loads the checkpoint: (step, state, model). Refuses another kind,
     /// version or scenario with the reason.
-    pub fn load<T: DeserializeOwned, S: Snapshot>(&self, scenario_fingerprint: u64) -> Result<(u64, T, S), CheckpointError> {
+    pub fn load<T: DeserializeOwned, S: Snapshot>(
+        &self,
+        scenario_fingerprint: u64,
+    ) -> Result<(u64, T, S), CheckpointError> {
         let path = self.state_path();
         let bytes = std::fs::read(&path).map_err(|e| CheckpointError::Refused {
             file: path.display().to_string(),
@@ -121,7 +125,11 @@ impl Checkpoint {
     /// Parses the bytes of a state file: (step, state). Refuses another
     /// kind, version or scenario, and anything that is not a complete
     /// checkpoint, naming the state file.
-    pub fn parse_state<T: DeserializeOwned>(&self, bytes: &[u8], scenario_fingerprint: u64) -> Result<(u64, T), CheckpointError> {
+    pub fn parse_state<T: DeserializeOwned>(
+        &self,
+        bytes: &[u8],
+        scenario_fingerprint: u64,
+    ) -> Result<(u64, T), CheckpointError> {
         let file = self.state_path().display().to_string();
         let refuse = |reason: String| CheckpointError::Refused { file: file.clone(), reason };
         let head: Envelope<serde_json::Value> =
@@ -138,7 +146,8 @@ impl Checkpoint {
         if head.scenario_fingerprint != scenario_fingerprint {
             return Err(refuse("it belongs to another scenario".into()));
         }
-        let state: T = serde_json::from_value(head.state).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
+        let state: T =
+            serde_json::from_value(head.state).map_err(|e| refuse(format!("not a valid checkpoint: {e}")))?;
         Ok((head.step, state))
     }
 

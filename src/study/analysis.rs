@@ -5,7 +5,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::compare::{compare_paths, FeatureComparison, PathComparison, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS};
+use crate::analysis::compare::{
+    compare_paths, FeatureComparison, PathComparison, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
+};
 use crate::analysis::AnalysisError;
 use crate::irl::{BestIteration, IrlModel, IterationRecord, LearnedReward};
 use crate::learners::Evaluation;

@@ -108,7 +108,9 @@ impl StudyConfig {
             None => toml::Table::new(),
         };
         let file_protocol = match file_table.get("protocol") {
-            Some(value) => Some(value.clone().try_into::<Protocol>().map_err(|e| invalid(format!("key `protocol`: {e}")))?),
+            Some(value) => {
+                Some(value.clone().try_into::<Protocol>().map_err(|e| invalid(format!("key `protocol`: {e}")))?)
+            }
             None => None,
         };
         let protocol = protocol.or(file_protocol).unwrap_or_default();
@@ -160,7 +162,8 @@ impl StudyConfig {
 
     /// The settings as TOML text, loadable with `--config`.
     pub fn to_toml(&self) -> Result<String, StudyError> {
-        toml::to_string(self).map_err(|e| StudyError::Config { file: "the study settings".into(), message: e.to_string() })
+        toml::to_string(self)
+            .map_err(|e| StudyError::Config { file: "the study settings".into(), message: e.to_string() })
     }
 }
 
@@ -235,7 +238,8 @@ mod tests {
 
     #[test]
     fn the_protocol_flag_wins_over_the_file() {
-        let config = StudyConfig::layered(Some(Protocol::Fast), Some(("protocol = \"study\"", "f.toml")), toml::Table::new());
+        let config =
+            StudyConfig::layered(Some(Protocol::Fast), Some(("protocol = \"study\"", "f.toml")), toml::Table::new());
         assert_eq!(config.unwrap().irl, IrlConfig::fast());
     }
 

@@ -100,9 +100,9 @@ pub enum StudyError {
     /// The embedded default scenario does not load (a build defect).
     #[error("the embedded default scenario is invalid: {0}")]
     DefaultScenario(ScenarioError),
-    /// A trajectory file.
+    /// A trajectory file (boxed: the error is large).
     #[error(transparent)]
-    Mcap(#[from] McapError),
+    Mcap(Box<McapError>),
     /// The scenario's `[demo_selection]` cannot be applied.
     #[error("invalid [demo_selection] in the scenario (selecting from {file}): {source}")]
     Selection {
@@ -164,8 +164,14 @@ pub enum StudyError {
         /// The MCAP file.
         file: String,
         /// Cause.
-        source: McapError,
+        source: Box<McapError>,
     },
+}
+
+impl From<McapError> for StudyError {
+    fn from(e: McapError) -> Self {
+        Self::Mcap(Box::new(e))
+    }
 }
 
 impl StudyError {
@@ -315,9 +321,10 @@ impl Study {
         let baseline_q = load_q(scenario, &baseline_dir.join(files::BASELINE_Q_FILE.name()))?;
 
         on_event(StudyEvent::IrlStarted { iterations: self.params.iterations });
-        let irl = run_irl_locked(&lock, scenario, &self.demonstrations, &self.params, resume, &mut |done, _, record| {
-            on_event(StudyEvent::Iteration { done, record });
-        })?;
+        let irl =
+            run_irl_locked(&lock, scenario, &self.demonstrations, &self.params, resume, &mut |done, _, record| {
+                on_event(StudyEvent::Iteration { done, record });
+            })?;
         on_event(StudyEvent::IrlFinished);
 
         // Compare on fresh rollouts from the same start draws: the baseline
@@ -400,7 +407,7 @@ fn record_rollouts(
         frame_rate: Some(1.0 / scenario.simulation.dt),
         description: format!("pedirl rollouts on `{}`: {label}", scenario.name),
     };
-    let rollouts_error = |source| StudyError::Rollouts { file: out.display().to_string(), source };
+    let rollouts_error = |source| StudyError::Rollouts { file: out.display().to_string(), source: Box::new(source) };
     let mut writer = TrajectoryWriter::create(out, meta, Some(&scene))?;
     let mut env = Env::new(&scenario.world());
     on_event(StudyEvent::RolloutsStarted { total: episodes });

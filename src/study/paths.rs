@@ -22,10 +22,8 @@ pub fn demonstration_paths(replay: &ReplaySet, scenario: &Scenario, reward: &Lea
         .iter()
         .map(|demo| {
             let steps = demo.agents.len().min(demo.times.len());
-            let end = demo.agents[..steps]
-                .iter()
-                .position(|a| scenario.goal.contains(a.position))
-                .map_or(steps, |k| k + 1);
+            let end =
+                demo.agents[..steps].iter().position(|a| scenario.goal.contains(a.position)).map_or(steps, |k| k + 1);
             let samples = (0..end)
                 .map(|k| {
                     let agent = demo.agents[k];

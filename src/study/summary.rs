@@ -40,17 +40,15 @@ impl StudySummary {
     /// Writes the summary to `path` atomically; returns the bytes written.
     pub fn write(&self, path: &Path) -> Result<Vec<u8>, StudyError> {
         let json = serde_json::to_vec_pretty(self).map_err(|e| StudyError::parse(path, e.to_string()))?;
-        write_bytes_atomically(path, &json).map_err(|source| StudyError::Write { file: path.display().to_string(), source })?;
+        write_bytes_atomically(path, &json)
+            .map_err(|source| StudyError::Write { file: path.display().to_string(), source })?;
         Ok(json)
     }
 
     /// Reads a summary written by [`Self::write`].
     pub fn read(path: &Path) -> Result<Self, StudyError> {
-        let text = std::fs::read_to_string(path).map_err(|source| StudyError::NotAStudy {
-            file: path.display().to_string(),
-            source,
-        })?;
-        serde_json::from_str(&text)
-            .map_err(|e| StudyError::parse(path, format!("not the summary of an IRL run: {e}")))
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| StudyError::NotAStudy { file: path.display().to_string(), source })?;
+        serde_json::from_str(&text).map_err(|e| StudyError::parse(path, format!("not the summary of an IRL run: {e}")))
     }
 }

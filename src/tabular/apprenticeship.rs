@@ -20,10 +20,10 @@
 
 use super::demos;
 use super::error::{check_len, TabularError};
-use super::irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
 use super::features::FeatureMap;
+use super::irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
 use super::mdp::Mdp;
-use super::optim::{Program, OptimConfig};
+use super::optim::{OptimConfig, Program};
 use super::policy::Policy;
 use super::solve::{feature_expectations, value_iteration, SolverConfig};
 
@@ -244,7 +244,14 @@ pub fn apprenticeship(
         policy_weights.push(weights);
         mus.push(mu);
     }
-    Ok(ApprenticeshipResult { policies, feature_expectations: mus, mixture: lambda, iterations, policy_weights, converged })
+    Ok(ApprenticeshipResult {
+        policies,
+        feature_expectations: mus,
+        mixture: lambda,
+        iterations,
+        policy_weights,
+        converged,
+    })
 }
 
 /// Apprenticeship learning as an [`IrlSolver`]: `mu_E` comes from the

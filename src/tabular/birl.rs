@@ -244,7 +244,12 @@ impl Model<'_> {
     }
 
     /// Policy iteration for `reward` from `actions`; returns the walker.
-    fn policy_iteration(&self, levels: Vec<usize>, reward: Vec<f64>, mut actions: Vec<usize>) -> Result<Walker, TabularError> {
+    fn policy_iteration(
+        &self,
+        levels: Vec<usize>,
+        reward: Vec<f64>,
+        mut actions: Vec<usize>,
+    ) -> Result<Walker, TabularError> {
         let n = self.mdp.n_states();
         let mut q = QValues::zeros(n, self.mdp.n_actions());
         for _ in 0..self.config.max_policy_iterations {

@@ -77,10 +77,16 @@ pub fn check(mdp: &Mdp, demos: &[Demo]) -> Result<(), TabularError> {
             )));
         }
         if let Some(&s) = d.states.iter().find(|&&s| s >= mdp.n_states()) {
-            return Err(TabularError::InvalidDemos(format!("demo {i} visits state {s}, the MDP has {}", mdp.n_states())));
+            return Err(TabularError::InvalidDemos(format!(
+                "demo {i} visits state {s}, the MDP has {}",
+                mdp.n_states()
+            )));
         }
         if let Some(&a) = d.actions.iter().find(|&&a| a >= mdp.n_actions()) {
-            return Err(TabularError::InvalidDemos(format!("demo {i} takes action {a}, the MDP has {}", mdp.n_actions())));
+            return Err(TabularError::InvalidDemos(format!(
+                "demo {i} takes action {a}, the MDP has {}",
+                mdp.n_actions()
+            )));
         }
     }
     Ok(())
@@ -147,6 +153,8 @@ mod tests {
     fn check_names_the_bad_demo() {
         let mdp = GridWorld::default().mdp().unwrap();
         let bad = vec![Demo { states: vec![0, 99], actions: vec![0] }];
-        assert!(matches!(check(&mdp, &bad), Err(TabularError::InvalidDemos(m)) if m.contains("demo 0 visits state 99")));
+        assert!(
+            matches!(check(&mdp, &bad), Err(TabularError::InvalidDemos(m)) if m.contains("demo 0 visits state 99"))
+        );
     }
 }

@@ -30,7 +30,10 @@ impl Default for GradientConfig {
 impl GradientConfig {
     fn validate(&self) -> Result<(), TabularError> {
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(TabularError::InvalidConfig(format!("learning_rate must be positive, got {}", self.learning_rate)));
+            return Err(TabularError::InvalidConfig(format!(
+                "learning_rate must be positive, got {}",
+                self.learning_rate
+            )));
         }
         if self.iterations == 0 {
             return Err(TabularError::InvalidConfig("iterations must be at least 1".into()));

@@ -162,7 +162,8 @@ impl GridWorld {
             return Err(TabularError::InvalidMdp(format!("grid success must lie in [0, 1], got {}", self.success)));
         }
         let inside = |c: &Cell| c.x < self.width && c.y < self.height;
-        let listed = self.terminal.iter().map(|c| ("terminal", c)).chain(self.absorbing.iter().map(|c| ("absorbing", c)));
+        let listed =
+            self.terminal.iter().map(|c| ("terminal", c)).chain(self.absorbing.iter().map(|c| ("absorbing", c)));
         for (what, c) in listed.chain(self.rewards.iter().map(|(c, _)| ("reward", c))) {
             if !inside(c) {
                 return Err(TabularError::InvalidMdp(format!(
@@ -252,7 +253,9 @@ impl GridWorld {
                 let free: Vec<bool> = (0..n).map(|s| !terminal[s] && !absorbing[s]).collect();
                 let count = free.iter().filter(|&&f| f).count();
                 if count == 0 {
-                    return Err(TabularError::InvalidMdp("every cell is terminal or absorbing: nowhere to start".into()));
+                    return Err(TabularError::InvalidMdp(
+                        "every cell is terminal or absorbing: nowhere to start".into(),
+                    ));
                 }
                 free.iter().map(|&f| if f { 1.0 / count as f64 } else { 0.0 }).collect()
             }
@@ -288,7 +291,10 @@ mod tests {
         let mdp = grid.mdp().unwrap();
         let centre = grid.state(Cell { x: 1, y: 1 });
         let prob = |mdp: &Mdp, next: Cell| {
-            mdp.outcomes(centre, Move::East.action()).iter().find(|t| t.next == grid.state(next)).map_or(0.0, |t| t.prob)
+            mdp.outcomes(centre, Move::East.action())
+                .iter()
+                .find(|t| t.next == grid.state(next))
+                .map_or(0.0, |t| t.prob)
         };
         assert!((prob(&mdp, Cell { x: 2, y: 1 }) - 0.8).abs() < 1e-12);
         assert!((prob(&mdp, Cell { x: 1, y: 2 }) - 0.1).abs() < 1e-12);

@@ -157,7 +157,8 @@ mod tests {
 
     fn world() -> (Mdp, Vec<f64>, Policy) {
         let goal = Cell { x: 3, y: 3 };
-        let grid = GridWorld { width: 4, height: 4, terminal: vec![goal], rewards: vec![(goal, 1.0)], ..GridWorld::default() };
+        let grid =
+            GridWorld { width: 4, height: 4, terminal: vec![goal], rewards: vec![(goal, 1.0)], ..GridWorld::default() };
         let mdp = grid.mdp().unwrap();
         let reward = grid.reward();
         let expert = value_iteration(&mdp, &reward, &SolverConfig::default()).unwrap().policy;

@@ -17,8 +17,8 @@ use nalgebra::DMatrix;
 
 use super::demos;
 use super::error::{check_len, TabularError};
-use super::irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
 use super::features::FeatureMap;
+use super::irl::{Curve, IrlProblem, IrlSolution, IrlSolver};
 use super::mdp::Mdp;
 use super::optim::{OptimConfig, Program};
 use super::policy::Policy;
@@ -95,10 +95,7 @@ pub fn lp_irl(mdp: &Mdp, policy: &Policy, config: &LpIrlConfig) -> Result<LpIrlR
         return Err(TabularError::InvalidConfig(format!("r_max must be positive, got {}", config.r_max)));
     }
     if !(config.l1_penalty.is_finite() && config.l1_penalty >= 0.0) {
-        return Err(TabularError::InvalidConfig(format!(
-            "l1_penalty must be non-negative, got {}",
-            config.l1_penalty
-        )));
+        return Err(TabularError::InvalidConfig(format!("l1_penalty must be non-negative, got {}", config.l1_penalty)));
     }
     policy.check(mdp)?;
     let n = mdp.n_states();
@@ -149,7 +146,6 @@ pub fn lp_irl(mdp: &Mdp, policy: &Policy, config: &LpIrlConfig) -> Result<LpIrlR
     }
     Ok(LpIrlResult { reward, margins, objective: -solution.objective })
 }
-
 
 /// Settings of [`sampled_lp_irl`].
 #[derive(Debug, Clone, PartialEq)]
@@ -315,7 +311,8 @@ mod tests {
     fn larger_lambda_gives_a_simpler_reward() {
         let (mdp, _, expert) = world();
         let l1 = |lambda: f64| {
-            let r = lp_irl(&mdp, &expert, &LpIrlConfig { l1_penalty: lambda, ..LpIrlConfig::default() }).unwrap().reward;
+            let r =
+                lp_irl(&mdp, &expert, &LpIrlConfig { l1_penalty: lambda, ..LpIrlConfig::default() }).unwrap().reward;
             r.iter().map(|x| x.abs()).sum::<f64>()
         };
         let norms: Vec<f64> = [0.0, 0.2, 1.0, 100.0].iter().map(|&l| l1(l)).collect();

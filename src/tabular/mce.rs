@@ -109,7 +109,9 @@ impl IrlSolver for MaxCausalEnt {
         let n = problem.mdp.n_states();
         let horizon = match self.config.horizon {
             MceHorizon::Discounted => None,
-            MceHorizon::Finite(h) => Some(h.unwrap_or_else(|| problem.demos.iter().map(|d| d.actions.len()).max().unwrap_or(0))),
+            MceHorizon::Finite(h) => {
+                Some(h.unwrap_or_else(|| problem.demos.iter().map(|d| d.actions.len()).max().unwrap_or(0)))
+            }
         };
         let undiscounted;
         let mdp = if horizon.is_some() {

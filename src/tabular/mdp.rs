@@ -190,7 +190,13 @@ impl From<Mdp> for MdpSpec {
     }
 }
 
-fn check_outcomes(s: usize, a: usize, outcomes: &[Transition], n_states: usize, terminal: bool) -> Result<(), TabularError> {
+fn check_outcomes(
+    s: usize,
+    a: usize,
+    outcomes: &[Transition],
+    n_states: usize,
+    terminal: bool,
+) -> Result<(), TabularError> {
     if terminal {
         if !outcomes.is_empty() {
             return Err(TabularError::InvalidMdp(format!(

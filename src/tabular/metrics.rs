@@ -8,7 +8,12 @@ use super::solve::{expected_return, policy_evaluation, value_iteration, SolverCo
 /// Policy loss: the expected return (from the start distribution) of an
 /// optimal policy minus that of `policy`, both under the TRUE reward.
 /// Zero means the learned policy is optimal.
-pub fn policy_loss(mdp: &Mdp, true_reward: &[f64], policy: &Policy, config: &SolverConfig) -> Result<f64, TabularError> {
+pub fn policy_loss(
+    mdp: &Mdp,
+    true_reward: &[f64],
+    policy: &Policy,
+    config: &SolverConfig,
+) -> Result<f64, TabularError> {
     let optimal = value_iteration(mdp, true_reward, config)?;
     let learned = policy_evaluation(mdp, true_reward, policy)?;
     Ok(expected_return(mdp, &optimal.values) - expected_return(mdp, &learned))

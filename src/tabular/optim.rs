@@ -277,15 +277,13 @@ impl Program {
         }
         let m = b.len();
         let a = CscMatrix::new_from_triplets(m, self.n, rows_i, cols_j, vals);
-        let (pi, pj, pv) = self.quadratic.iter().fold(
-            (Vec::new(), Vec::new(), Vec::new()),
-            |(mut pi, mut pj, mut pv), &(i, j, v)| {
+        let (pi, pj, pv) =
+            self.quadratic.iter().fold((Vec::new(), Vec::new(), Vec::new()), |(mut pi, mut pj, mut pv), &(i, j, v)| {
                 pi.push(i);
                 pj.push(j);
                 pv.push(v);
                 (pi, pj, pv)
-            },
-        );
+            });
         let p = CscMatrix::new_from_triplets(self.n, self.n, pi, pj, pv);
         let mut solver = DefaultSolver::new(&p, &self.linear, &a, &b, &cones, config.settings()?)
             .map_err(|e| OptimError::Setup(e.to_string()))?;

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::experiment::{ExperimentRun, Peak};
-use crate::store::atomic::write_bytes_atomically;
 use crate::plot::{Arena, Figure, FigureStyle, Grid, HeatMap, Labels, LineChart, PlotError, Series};
+use crate::store::atomic::write_bytes_atomically;
 
 /// Why a report could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -156,8 +156,18 @@ pub fn write_report_with_sections(
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {:.4} | {:.4} | ({}, {}) = {:.3} | ({}, {}) = {:.3} |",
-            run.label, run.solver, run.demos, iterations, run.policy_loss, run.reward_loss, t.cell.x, t.cell.y, t.reward,
-            r.cell.x, r.cell.y, r.reward
+            run.label,
+            run.solver,
+            run.demos,
+            iterations,
+            run.policy_loss,
+            run.reward_loss,
+            t.cell.x,
+            t.cell.y,
+            t.reward,
+            r.cell.x,
+            r.cell.y,
+            r.reward
         );
     }
     if !report.findings.is_empty() {
@@ -179,7 +189,8 @@ pub fn write_report_with_sections(
     for (k, run) in report.runs.iter().enumerate() {
         let true_svg = format!("reward_true_{k}.svg");
         let rec_svg = format!("reward_recovered_{k}.svg");
-        heat_map(run, &run.true_reward, format!("true reward ({})", run.label)).write_svg(&dir.join(&true_svg), style)?;
+        heat_map(run, &run.true_reward, format!("true reward ({})", run.label))
+            .write_svg(&dir.join(&true_svg), style)?;
         heat_map(run, &run.solution.reward, format!("recovered reward ({}, {})", run.label, run.solver))
             .write_svg(&dir.join(&rec_svg), style)?;
         files.push(dir.join(true_svg.as_str()));
@@ -197,7 +208,8 @@ pub fn write_report_with_sections(
         }
     }
     if !series.is_empty() {
-        let chart = LineChart::new(Labels::new(format!("{}: convergence", report.name), "iteration", "value"), series.clone());
+        let chart =
+            LineChart::new(Labels::new(format!("{}: convergence", report.name), "iteration", "value"), series.clone());
         chart.write_svg(&dir.join("convergence.svg"), style)?;
         files.push(dir.join("convergence.svg"));
         md.push_str("\n## Convergence\n\n![convergence](convergence.svg)\n\nValues per iteration in curves.csv.\n");

@@ -129,7 +129,12 @@ pub fn policy_evaluation(mdp: &Mdp, reward: &[f64], policy: &Policy) -> Result<V
 /// Policy iteration: exact evaluation, greedy improvement, until the
 /// policy is stable. An action is replaced only if another one is better
 /// by more than `improvement` (rounding must not make it cycle).
-pub fn policy_iteration(mdp: &Mdp, reward: &[f64], max_iterations: usize, improvement: f64) -> Result<ValueSolution, TabularError> {
+pub fn policy_iteration(
+    mdp: &Mdp,
+    reward: &[f64],
+    max_iterations: usize,
+    improvement: f64,
+) -> Result<ValueSolution, TabularError> {
     let mut actions = vec![0usize; mdp.n_states()];
     let mut q = QValues::zeros(mdp.n_states(), mdp.n_actions());
     for iteration in 1..=max_iterations {
@@ -242,8 +247,9 @@ impl SoftConfig {
 /// `V(s) = T log sum_a exp(Q(s,a) / T)`.
 pub fn soft_value_iteration(mdp: &Mdp, reward: &[f64], config: &SoftConfig) -> Result<SoftSolution, TabularError> {
     config.validate()?;
-    let (values, q, iterations) =
-        bellman_fixed_point(mdp, reward, &config.solver, "soft value iteration", |s, q| config.value(mdp, reward, s, q))?;
+    let (values, q, iterations) = bellman_fixed_point(mdp, reward, &config.solver, "soft value iteration", |s, q| {
+        config.value(mdp, reward, s, q)
+    })?;
     let policy = config.policy(&q);
     Ok(SoftSolution { values, q, policy, iterations })
 }
@@ -262,7 +268,12 @@ pub struct FiniteSoftSolution {
 /// still applies; use gamma = 1 for the undiscounted finite-horizon
 /// model). `config.solver` is unused: the recursion runs exactly
 /// `horizon` steps.
-pub fn soft_value_iteration_finite(mdp: &Mdp, reward: &[f64], horizon: usize, config: &SoftConfig) -> Result<FiniteSoftSolution, TabularError> {
+pub fn soft_value_iteration_finite(
+    mdp: &Mdp,
+    reward: &[f64],
+    horizon: usize,
+    config: &SoftConfig,
+) -> Result<FiniteSoftSolution, TabularError> {
     config.validate()?;
     mdp.check_reward(reward)?;
     let mut values = vec![reward.to_vec()];
@@ -306,7 +317,13 @@ pub fn propagate(mdp: &Mdp, policy: &Policy, d: &[f64], out: &mut [f64]) {
 /// Expected (discounted) state visitation counts from `start`:
 /// `d = start + discount P_pi^T d`, iterated to the tolerance. With
 /// discount 1 it converges only if every path ends in a terminal state.
-pub fn state_visitation(mdp: &Mdp, policy: &Policy, start: &[f64], discount: f64, config: &SolverConfig) -> Result<Vec<f64>, TabularError> {
+pub fn state_visitation(
+    mdp: &Mdp,
+    policy: &Policy,
+    start: &[f64],
+    discount: f64,
+    config: &SolverConfig,
+) -> Result<Vec<f64>, TabularError> {
     config.validate()?;
     policy.check(mdp)?;
     super::error::check_len("start distribution", mdp.n_states(), start.len())?;
@@ -349,7 +366,12 @@ pub fn finite_visitation(mdp: &Mdp, policies: &[Policy], start: &[f64]) -> Vec<f
 
 /// Discounted feature expectations `mu(pi) = E[sum_t gamma^t phi(s_t)]`
 /// from the MDP's start distribution.
-pub fn feature_expectations(mdp: &Mdp, policy: &Policy, features: &FeatureMap, config: &SolverConfig) -> Result<Vec<f64>, TabularError> {
+pub fn feature_expectations(
+    mdp: &Mdp,
+    policy: &Policy,
+    features: &FeatureMap,
+    config: &SolverConfig,
+) -> Result<Vec<f64>, TabularError> {
     features.check_states(mdp.n_states())?;
     let d = state_visitation(mdp, policy, mdp.start(), mdp.gamma(), config)?;
     features.expectation(&d)
@@ -435,7 +457,8 @@ mod tests {
         let mu = feature_expectations(&mdp, &go, &FeatureMap::one_hot(3), &SolverConfig::default()).unwrap();
         assert_eq!(mu, vec![1.0, 0.5, 0.25]);
         let stay = Policy::Deterministic(vec![1, 1, 0]);
-        let err = state_visitation(&mdp, &stay, mdp.start(), 1.0, &SolverConfig { tolerance: 1e-9, max_iterations: 50 });
+        let err =
+            state_visitation(&mdp, &stay, mdp.start(), 1.0, &SolverConfig { tolerance: 1e-9, max_iterations: 50 });
         assert!(matches!(err, Err(TabularError::NotConverged { .. })));
     }
 }

@@ -42,15 +42,7 @@ pub struct TrajectorySample {
 impl TrajectorySample {
     /// A sample with only time and position, as most recordings provide.
     pub fn at(time: f64, position: [f64; 2]) -> Self {
-        Self {
-            time,
-            position,
-            velocity: None,
-            heading: None,
-            action: None,
-            reward: None,
-            wall_contacts: None,
-        }
+        Self { time, position, velocity: None, heading: None, action: None, reward: None, wall_contacts: None }
     }
 }
 
@@ -78,7 +70,14 @@ impl Trajectory {
     /// A walk at constant `velocity` from `from` for `seconds`, sampled at
     /// `rate` Hz (positions only): a synthetic reference for tests and
     /// examples.
-    pub fn straight(id: u64, from: [f64; 2], velocity: [f64; 2], seconds: f64, rate: f64, source: TrajectorySource) -> Self {
+    pub fn straight(
+        id: u64,
+        from: [f64; 2],
+        velocity: [f64; 2],
+        seconds: f64,
+        rate: f64,
+        source: TrajectorySource,
+    ) -> Self {
         let frames = (seconds * rate).round() as usize;
         let samples = (0..=frames)
             .map(|i| {

@@ -49,13 +49,9 @@ impl Region {
     fn is_valid(&self) -> bool {
         match self {
             Region::Box(b) => {
-                b.min.iter().chain(&b.max).all(|v| v.is_finite())
-                    && b.min[0] <= b.max[0]
-                    && b.min[1] <= b.max[1]
+                b.min.iter().chain(&b.max).all(|v| v.is_finite()) && b.min[0] <= b.max[0] && b.min[1] <= b.max[1]
             }
-            Region::Disc(d) => {
-                d.center.iter().all(|v| v.is_finite()) && d.radius.is_finite() && d.radius >= 0.0
-            }
+            Region::Disc(d) => d.center.iter().all(|v| v.is_finite()) && d.radius.is_finite() && d.radius >= 0.0,
         }
     }
 }
@@ -186,10 +182,7 @@ impl TrajectoryFilter {
 
     /// Requires travel towards `direction` with cosine at least `min_cosine`.
     pub fn towards(mut self, direction: Point, min_cosine: f64) -> Self {
-        self.direction = Some(DirectionFilter {
-            direction,
-            min_cosine,
-        });
+        self.direction = Some(DirectionFilter { direction, min_cosine });
         self
     }
 
@@ -245,10 +238,7 @@ impl TrajectoryFilter {
                 return Err(FilterError::TimeWindow { start, end });
             }
         }
-        for (name, value) in [
-            ("min_path_length", self.min_path_length),
-            ("min_duration", self.min_duration),
-        ] {
+        for (name, value) in [("min_path_length", self.min_path_length), ("min_duration", self.min_duration)] {
             if let Some(value) = value {
                 if !(value.is_finite() && value >= 0.0) {
                     return Err(FilterError::Minimum { name, value });
@@ -261,17 +251,13 @@ impl TrajectoryFilter {
     /// Accepts `trajectory` or names the first criterion it fails. The
     /// filter is assumed valid (see [`validate`](Self::validate)).
     pub fn check(&self, trajectory: &Trajectory) -> Result<(), Rejection> {
-        let (Some(first), Some(last)) = (trajectory.samples.first(), trajectory.samples.last())
-        else {
+        let (Some(first), Some(last)) = (trajectory.samples.first(), trajectory.samples.last()) else {
             return Err(Rejection::Empty);
         };
         if self.min_duration.is_some_and(|m| trajectory.duration() < m) {
             return Err(Rejection::Duration);
         }
-        if self
-            .min_path_length
-            .is_some_and(|m| trajectory.path_length() < m)
-        {
+        if self.min_path_length.is_some_and(|m| trajectory.path_length() < m) {
             return Err(Rejection::PathLength);
         }
         if let Some(w) = self.time_window {
@@ -280,10 +266,7 @@ impl TrajectoryFilter {
             }
         }
         if let Some(d) = self.direction {
-            let net = [
-                last.position[0] - first.position[0],
-                last.position[1] - first.position[1],
-            ];
+            let net = [last.position[0] - first.position[0], last.position[1] - first.position[1]];
             let norms = net[0].hypot(net[1]) * d.direction[0].hypot(d.direction[1]);
             // No net displacement has no direction, so it cannot match one.
             let cosine = (net[0] * d.direction[0] + net[1] * d.direction[1]) / norms;
@@ -291,10 +274,7 @@ impl TrajectoryFilter {
                 return Err(Rejection::Direction);
             }
         }
-        if self
-            .start_region
-            .is_some_and(|r| !r.contains(first.position))
-        {
+        if self.start_region.is_some_and(|r| !r.contains(first.position)) {
             return Err(Rejection::StartRegion);
         }
         if self.end_region.is_some_and(|r| !r.contains(last.position)) {
@@ -316,11 +296,7 @@ impl TrajectoryFilter {
             }
         }
         Ok(Selection {
-            set: TrajectorySet {
-                trajectories: kept,
-                frame_rate: set.frame_rate,
-                description: set.description.clone(),
-            },
+            set: TrajectorySet { trajectories: kept, frame_rate: set.frame_rate, description: set.description.clone() },
             considered: set.trajectories.len(),
             rejected,
         })
@@ -335,10 +311,7 @@ mod tests {
     fn line(id: u64, from: Point, to: Point, t0: f64) -> Trajectory {
         Trajectory {
             id,
-            samples: vec![
-                TrajectorySample::at(t0, from),
-                TrajectorySample::at(t0 + 5.0, to),
-            ],
+            samples: vec![TrajectorySample::at(t0, from), TrajectorySample::at(t0 + 5.0, to)],
             source: TrajectorySource::default(),
         }
     }
@@ -357,10 +330,7 @@ mod tests {
 
     #[test]
     fn direction_counts_standing_still_as_wrong_direction() {
-        let s = TrajectoryFilter::new()
-            .towards([0.0, 2.0], 0.9)
-            .select(&set())
-            .unwrap();
+        let s = TrajectoryFilter::new().towards([0.0, 2.0], 0.9).select(&set()).unwrap();
         let ids: Vec<u64> = s.set.trajectories.iter().map(|t| t.id).collect();
         assert_eq!(ids, vec![1]);
         assert_eq!(s.rejected_for(Rejection::Direction), 3);
@@ -371,14 +341,8 @@ mod tests {
     fn first_failing_criterion_is_counted() {
         let s = TrajectoryFilter::new()
             .min_path_length(2.0)
-            .starting_in(Region::Disc(Disc {
-                center: [0.0, 0.0],
-                radius: 0.5,
-            }))
-            .ending_in(Region::Box(Aabb {
-                min: [-1.0, 4.0],
-                max: [1.0, 6.0],
-            }))
+            .starting_in(Region::Disc(Disc { center: [0.0, 0.0], radius: 0.5 }))
+            .ending_in(Region::Box(Aabb { min: [-1.0, 4.0], max: [1.0, 6.0] }))
             .select(&set())
             .unwrap();
         assert_eq!(s.set.trajectories.len(), 1);
@@ -389,10 +353,7 @@ mod tests {
 
     #[test]
     fn time_window_requires_the_whole_trajectory() {
-        let s = TrajectoryFilter::new()
-            .within_time(0.0, 16.0)
-            .select(&set())
-            .unwrap();
+        let s = TrajectoryFilter::new().within_time(0.0, 16.0).select(&set()).unwrap();
         let ids: Vec<u64> = s.set.trajectories.iter().map(|t| t.id).collect();
         assert_eq!(ids, vec![1, 2, 4]);
         assert_eq!(s.rejected_for(Rejection::TimeWindow), 1);
@@ -411,9 +372,6 @@ mod tests {
         let bad = TrajectoryFilter::new().towards([0.0, 0.0], 0.5);
         assert_eq!(bad.validate(), Err(FilterError::Direction([0.0, 0.0])));
         let bad = TrajectoryFilter::new().within_time(3.0, 1.0);
-        assert!(matches!(
-            bad.select(&set()),
-            Err(FilterError::TimeWindow { .. })
-        ));
+        assert!(matches!(bad.select(&set()), Err(FilterError::TimeWindow { .. })));
     }
 }

@@ -108,13 +108,8 @@ mod tests {
 
     #[test]
     fn steps_apply_in_documented_order() {
-        let t = DatasetTransform {
-            unit_scale: Some(0.01),
-            swap_xy: true,
-            flip_x: true,
-            flip_y: false,
-            offset: [1.0, 2.0],
-        };
+        let t =
+            DatasetTransform { unit_scale: Some(0.01), swap_xy: true, flip_x: true, flip_y: false, offset: [1.0, 2.0] };
         // (300 cm, 100 cm) -> (3, 1) m -> swap (1, 3) -> flip x (-1, 3) -> +offset.
         assert_eq!(t.apply_point([300.0, 100.0], 1.0), [0.0, 5.0]);
         assert_eq!(t.apply_vector([300.0, 100.0], 1.0), [-1.0, 3.0]);
@@ -137,10 +132,7 @@ mod tests {
 
     #[test]
     fn rejects_non_positive_scale() {
-        let t = DatasetTransform {
-            unit_scale: Some(-1.0),
-            ..Default::default()
-        };
+        let t = DatasetTransform { unit_scale: Some(-1.0), ..Default::default() };
         assert_eq!(t.validate(), Err(TransformError::UnitScale(-1.0)));
     }
 }

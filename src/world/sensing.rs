@@ -123,8 +123,6 @@ impl Sensor {
     /// The deepest penetration of the agent's body into any wall, metres
     /// (positive when the body overlaps a wall, otherwise 0).
     pub fn penetration(&mut self, position: [f64; 2]) -> f64 {
-        self.wall_readings(position)
-            .first()
-            .map_or(0.0, |r| (-r.distance).max(0.0))
+        self.wall_readings(position).first().map_or(0.0, |r| (-r.distance).max(0.0))
     }
 }

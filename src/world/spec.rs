@@ -23,11 +23,7 @@ pub struct AgentConfig {
 
 impl Default for AgentConfig {
     fn default() -> Self {
-        Self {
-            radius: defaults::agent_radius(),
-            max_speed: defaults::max_speed(),
-            initial_speed: 0.0,
-        }
+        Self { radius: defaults::agent_radius(), max_speed: defaults::max_speed(), initial_speed: 0.0 }
     }
 }
 
@@ -66,10 +62,7 @@ pub struct RewardConfig {
 
 impl Default for RewardConfig {
     fn default() -> Self {
-        Self {
-            goal: defaults::goal_reward(),
-            wall_contact: 0.0,
-        }
+        Self { goal: defaults::goal_reward(), wall_contact: 0.0 }
     }
 }
 

@@ -56,7 +56,10 @@ impl StateVector {
     /// Builds a vector from raw values (e.g. read back from a file); `None`
     /// if the length is not `3 + 2k` with k in 0..=MAX_SENSED_WALLS.
     pub fn from_slice(values: &[f32]) -> Option<Self> {
-        if values.len() < OWN_FEATURES || values.len() > MAX_STATE_LEN || !(values.len() - OWN_FEATURES).is_multiple_of(2) {
+        if values.len() < OWN_FEATURES
+            || values.len() > MAX_STATE_LEN
+            || !(values.len() - OWN_FEATURES).is_multiple_of(2)
+        {
             return None;
         }
         let mut v = [0.0; MAX_STATE_LEN];

@@ -15,11 +15,11 @@ use mcap::records::{MessageHeader, Metadata};
 use pedirl::demos::import::{import_file, ImportError, ImportOptions, RepairKind, TraceFormat, MAX_LINE_BYTES};
 use pedirl::irl::{Demonstrations, IrlConfig, IrlError, IrlModel, Prototypes};
 use pedirl::learners::session::{train_sarsa, SessionError, TrainingOptions};
+use pedirl::qfunction::QFunction;
+use pedirl::scenario::{Scenario, ScenarioError};
 use pedirl::store::checkpoint::{Checkpoint, CheckpointError};
 use pedirl::store::lock::{DirLock, LockError};
 use pedirl::store::mcap::{read_trajectories, McapError};
-use pedirl::qfunction::QFunction;
-use pedirl::scenario::{Scenario, ScenarioError};
 use pedirl::world::StateVector;
 
 fn pedirl() -> Command {
@@ -48,7 +48,8 @@ fn import_fixture(name: &str, format: TraceFormat) -> ImportError {
 /// the output directory empty.
 fn cli_import_fails(input: &Path, format: &str, place: &str) {
     let out = tempfile::tempdir().unwrap();
-    let err = fails(pedirl().args(["import", "--format", format]).arg(input).arg("--out").arg(out.path().join("out.mcap")));
+    let err =
+        fails(pedirl().args(["import", "--format", format]).arg(input).arg("--out").arg(out.path().join("out.mcap")));
     let name = input.file_name().unwrap().to_string_lossy();
     assert!(err.contains(name.as_ref()) && err.contains(place), "`{name}` / `{place}` missing: {err}");
     assert!(entries(out.path()).is_empty(), "left behind: {:?}", entries(out.path()));
@@ -129,7 +130,10 @@ mod traces {
             .success();
         let json: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
         let repairs = json["repairs"].as_array().expect("repairs listed");
-        assert!(repairs.iter().any(|r| r["kind"] == "single_sample_dropped" && r["pedestrians"] == serde_json::json!([3])), "{json}");
+        assert!(
+            repairs.iter().any(|r| r["kind"] == "single_sample_dropped" && r["pedestrians"] == serde_json::json!([3])),
+            "{json}"
+        );
     }
 
     #[test]
@@ -176,7 +180,8 @@ fn write_by_hand(path: &Path, channels: &[(&str, &str)], messages: &[(usize, &st
         })
         .collect();
     for (i, (channel, data)) in messages.iter().enumerate() {
-        let header = MessageHeader { channel_id: ids[*channel], sequence: i as u32, log_time: i as u64, publish_time: i as u64 };
+        let header =
+            MessageHeader { channel_id: ids[*channel], sequence: i as u32, log_time: i as u64, publish_time: i as u64 };
         w.write_to_known_channel(&header, data.as_bytes()).unwrap();
     }
     let metadata = [("format_version", "1"), ("description", "hand made"), ("trajectory_count", "1")];
@@ -208,7 +213,13 @@ mod mcap_files {
         cli_import_fails(path, "mcap", what);
         let out = tempfile::tempdir().unwrap();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let err = fails(pedirl().args(["replay", "--scenario", "assets/maze.toml", "--traces"]).arg(path).arg("--out").arg(out.path().join("r.mcap")));
+        let err = fails(
+            pedirl()
+                .args(["replay", "--scenario", "assets/maze.toml", "--traces"])
+                .arg(path)
+                .arg("--out")
+                .arg(out.path().join("r.mcap")),
+        );
         assert!(err.contains(&name) && err.contains(what), "{err}");
         let irl_out = out.path().join("irl");
         let err = fails(pedirl().args(["irl", "--iterations", "1", "--demos"]).arg(path).arg("--out").arg(&irl_out));
@@ -257,7 +268,8 @@ mod mcap_files {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bad.mcap");
         let bad = r#"{"trajectory_id":4,"step":1,"time":"soon","x":1.5,"y":2.0}"#;
-        let channels = [("/pedirl/trajectory_info", "pedirl.TrajectoryInfo"), ("/pedirl/trajectory", "pedirl.TrajectorySample")];
+        let channels =
+            [("/pedirl/trajectory_info", "pedirl.TrajectoryInfo"), ("/pedirl/trajectory", "pedirl.TrajectorySample")];
         write_by_hand(&path, &channels, &[(0, INFO), (1, SAMPLE_0), (1, bad)]);
         assert!(matches!(import_mcap(&path), McapError::BadMessage { .. }));
         cli_refuses(&path, "/pedirl/trajectory");
@@ -339,8 +351,18 @@ mod scenarios {
 
 /// Tiny IRL budgets for commands that are expected to fail early.
 const TINY_IRL: [&str; 12] = [
-    "--iterations", "1", "--first-episodes", "20", "--episodes", "10", "--rollouts", "4",
-    "--baseline-episodes", "20", "--compare-rollouts", "2",
+    "--iterations",
+    "1",
+    "--first-episodes",
+    "20",
+    "--episodes",
+    "10",
+    "--rollouts",
+    "4",
+    "--baseline-episodes",
+    "20",
+    "--compare-rollouts",
+    "2",
 ];
 
 mod irl_options {
@@ -412,15 +434,24 @@ mod checkpoints {
     fn train_resume_refuses_another_scenario_and_another_version() {
         let open = common::open_room();
         let dir = tempfile::tempdir().unwrap();
-        for (version, fingerprint, why) in
-            [(1, open.fingerprint() ^ 1, "belongs to another scenario"), (99, open.fingerprint(), "version 99 is not supported")]
-        {
+        for (version, fingerprint, why) in [
+            (1, open.fingerprint() ^ 1, "belongs to another scenario"),
+            (99, open.fingerprint(), "version 99 is not supported"),
+        ] {
             let out = dir.path().join(format!("v{version}"));
             fake_checkpoint(&out, "train", version, &open, fingerprint);
             assert!(refusal(&out, "train", open.fingerprint()).contains(why));
             let err = fails(
                 pedirl()
-                    .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "10", "--resume", "--out"])
+                    .args([
+                        "train",
+                        "--scenario",
+                        "tests/fixtures/scenarios/open.toml",
+                        "--episodes",
+                        "10",
+                        "--resume",
+                        "--out",
+                    ])
                     .arg(&out),
             );
             assert!(err.contains("checkpoint.json") && err.contains(why), "{err}");
@@ -435,9 +466,10 @@ mod checkpoints {
     fn irl_resume_refuses_another_scenario_and_another_version() {
         let maze = common::maze();
         let dir = tempfile::tempdir().unwrap();
-        for (version, fingerprint, why) in
-            [(1, maze.fingerprint() ^ 1, "belongs to another scenario"), (99, maze.fingerprint(), "version 99 is not supported")]
-        {
+        for (version, fingerprint, why) in [
+            (1, maze.fingerprint() ^ 1, "belongs to another scenario"),
+            (99, maze.fingerprint(), "version 99 is not supported"),
+        ] {
             let out = dir.path().join(format!("v{version}"));
             fake_checkpoint(&out, "irl", version, &maze, fingerprint);
             assert!(refusal(&out, "irl", maze.fingerprint()).contains(why));
@@ -477,7 +509,16 @@ mod lock {
         // Released on drop: the next run goes ahead.
         drop(held);
         pedirl()
-            .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "10", "--eval-episodes", "1", "--out"])
+            .args([
+                "train",
+                "--scenario",
+                "tests/fixtures/scenarios/open.toml",
+                "--episodes",
+                "10",
+                "--eval-episodes",
+                "1",
+                "--out",
+            ])
             .arg(dir.path())
             .assert()
             .success();

@@ -20,7 +20,8 @@ fn scenario_check_accepts_the_default_maze() {
 fn scenario_check_rejects_a_bad_file_naming_it_and_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
-    let text = std::fs::read_to_string(common::fixture("scenarios/open.toml")).unwrap().replace("dt = 0.25", "dt = -0.1");
+    let text =
+        std::fs::read_to_string(common::fixture("scenarios/open.toml")).unwrap().replace("dt = 0.25", "dt = -0.1");
     std::fs::write(&bad, text).unwrap();
     let out = pedirl().args(["scenario", "check"]).arg(&bad).assert().failure();
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
@@ -52,7 +53,16 @@ fn train_writes_its_outputs_and_prints_a_json_summary() {
 fn rollout_records_episodes_that_read_back_from_mcap() {
     let dir = tempfile::tempdir().unwrap();
     pedirl()
-        .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "100", "--eval-episodes", "1", "--out"])
+        .args([
+            "train",
+            "--scenario",
+            "tests/fixtures/scenarios/open.toml",
+            "--episodes",
+            "100",
+            "--eval-episodes",
+            "1",
+            "--out",
+        ])
         .arg(dir.path())
         .assert()
         .success();
@@ -76,7 +86,16 @@ fn rollout_records_episodes_that_read_back_from_mcap() {
 fn rollout_refuses_a_policy_from_another_scenario_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     pedirl()
-        .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "10", "--eval-episodes", "1", "--out"])
+        .args([
+            "train",
+            "--scenario",
+            "tests/fixtures/scenarios/open.toml",
+            "--episodes",
+            "10",
+            "--eval-episodes",
+            "1",
+            "--out",
+        ])
         .arg(dir.path())
         .assert()
         .success();
@@ -277,8 +296,21 @@ fn import_takes_csv_columns_and_frame_rate_from_flags_or_an_options_file() {
 fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
     let small = [
-        "--iterations", "2", "--first-episodes", "100", "--episodes", "40", "--rollouts", "10", "--prototypes", "16",
-        "--baseline-episodes", "200", "--compare-rollouts", "5", "--json",
+        "--iterations",
+        "2",
+        "--first-episodes",
+        "100",
+        "--episodes",
+        "40",
+        "--rollouts",
+        "10",
+        "--prototypes",
+        "16",
+        "--baseline-episodes",
+        "200",
+        "--compare-rollouts",
+        "5",
+        "--json",
     ];
     let out = pedirl().arg("irl").args(small).arg("--out").arg(dir.path()).assert().success();
     let summary: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
@@ -287,7 +319,16 @@ fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
     assert_eq!(summary["irl"]["demonstrated_route"], "corridor");
     assert_eq!(summary["demonstrations"], 30);
     assert_eq!(summary["baseline"]["episodes"], 5);
-    for file in ["summary.json", "iterations.csv", "iterations.jsonl", "model.json", "best/q.bin", "best/reward.json", "best/rollouts.mcap", "baseline/q.bin"] {
+    for file in [
+        "summary.json",
+        "iterations.csv",
+        "iterations.jsonl",
+        "model.json",
+        "best/q.bin",
+        "best/reward.json",
+        "best/rollouts.mcap",
+        "baseline/q.bin",
+    ] {
         assert!(dir.path().join(file).exists(), "{file} missing");
     }
     assert_eq!(std::fs::read_to_string(dir.path().join("iterations.csv")).unwrap().lines().count(), 3);
@@ -341,7 +382,10 @@ fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
         .assert()
         .success();
     let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
-    assert!(text.contains("Procrustes to nearest real") && text.contains("30 learned paths vs 30 real traces"), "{text}");
+    assert!(
+        text.contains("Procrustes to nearest real") && text.contains("30 learned paths vs 30 real traces"),
+        "{text}"
+    );
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&out_file).unwrap()).unwrap();
     let paths = &report["paths"];
     assert_eq!(paths["points"], 40);
@@ -372,8 +416,53 @@ fn compare_needs_learned_paths_or_an_irl_run_and_reads_an_irl_run() {
 fn an_error_names_its_cause_once() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("missing.mcap");
-    let out = pedirl().args(["irl", "--demos"]).arg(&missing).arg("--out").arg(dir.path().join("out")).assert().failure();
+    let out =
+        pedirl().args(["irl", "--demos"]).arg(&missing).arg("--out").arg(dir.path().join("out")).assert().failure();
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
     assert!(err.contains("missing.mcap"), "{err}");
     assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+}
+
+/// `--config FILE` sets the study, the flags override it, `--set` reaches
+/// keys no flag has, and `--print-config` shows the result as a file that
+/// loads again.
+#[test]
+fn study_settings_come_from_the_file_then_the_flags_then_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("study.toml");
+    std::fs::write(&file, "protocol = \"full\"\nseed = 7\n[irl]\niterations = 9\nlearning_rate = 0.3\n").unwrap();
+    let printed = pedirl()
+        .args(["irl", "--config"])
+        .arg(&file)
+        .args(["--iterations", "4", "--set", "irl.soft_q.gamma=0.95", "--set", "baseline.training.sarsa.lambda=0.5"])
+        .arg("--print-config")
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&printed.get_output().stdout).into_owned();
+    let config: toml::Table = text.parse().unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(config["protocol"].as_str(), Some("full"));
+    assert_eq!(config["seed"].as_integer(), Some(7));
+    assert_eq!(config["irl"]["iterations"].as_integer(), Some(4), "the flag wins over the file");
+    assert_eq!(config["irl"]["learning_rate"].as_float(), Some(0.3));
+    assert_eq!(config["irl"]["first_episodes"].as_integer(), Some(20_000), "the full protocol's default");
+    assert_eq!(config["irl"]["soft_q"]["gamma"].as_float(), Some(0.95));
+    assert_eq!(config["baseline"]["training"]["sarsa"]["lambda"].as_float(), Some(0.5));
+    assert_eq!(config["irl"]["seed"].as_integer(), Some(7));
+
+    // What it printed loads again to the same settings.
+    let again = dir.path().join("again.toml");
+    std::fs::write(&again, &text).unwrap();
+    let reprinted = pedirl().args(["irl", "--config"]).arg(&again).arg("--print-config").assert().success();
+    assert_eq!(String::from_utf8_lossy(&reprinted.get_output().stdout), text);
+
+    // Unknown keys are refused before anything runs, naming file and key.
+    std::fs::write(&file, "[irl]\nlearning_rat = 0.3\n").unwrap();
+    let out = dir.path().join("never");
+    let failed = pedirl().args(["run", "--config"]).arg(&file).arg("--out").arg(&out).assert().failure();
+    let err = String::from_utf8_lossy(&failed.get_output().stderr).into_owned();
+    assert!(err.contains("study.toml") && err.contains("learning_rat"), "{err}");
+    assert!(!out.exists(), "nothing is written for a refused config");
+    let failed = pedirl().args(["irl", "--set", "irl.gama=0.9", "--print-config"]).assert().failure();
+    let err = String::from_utf8_lossy(&failed.get_output().stderr).into_owned();
+    assert!(err.contains("gama"), "{err}");
 }

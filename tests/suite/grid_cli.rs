@@ -19,7 +19,9 @@ fn maxent_5x5_puts_the_largest_recovered_reward_on_the_goal_and_is_reproducible(
     for dir in [&a, &b] {
         pedirl().args(["grid", "maxent-5x5", "--seed", "3", "--out"]).arg(dir).assert().success();
     }
-    for f in ["report.md", "summary.json", "curves.csv", "convergence.svg", "reward_true_0.svg", "reward_recovered_0.svg"] {
+    for f in
+        ["report.md", "summary.json", "curves.csv", "convergence.svg", "reward_true_0.svg", "reward_recovered_0.svg"]
+    {
         assert!(a.join(f).is_file(), "{f} missing");
     }
     let s = summary(&a);

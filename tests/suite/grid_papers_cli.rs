@@ -23,7 +23,11 @@ fn lp_irl_larger_lambda_gives_a_sparser_reward_and_is_reproducible() {
     let tmp = tempfile::tempdir().unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     for dir in [&a, &b] {
-        pedirl().args(["grid", "lp-irl", "--lambdas", "0,0.5,1.05", "--demos", "50", "--out"]).arg(dir).assert().success();
+        pedirl()
+            .args(["grid", "lp-irl", "--lambdas", "0,0.5,1.05", "--demos", "50", "--out"])
+            .arg(dir)
+            .assert()
+            .success();
     }
     for f in ["report.md", "summary.json", "curves.csv", "reward_true_0.svg", "reward_recovered_3.svg"] {
         assert!(a.join(f).is_file(), "{f} missing");
@@ -53,7 +57,11 @@ fn max_margin_margin_falls_below_epsilon_and_the_mixture_is_optimal() {
 #[test]
 fn projection_distance_never_grows() {
     let tmp = tempfile::tempdir().unwrap();
-    pedirl().args(["grid", "projection-32x32", "--seeds", "2", "--iterations", "8", "--out"]).arg(tmp.path()).assert().success();
+    pedirl()
+        .args(["grid", "projection-32x32", "--seeds", "2", "--iterations", "8", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .success();
     assert!(tmp.path().join("projection_spread.svg").is_file());
     let s = summary(tmp.path());
     let rows = section(&s);
@@ -86,7 +94,11 @@ fn birl_beats_apprenticeship_learning_on_the_chaotic_world() {
 #[test]
 fn learned_model_reaches_the_expert_with_enough_trials() {
     let tmp = tempfile::tempdir().unwrap();
-    pedirl().args(["grid", "learned-model", "--trials", "1,30", "--seeds", "2", "--out"]).arg(tmp.path()).assert().success();
+    pedirl()
+        .args(["grid", "learned-model", "--trials", "1,30", "--seeds", "2", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .success();
     assert!(tmp.path().join("value_vs_trials.svg").is_file());
     let s = summary(tmp.path());
     let rows = section(&s);
@@ -102,7 +114,11 @@ fn a_bad_setting_fails_naming_it_and_writes_no_report() {
     let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
     assert!(stderr.contains("epsilon"), "{stderr}");
     assert!(!out.exists());
-    let assert = pedirl().args(["grid", "birl-vs-al", "--samples", "10", "--burn-in", "20", "--out"]).arg(&out).assert().failure();
+    let assert = pedirl()
+        .args(["grid", "birl-vs-al", "--samples", "10", "--burn-in", "20", "--out"])
+        .arg(&out)
+        .assert()
+        .failure();
     assert!(String::from_utf8_lossy(&assert.get_output().stderr).contains("burn_in"));
     assert!(!out.exists());
 }

@@ -2,12 +2,11 @@
 //! fixtures for every format and error class, and the real HERMES files
 //! when they are present.
 
-
 use std::path::{Path, PathBuf};
 
 use pedirl::demos::import::{
-    import_bytes, import_file, CsvOptions, DuplicatePolicy, ImportError, ImportOptions, ImportReport,
-    OptionsError, RepairKind, RepairPolicy, Stamp, TraceFormat, MAX_LINE_BYTES,
+    import_bytes, import_file, CsvOptions, DuplicatePolicy, ImportError, ImportOptions, ImportReport, OptionsError,
+    RepairKind, RepairPolicy, Stamp, TraceFormat, MAX_LINE_BYTES,
 };
 use pedirl::demos::resample::{resample, ResampleOptions, Smoothing};
 use pedirl::trajectory::select::{Aabb, Region, Rejection, TrajectoryFilter};
@@ -15,55 +14,34 @@ use pedirl::trajectory::DatasetTransform;
 use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/import")
-        .join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/import").join(name)
 }
 
 fn import(name: &str, format: TraceFormat) -> (TrajectorySet, ImportReport) {
     import_with(name, format, &ImportOptions::default())
 }
 
-fn import_with(
-    name: &str,
-    format: TraceFormat,
-    options: &ImportOptions,
-) -> (TrajectorySet, ImportReport) {
-    import_file(&fixture(name), format, options)
-        .unwrap_or_else(|e| panic!("importing {name} failed: {e}"))
+fn import_with(name: &str, format: TraceFormat, options: &ImportOptions) -> (TrajectorySet, ImportReport) {
+    import_file(&fixture(name), format, options).unwrap_or_else(|e| panic!("importing {name} failed: {e}"))
 }
 
 /// Imports a malformed fixture and checks that the message names the file
 /// and, when given, the line.
-fn error_of(
-    name: &str,
-    format: TraceFormat,
-    options: &ImportOptions,
-    line: Option<usize>,
-) -> ImportError {
+fn error_of(name: &str, format: TraceFormat, options: &ImportOptions, line: Option<usize>) -> ImportError {
     let err = match import_file(&fixture(name), format, options) {
         Ok(_) => panic!("{name} imported without error"),
         Err(e) => e,
     };
     let message = err.to_string();
-    assert!(
-        message.contains(name),
-        "message does not name the file: {message}"
-    );
+    assert!(message.contains(name), "message does not name the file: {message}");
     if let Some(line) = line {
-        assert!(
-            message.contains(&format!("line {line}:")),
-            "message does not name line {line}: {message}"
-        );
+        assert!(message.contains(&format!("line {line}:")), "message does not name line {line}: {message}");
     }
     err
 }
 
 fn assert_close(a: f64, b: f64, tolerance: f64, what: &str) {
-    assert!(
-        (a - b).abs() <= tolerance,
-        "{what}: {a} vs {b} (tolerance {tolerance})"
-    );
+    assert!((a - b).abs() <= tolerance, "{what}: {a} vs {b} (tolerance {tolerance})");
 }
 
 mod formats {
@@ -93,7 +71,8 @@ mod formats {
         assert!(compared >= 60, "only {compared} comparisons");
         // The line limit holds for bytes too.
         let long = vec![b'7'; MAX_LINE_BYTES + 1];
-        let err = import_bytes(Path::new("long.txt"), &long, TraceFormat::Juelich, &ImportOptions::default()).unwrap_err();
+        let err =
+            import_bytes(Path::new("long.txt"), &long, TraceFormat::Juelich, &ImportOptions::default()).unwrap_err();
         assert!(matches!(err, ImportError::LineTooLong { line: 1, .. }), "{err:?}");
     }
 
@@ -106,10 +85,7 @@ mod formats {
         assert_eq!(report.layout, "ID FRAME X Y Z");
         assert_eq!(report.count(RepairKind::DuplicateRemoved), 1);
         let gaps = report.repair(RepairKind::GapInterpolated).unwrap();
-        assert_eq!(
-            (gaps.count, gaps.samples, gaps.pedestrians.clone()),
-            (1, 2, vec![1])
-        );
+        assert_eq!((gaps.count, gaps.samples, gaps.pedestrians.clone()), (1, 2, vec![1]));
         let single = report.repair(RepairKind::SingleSampleDropped).unwrap();
         assert_eq!(single.pedestrians, vec![3]);
         assert_eq!(report.pedestrians_kept, 2);
@@ -123,12 +99,7 @@ mod formats {
         let times: Vec<f64> = p1.samples.iter().map(|s| s.time * 16.0).collect();
         assert_eq!(times, vec![10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 16.0]);
         // Frame 13 lies a third of the way from frame 12 to frame 15.
-        assert_close(
-            p1.samples[3].position[0],
-            1.005 + 0.005 / 3.0,
-            1e-12,
-            "x at frame 13",
-        );
+        assert_close(p1.samples[3].position[0], 1.005 + 0.005 / 3.0, 1e-12, "x at frame 13");
         assert_close(p1.samples[3].position[1], 4.70, 1e-12, "y at frame 13");
         assert_eq!(set.trajectories[1].len(), 3);
     }
@@ -150,25 +121,20 @@ mod formats {
         assert_eq!((report.pedestrians_read, report.samples_read), (2, 5));
         assert_eq!(set.frame_rate, None);
         let p1 = &set.trajectories[0];
-        assert_eq!(
-            p1.samples.iter().map(|s| s.time).collect::<Vec<_>>(),
-            vec![0.0, 0.5, 1.0]
-        );
+        assert_eq!(p1.samples.iter().map(|s| s.time).collect::<Vec<_>>(), vec![0.0, 0.5, 1.0]);
         assert_eq!(p1.samples[2].position, [1.2, 0.1]);
     }
 
     #[test]
     fn csv_with_custom_columns_delimiter_and_frames() {
-        let options = ImportOptions::default()
-            .with_frame_rate(10.0)
-            .with_csv(CsvOptions {
-                delimiter: ';',
-                id: "person".into(),
-                frame: "frame_no".into(),
-                x: "pos_x".into(),
-                y: "pos_y".into(),
-                ..CsvOptions::default()
-            });
+        let options = ImportOptions::default().with_frame_rate(10.0).with_csv(CsvOptions {
+            delimiter: ';',
+            id: "person".into(),
+            frame: "frame_no".into(),
+            x: "pos_x".into(),
+            y: "pos_y".into(),
+            ..CsvOptions::default()
+        });
         let (set, report) = import_with("tracks_custom.csv", TraceFormat::Csv, &options);
         assert_eq!(report.layout, "person,frame_no,pos_x,pos_y");
         assert_eq!(set.trajectories[0].id, 7);
@@ -181,12 +147,7 @@ mod formats {
         let (set, report) = import_with("frames.csv", TraceFormat::Csv, &options);
         assert_eq!(report.count(RepairKind::GapInterpolated), 1);
         assert_eq!(set.trajectories[0].len(), 4);
-        assert_close(
-            set.trajectories[0].samples[2].position[0],
-            0.2,
-            1e-12,
-            "x at frame 2",
-        );
+        assert_close(set.trajectories[0].samples[2].position[0], 0.2, 1e-12, "x at frame 2");
     }
 
     #[test]
@@ -199,12 +160,7 @@ mod formats {
         let p1 = &set.trajectories[0];
         assert_eq!(p1.len(), 5);
         assert_close(p1.samples[0].time, 780.0 / 15.0, 1e-9, "time of frame 780");
-        assert_close(
-            p1.samples[1].time - p1.samples[0].time,
-            0.4,
-            1e-9,
-            "annotation step",
-        );
+        assert_close(p1.samples[1].time - p1.samples[0].time, 0.4, 1e-9, "annotation step");
         assert_eq!(p1.samples[0].velocity, Some([1.25, 0.0]));
         assert_close(p1.samples[3].position[0], 2.5, 1e-12, "interpolated x");
         let p2 = &set.trajectories[1];
@@ -224,13 +180,8 @@ mod formats {
 
     #[test]
     fn transform_applies_scale_swap_flip_and_offset() {
-        let transform = DatasetTransform {
-            unit_scale: Some(0.02),
-            swap_xy: true,
-            flip_x: false,
-            flip_y: true,
-            offset: [1.0, 0.0],
-        };
+        let transform =
+            DatasetTransform { unit_scale: Some(0.02), swap_xy: true, flip_x: false, flip_y: true, offset: [1.0, 0.0] };
         let options = ImportOptions::default().with_transform(transform);
         let (set, report) = import_with("juelich_4col.txt", TraceFormat::Juelich, &options);
         assert_eq!(report.unit_scale, 0.02);
@@ -258,10 +209,7 @@ mod formats {
         let json = serde_json::to_value(&report).unwrap();
         assert_eq!(json["format"], "juelich");
         assert_eq!(json["repairs"][0]["kind"], "duplicate_removed");
-        assert!(json["repairs"][0]["reason"]
-            .as_str()
-            .unwrap()
-            .contains("exact"));
+        assert!(json["repairs"][0]["reason"].as_str().unwrap().contains("exact"));
     }
 }
 
@@ -294,77 +242,35 @@ mod errors {
     #[test]
     fn invalid_utf8_names_the_line() {
         let err = error_of("bad_utf8.txt", TraceFormat::Juelich, &default(), Some(3));
-        assert!(
-            matches!(err, ImportError::InvalidUtf8 { line: 3, .. }),
-            "{err}"
-        );
+        assert!(matches!(err, ImportError::InvalidUtf8 { line: 3, .. }), "{err}");
         let err = error_of("bad_utf8.csv", TraceFormat::Csv, &default(), Some(4));
-        assert!(
-            matches!(err, ImportError::InvalidUtf8 { line: 4, .. }),
-            "{err}"
-        );
+        assert!(matches!(err, ImportError::InvalidUtf8 { line: 4, .. }), "{err}");
     }
 
     #[test]
     fn wrong_column_counts() {
-        let err = error_of(
-            "wrong_columns.txt",
-            TraceFormat::Juelich,
-            &default(),
-            Some(3),
-        );
-        assert!(
-            matches!(err, ImportError::WrongColumnCount { found: 3, .. }),
-            "{err}"
-        );
-        let err = error_of(
-            "eth_mixed_columns.txt",
-            TraceFormat::Eth,
-            &default(),
-            Some(3),
-        );
-        assert!(
-            matches!(err, ImportError::WrongColumnCount { found: 4, .. }),
-            "{err}"
-        );
+        let err = error_of("wrong_columns.txt", TraceFormat::Juelich, &default(), Some(3));
+        assert!(matches!(err, ImportError::WrongColumnCount { found: 3, .. }), "{err}");
+        let err = error_of("eth_mixed_columns.txt", TraceFormat::Eth, &default(), Some(3));
+        assert!(matches!(err, ImportError::WrongColumnCount { found: 4, .. }), "{err}");
         let err = error_of("ragged.csv", TraceFormat::Csv, &default(), Some(3));
-        assert!(
-            matches!(err, ImportError::WrongColumnCount { found: 5, .. }),
-            "{err}"
-        );
+        assert!(matches!(err, ImportError::WrongColumnCount { found: 5, .. }), "{err}");
     }
 
     #[test]
     fn missing_csv_column() {
         let err = error_of("missing_column.csv", TraceFormat::Csv, &default(), Some(1));
-        assert!(
-            matches!(&err, ImportError::MissingColumn { column, .. } if column == "y"),
-            "{err}"
-        );
+        assert!(matches!(&err, ImportError::MissingColumn { column, .. } if column == "y"), "{err}");
     }
 
     #[test]
     fn bad_fields_name_their_column() {
         let err = error_of("not_numeric.txt", TraceFormat::Juelich, &default(), Some(2));
-        assert!(
-            matches!(&err, ImportError::NotNumeric { field, .. } if field == "X"),
-            "{err}"
-        );
+        assert!(matches!(&err, ImportError::NotNumeric { field, .. } if field == "X"), "{err}");
         let err = error_of("not_finite.txt", TraceFormat::Juelich, &default(), Some(2));
-        assert!(
-            matches!(&err, ImportError::NotFinite { field, .. } if field == "Y"),
-            "{err}"
-        );
-        let err = error_of(
-            "frame_not_integer.txt",
-            TraceFormat::Juelich,
-            &default(),
-            Some(2),
-        );
-        assert!(
-            matches!(&err, ImportError::NotInteger { field, .. } if field == "FRAME"),
-            "{err}"
-        );
+        assert!(matches!(&err, ImportError::NotFinite { field, .. } if field == "Y"), "{err}");
+        let err = error_of("frame_not_integer.txt", TraceFormat::Juelich, &default(), Some(2));
+        assert!(matches!(&err, ImportError::NotInteger { field, .. } if field == "FRAME"), "{err}");
     }
 
     #[test]
@@ -387,134 +293,55 @@ mod errors {
 
     #[test]
     fn duplicates() {
-        let err = error_of(
-            "conflicting_duplicate.txt",
-            TraceFormat::Juelich,
-            &default(),
-            Some(4),
-        );
-        assert!(
-            matches!(
-                err,
-                ImportError::ConflictingDuplicate {
-                    first_line: 2,
-                    pedestrian: 1,
-                    ..
-                }
-            ),
-            "{err}"
-        );
-        let strict = default().with_repair(RepairPolicy {
-            duplicates: DuplicatePolicy::Error,
-            ..RepairPolicy::default()
-        });
+        let err = error_of("conflicting_duplicate.txt", TraceFormat::Juelich, &default(), Some(4));
+        assert!(matches!(err, ImportError::ConflictingDuplicate { first_line: 2, pedestrian: 1, .. }), "{err}");
+        let strict =
+            default().with_repair(RepairPolicy { duplicates: DuplicatePolicy::Error, ..RepairPolicy::default() });
         let err = error_of("juelich_good.txt", TraceFormat::Juelich, &strict, Some(7));
-        assert!(
-            matches!(err, ImportError::DuplicateSample { first_line: 6, .. }),
-            "{err}"
-        );
+        assert!(matches!(err, ImportError::DuplicateSample { first_line: 6, .. }), "{err}");
     }
 
     #[test]
     fn gaps_beyond_the_limit() {
-        let err = error_of(
-            "gap_too_large.txt",
-            TraceFormat::Juelich,
-            &default(),
-            Some(3),
-        );
+        let err = error_of("gap_too_large.txt", TraceFormat::Juelich, &default(), Some(3));
         assert!(
             matches!(
                 err,
-                ImportError::GapTooLarge {
-                    pedestrian: 1,
-                    from_frame: 11,
-                    to_frame: 21,
-                    missing: 9,
-                    limit: 8,
-                    ..
-                }
+                ImportError::GapTooLarge { pedestrian: 1, from_frame: 11, to_frame: 21, missing: 9, limit: 8, .. }
             ),
             "{err}"
         );
-        let no_repair = default().with_repair(RepairPolicy {
-            max_gap_frames: 0,
-            ..RepairPolicy::default()
-        });
-        let err = error_of(
-            "juelich_good.txt",
-            TraceFormat::Juelich,
-            &no_repair,
-            Some(9),
-        );
-        assert!(
-            matches!(err, ImportError::GapTooLarge { missing: 2, .. }),
-            "{err}"
-        );
+        let no_repair = default().with_repair(RepairPolicy { max_gap_frames: 0, ..RepairPolicy::default() });
+        let err = error_of("juelich_good.txt", TraceFormat::Juelich, &no_repair, Some(9));
+        assert!(matches!(err, ImportError::GapTooLarge { missing: 2, .. }), "{err}");
     }
 
     #[test]
     fn frames_off_the_eth_grid() {
         let err = error_of("eth_off_grid.txt", TraceFormat::Eth, &default(), Some(7));
-        assert!(
-            matches!(
-                err,
-                ImportError::OffGrid {
-                    frame: 33,
-                    step: 10,
-                    ..
-                }
-            ),
-            "{err}"
-        );
+        assert!(matches!(err, ImportError::OffGrid { frame: 33, step: 10, .. }), "{err}");
     }
 
     #[test]
     fn implausible_speed_hints_at_units() {
-        let err = error_of(
-            "speed_in_centimetres.csv",
-            TraceFormat::Csv,
-            &default(),
-            Some(3),
-        );
+        let err = error_of("speed_in_centimetres.csv", TraceFormat::Csv, &default(), Some(3));
         assert!(matches!(err, ImportError::ImplausibleSpeed { .. }), "{err}");
         assert!(err.to_string().contains("unit scale"));
         // The same file with the right unit imports.
         let options = default().with_unit_scale(0.01);
-        assert!(import_file(
-            &fixture("speed_in_centimetres.csv"),
-            TraceFormat::Csv,
-            &options
-        )
-        .is_ok());
+        assert!(import_file(&fixture("speed_in_centimetres.csv"), TraceFormat::Csv, &options).is_ok());
     }
 
     #[test]
     fn invalid_options() {
         let err = error_of("frames.csv", TraceFormat::Csv, &default(), None);
         assert!(
-            matches!(
-                err,
-                ImportError::InvalidOptions {
-                    source: OptionsError::FrameRateRequired { .. },
-                    ..
-                }
-            ),
+            matches!(err, ImportError::InvalidOptions { source: OptionsError::FrameRateRequired { .. }, .. }),
             "{err}"
         );
-        let err = error_of(
-            "juelich_4col.txt",
-            TraceFormat::Juelich,
-            &default().with_unit_scale(0.0),
-            None,
-        );
+        let err = error_of("juelich_4col.txt", TraceFormat::Juelich, &default().with_unit_scale(0.0), None);
         assert!(matches!(err, ImportError::InvalidOptions { .. }), "{err}");
-        let err = error_of(
-            "juelich_4col.txt",
-            TraceFormat::Juelich,
-            &default().with_frame_rate(-1.0),
-            None,
-        );
+        let err = error_of("juelich_4col.txt", TraceFormat::Juelich, &default().with_frame_rate(-1.0), None);
         assert!(matches!(err, ImportError::InvalidOptions { .. }), "{err}");
     }
 }
@@ -528,23 +355,15 @@ mod hermes {
 
     fn load(name: &str) -> Option<(TrajectorySet, ImportReport)> {
         let path = hermes_file(name)?;
-        let imported = import_file(&path, TraceFormat::Juelich, &ImportOptions::default())
-            .unwrap_or_else(|e| panic!("{e}"));
-        println!(
-            "{name}: {}",
-            serde_json::to_string(&imported.1).unwrap_or_default()
-        );
+        let imported =
+            import_file(&path, TraceFormat::Juelich, &ImportOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        println!("{name}: {}", serde_json::to_string(&imported.1).unwrap_or_default());
         Some(imported)
     }
 
     /// (min x, max x, min y, max y) over all samples, metres.
     fn extent(set: &TrajectorySet) -> [f64; 4] {
-        let mut e = [
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
+        let mut e = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
         for s in set.trajectories.iter().flat_map(|t| &t.samples) {
             e[0] = e[0].min(s.position[0]);
             e[1] = e[1].max(s.position[0]);
@@ -575,22 +394,14 @@ mod hermes {
         assert_eq!((report.pedestrians_kept, report.samples_kept), (61, 9_712));
         assert!(report.repairs.is_empty(), "{:?}", report.repairs);
         assert_extent(&set, [0.0, 210.0, -617.0, 797.0]);
-        assert_close(
-            set.trajectories[0].samples[0].position[1],
-            7.74,
-            0.005,
-            "pedestrian 1 start y",
-        );
+        assert_close(set.trajectories[0].samples[0].position[1], 7.74, 0.005, "pedestrian 1 start y");
         assert!(set.trajectories.iter().all(|t| net_y(t) < 0.0));
     }
 
     #[test]
     fn uo_filter_selects_every_walker() {
         let Some((set, _)) = load(UO) else { return };
-        let south = TrajectoryFilter::new()
-            .towards([0.0, -1.0], 0.9)
-            .select(&set)
-            .unwrap();
+        let south = TrajectoryFilter::new().towards([0.0, -1.0], 0.9).select(&set).unwrap();
         assert_eq!(south.set.trajectories.len(), 61);
     }
 
@@ -599,14 +410,8 @@ mod hermes {
         let Some((set, report)) = load(BO) else {
             return;
         };
-        assert_eq!(
-            (report.pedestrians_read, report.samples_read),
-            (118, 18_261)
-        );
-        assert_eq!(
-            (report.pedestrians_kept, report.samples_kept),
-            (118, 18_261)
-        );
+        assert_eq!((report.pedestrians_read, report.samples_read), (118, 18_261));
+        assert_eq!((report.pedestrians_kept, report.samples_kept), (118, 18_261));
         assert!(report.repairs.is_empty(), "{:?}", report.repairs);
         assert_extent(&set, [-136.0, 485.0, -715.0, 701.0]);
         let north = set.trajectories.iter().filter(|t| net_y(t) > 0.0).count();
@@ -617,14 +422,8 @@ mod hermes {
     fn bo_filters_select_the_two_flows() {
         let Some((set, _)) = load(BO) else { return };
 
-        let north = TrajectoryFilter::new()
-            .towards([0.0, 1.0], 0.7)
-            .select(&set)
-            .unwrap();
-        let south = TrajectoryFilter::new()
-            .towards([0.0, -1.0], 0.7)
-            .select(&set)
-            .unwrap();
+        let north = TrajectoryFilter::new().towards([0.0, 1.0], 0.7).select(&set).unwrap();
+        let south = TrajectoryFilter::new().towards([0.0, -1.0], 0.7).select(&set).unwrap();
         assert_eq!(north.set.trajectories.len(), 61);
         assert_eq!(south.set.trajectories.len(), 57);
         assert_eq!(north.rejected_for(Rejection::Direction), 57);
@@ -647,45 +446,20 @@ mod hermes {
     fn bo_regions_split_the_flows() {
         let Some((set, _)) = load(BO) else { return };
         // Entering from the far negative-y end means walking towards +y.
-        let low_end = Region::Box(Aabb {
-            min: [-2.0, -8.0],
-            max: [6.0, -5.0],
-        });
-        let from_low = TrajectoryFilter::new()
-            .starting_in(low_end)
-            .select(&set)
-            .unwrap();
-        let north = TrajectoryFilter::new()
-            .towards([0.0, 1.0], 0.7)
-            .select(&from_low.set)
-            .unwrap();
-        assert_eq!(
-            north.set.trajectories.len(),
-            from_low.set.trajectories.len()
-        );
-        assert!(
-            from_low.set.trajectories.len() > 40,
-            "{}",
-            from_low.set.trajectories.len()
-        );
-        assert_eq!(
-            from_low.rejected_total() + from_low.set.trajectories.len(),
-            118
-        );
+        let low_end = Region::Box(Aabb { min: [-2.0, -8.0], max: [6.0, -5.0] });
+        let from_low = TrajectoryFilter::new().starting_in(low_end).select(&set).unwrap();
+        let north = TrajectoryFilter::new().towards([0.0, 1.0], 0.7).select(&from_low.set).unwrap();
+        assert_eq!(north.set.trajectories.len(), from_low.set.trajectories.len());
+        assert!(from_low.set.trajectories.len() > 40, "{}", from_low.set.trajectories.len());
+        assert_eq!(from_low.rejected_total() + from_low.set.trajectories.len(), 118);
     }
 
     /// Path length of the recorded samples up to time `end`.
     fn length_until(t: &Trajectory, end: f64) -> f64 {
-        let covered: Vec<&TrajectorySample> = t
-            .samples
-            .iter()
-            .take_while(|s| s.time <= end + 1e-9)
-            .collect();
+        let covered: Vec<&TrajectorySample> = t.samples.iter().take_while(|s| s.time <= end + 1e-9).collect();
         covered
             .windows(2)
-            .map(|w| {
-                (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1])
-            })
+            .map(|w| (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1]))
             .sum()
     }
 
@@ -704,10 +478,7 @@ mod hermes {
                 let r = resample(t, &fine).unwrap();
                 worst_whole = worst_whole.max((r.path_length() / t.path_length() - 1.0).abs());
                 let r = resample(t, &control).unwrap();
-                assert!(r
-                    .samples
-                    .windows(2)
-                    .all(|w| (w[1].time - w[0].time - 0.25).abs() < 1e-9));
+                assert!(r.samples.windows(2).all(|w| (w[1].time - w[0].time - 0.25).abs() < 1e-9));
                 let end = r.samples[r.len() - 1].time;
                 assert!(t.samples[t.len() - 1].time - end < 0.25);
                 let covered = length_until(t, end);
@@ -729,10 +500,8 @@ mod resampling {
     #[test]
     fn straight_line_length_is_exact_with_uneven_input() {
         // Constant speed along a diagonal, sampled at uneven times over 4 s.
-        let times = [
-            0.0, 0.05, 0.1, 0.2, 0.26, 0.3, 0.41, 0.5, 0.6, 0.75, 0.8, 1.0, 1.5, 2.0, 2.2, 2.5,
-            3.0, 3.3, 3.5, 4.0,
-        ];
+        let times =
+            [0.0, 0.05, 0.1, 0.2, 0.26, 0.3, 0.41, 0.5, 0.6, 0.75, 0.8, 1.0, 1.5, 2.0, 2.2, 2.5, 3.0, 3.3, 3.5, 4.0];
         let t = Trajectory {
             id: 1,
             samples: times

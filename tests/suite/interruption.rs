@@ -15,14 +15,26 @@ use std::time::{Duration, Instant};
 use assert_cmd::Command;
 
 use pedirl::learners::session::{train_sarsa, TrainingOptions};
+use pedirl::qfunction::QFunction;
 use pedirl::store::atomic::{PAUSED_MARKER, PAUSE_IN_WRITE_ENV};
 use pedirl::store::checkpoint::Checkpoint;
-use pedirl::qfunction::QFunction;
 
 /// Small IRL budget with enough iterations to be killed in the middle.
 const IRL: [&str; 14] = [
-    "--iterations", "6", "--first-episodes", "200", "--episodes", "60", "--rollouts", "20", "--prototypes", "16",
-    "--compare-rollouts", "2", "--seed", "3",
+    "--iterations",
+    "6",
+    "--first-episodes",
+    "200",
+    "--episodes",
+    "60",
+    "--rollouts",
+    "20",
+    "--prototypes",
+    "16",
+    "--compare-rollouts",
+    "2",
+    "--seed",
+    "3",
 ];
 /// How long the killed run may take to reach its first checkpoint.
 const KILL_DEADLINE: Duration = Duration::from_secs(60);
@@ -171,7 +183,8 @@ fn irl_killed_with_sigkill_anywhere_resumes_to_the_uninterrupted_result() {
 #[test]
 fn a_kill_between_the_checkpoint_q_file_and_its_state_is_harmless() {
     let scenario = common::open_room();
-    let options = TrainingOptions { episodes: 400, checkpoint_every: 100, eval_episodes: 5, seed: 4, ..Default::default() };
+    let options =
+        TrainingOptions { episodes: 400, checkpoint_every: 100, eval_episodes: 5, seed: 4, ..Default::default() };
 
     let whole = tempfile::tempdir().unwrap();
     train_sarsa(&scenario, &options, whole.path(), false, &mut |_, _, _| {}).unwrap();
@@ -204,16 +217,18 @@ fn a_kill_between_the_checkpoint_q_file_and_its_state_is_harmless() {
         let (a, b) = (std::fs::read(whole.path().join(file)).unwrap(), std::fs::read(cut.path().join(file)).unwrap());
         assert!(a == b, "{file} differs after the simulated kill");
     }
-    let leftovers = files_matching(cut.path(), &|n| pedirl::store::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
+    let leftovers =
+        files_matching(cut.path(), &|n| pedirl::store::atomic::is_temp_name(n) || n.starts_with("checkpoint"));
     assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
 }
 
 /// `pedirl train` on the open room with checkpoints every 100 episodes.
 fn train_args(out: &Path) -> Vec<std::ffi::OsString> {
-    let mut args: Vec<std::ffi::OsString> = ["train", "--episodes", "400", "--checkpoint-every", "100", "--eval-episodes", "5", "--seed", "4"]
-        .into_iter()
-        .map(Into::into)
-        .collect();
+    let mut args: Vec<std::ffi::OsString> =
+        ["train", "--episodes", "400", "--checkpoint-every", "100", "--eval-episodes", "5", "--seed", "4"]
+            .into_iter()
+            .map(Into::into)
+            .collect();
     args.extend(["--scenario".into(), common::fixture("scenarios/open.toml").into(), "--out".into(), out.into()]);
     args
 }
@@ -256,7 +271,11 @@ fn a_damaged_checkpoint_is_refused_and_a_failed_write_keeps_the_previous_one() {
     let damaged: [(&Path, Vec<u8>, &str); 3] = [
         (&state_path, state[..state.len() / 2].to_vec(), "not a valid checkpoint"),
         (&q_path, q[..q.len() - 100].to_vec(), "truncated"),
-        (&q_path, q.iter().enumerate().map(|(i, b)| if i == q.len() / 2 { b ^ 1 } else { *b }).collect(), "checksum mismatch"),
+        (
+            &q_path,
+            q.iter().enumerate().map(|(i, b)| if i == q.len() / 2 { b ^ 1 } else { *b }).collect(),
+            "checksum mismatch",
+        ),
     ];
     for (file, bytes, reason) in damaged {
         std::fs::write(file, bytes).unwrap();
@@ -280,7 +299,10 @@ fn a_damaged_checkpoint_is_refused_and_a_failed_write_keeps_the_previous_one() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success(), "the write should have failed: {stderr}");
     assert!(stderr.contains("checkpoint-q-300.bin") && stderr.contains("File too large"), "{stderr}");
-    assert!(std::fs::read(&state_path).unwrap() == state && std::fs::read(&q_path).unwrap() == q, "the previous checkpoint changed");
+    assert!(
+        std::fs::read(&state_path).unwrap() == state && std::fs::read(&q_path).unwrap() == q,
+        "the previous checkpoint changed"
+    );
     let temps = files_matching(&dir, &pedirl::store::atomic::is_temp_name);
     assert!(temps.is_empty(), "the failed write left {temps:?}");
 

@@ -3,8 +3,8 @@
 
 use crate::common;
 
-use pedirl::irl::{run_irl, Demonstrations, IrlConfig, IrlRunError};
 use pedirl::irl::{estimate_policy, FeatureExpectations, IrlError, PrototypeConfig, Prototypes, RbfFeatures};
+use pedirl::irl::{run_irl, Demonstrations, IrlConfig, IrlRunError};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
 use pedirl::world::{AgentState, Sensor, StateVector};
@@ -93,7 +93,8 @@ fn demonstration_expectations_are_discounted_sums() {
     let features = RbfFeatures::new(p, None, true);
     let f = FeatureExpectations::of_demonstrations(&demos.states, &features, 0.9);
     // The bias feature sums gamma^t over each demonstration's length.
-    let expected: f64 = demos.states.iter().map(|d| (0..d.len()).map(|t| 0.9f64.powi(t as i32)).sum::<f64>()).sum::<f64>() / 3.0;
+    let expected: f64 =
+        demos.states.iter().map(|d| (0..d.len()).map(|t| 0.9f64.powi(t as i32)).sum::<f64>()).sum::<f64>() / 3.0;
     assert!((f.mean[4] - expected).abs() < 1e-12, "{} vs {expected}", f.mean[4]);
     assert_eq!(f.samples, 3);
     assert!(f.mean[..4].iter().all(|v| *v > 0.0));
@@ -104,7 +105,11 @@ fn policy_estimate_does_not_depend_on_the_thread_count() {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 3);
     let states: Vec<StateVector> = demos.states.concat();
-    let features = RbfFeatures::new(Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap(), None, true);
+    let features = RbfFeatures::new(
+        Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap(),
+        None,
+        true,
+    );
     let q = QFunction::new(&scenario.q_spec());
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
@@ -179,8 +184,8 @@ fn invalid_irl_settings_are_refused() {
     let err = bad_sigma.check().unwrap_err();
     assert!(err.to_string().contains("sigma must be positive"), "{err}");
     let params = small_config().check().unwrap();
-    let err = run_irl(&scenario, &Demonstrations::default(), &params, dir.path(), false, &mut |_, _, _| {})
-        .unwrap_err();
+    let err =
+        run_irl(&scenario, &Demonstrations::default(), &params, dir.path(), false, &mut |_, _, _| {}).unwrap_err();
     assert!(err.to_string().contains("no demonstrations"), "{err}");
 }
 

@@ -11,10 +11,7 @@ fn src() -> PathBuf {
 /// The top-level modules in the order lib.rs lists them.
 fn modules_in_order() -> Vec<String> {
     let lib = std::fs::read_to_string(src().join("lib.rs")).unwrap();
-    lib.lines()
-        .filter_map(|l| l.trim().strip_prefix("pub mod "))
-        .map(|m| m.trim_end_matches(';').to_string())
-        .collect()
+    lib.lines().filter_map(|l| l.trim().strip_prefix("pub mod ")).map(|m| m.trim_end_matches(';').to_string()).collect()
 }
 
 fn rust_files(path: &Path, out: &mut Vec<PathBuf>) {
@@ -64,7 +61,9 @@ fn no_library_module_uses_a_module_listed_after_it() {
                         violations.push(format!("{}:{line}: `{module}` uses `{used}`", file.display()))
                     }
                     Some(_) => {}
-                    None => violations.push(format!("{}:{line}: `crate::{used}` is no module of lib.rs", file.display())),
+                    None => {
+                        violations.push(format!("{}:{line}: `crate::{used}` is no module of lib.rs", file.display()))
+                    }
                 }
             }
         }

@@ -25,7 +25,8 @@ fn sarsa_reaches_the_goal_far_more_often_than_a_random_policy() {
     let (learner, curve) = train_open_room(400, 7);
     let mut env = Env::new(&scenario.world());
     let mut recorder = EpisodeRecorder::path_only();
-    let learned = evaluate(&mut env, &scenario.routes(), learner.q_function(), &Greedy, 100, 99, &mut recorder, |_, _| {});
+    let learned =
+        evaluate(&mut env, &scenario.routes(), learner.q_function(), &Greedy, 100, 99, &mut recorder, |_, _| {});
     let random = evaluate(
         &mut env,
         &scenario.routes(),
@@ -110,7 +111,8 @@ fn interrupted_training_resumes_to_the_same_result() {
 #[test]
 fn resume_refuses_a_checkpoint_with_other_options() {
     let scenario = common::open_room();
-    let options = TrainingOptions { episodes: 100, checkpoint_every: 50, window: 50, eval_episodes: 1, ..Default::default() };
+    let options =
+        TrainingOptions { episodes: 100, checkpoint_every: 50, window: 50, eval_episodes: 1, ..Default::default() };
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().to_path_buf();
     let _ = std::panic::catch_unwind(|| {

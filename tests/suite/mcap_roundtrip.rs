@@ -6,11 +6,11 @@ use std::io::BufWriter;
 use std::path::Path;
 
 use mcap::records::{MessageHeader, Metadata};
-use pedirl::store::mcap::{
-    read_trajectories, write_trajectories, McapError, Scene, TrajectorySetMeta, TrajectoryWriter,
-    AGENT_TOPIC, EPISODE_GAP_NS, SCENE_TOPIC, TRAJECTORY_INFO_TOPIC, TRAJECTORY_TOPIC,
-};
 use pedirl::geometry::{Disc, Wall};
+use pedirl::store::mcap::{
+    read_trajectories, write_trajectories, McapError, Scene, TrajectorySetMeta, TrajectoryWriter, AGENT_TOPIC,
+    EPISODE_GAP_NS, SCENE_TOPIC, TRAJECTORY_INFO_TOPIC, TRAJECTORY_TOPIC,
+};
 use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -27,16 +27,8 @@ fn any_finite(rng: &mut Pcg64) -> f64 {
 }
 
 /// Values that have tripped float printers and parsers before.
-const AWKWARD: [f64; 8] = [
-    -0.0,
-    5e-324,
-    2.2250738585072014e-308,
-    f64::MAX,
-    f64::MIN,
-    0.1,
-    1.0 / 3.0,
-    9007199254740993.0,
-];
+const AWKWARD: [f64; 8] =
+    [-0.0, 5e-324, 2.2250738585072014e-308, f64::MAX, f64::MIN, 0.1, 1.0 / 3.0, 9007199254740993.0];
 
 fn random_sample(rng: &mut Pcg64, time: f64, all_optional: Option<bool>) -> TrajectorySample {
     let pick = |rng: &mut Pcg64| all_optional.unwrap_or_else(|| rng.random_bool(0.5));
@@ -69,11 +61,7 @@ fn random_set(seed: u64) -> TrajectorySet {
                 1 => Some(false),
                 _ => None,
             };
-            let len = if k % 9 == 5 {
-                0
-            } else {
-                rng.random_range(1..120)
-            };
+            let len = if k % 9 == 5 { 0 } else { rng.random_range(1..120) };
             let start: f64 = rng.random_range(-5.0..100.0);
             let mut time = start;
             let samples = (0..len)
@@ -102,21 +90,9 @@ fn random_set(seed: u64) -> TrajectorySet {
 
 fn scene_walls() -> Vec<Wall> {
     vec![
-        Wall {
-            a: [0.0, 0.0],
-            b: [10.0, 0.0],
-            thickness: 0.2,
-        },
-        Wall {
-            a: [10.0, 0.0],
-            b: [10.0, 5.0],
-            thickness: 0.2,
-        },
-        Wall {
-            a: [3.0, 3.0],
-            b: [3.0, 3.0],
-            thickness: 0.1,
-        },
+        Wall { a: [0.0, 0.0], b: [10.0, 0.0], thickness: 0.2 },
+        Wall { a: [10.0, 0.0], b: [10.0, 5.0], thickness: 0.2 },
+        Wall { a: [3.0, 3.0], b: [3.0, 3.0], thickness: 0.1 },
     ]
 }
 
@@ -144,14 +120,7 @@ fn round_trip_is_exact_with_and_without_optional_fields() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("set.mcap");
     let walls = scene_walls();
-    let scene = Scene {
-        walls: &walls,
-        goal: Some(Disc {
-            center: [9.0, 4.0],
-            radius: 0.5,
-        }),
-        agent_radius: 0.25,
-    };
+    let scene = Scene { walls: &walls, goal: Some(Disc { center: [9.0, 4.0], radius: 0.5 }), agent_radius: 0.25 };
     for seed in 0..3 {
         let set = random_set(seed);
         let scene = (seed != 1).then_some(&scene);
@@ -187,8 +156,7 @@ fn streaming_writer_matches_the_batch_writer() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("stream.mcap");
     let set = random_set(11);
-    let mut writer =
-        TrajectoryWriter::create(&path, TrajectorySetMeta::of(&set), None).expect("create");
+    let mut writer = TrajectoryWriter::create(&path, TrajectorySetMeta::of(&set), None).expect("create");
     for t in &set.trajectories {
         writer.write_trajectory(t).expect("write trajectory");
     }
@@ -232,14 +200,7 @@ fn trajectories_follow_each_other_on_the_time_line() {
         description: "timeline".to_string(),
     };
     let walls = scene_walls();
-    let scene = Scene {
-        walls: &walls,
-        goal: Some(Disc {
-            center: [9.0, 4.0],
-            radius: 0.5,
-        }),
-        agent_radius: 0.25,
-    };
+    let scene = Scene { walls: &walls, goal: Some(Disc { center: [9.0, 4.0], radius: 0.5 }), agent_radius: 0.25 };
     write_trajectories(&path, &set, Some(&scene)).expect("write");
 
     let infos = messages(&path, TRAJECTORY_INFO_TOPIC);
@@ -297,24 +258,14 @@ fn trajectories_follow_each_other_on_the_time_line() {
 
     // The set metadata record.
     let bytes = fs::read(&path).expect("read");
-    let summary = mcap::Summary::read(&bytes)
-        .expect("summary")
-        .expect("has summary");
-    let index = summary
-        .metadata_indexes
-        .iter()
-        .find(|i| i.name == "pedirl.trajectory_set")
-        .expect("metadata index");
+    let summary = mcap::Summary::read(&bytes).expect("summary").expect("has summary");
+    let index = summary.metadata_indexes.iter().find(|i| i.name == "pedirl.trajectory_set").expect("metadata index");
     let meta = mcap::read::metadata(&bytes, index).expect("metadata");
-    let expected: BTreeMap<String, String> = [
-        ("format_version", "1"),
-        ("frame_rate", "4"),
-        ("description", "timeline"),
-        ("trajectory_count", "3"),
-    ]
-    .into_iter()
-    .map(|(k, v)| (k.to_string(), v.to_string()))
-    .collect();
+    let expected: BTreeMap<String, String> =
+        [("format_version", "1"), ("frame_rate", "4"), ("description", "timeline"), ("trajectory_count", "3")]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
     assert_eq!(meta.metadata, expected);
 }
 
@@ -344,11 +295,8 @@ fn dropping_the_writer_without_finish_leaves_nothing() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("dropped.mcap");
     let set = random_set(2);
-    let mut writer =
-        TrajectoryWriter::create(&path, TrajectorySetMeta::of(&set), None).expect("create");
-    writer
-        .write_trajectory(&set.trajectories[0])
-        .expect("write");
+    let mut writer = TrajectoryWriter::create(&path, TrajectorySetMeta::of(&set), None).expect("create");
+    writer.write_trajectory(&set.trajectories[0]).expect("write");
     assert_eq!(dir_entries(dir.path()).len(), 1, "only the temporary file");
     drop(writer);
     assert!(dir_entries(dir.path()).is_empty());
@@ -382,42 +330,22 @@ fn streaming_writer_goes_on_after_a_rejected_trajectory() {
     let set = random_set(5);
     let mut bad = set.trajectories[1].clone();
     bad.samples[0].time = f64::INFINITY;
-    let mut writer =
-        TrajectoryWriter::create(&path, TrajectorySetMeta::of(&set), None).expect("create");
-    writer
-        .write_trajectory(&set.trajectories[0])
-        .expect("first");
-    assert!(matches!(
-        writer.write_trajectory(&bad),
-        Err(McapError::InvalidInput { .. })
-    ));
-    writer
-        .write_trajectory(&set.trajectories[2])
-        .expect("third");
+    let mut writer = TrajectoryWriter::create(&path, TrajectorySetMeta::of(&set), None).expect("create");
+    writer.write_trajectory(&set.trajectories[0]).expect("first");
+    assert!(matches!(writer.write_trajectory(&bad), Err(McapError::InvalidInput { .. })));
+    writer.write_trajectory(&set.trajectories[2]).expect("third");
     writer.finish().expect("finish");
     let read = read_trajectories(&path).expect("read");
-    assert_eq!(
-        read.trajectories,
-        [set.trajectories[0].clone(), set.trajectories[2].clone()]
-    );
+    assert_eq!(read.trajectories, [set.trajectories[0].clone(), set.trajectories[2].clone()]);
 }
 
 #[test]
 fn non_finite_scene_is_rejected_before_any_file_exists() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("scene.mcap");
-    let walls = [Wall {
-        a: [0.0, 0.0],
-        b: [f64::NAN, 1.0],
-        thickness: 0.1,
-    }];
-    let scene = Scene {
-        walls: &walls,
-        goal: None,
-        agent_radius: 0.3,
-    };
-    let err =
-        write_trajectories(&path, &TrajectorySet::default(), Some(&scene)).expect_err("NaN wall");
+    let walls = [Wall { a: [0.0, 0.0], b: [f64::NAN, 1.0], thickness: 0.1 }];
+    let scene = Scene { walls: &walls, goal: None, agent_radius: 0.3 };
+    let err = write_trajectories(&path, &TrajectorySet::default(), Some(&scene)).expect_err("NaN wall");
     assert!(err.to_string().contains("wall 0"), "{err}");
     assert!(dir_entries(dir.path()).is_empty());
 }
@@ -443,16 +371,10 @@ fn truncated_file_is_reported_as_corrupt() {
 
     // Whatever the cut, the reader reports corruption and never panics.
     let step = (bytes.len() / 97).max(1);
-    for len in (0..bytes.len())
-        .step_by(step)
-        .chain([1, 7, 8, bytes.len() - 1])
-    {
+    for len in (0..bytes.len()).step_by(step).chain([1, 7, 8, bytes.len() - 1]) {
         fs::write(&cut, &bytes[..len]).expect("write prefix");
         let err = read_trajectories(&cut).expect_err("prefix");
-        assert!(
-            matches!(err, McapError::Corrupt { .. }),
-            "cut at {len}: {err:?}"
-        );
+        assert!(matches!(err, McapError::Corrupt { .. }), "cut at {len}: {err:?}");
     }
 }
 
@@ -522,34 +444,23 @@ fn write_by_hand(
         .iter()
         .map(|(topic, schema)| {
             let schema_id = w.add_schema(schema, "jsonschema", b"{}").expect("schema");
-            w.add_channel(schema_id, topic, "json", &BTreeMap::new())
-                .expect("channel")
+            w.add_channel(schema_id, topic, "json", &BTreeMap::new()).expect("channel")
         })
         .collect();
     for (i, (channel, data)) in messages.iter().enumerate() {
-        let header = MessageHeader {
-            channel_id: ids[*channel],
-            sequence: i as u32,
-            log_time: i as u64,
-            publish_time: i as u64,
-        };
-        w.write_to_known_channel(&header, data.as_bytes())
-            .expect("message");
+        let header =
+            MessageHeader { channel_id: ids[*channel], sequence: i as u32, log_time: i as u64, publish_time: i as u64 };
+        w.write_to_known_channel(&header, data.as_bytes()).expect("message");
     }
     if let Some(metadata) = metadata {
-        w.write_metadata(&Metadata {
-            name: "pedirl.trajectory_set".into(),
-            metadata: metadata.into_iter().collect(),
-        })
-        .expect("metadata");
+        w.write_metadata(&Metadata { name: "pedirl.trajectory_set".into(), metadata: metadata.into_iter().collect() })
+            .expect("metadata");
     }
     w.finish().expect("finish");
 }
 
-const PEDIRL_CHANNELS: [(&str, &str); 2] = [
-    ("/pedirl/trajectory_info", "pedirl.TrajectoryInfo"),
-    ("/pedirl/trajectory", "pedirl.TrajectorySample"),
-];
+const PEDIRL_CHANNELS: [(&str, &str); 2] =
+    [("/pedirl/trajectory_info", "pedirl.TrajectoryInfo"), ("/pedirl/trajectory", "pedirl.TrajectorySample")];
 const INFO_2: &str = r#"{"trajectory_id":4,"origin":"o","kind":"k","sample_count":2}"#;
 const SAMPLE_0: &str = r#"{"trajectory_id":4,"step":0,"time":0.0,"x":1.0,"y":2.0}"#;
 const SAMPLE_1: &str = r#"{"trajectory_id":4,"step":1,"time":0.1,"x":1.5,"y":2.0}"#;
@@ -559,20 +470,11 @@ fn hand_made_file_in_the_format_reads() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("hand.mcap");
     // Foreign topics are ignored.
-    let channels = [
-        PEDIRL_CHANNELS[0],
-        PEDIRL_CHANNELS[1],
-        ("/camera", "other.Image"),
-    ];
+    let channels = [PEDIRL_CHANNELS[0], PEDIRL_CHANNELS[1], ("/camera", "other.Image")];
     write_by_hand(
         &path,
         &channels,
-        &[
-            (0, INFO_2),
-            (2, "not json at all"),
-            (1, SAMPLE_0),
-            (1, SAMPLE_1),
-        ],
+        &[(0, INFO_2), (2, "not json at all"), (1, SAMPLE_0), (1, SAMPLE_1)],
         Some(good_metadata(1)),
     );
     let set = read_trajectories(&path).expect("read");
@@ -594,14 +496,9 @@ fn unknown_schema_on_a_pedirl_topic() {
     );
     let err = read_trajectories(&path).expect_err("foreign schema");
     let text = err.to_string();
+    assert!(matches!(err, McapError::UnsupportedSchema { .. }), "{err:?}");
     assert!(
-        matches!(err, McapError::UnsupportedSchema { .. }),
-        "{err:?}"
-    );
-    assert!(
-        text.contains("foreign.mcap")
-            && text.contains("other.Point")
-            && text.contains("/pedirl/trajectory"),
+        text.contains("foreign.mcap") && text.contains("other.Point") && text.contains("/pedirl/trajectory"),
         "{text}"
     );
 }
@@ -611,31 +508,18 @@ fn message_not_matching_its_schema() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("bad.mcap");
     let bad = r#"{"trajectory_id":4,"step":1,"time":"soon","x":1.5,"y":2.0}"#;
-    write_by_hand(
-        &path,
-        &PEDIRL_CHANNELS,
-        &[(0, INFO_2), (1, SAMPLE_0), (1, bad)],
-        Some(good_metadata(1)),
-    );
+    write_by_hand(&path, &PEDIRL_CHANNELS, &[(0, INFO_2), (1, SAMPLE_0), (1, bad)], Some(good_metadata(1)));
     let err = read_trajectories(&path).expect_err("bad message");
     let text = err.to_string();
     match &err {
-        McapError::BadMessage {
-            topic,
-            index,
-            sequence,
-            ..
-        } => {
+        McapError::BadMessage { topic, index, sequence, .. } => {
             assert_eq!(*topic, "/pedirl/trajectory");
             assert_eq!(*index, 1);
             assert_eq!(*sequence, 2);
         }
         other => panic!("{other:?}"),
     }
-    assert!(
-        text.contains("bad.mcap") && text.contains("invalid type"),
-        "{text}"
-    );
+    assert!(text.contains("bad.mcap") && text.contains("invalid type"), "{text}");
 
     // Unknown fields and half a velocity are rejected too.
     for bad in [
@@ -643,17 +527,9 @@ fn message_not_matching_its_schema() {
         r#"{"trajectory_id":4,"step":1,"time":0.1,"x":1.5,"y":2.0,"vx":0.0}"#,
         r#"{"trajectory_id":4,"step":1,"time":0.1,"x":1.5}"#,
     ] {
-        write_by_hand(
-            &path,
-            &PEDIRL_CHANNELS,
-            &[(0, INFO_2), (1, SAMPLE_0), (1, bad)],
-            Some(good_metadata(1)),
-        );
+        write_by_hand(&path, &PEDIRL_CHANNELS, &[(0, INFO_2), (1, SAMPLE_0), (1, bad)], Some(good_metadata(1)));
         let err = read_trajectories(&path).expect_err(bad);
-        assert!(
-            matches!(err, McapError::BadMessage { .. }),
-            "{bad}: {err:?}"
-        );
+        assert!(matches!(err, McapError::BadMessage { .. }), "{bad}: {err:?}");
     }
 }
 
@@ -661,62 +537,27 @@ fn message_not_matching_its_schema() {
 fn missing_samples_are_detected() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("short.mcap");
-    write_by_hand(
-        &path,
-        &PEDIRL_CHANNELS,
-        &[(0, INFO_2), (1, SAMPLE_0)],
-        Some(good_metadata(1)),
-    );
+    write_by_hand(&path, &PEDIRL_CHANNELS, &[(0, INFO_2), (1, SAMPLE_0)], Some(good_metadata(1)));
     let err = read_trajectories(&path).expect_err("one sample missing");
     match err {
-        McapError::SampleCountMismatch {
-            trajectory_id: 4,
-            expected: 2,
-            found: 1,
-            ..
-        } => {}
+        McapError::SampleCountMismatch { trajectory_id: 4, expected: 2, found: 1, .. } => {}
         other => panic!("{other:?}"),
     }
 
     // A gap in the steps is caught where it happens.
-    write_by_hand(
-        &path,
-        &PEDIRL_CHANNELS,
-        &[(0, INFO_2), (1, SAMPLE_1)],
-        Some(good_metadata(1)),
-    );
+    write_by_hand(&path, &PEDIRL_CHANNELS, &[(0, INFO_2), (1, SAMPLE_1)], Some(good_metadata(1)));
     let err = read_trajectories(&path).expect_err("step 0 missing");
     assert!(matches!(err, McapError::Inconsistent { .. }), "{err:?}");
 
     // A sample before any info.
-    write_by_hand(
-        &path,
-        &PEDIRL_CHANNELS,
-        &[(1, SAMPLE_0)],
-        Some(good_metadata(0)),
-    );
+    write_by_hand(&path, &PEDIRL_CHANNELS, &[(1, SAMPLE_0)], Some(good_metadata(0)));
     let err = read_trajectories(&path).expect_err("orphan sample");
     assert!(matches!(err, McapError::Inconsistent { .. }), "{err:?}");
 
     // A whole trajectory missing.
-    write_by_hand(
-        &path,
-        &PEDIRL_CHANNELS,
-        &[(0, INFO_2), (1, SAMPLE_0), (1, SAMPLE_1)],
-        Some(good_metadata(2)),
-    );
+    write_by_hand(&path, &PEDIRL_CHANNELS, &[(0, INFO_2), (1, SAMPLE_0), (1, SAMPLE_1)], Some(good_metadata(2)));
     let err = read_trajectories(&path).expect_err("trajectory missing");
-    assert!(
-        matches!(
-            err,
-            McapError::TrajectoryCountMismatch {
-                expected: 2,
-                found: 1,
-                ..
-            }
-        ),
-        "{err:?}"
-    );
+    assert!(matches!(err, McapError::TrajectoryCountMismatch { expected: 2, found: 1, .. }), "{err:?}");
 }
 
 #[test]
@@ -726,17 +567,9 @@ fn unsupported_format_version_and_missing_metadata() {
     let mut metadata = good_metadata(1);
     metadata[0].1 = "2".into();
     // Version 2 messages might look different; the version error comes first.
-    write_by_hand(
-        &path,
-        &PEDIRL_CHANNELS,
-        &[(0, "{\"v2\":true}")],
-        Some(metadata),
-    );
+    write_by_hand(&path, &PEDIRL_CHANNELS, &[(0, "{\"v2\":true}")], Some(metadata));
     let err = read_trajectories(&path).expect_err("version 2");
-    assert!(
-        matches!(err, McapError::UnsupportedVersion { ref found, .. } if found == "2"),
-        "{err:?}"
-    );
+    assert!(matches!(err, McapError::UnsupportedVersion { ref found, .. } if found == "2"), "{err:?}");
     assert!(err.to_string().contains("future.mcap"), "{err}");
 
     write_by_hand(&path, &PEDIRL_CHANNELS, &[(0, INFO_2)], None);
@@ -747,14 +580,5 @@ fn unsupported_format_version_and_missing_metadata() {
     metadata.retain(|(k, _)| k != "trajectory_count");
     write_by_hand(&path, &PEDIRL_CHANNELS, &[], Some(metadata));
     let err = read_trajectories(&path).expect_err("no count");
-    assert!(
-        matches!(
-            err,
-            McapError::BadMetadata {
-                field: "trajectory_count",
-                ..
-            }
-        ),
-        "{err:?}"
-    );
+    assert!(matches!(err, McapError::BadMetadata { field: "trajectory_count", .. }), "{err:?}");
 }

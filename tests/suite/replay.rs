@@ -7,13 +7,11 @@ use std::path::{Path, PathBuf};
 
 use pedirl::actions::Action;
 use pedirl::demos::import::{import_file, ImportError, ImportOptions, OptionsError, TraceFormat};
-use pedirl::demos::replay::{
-    replay_trajectories, ReplayError, ReplayOptions, ReplaySet, REPLAY_FILE, SUMMARY_FILE,
-};
+use pedirl::demos::replay::{replay_trajectories, ReplayError, ReplayOptions, ReplaySet, REPLAY_FILE, SUMMARY_FILE};
 use pedirl::demos::synth::{synthesize, WalkerConfig, SYNTH_KIND};
-use pedirl::trajectory::DatasetTransform;
-use pedirl::store::mcap::{read_trajectories, write_trajectories};
 use pedirl::scenario::{Scenario, ScenarioError};
+use pedirl::store::mcap::{read_trajectories, write_trajectories};
+use pedirl::trajectory::DatasetTransform;
 use pedirl::trajectory::{Trajectory, TrajectorySet, TrajectorySource};
 use pedirl::world::Sensor;
 
@@ -33,11 +31,7 @@ fn straight(id: u64, from: [f64; 2], velocity: [f64; 2], seconds: f64) -> Trajec
 }
 
 fn set_of(trajectories: Vec<Trajectory>) -> TrajectorySet {
-    TrajectorySet {
-        trajectories,
-        frame_rate: Some(16.0),
-        description: "test walks".into(),
-    }
+    TrajectorySet { trajectories, frame_rate: Some(16.0), description: "test walks".into() }
 }
 
 mod straight_walks {
@@ -60,15 +54,8 @@ mod straight_walks {
                 assert!((a.speed - speed).abs() < 1e-9, "{}", a.speed);
                 assert!((a.heading - heading).abs() < 1e-9, "{}", a.heading);
             }
-            assert!(
-                demo.actions.iter().all(|&a| a == Action::KEEP),
-                "{:?}",
-                demo.actions
-            );
-            assert!(demo
-                .residuals
-                .iter()
-                .all(|r| r[0].abs() < 1e-9 && r[1].abs() < 1e-9));
+            assert!(demo.actions.iter().all(|&a| a == Action::KEEP), "{:?}", demo.actions);
+            assert!(demo.residuals.iter().all(|r| r[0].abs() < 1e-9 && r[1].abs() < 1e-9));
             let first = demo.state_vector(0).unwrap();
             assert!((f64::from(first.speed()) - speed).abs() < 1e-6);
             assert_eq!(first.len(), maze.state_len());
@@ -86,21 +73,12 @@ mod straight_walks {
         // Straight up through both corridor walls (y = 4.0 and 5.6) at x = 5.
         let through = straight(7, [5.0, 3.0], [0.0, 1.0], 3.5);
         let clear = straight(8, [2.0, 1.5], [1.2, 0.0], 4.0);
-        let replay = replay_trajectories(
-            &maze,
-            &set_of(vec![through, clear]),
-            &ReplayOptions::default(),
-        )
-        .unwrap();
+        let replay = replay_trajectories(&maze, &set_of(vec![through, clear]), &ReplayOptions::default()).unwrap();
         let flagged: Vec<u64> = replay.flagged().map(|d| d.trajectory_id).collect();
         assert_eq!(flagged, vec![7]);
         let stats = &replay.demos[0].stats;
         // Centre on the wall's centre line: body radius 0.3 + half the 0.2 m wall.
-        assert!(
-            (stats.max_penetration - 0.4).abs() < 1e-5,
-            "{}",
-            stats.max_penetration
-        );
+        assert!((stats.max_penetration - 0.4).abs() < 1e-5, "{}", stats.max_penetration);
         assert_eq!(stats.max_penetration_time, Some(1.0));
         assert!(stats.min_clearance < -0.39);
         let summary = replay.summary();
@@ -110,12 +88,8 @@ mod straight_walks {
         assert_eq!(summary.flagged[0].trajectory_id, 7);
         // A tolerance above the depth accepts it.
         let lenient = ReplayOptions::default().with_penetration_tolerance(0.5);
-        let replay = replay_trajectories(
-            &maze,
-            &set_of(vec![straight(7, [5.0, 3.0], [0.0, 1.0], 3.5)]),
-            &lenient,
-        )
-        .unwrap();
+        let replay =
+            replay_trajectories(&maze, &set_of(vec![straight(7, [5.0, 3.0], [0.0, 1.0], 3.5)]), &lenient).unwrap();
         assert_eq!(replay.flagged().count(), 0);
     }
 }
@@ -140,10 +114,7 @@ mod files {
         let on_disk: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join(SUMMARY_FILE)).unwrap()).unwrap();
         assert_eq!(on_disk["replayed"], summary.replayed);
-        assert_eq!(
-            on_disk["trajectories"].as_array().unwrap().len(),
-            summary.replayed
-        );
+        assert_eq!(on_disk["trajectories"].as_array().unwrap().len(), summary.replayed);
         assert!(on_disk["residuals"]["heading_mean"].as_f64().is_some());
     }
 
@@ -155,11 +126,7 @@ mod files {
         assert!(missing.to_string().contains(REPLAY_FILE), "{missing}");
 
         let file = dir.path().join(REPLAY_FILE);
-        std::fs::write(
-            &file,
-            "{\n  \"format_version\": 1,\n  \"scenario\": oops\n}",
-        )
-        .unwrap();
+        std::fs::write(&file, "{\n  \"format_version\": 1,\n  \"scenario\": oops\n}").unwrap();
         let err = ReplaySet::load(dir.path()).unwrap_err();
         assert!(matches!(err, ReplayError::Parse { .. }), "{err}");
         assert!(err.to_string().contains("line 3"), "{err}");
@@ -168,26 +135,17 @@ mod files {
         let mut newer = serde_json::to_value(&replay).unwrap();
         newer["format_version"] = 2.into();
         std::fs::write(&file, serde_json::to_vec(&newer).unwrap()).unwrap();
-        assert!(matches!(
-            ReplaySet::load(dir.path()),
-            Err(ReplayError::UnsupportedVersion { found: 2, .. })
-        ));
+        assert!(matches!(ReplaySet::load(dir.path()), Err(ReplayError::UnsupportedVersion { found: 2, .. })));
 
         let mut broken = replay.clone();
         broken.demos[3].actions.pop();
         std::fs::write(&file, serde_json::to_vec(&broken).unwrap()).unwrap();
         let err = ReplaySet::load(dir.path()).unwrap_err();
-        assert!(
-            matches!(err, ReplayError::Inconsistent { index: 3, .. }),
-            "{err}"
-        );
+        assert!(matches!(err, ReplayError::Inconsistent { index: 3, .. }), "{err}");
         assert!(err.to_string().contains("actions"), "{err}");
 
         let other = common::open_room();
-        assert!(matches!(
-            replay.check_fits(&other),
-            Err(ReplayError::ScenarioMismatch { .. })
-        ));
+        assert!(matches!(replay.check_fits(&other), Err(ReplayError::ScenarioMismatch { .. })));
     }
 }
 
@@ -207,11 +165,7 @@ mod maze_demos {
         for t in &set.trajectories {
             assert_eq!(t.source.kind, SYNTH_KIND);
             let path: Vec<[f64; 2]> = t.samples.iter().map(|s| s.position).collect();
-            assert!(
-                corridor.taken_by(&path),
-                "walk {} misses the corridor",
-                t.id
-            );
+            assert!(corridor.taken_by(&path), "walk {} misses the corridor", t.id);
         }
         let replay = replay_trajectories(&maze, &set, &ReplayOptions::default()).unwrap();
         let summary = replay.summary();
@@ -235,13 +189,7 @@ mod maze_demos {
     fn committed_walks_are_what_the_documented_command_generates() {
         let maze = common::maze();
         let committed = read_trajectories(&repo_file(MAZE_DEMOS)).unwrap();
-        let regenerated = synthesize(
-            &maze,
-            MAZE_DEMOS_WALKERS,
-            MAZE_DEMOS_SEED,
-            &WalkerConfig::default(),
-        )
-        .unwrap();
+        let regenerated = synthesize(&maze, MAZE_DEMOS_WALKERS, MAZE_DEMOS_SEED, &WalkerConfig::default()).unwrap();
         assert_eq!(
             committed.trajectories, regenerated.set.trajectories,
             "data/maze-demos.mcap is stale: regenerate it with the command in data/README.md"
@@ -252,8 +200,7 @@ mod maze_demos {
     fn mcap_imports_back_unchanged_and_can_be_moved() {
         let path = repo_file(MAZE_DEMOS);
         let written = read_trajectories(&path).unwrap();
-        let (set, report) =
-            import_file(&path, TraceFormat::Mcap, &ImportOptions::default()).unwrap();
+        let (set, report) = import_file(&path, TraceFormat::Mcap, &ImportOptions::default()).unwrap();
         assert_eq!(set, written);
         assert_eq!(
             (report.pedestrians_kept, report.samples_kept),
@@ -261,30 +208,16 @@ mod maze_demos {
         );
         assert!(report.repairs.is_empty());
 
-        let shift = ImportOptions::default().with_transform(DatasetTransform {
-            offset: [1.0, -2.0],
-            ..Default::default()
-        });
+        let shift =
+            ImportOptions::default().with_transform(DatasetTransform { offset: [1.0, -2.0], ..Default::default() });
         let (moved, _) = import_file(&path, TraceFormat::Mcap, &shift).unwrap();
-        let (a, b) = (
-            &written.trajectories[0].samples[5],
-            &moved.trajectories[0].samples[5],
-        );
+        let (a, b) = (&written.trajectories[0].samples[5], &moved.trajectories[0].samples[5]);
         assert_eq!(b.position, [a.position[0] + 1.0, a.position[1] - 2.0]);
         assert_eq!(b.velocity, a.velocity);
 
         let framed = ImportOptions::default().with_frame_rate(16.0);
         let err = import_file(&path, TraceFormat::Mcap, &framed).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                ImportError::InvalidOptions {
-                    source: OptionsError::NotForFormat { .. },
-                    ..
-                }
-            ),
-            "{err}"
-        );
+        assert!(matches!(err, ImportError::InvalidOptions { source: OptionsError::NotForFormat { .. }, .. }), "{err}");
         let not_mcap = common::fixture("scenarios/open.toml");
         let err = import_file(&not_mcap, TraceFormat::Mcap, &ImportOptions::default()).unwrap_err();
         assert!(err.to_string().contains("open.toml"), "{err}");
@@ -327,34 +260,16 @@ mod synth {
         );
         // Standard error of the mean 0.26 / sqrt(2000) = 0.006; clipping to
         // [0.7, 1.8] lowers the mean by about 0.004 and the spread a little.
-        assert!(
-            (s.mean_preferred_speed - 1.34).abs() < 0.02,
-            "{}",
-            s.mean_preferred_speed
-        );
-        assert!(
-            (s.sd_preferred_speed - 0.26).abs() < 0.02,
-            "{}",
-            s.sd_preferred_speed
-        );
-        assert!(s
-            .per_walker
-            .iter()
-            .all(|w| (config.speed_min..=config.speed_max).contains(&w.preferred_speed)));
+        assert!((s.mean_preferred_speed - 1.34).abs() < 0.02, "{}", s.mean_preferred_speed);
+        assert!((s.sd_preferred_speed - 0.26).abs() < 0.02, "{}", s.sd_preferred_speed);
+        assert!(s.per_walker.iter().all(|w| (config.speed_min..=config.speed_max).contains(&w.preferred_speed)));
         // Starting from rest, turning and stopping cost some speed.
-        assert!(
-            s.mean_speed > 1.0 && s.mean_speed < s.mean_preferred_speed,
-            "{}",
-            s.mean_speed
-        );
+        assert!(s.mean_speed > 1.0 && s.mean_speed < s.mean_preferred_speed, "{}", s.mean_speed);
         assert!(s.min_clearance >= config.min_clearance);
         let mut sensor = Sensor::new(&maze.wall_segments(), maze.goal, maze.agent.radius, 3);
         let corridor = &maze.routes()[0];
         for t in &out.set.trajectories {
-            assert!(t
-                .samples
-                .iter()
-                .all(|x| sensor.penetration(x.position) == 0.0));
+            assert!(t.samples.iter().all(|x| sensor.penetration(x.position) == 0.0));
             let path: Vec<[f64; 2]> = t.samples.iter().map(|x| x.position).collect();
             assert!(corridor.taken_by(&path));
             assert!(maze.goal.contains(path[path.len() - 1]));
@@ -389,9 +304,7 @@ mod scenario_fields {
         let identity = maze_with("[demo_transform]\n").unwrap();
         assert_eq!(identity.fingerprint(), maze.fingerprint());
 
-        let moved =
-            maze_with("[demo_transform]\nunit_scale = 0.01\nflip_y = true\noffset = [1.0, 2.0]\n")
-                .unwrap();
+        let moved = maze_with("[demo_transform]\nunit_scale = 0.01\nflip_y = true\noffset = [1.0, 2.0]\n").unwrap();
         assert_eq!(moved.demo_transform.unit_scale, Some(0.01));
         assert!(moved.demo_transform.flip_y);
         assert_ne!(moved.fingerprint(), maze.fingerprint());
@@ -400,23 +313,12 @@ mod scenario_fields {
         assert_eq!(selecting.demo_selection.min_duration, Some(2.0));
 
         let unknown = maze_with("[demo_transform]\nscale = 2.0\n").unwrap_err();
-        assert!(
-            matches!(unknown, ScenarioError::Parse { .. }) && unknown.to_string().contains("scale"),
-            "{unknown}"
-        );
+        assert!(matches!(unknown, ScenarioError::Parse { .. }) && unknown.to_string().contains("scale"), "{unknown}");
         let negative = maze_with("[demo_transform]\nunit_scale = -1.0\n").unwrap_err();
-        assert!(
-            matches!(&negative, ScenarioError::Invalid { field, .. } if field == "demo_transform"),
-            "{negative}"
-        );
-        let bad = maze_with(
-            "[demo_selection]\ndirection = { direction = [0.0, 0.0], min_cosine = 0.5 }\n",
-        )
-        .unwrap_err();
-        assert!(
-            matches!(&bad, ScenarioError::Invalid { field, .. } if field == "demo_selection"),
-            "{bad}"
-        );
+        assert!(matches!(&negative, ScenarioError::Invalid { field, .. } if field == "demo_transform"), "{negative}");
+        let bad =
+            maze_with("[demo_selection]\ndirection = { direction = [0.0, 0.0], min_cosine = 0.5 }\n").unwrap_err();
+        assert!(matches!(&bad, ScenarioError::Invalid { field, .. } if field == "demo_selection"), "{bad}");
     }
 
     #[test]
@@ -424,11 +326,7 @@ mod scenario_fields {
         for name in ["assets/hermes-uo.toml", "assets/hermes-bo.toml"] {
             let scenario = Scenario::load(&repo_file(name)).unwrap();
             let summary = scenario.summary(name).unwrap();
-            assert!(
-                summary.shortest_path > 12.0,
-                "{name}: {}",
-                summary.shortest_path
-            );
+            assert!(summary.shortest_path > 12.0, "{name}: {}", summary.shortest_path);
             assert_ne!(scenario.demo_transform, DatasetTransform::default());
         }
     }
@@ -447,11 +345,7 @@ mod hermes {
         let (all, report) = import_file(&path, TraceFormat::Juelich, &options).unwrap();
         println!(
             "{file}: {} pedestrians, {} samples read; {} and {} kept; repairs: {:?}",
-            report.pedestrians_read,
-            report.samples_read,
-            report.pedestrians_kept,
-            report.samples_kept,
-            report.repairs
+            report.pedestrians_read, report.samples_read, report.pedestrians_kept, report.samples_kept, report.repairs
         );
         let selected = scenario.demo_selection.select(&all).unwrap().set;
         Some((all, selected))
@@ -470,15 +364,8 @@ mod hermes {
                 closest = closest.min(point.clearance());
             }
         }
-        println!(
-            "{}: closest recorded position to a wall face: {closest:.3} m",
-            scenario.name
-        );
-        assert!(
-            closest > 0.1,
-            "{}: a trace comes within {closest} m of a wall face",
-            scenario.name
-        );
+        println!("{}: closest recorded position to a wall face: {closest:.3} m", scenario.name);
+        assert!(closest > 0.1, "{}: a trace comes within {closest} m of a wall face", scenario.name);
     }
 
     fn check(file: &str, scenario_file: &str, expected_selected: usize) {
@@ -508,11 +395,7 @@ mod hermes {
             summary.reached_goal
         );
         assert!(summary.skipped.is_empty());
-        assert!(
-            summary.penetration_free_share >= 0.95,
-            "{}",
-            summary.penetration_free_share
-        );
+        assert!(summary.penetration_free_share >= 0.95, "{}", summary.penetration_free_share);
         assert_eq!(summary.samples_outside_walls, 0);
     }
 

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use assert_cmd::Command;
 
-use pedirl::store::mcap::read_trajectories;
 use pedirl::report::FIGURES;
+use pedirl::store::mcap::read_trajectories;
 
 fn pedirl() -> Command {
     Command::cargo_bin("pedirl").expect("binary is built")
@@ -19,8 +19,22 @@ const COMPARE_ROLLOUTS: usize = 6;
 
 /// A study small enough for a test: 2 iterations, a few hundred episodes.
 const TINY_STUDY: [&str; 16] = [
-    "--iterations", "2", "--first-episodes", "150", "--episodes", "60", "--rollouts", "6",
-    "--baseline-episodes", "200", "--compare-rollouts", "6", "--prototypes", "12", "--seed", "3",
+    "--iterations",
+    "2",
+    "--first-episodes",
+    "150",
+    "--episodes",
+    "60",
+    "--rollouts",
+    "6",
+    "--baseline-episodes",
+    "200",
+    "--compare-rollouts",
+    "6",
+    "--prototypes",
+    "12",
+    "--seed",
+    "3",
 ];
 
 /// Trimmed text of every `<text>` element of an SVG file, which must parse.
@@ -28,7 +42,12 @@ fn svg_texts(path: &Path) -> (Vec<String>, String) {
     let svg = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{} is not XML: {e}", path.display()));
     assert!(doc.root_element().has_tag_name("svg"), "{}", path.display());
-    let texts = doc.descendants().filter(|n| n.has_tag_name("text")).filter_map(|n| n.text()).map(|t| t.trim().to_string()).collect();
+    let texts = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .map(|t| t.trim().to_string())
+        .collect();
     (texts, svg)
 }
 
@@ -67,7 +86,10 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
     assert!(has(&texts, "success rate") && has(&texts, "route `corridor` to the goal"), "{texts:?}");
     assert!(count(&svg, "circle") >= 4, "one marker per iteration and series");
     let (texts, _) = svg_texts(&figures.join("feature-curves.svg"));
-    assert!(has(&texts, "f_demo") && has(&texts, "f_pi (fitted)") && texts.iter().any(|t| t.contains("P_random")), "{texts:?}");
+    assert!(
+        has(&texts, "f_demo") && has(&texts, "f_pi (fitted)") && texts.iter().any(|t| t.contains("P_random")),
+        "{texts:?}"
+    );
     let (texts, svg) = svg_texts(&figures.join("reward.svg"));
     assert!(has(&texts, "R_theta") && has(&texts, "Learned reward"), "{texts:?}");
     // 0.1 m cells over the 14 x 8 m maze, and grey cells inside its walls.
@@ -80,8 +102,15 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let h = &summary["headline"];
     for field in [
-        "route_share_baseline", "route_share_irl", "success_baseline", "success_irl", "p", "p_random",
-        "procrustes_real_vs_real", "procrustes_irl_vs_real", "procrustes_baseline_vs_real",
+        "route_share_baseline",
+        "route_share_irl",
+        "success_baseline",
+        "success_irl",
+        "p",
+        "p_random",
+        "procrustes_real_vs_real",
+        "procrustes_irl_vs_real",
+        "procrustes_baseline_vs_real",
     ] {
         let v = h[field].as_f64().unwrap_or_else(|| panic!("headline.{field} in {h}"));
         assert!((0.0..=1.0).contains(&v), "headline.{field} = {v}");

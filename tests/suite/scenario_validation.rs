@@ -114,7 +114,11 @@ fn load_names_the_missing_file() {
 
 #[test]
 fn oversized_tile_coding_is_rejected_before_any_allocation() {
-    expect_invalid(&open_toml().replace("table_rows = 16384", "table_rows = 4000000000"), "tile_coding.table_rows", "GB");
+    expect_invalid(
+        &open_toml().replace("table_rows = 16384", "table_rows = 4000000000"),
+        "tile_coding.table_rows",
+        "GB",
+    );
     expect_invalid(&open_toml().replace("tilings = 16", "tilings = 100000"), "tile_coding.tilings", "must lie in");
 }
 

@@ -10,11 +10,10 @@ use pedirl::study::{OpenOptions, Protocol, Study, StudyConfig, StudyRun, StudySu
 /// A study small enough for a test on `scenario` (None: the default maze)
 /// with the shipped maze demonstrations.
 fn tiny(scenario: Option<&Path>) -> StudyConfig {
-    let file = format!(
+    let file =
         "seed = 4\ncompare_rollouts = 5\n[irl]\niterations = 2\nfirst_episodes = 120\nepisodes = 40\nrollouts = 4\n\
-         [irl.prototypes]\ncount = 10\n[baseline.training]\nepisodes = 150\n"
-    );
-    let mut config = StudyConfig::layered(Some(Protocol::Fast), Some((&file, "tiny.toml")), toml::Table::new()).unwrap();
+         [irl.prototypes]\ncount = 10\n[baseline.training]\nepisodes = 150\n";
+    let mut config = StudyConfig::layered(Some(Protocol::Fast), Some((file, "tiny.toml")), toml::Table::new()).unwrap();
     config.scenario = scenario.map(Path::to_path_buf);
     config.demos = Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap"));
     config

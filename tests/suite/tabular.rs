@@ -6,12 +6,12 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use pedirl::tabular::maxent::MaxEnt;
-use pedirl::tabular::policy::sample_discrete;
 use pedirl::tabular::mce::MaxCausalEnt;
+use pedirl::tabular::policy::sample_discrete;
 use pedirl::tabular::solve::{soft_value_iteration, value_iteration};
 use pedirl::tabular::{
-    demos, Cell, DemoConfig, FeatureMap, GradientConfig, GridWorld, IrlProblem, IrlSolver, MaxEntConfig, MceConfig, Mdp,
-    SlipModel, SoftConfig, SolverConfig, StartCells, Transition,
+    demos, Cell, DemoConfig, FeatureMap, GradientConfig, GridWorld, IrlProblem, IrlSolver, MaxEntConfig, MceConfig,
+    Mdp, SlipModel, SoftConfig, SolverConfig, StartCells, Transition,
 };
 
 fn fixture(name: &str) -> PathBuf {
@@ -114,7 +114,10 @@ fn assert_close(ours: &[f64], peer: &[f64], what: &str) {
     assert_eq!(ours.len(), peer.len());
     let worst = ours.iter().zip(peer).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     eprintln!("{what}: largest difference from irl-maxent {worst:e}");
-    assert!(worst < PEER_TOLERANCE, "{what}: largest difference {worst:e} from irl-maxent\nours {ours:?}\npeer {peer:?}");
+    assert!(
+        worst < PEER_TOLERANCE,
+        "{what}: largest difference {worst:e} from irl-maxent\nours {ours:?}\npeer {peer:?}"
+    );
 }
 
 #[test]
@@ -235,7 +238,8 @@ fn soft_q_against_soft_value_iteration(mdp: &Mdp, reward: &[f64], steps: u64, se
     let n = mdp.n_states();
     let mut table = QTable::new(n, 0.0);
     let mut rng = Pcg64::seed_from_u64(seed);
-    let start: Vec<Transition> = mdp.start().iter().enumerate().map(|(next, &prob)| Transition { next, prob }).collect();
+    let start: Vec<Transition> =
+        mdp.start().iter().enumerate().map(|(next, &prob)| Transition { next, prob }).collect();
     let mut s = sample(&start, &mut rng);
     for t in 0..steps {
         let a = rng.random_range(0..NUM_ACTIONS);
@@ -345,8 +349,9 @@ fn finite_horizon_mce_ascends_the_exact_gradient_of_its_dual() {
         plus[f] = h;
         let mut minus = vec![0.0; features.n_features()];
         minus[f] = -h;
-        let numeric =
-            (mce_dual(&undiscounted, &plus, horizon, &demos) - mce_dual(&undiscounted, &minus, horizon, &demos)) / (2.0 * h);
+        let numeric = (mce_dual(&undiscounted, &plus, horizon, &demos)
+            - mce_dual(&undiscounted, &minus, horizon, &demos))
+            / (2.0 * h);
         let analytic = theta[f] / lr;
         assert!((numeric - analytic).abs() < 1e-6, "feature {f}: finite difference {numeric}, gradient {analytic}");
     }

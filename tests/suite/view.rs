@@ -84,7 +84,8 @@ mod with_rerun {
         let mut rows = BTreeMap::new();
         for line in stdout.lines().filter(|l| l.starts_with("Chunk(")) {
             let parts: Vec<&str> = line.split(" - ").collect();
-            let count: usize = parts[0].split(" with ").nth(1).and_then(|r| r.split(' ').next()).unwrap().parse().unwrap();
+            let count: usize =
+                parts[0].split(" with ").nth(1).and_then(|r| r.split(' ').next()).unwrap().parse().unwrap();
             *rows.entry(parts[1].trim_matches('"').to_string()).or_default() += count;
         }
         rows
@@ -92,11 +93,7 @@ mod with_rerun {
 
     fn ids(summary: &RecordingSummary, walker: Walker) -> Vec<u64> {
         let prefix = format!("/world/{}/", walker.name());
-        summary
-            .entities
-            .keys()
-            .filter_map(|e| e.strip_prefix(&prefix)?.strip_suffix("/path")?.parse().ok())
-            .collect()
+        summary.entities.keys().filter_map(|e| e.strip_prefix(&prefix)?.strip_suffix("/path")?.parse().ok()).collect()
     }
 
     #[test]

@@ -103,9 +103,9 @@ fn sensed_features_match_hand_computed_values() {
     // distances are from the body's edge (radius 0.3), angles of the
     // nearest wall point relative to the goal line, nearest wall first.
     let expected = [
-        (1.5 - 0.1 - 0.3, PI - goal_dir),          // left, nearest point due -x
-        (1.8 - 0.1 - 0.3, -FRAC_PI_2 - goal_dir),  // bottom, due -y
-        (3.9 - 1.8 - 0.3, FRAC_PI_2 - goal_dir),   // top, due +y
+        (1.5 - 0.1 - 0.3, PI - goal_dir),         // left, nearest point due -x
+        (1.8 - 0.1 - 0.3, -FRAC_PI_2 - goal_dir), // bottom, due -y
+        (3.9 - 1.8 - 0.3, FRAC_PI_2 - goal_dir),  // top, due +y
     ];
     for (i, (d, a)) in expected.iter().enumerate() {
         let (got_d, got_a) = (s[3 + 2 * i], s[4 + 2 * i]);

@@ -207,7 +207,8 @@ pub fn birl_vs_al(args: &BirlArgs) -> anyhow::Result<()> {
 }
 
 pub fn learned_model(args: &LearnedArgs) -> anyhow::Result<()> {
-    let mut study = LearnedModelStudy { expert_trials: args.trials.clone(), seeds: args.seeds, ..LearnedModelStudy::default() };
+    let mut study =
+        LearnedModelStudy { expert_trials: args.trials.clone(), seeds: args.seeds, ..LearnedModelStudy::default() };
     study.config.epsilon = args.epsilon;
     let bar = crate::cli::progress_bar((args.trials.len() * args.seeds) as u64, "runs");
     let (report, sections) = study.run(&mut || bar.inc(1)).context("learned-model experiment failed")?;

@@ -105,10 +105,7 @@ pub(crate) fn assemble(
     let tracks = group(path, parsed.rows, options.repair.duplicates, &mut log)?;
     let pedestrians_read = tracks.len();
 
-    let source = TrajectorySource {
-        origin: path.display().to_string(),
-        kind: format.name().to_string(),
-    };
+    let source = TrajectorySource { origin: path.display().to_string(), kind: format.name().to_string() };
     let mut trajectories = Vec::with_capacity(tracks.len());
     for track in tracks {
         if track.rows.len() < 2 {
@@ -116,11 +113,7 @@ pub(crate) fn assemble(
             continue;
         }
         let samples = samples_of(path, &track, parsed.timing, options, &mut log)?;
-        trajectories.push(Trajectory {
-            id: track.id,
-            samples,
-            source: source.clone(),
-        });
+        trajectories.push(Trajectory { id: track.id, samples, source: source.clone() });
     }
 
     let (frame_rate, frame_step) = match parsed.timing {
@@ -161,20 +154,14 @@ fn group(
     let mut index: HashMap<u64, usize> = HashMap::new();
     for row in rows {
         let slot = *index.entry(row.id).or_insert_with(|| {
-            tracks.push(Track {
-                id: row.id,
-                rows: Vec::new(),
-                seen: HashMap::new(),
-            });
+            tracks.push(Track { id: row.id, rows: Vec::new(), seen: HashMap::new() });
             tracks.len() - 1
         });
         let track = &mut tracks[slot];
         let key = stamp_key(row.stamp);
         if let Some(&first) = track.seen.get(&key) {
             let first = track.rows[first];
-            let same = first.position == row.position
-                && first.velocity == row.velocity
-                && first.extra == row.extra;
+            let same = first.position == row.position && first.velocity == row.velocity && first.extra == row.extra;
             if !same {
                 return Err(ImportError::ConflictingDuplicate {
                     path: path.to_path_buf(),
@@ -247,9 +234,7 @@ fn samples_of(
                 limit: options.max_speed,
             });
         }
-        if let (Stamp::Frame(fa), Stamp::Frame(fb), Timing::Frames { step, .. }) =
-            (a.stamp, b.stamp, timing)
-        {
+        if let (Stamp::Frame(fa), Stamp::Frame(fb), Timing::Frames { step, .. }) = (a.stamp, b.stamp, timing) {
             let diff = fb - fa;
             if diff % step != 0 {
                 return Err(ImportError::OffGrid {
@@ -283,10 +268,7 @@ fn samples_of(
                     };
                     samples.push(TrajectorySample {
                         velocity,
-                        ..TrajectorySample::at(
-                            seconds(Stamp::Frame(frame), timing),
-                            lerp(a.position, b.position, s),
-                        )
+                        ..TrajectorySample::at(seconds(Stamp::Frame(frame), timing), lerp(a.position, b.position, s))
                     });
                 }
                 // `missing` is at most the u32 gap limit, so it fits.

@@ -29,16 +29,9 @@ enum StampColumn {
 }
 
 /// Parses a CSV file already read into `bytes`.
-pub(crate) fn parse(
-    path: &Path,
-    bytes: &[u8],
-    options: &ImportOptions,
-) -> Result<Parsed, ImportError> {
+pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Parsed, ImportError> {
     let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
-    let invalid = |source: OptionsError| ImportError::InvalidOptions {
-        path: path.to_path_buf(),
-        source,
-    };
+    let invalid = |source: OptionsError| ImportError::InvalidOptions { path: path.to_path_buf(), source };
     let names = &options.csv;
     let mut reader = ReaderBuilder::new()
         .delimiter(names.delimiter_byte().map_err(invalid)?)
@@ -47,23 +40,13 @@ pub(crate) fn parse(
         .trim(Trim::All)
         .from_reader(bytes);
 
-    let headers = reader
-        .byte_headers()
-        .map_err(|e| csv_error(path, e))?
-        .clone();
+    let headers = reader.byte_headers().map_err(|e| csv_error(path, e))?.clone();
     let header_line = headers.position().map_or(1, |p| p.line() as usize);
     if headers.is_empty() {
-        return Err(ImportError::Empty {
-            path: path.to_path_buf(),
-            detail: "empty file",
-        });
+        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "empty file" });
     }
     let header = decode(path, header_line, &headers)?;
-    let find = |name: &str| {
-        header
-            .iter()
-            .position(|h| h.eq_ignore_ascii_case(name.trim()))
-    };
+    let find = |name: &str| header.iter().position(|h| h.eq_ignore_ascii_case(name.trim()));
     let missing = |column: String| ImportError::MissingColumn {
         path: path.to_path_buf(),
         line: header_line,
@@ -81,11 +64,9 @@ pub(crate) fn parse(
     let timing = match stamp_col {
         StampColumn::Time(_) => Timing::Seconds,
         StampColumn::Frame(_) => Timing::Frames {
-            rate: options.frame_rate.ok_or_else(|| {
-                invalid(OptionsError::FrameRateRequired {
-                    column: names.frame.clone(),
-                })
-            })?,
+            rate: options
+                .frame_rate
+                .ok_or_else(|| invalid(OptionsError::FrameRateRequired { column: names.frame.clone() }))?,
             step: i64::from(options.frame_step.unwrap_or(1)),
         },
     };
@@ -120,18 +101,12 @@ pub(crate) fn parse(
         });
     }
     if rows.is_empty() {
-        return Err(ImportError::Empty {
-            path: path.to_path_buf(),
-            detail: "header only",
-        });
+        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "header only" });
     }
 
     let layout = match stamp_col {
         StampColumn::Time(c) | StampColumn::Frame(c) => {
-            format!(
-                "{},{},{},{}",
-                header[id_col], header[c], header[x_col], header[y_col]
-            )
+            format!("{},{},{},{}", header[id_col], header[c], header[x_col], header[y_col])
         }
     };
     Ok(Parsed {
@@ -150,10 +125,7 @@ fn decode(path: &Path, line: usize, record: &ByteRecord) -> Result<Vec<String>, 
         .map(|field| {
             std::str::from_utf8(field)
                 .map(str::to_string)
-                .map_err(|_| ImportError::InvalidUtf8 {
-                    path: path.to_path_buf(),
-                    line,
-                })
+                .map_err(|_| ImportError::InvalidUtf8 { path: path.to_path_buf(), line })
         })
         .collect()
 }
@@ -161,10 +133,7 @@ fn decode(path: &Path, line: usize, record: &ByteRecord) -> Result<Vec<String>, 
 /// Maps a CSV reader error to the importer's error classes.
 fn csv_error(path: &Path, error: ::csv::Error) -> ImportError {
     let line = error.position().map_or(0, |p| p.line() as usize);
-    if let ErrorKind::UnequalLengths {
-        expected_len, len, ..
-    } = error.kind()
-    {
+    if let ErrorKind::UnequalLengths { expected_len, len, .. } = error.kind() {
         return ImportError::WrongColumnCount {
             path: path.to_path_buf(),
             line,
@@ -173,11 +142,7 @@ fn csv_error(path: &Path, error: ::csv::Error) -> ImportError {
         };
     }
     // The reader reads from memory, so it has no I/O errors to report.
-    ImportError::Csv {
-        path: path.to_path_buf(),
-        line,
-        source: error,
-    }
+    ImportError::Csv { path: path.to_path_buf(), line, source: error }
 }
 
 /// Blank and comment lines, which the CSV reader skips without telling.

@@ -27,17 +27,10 @@ const OBSMAT: [&str; 8] = ["frame", "id", "x", "z", "y", "vx", "vz", "vy"];
 const PLAIN: [&str; 4] = ["frame", "id", "x", "y"];
 
 /// Parses an ETH/UCY file already read into `bytes`.
-pub(crate) fn parse(
-    path: &Path,
-    bytes: &[u8],
-    options: &ImportOptions,
-) -> Result<Parsed, ImportError> {
+pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Parsed, ImportError> {
     let text = data_lines(path, bytes)?;
     let Some(&(first_line, first)) = text.lines.first() else {
-        return Err(ImportError::Empty {
-            path: path.to_path_buf(),
-            detail: "only blank or comment lines",
-        });
+        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "only blank or comment lines" });
     };
     let names: &[&str] = match first.split_ascii_whitespace().count() {
         8 => &OBSMAT,
@@ -70,14 +63,7 @@ pub(crate) fn parse(
         let id = f.id(names[1], fields[1])?;
         let row = if names.len() == OBSMAT.len() {
             let value = |i: usize| f.real(names[i], fields[i]);
-            let [x, z, y, vx, vz, vy] = [
-                value(2)?,
-                value(3)?,
-                value(4)?,
-                value(5)?,
-                value(6)?,
-                value(7)?,
-            ];
+            let [x, z, y, vx, vz, vy] = [value(2)?, value(3)?, value(4)?, value(5)?, value(6)?, value(7)?];
             Row {
                 id,
                 stamp: Stamp::Frame(frame),
@@ -101,18 +87,12 @@ pub(crate) fn parse(
         rows.push(row);
     }
 
-    let rate = options
-        .frame_rate_for(TraceFormat::Eth)
-        .unwrap_or(super::ETH_FRAME_RATE);
+    let rate = options.frame_rate_for(TraceFormat::Eth).unwrap_or(super::ETH_FRAME_RATE);
     let step = match options.frame_step {
         Some(step) => i64::from(step),
         None => detect_frame_step(&rows),
     };
-    let layout = if names.len() == OBSMAT.len() {
-        format!("obsmat: {}", names.join(" "))
-    } else {
-        names.join(" ")
-    };
+    let layout = if names.len() == OBSMAT.len() { format!("obsmat: {}", names.join(" ")) } else { names.join(" ") };
     Ok(Parsed {
         rows,
         layout,
@@ -137,10 +117,7 @@ fn detect_frame_step(rows: &[Row]) -> i64 {
     for pair in sorted.windows(2) {
         *counts.entry(pair[1] - pair[0]).or_default() += 1;
     }
-    counts
-        .into_iter()
-        .max_by(|(da, ca), (db, cb)| ca.cmp(cb).then(db.cmp(da)))
-        .map_or(1, |(diff, _)| diff)
+    counts.into_iter().max_by(|(da, ca), (db, cb)| ca.cmp(cb).then(db.cmp(da))).map_or(1, |(diff, _)| diff)
 }
 
 #[cfg(test)]
@@ -148,14 +125,7 @@ mod tests {
     use super::*;
 
     fn row(frame: i64) -> Row {
-        Row {
-            id: 1,
-            stamp: Stamp::Frame(frame),
-            position: [0.0, 0.0],
-            velocity: None,
-            extra: [0.0, 0.0],
-            line: 1,
-        }
+        Row { id: 1, stamp: Stamp::Frame(frame), position: [0.0, 0.0], velocity: None, extra: [0.0, 0.0], line: 1 }
     }
 
     #[test]

@@ -16,17 +16,10 @@ use super::TraceFormat;
 const NAMES: [&str; 5] = ["ID", "FRAME", "X", "Y", "Z"];
 
 /// Parses a Juelich file already read into `bytes`.
-pub(crate) fn parse(
-    path: &Path,
-    bytes: &[u8],
-    options: &ImportOptions,
-) -> Result<Parsed, ImportError> {
+pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Parsed, ImportError> {
     let text = data_lines(path, bytes)?;
     let Some(&(first_line, first)) = text.lines.first() else {
-        return Err(ImportError::Empty {
-            path: path.to_path_buf(),
-            detail: "only blank or comment lines",
-        });
+        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "only blank or comment lines" });
     };
     let columns = first.split_ascii_whitespace().count();
     if !(4..=5).contains(&columns) {
@@ -71,9 +64,7 @@ pub(crate) fn parse(
         });
     }
 
-    let rate = options
-        .frame_rate_for(TraceFormat::Juelich)
-        .unwrap_or(super::JUELICH_FRAME_RATE);
+    let rate = options.frame_rate_for(TraceFormat::Juelich).unwrap_or(super::JUELICH_FRAME_RATE);
     let step = i64::from(options.frame_step.unwrap_or(1));
     Ok(Parsed {
         rows,

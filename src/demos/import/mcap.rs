@@ -13,15 +13,12 @@ use super::error::ImportError;
 use super::options::{ImportOptions, OptionsError};
 use super::report::ImportReport;
 use super::TraceFormat;
-use crate::trajectory::DatasetTransform;
 use crate::store::mcap::{read_trajectories, read_trajectories_from_bytes, FORMAT_VERSION};
+use crate::trajectory::DatasetTransform;
 use crate::trajectory::TrajectorySet;
 
 /// Reads `path` with [`read_trajectories`] and transforms it.
-pub(crate) fn import(
-    path: &Path,
-    options: &ImportOptions,
-) -> Result<(TrajectorySet, ImportReport), ImportError> {
+pub(crate) fn import(path: &Path, options: &ImportOptions) -> Result<(TrajectorySet, ImportReport), ImportError> {
     check_options(path, options)?;
     let set = read_trajectories(path).map_err(|e| ImportError::Mcap(Box::new(e)))?;
     Ok(finish(path, set, options))
@@ -43,10 +40,7 @@ fn check_options(path: &Path, options: &ImportOptions) -> Result<(), ImportError
     if options.frame_rate.is_some() || options.frame_step.is_some() {
         return Err(ImportError::InvalidOptions {
             path: path.to_path_buf(),
-            source: OptionsError::NotForFormat {
-                option: "frame_rate / frame_step",
-                format: TraceFormat::Mcap.name(),
-            },
+            source: OptionsError::NotForFormat { option: "frame_rate / frame_step", format: TraceFormat::Mcap.name() },
         });
     }
     Ok(())
@@ -58,11 +52,7 @@ fn finish(path: &Path, mut set: TrajectorySet, options: &ImportOptions) -> (Traj
     let transform = &options.transform;
     // Skipping the identity keeps every bit (even the sign of a zero).
     if !is_identity(transform, native) {
-        for sample in set
-            .trajectories
-            .iter_mut()
-            .flat_map(|t| t.samples.iter_mut())
-        {
+        for sample in set.trajectories.iter_mut().flat_map(|t| t.samples.iter_mut()) {
             sample.position = transform.apply_point(sample.position, native);
             sample.velocity = sample.velocity.map(|v| transform.apply_vector(v, native));
             sample.heading = sample.heading.map(|h| {

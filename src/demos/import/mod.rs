@@ -30,8 +30,7 @@ use serde::{Deserialize, Serialize};
 
 pub use error::{ImportError, Stamp};
 pub use options::{
-    CsvOptions, DuplicatePolicy, ImportOptions, OptionsError, RepairPolicy, DEFAULT_MAX_GAP_FRAMES,
-    MAX_PLAUSIBLE_SPEED,
+    CsvOptions, DuplicatePolicy, ImportOptions, OptionsError, RepairPolicy, DEFAULT_MAX_GAP_FRAMES, MAX_PLAUSIBLE_SPEED,
 };
 pub use report::{ImportReport, Repair, RepairKind};
 pub use text::MAX_LINE_BYTES;
@@ -128,12 +127,7 @@ fn import_from(
     format: TraceFormat,
     options: &ImportOptions,
 ) -> Result<(TrajectorySet, ImportReport), ImportError> {
-    options
-        .validate()
-        .map_err(|source| ImportError::InvalidOptions {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    options.validate().map_err(|source| ImportError::InvalidOptions { path: path.to_path_buf(), source })?;
     let Some(parse) = text_parser(format) else {
         // Already trajectories: no rows to group or repair.
         return match bytes {

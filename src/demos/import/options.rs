@@ -155,10 +155,7 @@ impl Default for CsvOptions {
 impl CsvOptions {
     /// The delimiter as the byte the CSV reader wants.
     pub fn delimiter_byte(&self) -> Result<u8, OptionsError> {
-        u8::try_from(self.delimiter)
-            .ok()
-            .filter(u8::is_ascii)
-            .ok_or(OptionsError::Delimiter(self.delimiter))
+        u8::try_from(self.delimiter).ok().filter(u8::is_ascii).ok_or(OptionsError::Delimiter(self.delimiter))
     }
 }
 
@@ -187,10 +184,7 @@ pub struct RepairPolicy {
 
 impl Default for RepairPolicy {
     fn default() -> Self {
-        Self {
-            duplicates: DuplicatePolicy::default(),
-            max_gap_frames: DEFAULT_MAX_GAP_FRAMES,
-        }
+        Self { duplicates: DuplicatePolicy::default(), max_gap_frames: DEFAULT_MAX_GAP_FRAMES }
     }
 }
 

@@ -23,15 +23,9 @@ impl RepairKind {
     /// A sentence saying why this repair is made.
     pub fn reason(self) -> &'static str {
         match self {
-            RepairKind::DuplicateRemoved => {
-                "exact repeat of a pedestrian's frame; the first occurrence is kept"
-            }
-            RepairKind::GapInterpolated => {
-                "missing frames within the gap limit, filled by linear interpolation"
-            }
-            RepairKind::SingleSampleDropped => {
-                "pedestrian with one sample has no direction or speed to imitate"
-            }
+            RepairKind::DuplicateRemoved => "exact repeat of a pedestrian's frame; the first occurrence is kept",
+            RepairKind::GapInterpolated => "missing frames within the gap limit, filled by linear interpolation",
+            RepairKind::SingleSampleDropped => "pedestrian with one sample has no direction or speed to imitate",
         }
     }
 }

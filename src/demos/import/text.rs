@@ -32,10 +32,7 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ImportError> {
 
 /// [`read_bytes`] with a line limit of `limit` bytes (excluding the LF).
 fn read_bytes_limited(path: &Path, limit: usize) -> Result<Vec<u8>, ImportError> {
-    let io = |source| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source| ImportError::Io { path: path.to_path_buf(), source };
     let mut reader = BufReader::new(File::open(path).map_err(io)?);
     let mut bytes = Vec::new();
     let mut lines = LineLimit::new(limit);
@@ -105,25 +102,16 @@ pub(crate) struct DataLines<'a> {
 pub(crate) fn data_lines<'a>(path: &Path, bytes: &'a [u8]) -> Result<DataLines<'a>, ImportError> {
     // A final newline ends the last line rather than starting an empty one.
     let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
-    let mut out = DataLines {
-        lines: Vec::new(),
-        ignored: 0,
-    };
+    let mut out = DataLines { lines: Vec::new(), ignored: 0 };
     if body.is_empty() {
         return Ok(out);
     }
     for (index, raw) in body.split(|&b| b == b'\n').enumerate() {
         let number = index + 1;
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
-        let text = std::str::from_utf8(raw).map_err(|_| ImportError::InvalidUtf8 {
-            path: path.to_path_buf(),
-            line: number,
-        })?;
-        let text = if number == 1 {
-            text.trim_start_matches(BOM)
-        } else {
-            text
-        };
+        let text = std::str::from_utf8(raw)
+            .map_err(|_| ImportError::InvalidUtf8 { path: path.to_path_buf(), line: number })?;
+        let text = if number == 1 { text.trim_start_matches(BOM) } else { text };
         let text = text.trim();
         if text.is_empty() || text.starts_with(COMMENT) {
             out.ignored += 1;
@@ -237,21 +225,9 @@ mod tests {
         let f = Fields::new(Path::new("f"), 1);
         assert_eq!(f.whole("frame", "7.8000000e+02").unwrap(), 780);
         assert_eq!(f.whole("frame", "-3").unwrap(), -3);
-        assert!(matches!(
-            f.whole("frame", "1.5"),
-            Err(ImportError::NotInteger { .. })
-        ));
-        assert!(matches!(
-            f.id("id", "-1"),
-            Err(ImportError::NotInteger { .. })
-        ));
-        assert!(matches!(
-            f.real("x", "nan"),
-            Err(ImportError::NotFinite { .. })
-        ));
-        assert!(matches!(
-            f.real("x", "1,5"),
-            Err(ImportError::NotNumeric { .. })
-        ));
+        assert!(matches!(f.whole("frame", "1.5"), Err(ImportError::NotInteger { .. })));
+        assert!(matches!(f.id("id", "-1"), Err(ImportError::NotInteger { .. })));
+        assert!(matches!(f.real("x", "nan"), Err(ImportError::NotFinite { .. })));
+        assert!(matches!(f.real("x", "1,5"), Err(ImportError::NotNumeric { .. })));
     }
 }

@@ -140,8 +140,15 @@ impl BirlVsAlStudy {
                 let expert_mu = demos::feature_expectations(&trials, &macro_cells, mdp.gamma())?;
                 let result = apprenticeship(&mdp, &macro_cells, &expert_mu, &self.apprenticeship)?;
                 let label = format!("{kind:?} world {i}");
-                let (al, mixture_loss) =
-                    apprenticeship_run(format!("{label}, apprenticeship"), &grid, &mdp, &macro_cells, &result, trials.len(), &self.apprenticeship)?;
+                let (al, mixture_loss) = apprenticeship_run(
+                    format!("{label}, apprenticeship"),
+                    &grid,
+                    &mdp,
+                    &macro_cells,
+                    &result,
+                    trials.len(),
+                    &self.apprenticeship,
+                )?;
                 progress();
                 let bayes = experiment::run(format!("{label}, BIRL"), &grid, &one_hot, &demos, &birl, &self.planner)?;
                 progress();
@@ -165,7 +172,12 @@ impl BirlVsAlStudy {
             for (method, runs) in per_method {
                 let pl: Vec<f64> = runs.iter().map(|r| r.0).collect();
                 let rl: Vec<f64> = runs.iter().map(|r| r.1).collect();
-                scores.push(MethodScore { world: kind, method, policy_loss: Spread::of(&pl), reward_loss: Spread::of(&rl) });
+                scores.push(MethodScore {
+                    world: kind,
+                    method,
+                    policy_loss: Spread::of(&pl),
+                    reward_loss: Spread::of(&rl),
+                });
             }
         }
         let rows: Vec<Vec<String>> = scores

@@ -72,7 +72,10 @@ impl LearnedModelStudy {
             for seed in 0..self.seeds as u64 {
                 let trials = demos::generate(&mdp, &expert, &DemoConfig { count, max_steps: self.max_steps, seed })?;
                 // Keep the loop's trials apart from the expert's draws.
-                let config = LearnedModelConfig { seed: self.config.seed.wrapping_add(1_000 * (seed + 1)), ..self.config.clone() };
+                let config = LearnedModelConfig {
+                    seed: self.config.seed.wrapping_add(1_000 * (seed + 1)),
+                    ..self.config.clone()
+                };
                 let result = learn_with_model(&mdp, &reward, &expert, &trials, &config)?;
                 expert_value = result.expert_value;
                 first.push(result.iterations.first().map_or(f64::NAN, |i| i.true_value));
@@ -134,7 +137,14 @@ impl LearnedModelStudy {
         let section = Section {
             title: "Value against the number of expert trials".into(),
             markdown: markdown_table(
-                &["expert trials", "value, expert-trial model", "value, final", "expert value", "within epsilon", "iterations"],
+                &[
+                    "expert trials",
+                    "value, expert-trial model",
+                    "value, final",
+                    "expert value",
+                    "within epsilon",
+                    "iterations",
+                ],
                 &table,
             ),
             chart: Some(("value_vs_trials".into(), chart)),

@@ -91,7 +91,8 @@ impl LpLambdaStudy {
         }
         let features = FeatureMap::one_hot(self.grid.n_states());
         let solver = SampledLpIrl { config: self.sampled.clone() };
-        let sampled = experiment::run("sampled, one-hot features", &self.grid, &features, &self.demos, &solver, &self.planner)?;
+        let sampled =
+            experiment::run("sampled, one-hot features", &self.grid, &features, &self.demos, &solver, &self.planner)?;
         progress();
         let worst = rows.iter().map(|r| r.policy_loss).fold(0.0, f64::max);
         let mut findings = Vec::new();
@@ -124,7 +125,10 @@ impl LpLambdaStudy {
         runs.push(sampled);
         let section = Section {
             title: "Effect of lambda".into(),
-            markdown: markdown_table(&["lambda", "L1 norm of R", "non-zero states", "sum of margins", "policy loss", "reward loss"], &table),
+            markdown: markdown_table(
+                &["lambda", "L1 norm of R", "non-zero states", "sum of margins", "policy loss", "reward loss"],
+                &table,
+            ),
             chart: None,
             data: serde_json::json!(rows),
         };
@@ -147,7 +151,11 @@ mod tests {
 
     #[test]
     fn larger_lambda_simplifies_and_sampled_run_is_scored() {
-        let study = LpLambdaStudy { lambdas: vec![0.0, 5.0], demos: DemoConfig { count: 50, ..DemoConfig::default() }, ..LpLambdaStudy::default() };
+        let study = LpLambdaStudy {
+            lambdas: vec![0.0, 5.0],
+            demos: DemoConfig { count: 50, ..DemoConfig::default() },
+            ..LpLambdaStudy::default()
+        };
         let (report, sections) = study.run(&mut || {}).unwrap();
         assert_eq!(report.runs.len(), 3);
         let data = sections[0].data.as_array().unwrap();

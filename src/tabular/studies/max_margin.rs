@@ -4,15 +4,17 @@
 
 use serde::Serialize;
 
-use crate::tabular::apprenticeship::{apprenticeship, ApprenticeshipConfig, ApprenticeshipMethod, ApprenticeshipResult};
+use crate::tabular::apprenticeship::{
+    apprenticeship, ApprenticeshipConfig, ApprenticeshipMethod, ApprenticeshipResult,
+};
 use crate::tabular::error::TabularError;
 use crate::tabular::experiment::ExperimentRun;
+use crate::tabular::features::dot;
 use crate::tabular::features::FeatureMap;
 use crate::tabular::grid::{GridWorld, SlipModel};
 use crate::tabular::irl::{Curve, IrlSolution};
 use crate::tabular::mdp::Mdp;
 use crate::tabular::report::{Report, Section};
-use crate::tabular::features::dot;
 use crate::tabular::solve::{expected_return, feature_expectations, state_visitation, value_iteration};
 
 use super::{corner_goal, markdown_table, scored_run};
@@ -52,7 +54,11 @@ impl Default for MaxMarginStudy {
         Self {
             grid: corner_goal(5, 5, 0.7, SlipModel::UniformRandom, 0.9),
             features: FeatureChoice::OneHot,
-            apprenticeship: ApprenticeshipConfig { epsilon: 0.01, max_iterations: 100, ..ApprenticeshipConfig::default() },
+            apprenticeship: ApprenticeshipConfig {
+                epsilon: 0.01,
+                max_iterations: 100,
+                ..ApprenticeshipConfig::default()
+            },
         }
     }
 }
@@ -92,7 +98,10 @@ pub(crate) fn apprenticeship_run(
         policy: result.last_policy().clone(),
         curves: vec![
             Curve { name: "margin".into(), values: result.iterations.iter().map(|i| i.margin).collect() },
-            Curve { name: "mixture distance".into(), values: result.iterations.iter().map(|i| i.mixture_distance).collect() },
+            Curve {
+                name: "mixture distance".into(),
+                values: result.iterations.iter().map(|i| i.mixture_distance).collect(),
+            },
         ],
     };
     let name = match config.method {

@@ -66,7 +66,16 @@ pub(crate) fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
 /// right corner.
 pub(crate) fn corner_goal(width: usize, height: usize, success: f64, slip: SlipModel, gamma: f64) -> GridWorld {
     let goal = Cell { x: width - 1, y: height - 1 };
-    GridWorld { width, height, success, slip, terminal: vec![goal], rewards: vec![(goal, 1.0)], gamma, ..GridWorld::default() }
+    GridWorld {
+        width,
+        height,
+        success,
+        slip,
+        terminal: vec![goal],
+        rewards: vec![(goal, 1.0)],
+        gamma,
+        ..GridWorld::default()
+    }
 }
 
 /// Scores a solution against the grid's true reward, as

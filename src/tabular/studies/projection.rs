@@ -96,7 +96,10 @@ impl ProjectionStudy {
         let features = FeatureMap::macro_cells(&grid, self.block)?;
         let k = features.n_features();
         if self.nonzero > k {
-            return Err(TabularError::InvalidConfig(format!("{} non-zero weights asked, there are {k} macro-cells", self.nonzero)));
+            return Err(TabularError::InvalidConfig(format!(
+                "{} non-zero weights asked, there are {k} macro-cells",
+                self.nonzero
+            )));
         }
         let mut rng = Pcg64::seed_from_u64(seed);
         let mut weights = vec![0.0; k];
@@ -127,12 +130,14 @@ impl ProjectionStudy {
             losses.push(
                 result.feature_expectations[1..].iter().map(|mu| best - dot(&true_weights, mu)).collect::<Vec<f64>>(),
             );
-            let (run, _) = apprenticeship_run(format!("seed {seed}"), &grid, &mdp, &features, &result, 0, &self.apprenticeship)?;
+            let (run, _) =
+                apprenticeship_run(format!("seed {seed}"), &grid, &mdp, &features, &result, 0, &self.apprenticeship)?;
             runs.push(run);
             progress();
         }
         let longest = distances.iter().map(Vec::len).max().unwrap_or(0);
-        let column = |series: &[Vec<f64>], i: usize| series.iter().filter_map(|s| s.get(i).copied()).collect::<Vec<f64>>();
+        let column =
+            |series: &[Vec<f64>], i: usize| series.iter().filter_map(|s| s.get(i).copied()).collect::<Vec<f64>>();
         let spreads: Vec<IterationSpread> = (0..longest)
             .map(|i| IterationSpread {
                 iteration: i + 1,
@@ -155,7 +160,10 @@ impl ProjectionStudy {
             })
             .collect();
         let line = |name: &str, pick: &dyn Fn(&IterationSpread) -> f64| {
-            Series::new(name, spreads.iter().filter(|s| pick(s).is_finite()).map(|s| [s.iteration as f64, pick(s)]).collect())
+            Series::new(
+                name,
+                spreads.iter().filter(|s| pick(s).is_finite()).map(|s| [s.iteration as f64, pick(s)]).collect(),
+            )
         };
         let chart = LineChart::new(
             Labels::new("projection method over seeds", "iteration", "value"),
@@ -180,7 +188,15 @@ impl ProjectionStudy {
         let section = Section {
             title: "Distance and policy loss per iteration (over seeds)".into(),
             markdown: markdown_table(
-                &["iteration", "distance mean", "distance min", "distance max", "policy loss mean", "policy loss min", "policy loss max"],
+                &[
+                    "iteration",
+                    "distance mean",
+                    "distance min",
+                    "distance max",
+                    "policy loss mean",
+                    "policy loss min",
+                    "policy loss max",
+                ],
                 &rows,
             ),
             chart: Some(("projection_spread".into(), chart)),

@@ -36,10 +36,7 @@ pub fn hermes_file(name: &str) -> Option<PathBuf> {
     if path.is_file() {
         Some(path)
     } else {
-        println!(
-            "skipping: HERMES file {} not found (set PEDIRL_HERMES_DIR)",
-            path.display()
-        );
+        println!("skipping: HERMES file {} not found (set PEDIRL_HERMES_DIR)", path.display());
         None
     }
 }

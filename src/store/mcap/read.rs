@@ -1,0 +1,327 @@
+//! Reading trajectory files back, bit-exactly, with errors that name the
+//! file and what is wrong.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs;
+use std::path::Path;
+
+use ::mcap::records::{self, op};
+use ::mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+
+use super::{
+    io_error, meta_key, InfoMsg, McapError, SampleMsg, FORMAT_VERSION, INFO_SCHEMA_NAME, MESSAGE_ENCODING,
+    METADATA_NAME, PREALLOC_SAMPLES_LIMIT, SAMPLE_SCHEMA_NAME, SCHEMA_ENCODING, TRAJECTORY_INFO_TOPIC,
+    TRAJECTORY_TOPIC,
+};
+use crate::trajectory::{Trajectory, TrajectorySet, TrajectorySource};
+
+/// Reads a file written by [`write_trajectories`](super::write_trajectories) or [`TrajectoryWriter`](super::TrajectoryWriter)
+/// and returns exactly the set that was written. The Foxglove topics and any
+/// topics other than pedirl's are ignored.
+pub fn read_trajectories(path: &Path) -> Result<TrajectorySet, McapError> {
+    let bytes = fs::read(path).map_err(|e| io_error(path, "cannot read file", e))?;
+    read_trajectories_from_bytes(path, &bytes)
+}
+
+/// [`read_trajectories`] for a file already in memory; `path` names it in
+/// errors.
+pub fn read_trajectories_from_bytes(path: &Path, bytes: &[u8]) -> Result<TrajectorySet, McapError> {
+    check_magic(path, bytes)?;
+    // Metadata first: it sits at the end of the data section, but the format
+    // version must be known before any message is interpreted.
+    let meta = read_set_metadata(path, bytes)?;
+    let trajectories = read_messages(path, bytes)?;
+    let found = trajectories.len() as u64;
+    if found != meta.trajectory_count {
+        return Err(McapError::TrajectoryCountMismatch {
+            path: path.to_path_buf(),
+            expected: meta.trajectory_count,
+            found,
+        });
+    }
+    Ok(TrajectorySet { trajectories, frame_rate: meta.frame_rate, description: meta.description })
+}
+
+/// Tells "not MCAP at all" apart from "MCAP cut short".
+pub(super) fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), McapError> {
+    if bytes.starts_with(::mcap::MAGIC) {
+        Ok(())
+    } else if ::mcap::MAGIC.starts_with(bytes) {
+        // Empty, or a prefix of the magic: a write that stopped early.
+        Err(McapError::Corrupt { path: path.to_path_buf(), source: ::mcap::McapError::UnexpectedEof })
+    } else {
+        Err(McapError::NotMcap { path: path.to_path_buf() })
+    }
+}
+
+/// Feeds all of `bytes` through the mcap crate's linear reader and calls `f`
+/// with each record's opcode and body.
+pub(super) fn for_each_record(
+    path: &Path,
+    bytes: &[u8],
+    options: LinearReaderOptions,
+    mut f: impl FnMut(u8, &[u8]) -> Result<(), McapError>,
+) -> Result<(), McapError> {
+    let corrupt = |source| McapError::Corrupt { path: path.to_path_buf(), source };
+    let mut reader = LinearReader::new_with_options(options.with_record_length_limit(bytes.len()));
+    let mut rest = bytes;
+    while let Some(event) = reader.next_event() {
+        match event.map_err(corrupt)? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                // n == 0 tells the reader the file has ended.
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            LinearReadEvent::Record { opcode, data } => f(opcode, data)?,
+        }
+    }
+    Ok(())
+}
+
+/// Contents of the [`METADATA_NAME`] record.
+pub(super) struct SetMetadata {
+    frame_rate: Option<f64>,
+    description: String,
+    trajectory_count: u64,
+}
+
+/// First pass: checks the file's structure and CRCs without decompressing
+/// chunks, and finds the set metadata.
+pub(super) fn read_set_metadata(path: &Path, bytes: &[u8]) -> Result<SetMetadata, McapError> {
+    let options = LinearReaderOptions::default()
+        .with_emit_chunks(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true)
+        .with_check_finishes_after_end_magic(true);
+    let mut found: Option<BTreeMap<String, String>> = None;
+    for_each_record(path, bytes, options, |opcode, data| {
+        if opcode != op::METADATA {
+            return Ok(());
+        }
+        let record = ::mcap::parse_record(opcode, data)
+            .map_err(|source| McapError::Corrupt { path: path.to_path_buf(), source })?;
+        if let records::Record::Metadata(m) = record {
+            if m.name == METADATA_NAME {
+                if found.is_some() {
+                    return Err(McapError::BadMetadata {
+                        path: path.to_path_buf(),
+                        field: meta_key::FORMAT_VERSION,
+                        reason: format!("the file holds more than one `{METADATA_NAME}` record"),
+                    });
+                }
+                found = Some(m.metadata);
+            }
+        }
+        Ok(())
+    })?;
+    let map = found.ok_or_else(|| McapError::MissingMetadata { path: path.to_path_buf() })?;
+    parse_set_metadata(path, &map)
+}
+
+pub(super) fn parse_set_metadata(path: &Path, map: &BTreeMap<String, String>) -> Result<SetMetadata, McapError> {
+    let bad = |field: &'static str, reason: String| McapError::BadMetadata { path: path.to_path_buf(), field, reason };
+    let required = |field: &'static str| map.get(field).ok_or_else(|| bad(field, "missing".to_string()));
+
+    let version = required(meta_key::FORMAT_VERSION)?;
+    if version != FORMAT_VERSION {
+        return Err(McapError::UnsupportedVersion { path: path.to_path_buf(), found: version.clone() });
+    }
+    let frame_rate = match map.get(meta_key::FRAME_RATE) {
+        None => None,
+        Some(text) => match text.parse::<f64>() {
+            Ok(rate) if rate.is_finite() => Some(rate),
+            _ => return Err(bad(meta_key::FRAME_RATE, format!("`{text}` is not a finite number"))),
+        },
+    };
+    let description = required(meta_key::DESCRIPTION)?.clone();
+    let count_text = required(meta_key::TRAJECTORY_COUNT)?;
+    let trajectory_count = count_text
+        .parse::<u64>()
+        .map_err(|e| bad(meta_key::TRAJECTORY_COUNT, format!("`{count_text}` is not a count: {e}")))?;
+    Ok(SetMetadata { frame_rate, description, trajectory_count })
+}
+
+/// What a channel carries, as far as the reader is concerned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum ChannelKind {
+    Info,
+    Sample,
+    /// Foxglove or foreign topics.
+    Ignored,
+}
+
+/// The trajectory being assembled, with the sample count its info announced.
+pub(super) struct Pending {
+    trajectory: Trajectory,
+    expected: u64,
+}
+
+/// Second pass: decodes the pedirl messages in file order. Each info message
+/// opens a trajectory; the samples that follow belong to it.
+pub(super) fn read_messages(path: &Path, bytes: &[u8]) -> Result<Vec<Trajectory>, McapError> {
+    let corrupt = |source| McapError::Corrupt { path: path.to_path_buf(), source };
+    let mut channels = ::mcap::read::ChannelAccumulator::default();
+    let mut kinds: HashMap<u16, ChannelKind> = HashMap::new();
+    let mut past_data_end = false;
+    let mut info_index: u64 = 0;
+    let mut sample_index: u64 = 0;
+    let mut current: Option<Pending> = None;
+    let mut done: Vec<Trajectory> = Vec::new();
+
+    let options = LinearReaderOptions::default().with_validate_chunk_crcs(true);
+    for_each_record(path, bytes, options, |opcode, data| {
+        // The summary section repeats schemas and channels and holds no
+        // messages; the first pass has already checked it.
+        if past_data_end {
+            return Ok(());
+        }
+        match opcode {
+            op::SCHEMA => {
+                if let records::Record::Schema { header, data } = ::mcap::parse_record(opcode, data).map_err(corrupt)? {
+                    channels.add_schema_from_slice(header, &data).map_err(corrupt)?;
+                }
+            }
+            op::CHANNEL => {
+                if let records::Record::Channel(channel) = ::mcap::parse_record(opcode, data).map_err(corrupt)? {
+                    channels.add_channel(channel).map_err(corrupt)?;
+                }
+            }
+            op::DATA_END => past_data_end = true,
+            op::MESSAGE => {
+                let records::Record::Message { header, data } = ::mcap::parse_record(opcode, data).map_err(corrupt)?
+                else {
+                    return Ok(());
+                };
+                let kind = match kinds.get(&header.channel_id) {
+                    Some(&kind) => kind,
+                    None => {
+                        let channel = channels.get(header.channel_id).ok_or_else(|| {
+                            corrupt(::mcap::McapError::UnknownChannel(header.sequence, header.channel_id))
+                        })?;
+                        let kind = classify(path, &channel)?;
+                        kinds.insert(header.channel_id, kind);
+                        kind
+                    }
+                };
+                match kind {
+                    ChannelKind::Ignored => {}
+                    ChannelKind::Info => {
+                        let index = info_index;
+                        info_index += 1;
+                        let info: InfoMsg = serde_json::from_slice(&data).map_err(|source| McapError::BadMessage {
+                            path: path.to_path_buf(),
+                            topic: TRAJECTORY_INFO_TOPIC,
+                            schema: INFO_SCHEMA_NAME,
+                            index,
+                            sequence: header.sequence,
+                            source,
+                        })?;
+                        if let Some(pending) = current.take() {
+                            done.push(close(path, pending)?);
+                        }
+                        let capacity =
+                            usize::try_from(info.sample_count).unwrap_or(usize::MAX).min(PREALLOC_SAMPLES_LIMIT);
+                        current = Some(Pending {
+                            trajectory: Trajectory {
+                                id: info.trajectory_id,
+                                samples: Vec::with_capacity(capacity),
+                                source: TrajectorySource {
+                                    origin: info.origin.into_owned(),
+                                    kind: info.kind.into_owned(),
+                                },
+                            },
+                            expected: info.sample_count,
+                        });
+                    }
+                    ChannelKind::Sample => {
+                        let index = sample_index;
+                        sample_index += 1;
+                        let bad_message = |source| McapError::BadMessage {
+                            path: path.to_path_buf(),
+                            topic: TRAJECTORY_TOPIC,
+                            schema: SAMPLE_SCHEMA_NAME,
+                            index,
+                            sequence: header.sequence,
+                            source,
+                        };
+                        let msg: SampleMsg = serde_json::from_slice(&data).map_err(bad_message)?;
+                        let inconsistent = |reason: String| McapError::Inconsistent {
+                            path: path.to_path_buf(),
+                            topic: TRAJECTORY_TOPIC,
+                            index,
+                            reason,
+                        };
+                        let Some(pending) = current.as_mut() else {
+                            return Err(inconsistent(format!(
+                                "sample of trajectory {} comes before any message on {}",
+                                msg.trajectory_id, TRAJECTORY_INFO_TOPIC
+                            )));
+                        };
+                        let trajectory = &mut pending.trajectory;
+                        if msg.trajectory_id != trajectory.id {
+                            return Err(inconsistent(format!(
+                                "sample of trajectory {} among the samples of trajectory {}",
+                                msg.trajectory_id, trajectory.id
+                            )));
+                        }
+                        let expected_step = trajectory.samples.len() as u64;
+                        if msg.step != expected_step {
+                            return Err(inconsistent(format!(
+                                "trajectory {} has step {} where step {} should be \
+                                 (samples missing or out of order)",
+                                trajectory.id, msg.step, expected_step
+                            )));
+                        }
+                        trajectory.samples.push(msg.into_sample().map_err(bad_message)?);
+                    }
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    })?;
+    if let Some(pending) = current.take() {
+        done.push(close(path, pending)?);
+    }
+    Ok(done)
+}
+
+/// Finishes a trajectory, checking that no samples are missing.
+pub(super) fn close(path: &Path, pending: Pending) -> Result<Trajectory, McapError> {
+    let found = pending.trajectory.samples.len() as u64;
+    if found == pending.expected {
+        Ok(pending.trajectory)
+    } else {
+        Err(McapError::SampleCountMismatch {
+            path: path.to_path_buf(),
+            trajectory_id: pending.trajectory.id,
+            expected: pending.expected,
+            found,
+        })
+    }
+}
+
+/// Decides whether a channel carries pedirl data, and if so checks that its
+/// schema and encodings are the ones this reader understands.
+pub(super) fn classify(path: &Path, channel: &::mcap::Channel) -> Result<ChannelKind, McapError> {
+    let (kind, expected) = match channel.topic.as_str() {
+        TRAJECTORY_TOPIC => (ChannelKind::Sample, SAMPLE_SCHEMA_NAME),
+        TRAJECTORY_INFO_TOPIC => (ChannelKind::Info, INFO_SCHEMA_NAME),
+        _ => return Ok(ChannelKind::Ignored),
+    };
+    let (schema_name, schema_encoding) =
+        channel.schema.as_ref().map(|s| (s.name.as_str(), s.encoding.as_str())).unwrap_or_default();
+    if schema_name == expected && schema_encoding == SCHEMA_ENCODING && channel.message_encoding == MESSAGE_ENCODING {
+        Ok(kind)
+    } else {
+        Err(McapError::UnsupportedSchema {
+            path: path.to_path_buf(),
+            topic: channel.topic.clone(),
+            schema_name: schema_name.to_string(),
+            encodings: format!("schema encoding `{schema_encoding}`, message encoding `{}`", channel.message_encoding),
+            expected,
+        })
+    }
+}
