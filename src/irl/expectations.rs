@@ -74,26 +74,50 @@ impl FeatureExpectations {
     }
 }
 
+/// `sum_t gamma^t phi(s_t)`, accumulated one state at a time (states
+/// whose weight has fallen below [`DISCOUNT_CUTOFF`] add nothing).
+#[derive(Debug, Clone)]
+pub struct DiscountedSum<'a> {
+    features: &'a RbfFeatures,
+    gamma: f64,
+    weight: f64,
+    phi: Vec<f64>,
+    sum: Vec<f64>,
+}
+
+impl<'a> DiscountedSum<'a> {
+    /// An empty sum of `features` discounted by `gamma` per step.
+    pub fn new(features: &'a RbfFeatures, gamma: f64) -> Self {
+        Self { features, gamma, weight: 1.0, phi: vec![0.0; features.len()], sum: vec![0.0; features.len()] }
+    }
+
+    /// Adds the next state.
+    #[inline]
+    pub fn push(&mut self, state: &StateVector) {
+        if self.weight >= DISCOUNT_CUTOFF {
+            self.features.phi_into(state, &mut self.phi);
+            for (acc, p) in self.sum.iter_mut().zip(&self.phi) {
+                *acc += self.weight * p;
+            }
+            self.weight *= self.gamma;
+        }
+    }
+
+    /// The sum.
+    pub fn finish(self) -> Vec<f64> {
+        self.sum
+    }
+}
+
 /// `sum_t gamma^t phi(s_t)` over a sequence of states.
 pub fn discounted_sum<'a>(
     states: impl Iterator<Item = &'a StateVector>,
     features: &RbfFeatures,
     gamma: f64,
 ) -> Vec<f64> {
-    let mut sum = vec![0.0; features.len()];
-    let mut phi = vec![0.0; features.len()];
-    let mut weight = 1.0;
-    for s in states {
-        if weight < DISCOUNT_CUTOFF {
-            break;
-        }
-        features.phi_into(s, &mut phi);
-        for (acc, p) in sum.iter_mut().zip(&phi) {
-            *acc += weight * p;
-        }
-        weight *= gamma;
-    }
-    sum
+    let mut sum = DiscountedSum::new(features, gamma);
+    states.for_each(|s| sum.push(s));
+    sum.finish()
 }
 
 /// A policy's feature expectations and its behaviour statistics, from the
@@ -125,21 +149,14 @@ pub fn estimate_policy(
     let results: Vec<(EpisodeStats, Vec<f64>)> = (0..rollouts)
         .into_par_iter()
         .map_init(
-            || (Env::new(&scenario.world()), EpisodeRecorder::path_only(), vec![0.0; features.len()]),
-            |(env, recorder, phi), i| {
-                let mut sum = vec![0.0; features.len()];
-                let mut weight = 1.0;
+            || (Env::new(&scenario.world()), EpisodeRecorder::path_only()),
+            |(env, recorder), i| {
+                let mut sum = DiscountedSum::new(features, gamma);
                 let stats =
                     run_policy_episode(env, q, &policy, i, episode_seed(seed, i), &routes, recorder, &mut |state| {
-                        if weight >= DISCOUNT_CUTOFF {
-                            features.phi_into(state, phi);
-                            for (acc, p) in sum.iter_mut().zip(phi.iter()) {
-                                *acc += weight * p;
-                            }
-                            weight *= gamma;
-                        }
+                        sum.push(state)
                     });
-                (stats, sum)
+                (stats, sum.finish())
             },
         )
         .collect();
