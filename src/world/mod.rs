@@ -124,7 +124,7 @@ impl Env {
 
     /// Starts an episode from a given agent state (tests, replays).
     pub fn reset_to(&mut self, agent: AgentState) -> StateVector {
-        self.physics.place(agent.position);
+        self.physics.reset(agent.position);
         self.agent = agent;
         self.steps = 0;
         let state = self.sensor.observe(&self.agent);

@@ -18,6 +18,10 @@ pub struct PhysicsStep {
 pub struct Physics {
     world: PhysicsWorld,
     agent: RigidBodyHandle,
+    // What the world is built from, to build it afresh for each episode.
+    walls: Vec<Wall>,
+    agent_radius: f64,
+    substep_dt: f64,
 }
 
 impl Physics {
@@ -25,6 +29,11 @@ impl Physics {
     /// half its thickness), the agent a frictionless ball so that it slides
     /// along walls instead of sticking to them.
     pub fn new(walls: &[Wall], agent_radius: f64, substep_dt: f64) -> Self {
+        let (world, agent) = Self::build(walls, agent_radius, substep_dt);
+        Self { world, agent, walls: walls.to_vec(), agent_radius, substep_dt }
+    }
+
+    fn build(walls: &[Wall], agent_radius: f64, substep_dt: f64) -> (PhysicsWorld, RigidBodyHandle) {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = substep_dt as Real;
@@ -50,7 +59,19 @@ impl Physics {
             .friction_combine_rule(CoefficientCombineRule::Min)
             .restitution_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(collider, Some(agent));
-        Self { world, agent }
+        (world, agent)
+    }
+
+    /// Starts an episode: the agent at rest at `position` in a world built
+    /// afresh. Rapier keeps broad-phase, contact and island state from step
+    /// to step, so in a reused world an episode would depend on the
+    /// episodes before it (measured: random walks in the HERMES corridor
+    /// diverged after a few episodes), and with it a rollout's result on
+    /// which rollouts its thread ran before, and a resumed run on where it
+    /// restarted.
+    pub fn reset(&mut self, position: [f64; 2]) {
+        (self.world, self.agent) = Self::build(&self.walls, self.agent_radius, self.substep_dt);
+        self.place(position);
     }
 
     /// Teleports the agent to `position` at rest.

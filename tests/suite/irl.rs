@@ -100,29 +100,32 @@ fn demonstration_expectations_are_discounted_sums() {
     assert!(f.mean[..4].iter().all(|v| *v > 0.0));
 }
 
+/// f_pi does not depend on how rayon spreads the rollouts over threads:
+/// with 1, 2 and 3 threads (each thread reusing one world for the rollouts
+/// it happens to get), in the open room and in the HERMES corridor, where
+/// an untrained soft policy walks into the walls often.
 #[test]
 fn policy_estimate_does_not_depend_on_the_thread_count() {
-    let scenario = common::open_room();
-    let demos = straight_demos(&scenario, 3);
-    let states: Vec<StateVector> = demos.states.concat();
-    let features = RbfFeatures::new(
-        Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap(),
-        None,
-        true,
-    );
-    let q = QFunction::new(&scenario.q_spec());
-    let run = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| estimate_policy(&scenario, &q, 1.0, &features, 0.9, 24, 5))
-    };
-    let one = run(1);
-    let two = run(2);
-    assert_eq!(one, two);
-    assert_eq!(one.expectations.samples, 24);
-    assert!(one.expectations.std_error.iter().all(|s| s.is_finite()));
+    let hermes = Scenario::load(&std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/hermes-bo.toml"));
+    for scenario in [common::open_room(), hermes.unwrap()] {
+        let demos = straight_demos(&scenario, 3);
+        let states: Vec<StateVector> = demos.states.concat();
+        let prototypes = Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap();
+        let features = RbfFeatures::new(prototypes, None, true);
+        let q = QFunction::new(&scenario.q_spec());
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| estimate_policy(&scenario, &q, 1.0, &features, 0.9, 48, 5))
+        };
+        let one = run(1);
+        assert_eq!(one, run(2), "{}: 1 vs 2 threads", scenario.name);
+        assert_eq!(one, run(3), "{}: 1 vs 3 threads", scenario.name);
+        assert_eq!(one.expectations.samples, 48);
+        assert!(one.expectations.std_error.iter().all(|s| s.is_finite()));
+    }
 }
 
 #[test]

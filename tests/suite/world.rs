@@ -192,3 +192,35 @@ fn gliding_far_from_walls_moves_the_agent_as_rapier_does() {
         assert!(steps > 1000, "{steps} steps");
     }
 }
+
+/// An episode does not depend on the episodes the same world ran before
+/// it: rapier keeps broad-phase, contact and island state between steps,
+/// so a reused world must start every episode afresh, or a rollout's result
+/// depends on which rollouts a rayon worker ran before it (and a resumed
+/// run on where it restarted). Random walks in the maze touch walls often.
+#[test]
+fn an_episode_is_the_same_in_a_fresh_world_and_after_others() {
+    use rand::{Rng, SeedableRng};
+
+    for scenario in [
+        Scenario::default_maze().unwrap(),
+        Scenario::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/hermes-bo.toml"))).unwrap(),
+    ] {
+        let walk = |env: &mut Env, episode: u64| -> Vec<[f64; 2]> {
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(episode);
+            env.reset(1000 + episode);
+            (0..600)
+                .map(|_| {
+                    let action = Action::from_index(rng.random_range(0..pedirl::actions::NUM_ACTIONS)).unwrap();
+                    env.step(action).info.agent.position
+                })
+                .collect()
+        };
+        let mut reused = Env::new(&scenario.world());
+        for episode in 0..40 {
+            let after_others = walk(&mut reused, episode);
+            let fresh = walk(&mut Env::new(&scenario.world()), episode);
+            assert!(after_others == fresh, "{}: episode {episode} depends on the episodes before it", scenario.name);
+        }
+    }
+}
