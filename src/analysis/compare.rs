@@ -2,24 +2,79 @@
 //! learned path, the natural spread among the real traces, and the study's
 //! feature-curve P against P_random. `pedirl compare` prints and writes
 //! what these functions return.
+//!
+//! Every group (real traces, learned paths, imported peers) goes through
+//! the same preparation: cut at the goal ([`cut_at_goal`]), individual
+//! speeds with the same window ([`windowed_speeds`]), resampling by arc
+//! length. Each path measure has a real-vs-real counterpart under the same
+//! name with `_other` for `_real`, in [`RealSpread`].
 
 use serde::Serialize;
 
 use super::metrics::{
-    discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance, path_length_ratio, polyline_length,
-    positions, resample_by_arc_length, speeds, time_to_goal, MIN_PATH_POINTS,
+    cut_at_goal, discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance, path_length_ratio,
+    polyline_length, positions, resample_by_arc_length, time_to_goal, windowed_speeds, MIN_PATH_POINTS,
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
 use super::AnalysisError;
-use crate::geometry::{routes::classify, Point};
+use crate::geometry::{routes::classify, Disc, Point};
 use crate::scenario::Scenario;
 use crate::trajectory::{Trajectory, TrajectorySet};
 
 /// Points per path after arc-length resampling, by default.
 pub const DEFAULT_POINTS: usize = 50;
 
+/// Window of the individual speed by default, seconds: PedPy's
+/// Delta t = 2 n / fps. One second is a whole number of sample intervals on
+/// both sides for every shipped sampling (16 fps PeTrack: n = 8; control
+/// steps of 0.25 s: n = 2; of 0.5 s: n = 1), so real and simulated speeds
+/// are taken over the same time, and it spans about one stride (two steps),
+/// so the sway between steps cancels.
+pub const DEFAULT_SPEED_WINDOW: f64 = 1.0;
+
 /// Random vectors averaged for P_random, by default.
 pub const DEFAULT_RANDOM_DRAWS: usize = 1000;
+
+/// Settings of a path comparison, applied identically to every group.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ComparisonConfig {
+    /// Points per path after arc-length resampling.
+    pub points: usize,
+    /// Window of the individual speed, seconds (see [`windowed_speeds`]):
+    /// each trajectory uses the frame step closest to it.
+    pub speed_window: f64,
+}
+
+impl Default for ComparisonConfig {
+    fn default() -> Self {
+        Self { points: DEFAULT_POINTS, speed_window: DEFAULT_SPEED_WINDOW }
+    }
+}
+
+impl ComparisonConfig {
+    /// The default settings with `points` points per path.
+    pub fn with_points(points: usize) -> Self {
+        Self { points, ..Self::default() }
+    }
+
+    /// Checks the settings (the caller's error, not one trajectory's).
+    pub fn validate(&self) -> Result<(), AnalysisError> {
+        if self.points < MIN_PATH_POINTS {
+            return Err(AnalysisError::TooFewPoints {
+                what: "arc-length resampling (output)",
+                needed: MIN_PATH_POINTS,
+                got: self.points,
+            });
+        }
+        if !(self.speed_window.is_finite() && self.speed_window > 0.0) {
+            return Err(AnalysisError::InvalidParameter {
+                what: "the speed window (seconds)",
+                value: self.speed_window,
+            });
+        }
+        Ok(())
+    }
+}
 
 /// A trajectory left out of the comparison, with the reason.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -30,7 +85,7 @@ pub struct Skipped {
     pub reason: String,
 }
 
-/// The metrics of one learned path.
+/// The metrics of one learned path (cut at the goal).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PathMetrics {
     /// Trajectory id (episode index for rollouts).
@@ -47,10 +102,9 @@ pub struct PathMetrics {
     pub path_length: f64,
     /// Path length over the mean real path length.
     pub path_length_ratio: f64,
-    /// Mean speed, metres per second (None with no time steps).
+    /// Mean of the path's individual speeds, metres per second (None when
+    /// the path is too short for the speed window).
     pub mean_speed: Option<f64>,
-    /// KS statistic of this path's speeds against all real speeds.
-    pub speed_ks: Option<f64>,
     /// Time to the goal disc, seconds (None when it never got there).
     pub time_to_goal: Option<f64>,
     /// Smallest body-edge-to-wall distance, metres.
@@ -91,6 +145,9 @@ impl Stats {
 }
 
 /// The real traces' own spread: what "close to real" can mean at best.
+/// Each field is measured on the real traces exactly as the field of the
+/// same meaning in [`LearnedSummary`] is on the learned paths, with "the
+/// nearest other real trace" for "the nearest real trace".
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RealSpread {
     /// Per real trace, the Procrustes disparity to its nearest other trace.
@@ -101,12 +158,28 @@ pub struct RealSpread {
     pub procrustes_to_mean: Option<Stats>,
     /// Real path lengths, metres.
     pub path_length: Option<Stats>,
-    /// Mean speed per real trace, metres per second.
+    /// Per real trace, its length over the mean real length.
+    pub path_length_ratio: Option<Stats>,
+    /// Mean individual speed per real trace, metres per second.
     pub mean_speed: Option<Stats>,
+    /// KS statistic of the pooled individual speeds of the real traces at
+    /// even positions against those at odd positions (file order): how far
+    /// two groups of real walkers differ by chance.
+    pub speed_ks_halves: Option<f64>,
+    /// Mean pooled individual speed of the odd half over the even half.
+    pub mean_speed_ratio_halves: Option<f64>,
+    /// Effective speed window per real trace, seconds.
+    pub speed_window: Option<Stats>,
     /// Time to goal per real trace that reaches it, seconds.
     pub time_to_goal: Option<Stats>,
+    /// Share of real traces that reach the goal.
+    pub goal_share: f64,
     /// Minimum wall clearance per real trace, metres.
     pub min_wall_clearance: Option<Stats>,
+    /// Per real trace, the Fréchet distance to its nearest other trace.
+    pub frechet_nearest_other: Option<Stats>,
+    /// Per real trace, the DTW distance to its nearest other trace.
+    pub dtw_nearest_other: Option<Stats>,
 }
 
 /// Summary over the learned paths.
@@ -118,12 +191,16 @@ pub struct LearnedSummary {
     pub procrustes_mean_real: Option<Stats>,
     /// Path length ratio.
     pub path_length_ratio: Option<Stats>,
-    /// Mean speed per path.
+    /// Mean individual speed per path.
     pub mean_speed: Option<Stats>,
-    /// Speed KS statistic per path.
-    pub speed_ks: Option<Stats>,
-    /// KS statistic of all learned speeds against all real speeds.
+    /// KS statistic of the pooled individual speeds of all learned paths
+    /// against those of all real traces.
     pub speed_ks_pooled: Option<f64>,
+    /// Mean pooled individual speed of the learned paths over that of the
+    /// real traces.
+    pub mean_speed_ratio: Option<f64>,
+    /// Effective speed window per path, seconds.
+    pub speed_window: Option<Stats>,
     /// Time to goal.
     pub time_to_goal: Option<Stats>,
     /// Share of learned paths that reach the goal.
@@ -152,6 +229,8 @@ pub struct RouteShare {
 pub struct PathComparison {
     /// Points per resampled path.
     pub points: usize,
+    /// Speed window asked for, seconds.
+    pub speed_window: f64,
     /// Real traces compared.
     pub real_traces: usize,
     /// Real traces left out.
@@ -170,45 +249,80 @@ pub struct PathComparison {
     pub paths: Vec<PathMetrics>,
 }
 
-/// A trajectory ready to compare: its positions, resampled path and speeds.
-struct Prepared<'a> {
-    trajectory: &'a Trajectory,
+/// A trajectory ready to compare: cut at the goal, its positions,
+/// resampled path and individual speeds.
+struct Prepared {
+    trajectory: Trajectory,
     positions: Vec<Point>,
     resampled: Vec<Point>,
     speeds: Vec<f64>,
+    /// Effective speed window, seconds (None without time steps).
+    speed_window: Option<f64>,
 }
 
-fn prepare(set: &TrajectorySet, points: usize) -> Result<(Vec<Prepared<'_>>, Vec<Skipped>), AnalysisError> {
-    // An invalid point count is the caller's error, not one trajectory's.
-    if points < MIN_PATH_POINTS {
-        return Err(AnalysisError::TooFewPoints {
-            what: "arc-length resampling (output)",
-            needed: MIN_PATH_POINTS,
-            got: points,
-        });
-    }
+fn prepare(
+    set: &TrajectorySet,
+    goal: &Disc,
+    config: &ComparisonConfig,
+) -> Result<(Vec<Prepared>, Vec<Skipped>), AnalysisError> {
+    config.validate()?;
     let mut kept = Vec::new();
     let mut skipped = Vec::new();
     for t in &set.trajectories {
-        let pos = positions(t);
-        match resample_by_arc_length(&pos, points) {
-            Ok(resampled) => kept.push(Prepared { trajectory: t, speeds: speeds(t), positions: pos, resampled }),
+        let cut = cut_at_goal(t, goal);
+        let pos = positions(&cut);
+        match resample_by_arc_length(&pos, config.points) {
+            Ok(resampled) => {
+                let speeds = windowed_speeds(&cut, config.speed_window)?;
+                kept.push(Prepared {
+                    speed_window: speeds.as_ref().map(|s| s.window),
+                    speeds: speeds.map(|s| s.speeds).unwrap_or_default(),
+                    trajectory: cut,
+                    positions: pos,
+                    resampled,
+                })
+            }
             Err(e) => skipped.push(Skipped { id: t.id, reason: e.to_string() }),
         }
     }
     Ok((kept, skipped))
 }
 
-/// Compares every learned path with the real traces in `scenario` (walls,
-/// goal and routes), after resampling all paths to `points` points.
+/// The individual speeds of every trajectory of `set`, pooled, each cut at
+/// `goal` and measured with the same `speed_window` (seconds) as in
+/// [`compare_paths_with`]: the speed distribution of a group.
+pub fn pooled_speeds(set: &TrajectorySet, goal: &Disc, speed_window: f64) -> Result<Vec<f64>, AnalysisError> {
+    let mut all = Vec::new();
+    for t in &set.trajectories {
+        if let Some(s) = windowed_speeds(&cut_at_goal(t, goal), speed_window)? {
+            all.extend(s.speeds);
+        }
+    }
+    Ok(all)
+}
+
+/// [`compare_paths_with`] with the default speed window and `points`
+/// points per resampled path.
 pub fn compare_paths(
     scenario: &Scenario,
     real: &TrajectorySet,
     learned: &TrajectorySet,
     points: usize,
 ) -> Result<PathComparison, AnalysisError> {
-    let (real_p, real_skipped) = prepare(real, points)?;
-    let (learned_p, learned_skipped) = prepare(learned, points)?;
+    compare_paths_with(scenario, real, learned, &ComparisonConfig::with_points(points))
+}
+
+/// Compares every learned path with the real traces in `scenario` (walls,
+/// goal and routes). Both sets are cut at the goal, measured with the same
+/// speed window and resampled to the same number of points.
+pub fn compare_paths_with(
+    scenario: &Scenario,
+    real: &TrajectorySet,
+    learned: &TrajectorySet,
+    config: &ComparisonConfig,
+) -> Result<PathComparison, AnalysisError> {
+    let (real_p, real_skipped) = prepare(real, &scenario.goal, config)?;
+    let (learned_p, learned_skipped) = prepare(learned, &scenario.goal, config)?;
     if real_p.is_empty() {
         return Err(AnalysisError::Empty { what: "the set of usable real traces" });
     }
@@ -217,11 +331,11 @@ pub fn compare_paths(
     let routes = scenario.routes();
     let real_paths: Vec<Vec<Point>> = real_p.iter().map(|r| r.resampled.clone()).collect();
     let mean_real = mean_path(&real_paths)?;
-    let real_speeds: Vec<f64> = real_p.iter().flat_map(|r| r.speeds.iter().copied()).collect();
+    let real_speeds = pooled(&real_p);
     let real_length = mean(&real_p.iter().map(|r| polyline_length(&r.positions)).collect::<Vec<_>>())
         .ok_or(AnalysisError::Empty { what: "the set of usable real traces" })?;
 
-    let real_spread = real_spread(&real_p, &mean_real, scenario)?;
+    let real_spread = real_spread(&real_p, &mean_real, real_length, scenario)?;
 
     let mut paths = Vec::with_capacity(learned_p.len());
     for l in &learned_p {
@@ -244,22 +358,22 @@ pub fn compare_paths(
             path_length: polyline_length(&l.positions),
             path_length_ratio: path_length_ratio(&l.positions, real_length)?,
             mean_speed: mean(&l.speeds),
-            speed_ks: ks_statistic(&l.speeds, &real_speeds).ok(),
-            time_to_goal: time_to_goal(l.trajectory, &scenario.goal),
+            time_to_goal: time_to_goal(&l.trajectory, &scenario.goal),
             min_wall_clearance: min_wall_clearance(&l.positions, &walls, radius),
             frechet_nearest_real: frechet,
             dtw_nearest_real: dtw_min,
         });
     }
 
-    let learned_speeds: Vec<f64> = learned_p.iter().flat_map(|l| l.speeds.iter().copied()).collect();
+    let learned_speeds = pooled(&learned_p);
     let learned = LearnedSummary {
         procrustes_nearest_real: Stats::of(paths.iter().map(|p| p.procrustes_nearest_real)),
         procrustes_mean_real: Stats::of(paths.iter().map(|p| p.procrustes_mean_real)),
         path_length_ratio: Stats::of(paths.iter().map(|p| p.path_length_ratio)),
         mean_speed: Stats::of(paths.iter().filter_map(|p| p.mean_speed)),
-        speed_ks: Stats::of(paths.iter().filter_map(|p| p.speed_ks)),
         speed_ks_pooled: ks_statistic(&learned_speeds, &real_speeds).ok(),
+        mean_speed_ratio: mean_ratio(&learned_speeds, &real_speeds),
+        speed_window: Stats::of(learned_p.iter().filter_map(|l| l.speed_window)),
         time_to_goal: Stats::of(paths.iter().filter_map(|p| p.time_to_goal)),
         goal_share: share(paths.iter().filter(|p| p.time_to_goal.is_some()).count(), paths.len()),
         min_wall_clearance: Stats::of(paths.iter().filter_map(|p| p.min_wall_clearance)),
@@ -270,7 +384,8 @@ pub fn compare_paths(
     let route_shares = route_shares(&real_routes, &paths, &routes);
 
     Ok(PathComparison {
-        points,
+        points: config.points,
+        speed_window: config.speed_window,
         real_traces: real_p.len(),
         real_skipped,
         learned_paths: learned_p.len(),
@@ -280,6 +395,18 @@ pub fn compare_paths(
         routes: route_shares,
         paths,
     })
+}
+
+/// The individual speeds of a group, pooled over its trajectories.
+fn pooled<'a>(group: impl IntoIterator<Item = &'a Prepared>) -> Vec<f64> {
+    group.into_iter().flat_map(|p| p.speeds.iter().copied()).collect()
+}
+
+/// Mean of `a` over mean of `b`; `None` when either is empty or `b`'s mean
+/// is not positive.
+fn mean_ratio(a: &[f64], b: &[f64]) -> Option<f64> {
+    let (a, b) = (mean(a)?, mean(b)?);
+    (b > 0.0).then_some(a / b)
 }
 
 fn share(count: usize, total: usize) -> f64 {
@@ -309,16 +436,31 @@ fn route_shares(
         .collect()
 }
 
-fn real_spread(real: &[Prepared<'_>], mean_real: &[Point], scenario: &Scenario) -> Result<RealSpread, AnalysisError> {
+fn real_spread(
+    real: &[Prepared],
+    mean_real: &[Point],
+    real_length: f64,
+    scenario: &Scenario,
+) -> Result<RealSpread, AnalysisError> {
     let n = real.len();
     let mut nearest = vec![f64::INFINITY; n];
+    let mut frechet = vec![f64::INFINITY; n];
+    let mut dtw_nearest = vec![f64::INFINITY; n];
     let mut pairwise = Vec::with_capacity(n * n.saturating_sub(1) / 2);
     for i in 0..n {
         for j in i + 1..n {
-            let d = procrustes(&real[i].resampled, &real[j].resampled, false)?.disparity;
+            let (a, b) = (&real[i].resampled, &real[j].resampled);
+            let d = procrustes(a, b, false)?.disparity;
             pairwise.push(d);
             nearest[i] = nearest[i].min(d);
             nearest[j] = nearest[j].min(d);
+            // Both distances are symmetric: one pass serves both traces.
+            let f = discrete_frechet(a, b)?;
+            frechet[i] = frechet[i].min(f);
+            frechet[j] = frechet[j].min(f);
+            let w = dtw(a, b)?;
+            dtw_nearest[i] = dtw_nearest[i].min(w);
+            dtw_nearest[j] = dtw_nearest[j].min(w);
         }
     }
     let to_mean = real
@@ -326,16 +468,30 @@ fn real_spread(real: &[Prepared<'_>], mean_real: &[Point], scenario: &Scenario) 
         .map(|r| procrustes(mean_real, &r.resampled, false).map(|f| f.disparity))
         .collect::<Result<Vec<_>, _>>()?;
     let walls = scenario.wall_segments();
+    // Two halves of the real walkers, alternately in file order: the
+    // chance difference between two real groups.
+    let even = pooled(real.iter().step_by(2));
+    let odd = pooled(real.iter().skip(1).step_by(2));
+    let reach = real.iter().filter_map(|r| time_to_goal(&r.trajectory, &scenario.goal)).collect::<Vec<_>>();
     Ok(RealSpread {
+        // With one trace there is no other: the INFINITY placeholders are
+        // dropped by `Stats::of`.
         procrustes_nearest_other: Stats::of(nearest),
         procrustes_pairwise: Stats::of(pairwise),
         procrustes_to_mean: Stats::of(to_mean),
         path_length: Stats::of(real.iter().map(|r| polyline_length(&r.positions))),
+        path_length_ratio: Stats::of(real.iter().map(|r| polyline_length(&r.positions) / real_length)),
         mean_speed: Stats::of(real.iter().filter_map(|r| mean(&r.speeds))),
-        time_to_goal: Stats::of(real.iter().filter_map(|r| time_to_goal(r.trajectory, &scenario.goal))),
+        speed_ks_halves: ks_statistic(&odd, &even).ok(),
+        mean_speed_ratio_halves: mean_ratio(&odd, &even),
+        speed_window: Stats::of(real.iter().filter_map(|r| r.speed_window)),
+        goal_share: share(reach.len(), n),
+        time_to_goal: Stats::of(reach),
         min_wall_clearance: Stats::of(
             real.iter().filter_map(|r| min_wall_clearance(&r.positions, &walls, scenario.agent.radius)),
         ),
+        frechet_nearest_other: Stats::of(frechet),
+        dtw_nearest_other: Stats::of(dtw_nearest),
     })
 }
 
@@ -419,11 +575,50 @@ mod tests {
         let p = &c.paths[0];
         assert_eq!(p.nearest_real_id, 1);
         assert!(p.procrustes_nearest_real < 1e-12 && p.frechet_nearest_real == 0.0 && p.dtw_nearest_real == 0.0);
-        // Mean real length is 2 m, the bent path is 2 m long; 1 m/s.
+        // Mean real length is 2 m, the bent path is 2 m long.
         assert_eq!(p.path_length_ratio, 1.0);
-        assert_eq!(p.mean_speed, Some(1.0));
-        assert_eq!(p.speed_ks, Some(0.0));
+        // Samples 1 s apart, a 1 s window: n = 1, from the first sample to
+        // the third; the bent path's corner makes that sqrt(2) m in 2 s.
+        let bent_speed = std::f64::consts::SQRT_2 / 2.0;
+        assert!((p.mean_speed.unwrap() - bent_speed).abs() < 1e-12);
+        // Pooled: one bent speed against a straight 1.0 and a bent one.
+        assert_eq!(c.learned.speed_ks_pooled, Some(0.5));
+        let ratio = c.learned.mean_speed_ratio.unwrap();
+        assert!((ratio - bent_speed / ((1.0 + bent_speed) / 2.0)).abs() < 1e-12);
+        // Real vs real: the two traces are each other's nearest.
+        let r = &c.real_spread;
+        assert_eq!(
+            r.frechet_nearest_other.unwrap().mean,
+            discrete_frechet(&real_p(&c, straight), &real_p(&c, bent)).unwrap()
+        );
+        assert_eq!(r.speed_ks_halves, Some(1.0));
         assert!(compare_paths(&scenario, &real, &learned, 1).is_err());
+        let bad_window = ComparisonConfig { speed_window: 0.0, ..ComparisonConfig::with_points(11) };
+        assert!(compare_paths_with(&scenario, &real, &learned, &bad_window).is_err());
+    }
+
+    /// `path` resampled to the comparison's point count.
+    fn real_p(c: &PathComparison, path: &[Point]) -> Vec<Point> {
+        resample_by_arc_length(path, c.points).unwrap()
+    }
+
+    #[test]
+    fn real_traces_are_cut_at_the_goal_like_the_simulated_ones() {
+        let scenario = Scenario::default_maze().unwrap();
+        let [gx, gy] = scenario.goal.center;
+        // Straight at the goal along y = gy at 1 m/s, 0.2 m short of the
+        // goal centre at the seventh sample. The real walker goes on past
+        // the goal; the simulated one stops at that sample, the first inside
+        // the goal disc, as the simulator does.
+        let walk = |n: usize| -> Vec<Point> { (0..n).map(|k| [gx - 6.2 + k as f64, gy]).collect() };
+        let (real_walk, sim_walk) = (walk(9), walk(7));
+        let c = compare_paths(&scenario, &set(&[&real_walk]), &set(&[&sim_walk]), 20).unwrap();
+        let p = &c.paths[0];
+        assert!(p.frechet_nearest_real < 1e-12 && p.dtw_nearest_real < 1e-12, "{p:?}");
+        assert!((p.path_length_ratio - 1.0).abs() < 1e-12);
+        assert_eq!(p.time_to_goal, c.real_spread.time_to_goal.map(|s| s.mean));
+        assert_eq!(c.learned.mean_speed_ratio, Some(1.0));
+        assert_eq!(c.learned.speed_ks_pooled, Some(0.0));
     }
 
     #[test]

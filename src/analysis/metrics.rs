@@ -107,20 +107,95 @@ pub fn path_length_ratio(path: &[Point], reference_length: f64) -> Result<f64, A
     Ok(polyline_length(path) / reference_length)
 }
 
-/// Speeds between consecutive samples (distance over time difference),
-/// metres per second. Computed from positions for every trajectory, real
-/// or simulated, so both are measured the same way; steps without a
-/// positive time difference are skipped.
-pub fn speeds(trajectory: &Trajectory) -> Vec<f64> {
-    trajectory
-        .samples
-        .windows(2)
+/// The trajectory up to and including its first sample inside `goal` (the
+/// scenario's goal disc), or the whole trajectory when no sample is inside.
+///
+/// Simulated episodes end at that sample; real traces go on walking beyond
+/// the goal. Every group (real, learned, imported peer) is cut by this one
+/// function before it is measured, so that no group is measured over a
+/// stretch of walk the others do not have.
+pub fn cut_at_goal(trajectory: &Trajectory, goal: &Disc) -> Trajectory {
+    let end =
+        trajectory.samples.iter().position(|s| goal.contains(s.position)).map_or(trajectory.samples.len(), |i| i + 1);
+    Trajectory { id: trajectory.id, samples: trajectory.samples[..end].to_vec(), source: trajectory.source.clone() }
+}
+
+/// Individual speeds as PedPy's `compute_individual_speed` defines them with
+/// `frame_step` n and its default border handling (`BORDER_EXCLUDE`): at
+/// sample i, the straight-line distance from sample i - n to sample i + n
+/// over the time between them, metres per second. Samples closer than n to
+/// either end have no speed. As in PedPy the window counts samples (rows of
+/// the pedestrian), and the time is that of the samples, so a gap in the
+/// recording widens the time window.
+///
+/// One value per sample from n to len - 1 - n; steps without a positive
+/// time difference give no value.
+pub fn individual_speeds(trajectory: &Trajectory, frame_step: usize) -> Result<Vec<f64>, AnalysisError> {
+    if frame_step == 0 {
+        return Err(AnalysisError::InvalidParameter { what: "the speed frame step", value: 0.0 });
+    }
+    let samples = &trajectory.samples;
+    let window = 2 * frame_step;
+    Ok(samples
+        .windows(window + 1)
         .filter_map(|w| {
-            let dt = w[1].time - w[0].time;
-            (dt > 0.0).then(|| distance(w[0].position, w[1].position) / dt)
+            let (past, future) = (&w[0], &w[window]);
+            let dt = future.time - past.time;
+            (dt > 0.0).then(|| distance(past.position, future.position) / dt)
         })
         .filter(|v| v.is_finite())
-        .collect()
+        .collect())
+}
+
+/// The frame step n that makes PedPy's speed window (2 n sample intervals)
+/// closest to `window` seconds for this trajectory: n = round(window / (2
+/// interval)), at least 1, where the interval is the median time between
+/// consecutive samples. `None` with fewer than two samples or no positive
+/// time step.
+pub fn frame_step_for(trajectory: &Trajectory, window: f64) -> Option<usize> {
+    let interval = sample_interval(trajectory)?;
+    // A ratio below 0.5 still needs one sample on each side.
+    let steps = (window / (2.0 * interval)).round();
+    (steps.is_finite()).then(|| (steps as usize).max(1))
+}
+
+/// Median time between consecutive samples, seconds; `None` with no positive
+/// time step. The median, so that a single gap does not change it.
+pub fn sample_interval(trajectory: &Trajectory) -> Option<f64> {
+    let mut steps: Vec<f64> =
+        trajectory.samples.windows(2).map(|w| w[1].time - w[0].time).filter(|dt| dt.is_finite() && *dt > 0.0).collect();
+    if steps.is_empty() {
+        return None;
+    }
+    steps.sort_by(f64::total_cmp);
+    let n = steps.len();
+    Some(if n % 2 == 1 { steps[n / 2] } else { (steps[n / 2 - 1] + steps[n / 2]) / 2.0 })
+}
+
+/// A trajectory's individual speeds ([`individual_speeds`]) with the frame
+/// step whose window is closest to the one asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowedSpeeds {
+    /// Frame step n used (samples on each side).
+    pub frame_step: usize,
+    /// The window that step gives, 2 n sample intervals, seconds.
+    pub window: f64,
+    /// One speed per sample at least n samples from either end, m/s.
+    pub speeds: Vec<f64>,
+}
+
+/// [`individual_speeds`] of `trajectory` with the frame step of
+/// [`frame_step_for`] for `window` seconds; `None` for a trajectory without
+/// a positive time step.
+pub fn windowed_speeds(trajectory: &Trajectory, window: f64) -> Result<Option<WindowedSpeeds>, AnalysisError> {
+    if !(window.is_finite() && window > 0.0) {
+        return Err(AnalysisError::InvalidParameter { what: "the speed window (seconds)", value: window });
+    }
+    let (Some(frame_step), Some(interval)) = (frame_step_for(trajectory, window), sample_interval(trajectory)) else {
+        return Ok(None);
+    };
+    let speeds = individual_speeds(trajectory, frame_step)?;
+    Ok(Some(WindowedSpeeds { frame_step, window: 2.0 * frame_step as f64 * interval, speeds }))
 }
 
 /// Arithmetic mean, or `None` for an empty sample.
@@ -265,11 +340,44 @@ mod tests {
     }
 
     #[test]
-    fn speeds_from_positions() {
-        let t = trajectory(&[(0.0, [0.0, 0.0]), (0.5, [0.0, 1.0]), (1.5, [3.0, 5.0])]);
-        assert_eq!(speeds(&t), vec![2.0, 5.0]);
-        assert_eq!(mean(&speeds(&t)), Some(3.5));
+    fn individual_speeds_are_central_differences_over_the_frame_step() {
+        // A zigzag: 1 m forward per second and 0.5 m sideways back and forth.
+        let zigzag: Vec<(f64, Point)> = (0..7).map(|k| (k as f64, [k as f64, 0.5 * (k % 2) as f64])).collect();
+        let t = trajectory(&zigzag);
+        // n = 1: from sample k - 1 to k + 1 the sideways parts cancel: 2 m in 2 s.
+        assert_eq!(individual_speeds(&t, 1).unwrap(), vec![1.0; 5]);
+        // n = 3: samples 3 only (0 to 6), 6 m in 6 s.
+        assert_eq!(individual_speeds(&t, 3).unwrap(), vec![1.0]);
+        assert!(individual_speeds(&t, 4).unwrap().is_empty());
+        assert!(individual_speeds(&t, 0).is_err());
+        // A gap widens the time window, as in PedPy: 0 -> 3 m over 3 s.
+        let gap = trajectory(&[(0.0, [0.0, 0.0]), (1.0, [1.0, 0.0]), (3.0, [3.0, 0.0])]);
+        assert_eq!(individual_speeds(&gap, 1).unwrap(), vec![1.0]);
+        assert_eq!(mean(&individual_speeds(&t, 1).unwrap()), Some(1.0));
         assert_eq!(mean(&[]), None);
+    }
+
+    #[test]
+    fn frame_step_for_a_window_in_seconds() {
+        let at = |dt: f64| trajectory(&(0..10).map(|k| (dt * k as f64, [k as f64, 0.0])).collect::<Vec<_>>());
+        assert_eq!(frame_step_for(&at(1.0 / 16.0), 1.0), Some(8));
+        assert_eq!(frame_step_for(&at(0.25), 1.0), Some(2));
+        assert_eq!(frame_step_for(&at(0.5), 1.0), Some(1));
+        // Too coarse for the window: still one sample on each side.
+        assert_eq!(frame_step_for(&at(2.0), 1.0), Some(1));
+        assert_eq!(frame_step_for(&trajectory(&[(0.0, [0.0, 0.0])]), 1.0), None);
+    }
+
+    #[test]
+    fn cutting_at_the_goal_keeps_the_first_sample_inside() {
+        let goal = Disc { center: [3.0, 0.0], radius: 0.5 };
+        let t = trajectory(&[(0.0, [0.0, 0.0]), (1.0, [2.5, 0.0]), (2.0, [3.0, 0.0]), (3.0, [4.0, 0.0])]);
+        let cut = cut_at_goal(&t, &goal);
+        // [2.5, 0] is on the disc's edge: inside (inclusive).
+        assert_eq!(cut.samples.len(), 2);
+        assert_eq!(time_to_goal(&cut, &goal), time_to_goal(&t, &goal));
+        let far = Disc { center: [30.0, 0.0], radius: 0.5 };
+        assert_eq!(cut_at_goal(&t, &far), t);
     }
 
     #[test]

@@ -55,6 +55,14 @@ pub enum AnalysisError {
         /// What was empty.
         what: &'static str,
     },
+    /// A setting of a measure is out of its range.
+    #[error("{what} must be positive and finite, got {value}")]
+    InvalidParameter {
+        /// Which setting.
+        what: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// The SVD did not converge (only possible for pathological input).
     #[error("the singular value decomposition did not converge")]
     Svd,

@@ -8,7 +8,8 @@ use clap::{ArgGroup, Args};
 use serde::Serialize;
 
 use pedirl::analysis::compare::{
-    compare_paths, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
+    compare_paths_with, ComparisonConfig, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS,
+    DEFAULT_RANDOM_DRAWS, DEFAULT_SPEED_WINDOW,
 };
 use pedirl::irl::IrlFiles;
 use pedirl::report::format_metric as number;
@@ -35,6 +36,10 @@ pub struct CompareArgs {
     /// Points per path after arc-length resampling.
     #[arg(long, default_value_t = DEFAULT_POINTS)]
     points: usize,
+    /// Window of the individual speed, seconds (PedPy's 2 x frame step /
+    /// fps); each trajectory uses the frame step closest to it.
+    #[arg(long, default_value_t = DEFAULT_SPEED_WINDOW)]
+    speed_window: f64,
     /// IRL run directory (with model.json and iterations.jsonl): P of the
     /// best iteration's f_pi against f_demo, and P_random.
     #[arg(long)]
@@ -98,7 +103,8 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             selected.set
         };
         let learned = read_trajectories(learned_path)?;
-        let comparison = compare_paths(&scenario, &real, &learned, args.points)
+        let config = ComparisonConfig { points: args.points, speed_window: args.speed_window };
+        let comparison = compare_paths_with(&scenario, &real, &learned, &config)
             .with_context(|| format!("comparing {} with {}", learned_path.display(), real_path.display()))?;
         report.real_file = Some(real_path.display().to_string());
         report.learned_file = Some(learned_path.display().to_string());
@@ -140,44 +146,15 @@ fn print_report(report: &CompareReport) {
     if let Some(c) = &report.paths {
         let skipped = |n: usize| if n == 0 { String::new() } else { format!(" ({n} skipped: too short)") };
         println!(
-            "  {} learned paths vs {} real traces{}{}, resampled to {} points",
+            "  {} learned paths vs {} real traces{}{}, cut at the goal, resampled to {} points, speed window {} s",
             c.learned_paths,
             c.real_traces,
             skipped(c.learned_skipped.len()),
             skipped(c.real_skipped.len()),
-            c.points
+            c.points,
+            c.speed_window
         );
-        println!("  {:<34} {:>10} {:>10} {:>10} {:>10}", "metric (learned paths)", "mean", "median", "min", "max");
-        let s = &c.learned;
-        let r = &c.real_spread;
-        let rows: [(&str, Option<Stats>); 12] = [
-            ("Procrustes to nearest real", s.procrustes_nearest_real),
-            ("Procrustes to mean real", s.procrustes_mean_real),
-            ("  real vs nearest other real", r.procrustes_nearest_other),
-            ("  real vs mean real", r.procrustes_to_mean),
-            ("path length ratio", s.path_length_ratio),
-            ("mean speed (m/s)", s.mean_speed),
-            ("  real mean speed (m/s)", r.mean_speed),
-            ("speed KS vs real", s.speed_ks),
-            ("time to goal (s)", s.time_to_goal),
-            ("min wall clearance (m)", s.min_wall_clearance),
-            ("Frechet to nearest real (m)", s.frechet_nearest_real),
-            ("DTW to nearest real (m)", s.dtw_nearest_real),
-        ];
-        for (name, stats) in rows {
-            match stats {
-                Some(st) => println!(
-                    "  {name:<34} {:>10} {:>10} {:>10} {:>10}",
-                    number(st.mean),
-                    number(st.median),
-                    number(st.min),
-                    number(st.max)
-                ),
-                None => println!("  {name:<34} {:>10}", "-"),
-            }
-        }
-        let pooled = s.speed_ks_pooled.map_or("-".to_string(), |v| format!("{v:.4}"));
-        println!("  reached the goal: {:.0}%; pooled speed KS: {pooled}", 100.0 * s.goal_share);
+        print_table(c);
         let routes: Vec<String> = c
             .routes
             .iter()
@@ -190,5 +167,54 @@ fn print_report(report: &CompareReport) {
             "  feature expectations, best iteration {} ({} features): P = {:.3e}, P_random = {:.3e} (mean of {} draws)",
             f.iteration, f.features, f.p, f.p_random, f.random_draws
         );
+    }
+}
+
+/// The metrics, learned paths beside the real traces measured the same way
+/// (the distances of each real trace to its nearest other one).
+fn print_table(c: &PathComparison) {
+    const NAME: usize = 32;
+    const COLUMN: usize = 10;
+    let s = &c.learned;
+    let r = &c.real_spread;
+    println!(
+        "  {:<NAME$} {:<w$} | real traces, each against its nearest other",
+        "",
+        "learned paths",
+        w = 4 * COLUMN + 3
+    );
+    println!(
+        "  {:<NAME$} {:>COLUMN$} {:>COLUMN$} {:>COLUMN$} {:>COLUMN$} | {:>COLUMN$} {:>COLUMN$} {:>COLUMN$} {:>COLUMN$}",
+        "metric", "mean", "median", "min", "max", "mean", "median", "min", "max"
+    );
+    let cell = |v: Option<f64>| v.map_or("-".to_string(), number);
+    let cells = |st: Option<Stats>| {
+        [st.map(|x| x.mean), st.map(|x| x.median), st.map(|x| x.min), st.map(|x| x.max)]
+            .map(|v| format!("{:>COLUMN$}", cell(v)))
+            .join(" ")
+    };
+    let rows: [(&str, Option<Stats>, Option<Stats>); 9] = [
+        ("Procrustes to nearest real", s.procrustes_nearest_real, r.procrustes_nearest_other),
+        ("Procrustes to mean real", s.procrustes_mean_real, r.procrustes_to_mean),
+        ("Frechet to nearest real (m)", s.frechet_nearest_real, r.frechet_nearest_other),
+        ("DTW to nearest real (m)", s.dtw_nearest_real, r.dtw_nearest_other),
+        ("path length ratio", s.path_length_ratio, r.path_length_ratio),
+        ("time to goal (s)", s.time_to_goal, r.time_to_goal),
+        ("mean speed (m/s)", s.mean_speed, r.mean_speed),
+        ("speed window (s)", s.speed_window, r.speed_window),
+        ("min wall clearance (m)", s.min_wall_clearance, r.min_wall_clearance),
+    ];
+    for (name, learned, real) in rows {
+        println!("  {name:<NAME$} {} | {}", cells(learned), cells(real));
+    }
+    // Group-level numbers: the learned group against all real traces, the
+    // real traces at even positions against those at odd ones.
+    let scalars = [
+        ("pooled speed KS (real: halves)", s.speed_ks_pooled, r.speed_ks_halves),
+        ("mean speed ratio (real: halves)", s.mean_speed_ratio, r.mean_speed_ratio_halves),
+        ("reached the goal (share)", Some(s.goal_share), Some(r.goal_share)),
+    ];
+    for (name, learned, real) in scalars {
+        println!("  {name:<NAME$} {:>COLUMN$} {:>w$} | {:>COLUMN$}", cell(learned), "", cell(real), w = 3 * COLUMN + 2);
     }
 }

@@ -4,7 +4,8 @@ use std::path::Path;
 
 use super::reward_map::map_speed;
 use super::{Report, ReportError, FIGURES};
-use crate::analysis::metrics::{positions, speeds};
+use crate::analysis::compare::pooled_speeds;
+use crate::analysis::metrics::positions;
 use crate::plot::{
     Arena, ArenaPlot, Figure, HeatMap, Histogram, Labels, LineChart, PathGroup, Region, Sample, Segment, Series,
 };
@@ -131,7 +132,11 @@ fn reward(report: &Report<'_>) -> HeatMap {
 
 fn speed_histogram(report: &Report<'_>) -> Histogram {
     let r = &report.results;
-    let all = |set: &TrajectorySet| set.trajectories.iter().flat_map(speeds).collect::<Vec<f64>>();
+    // The speeds of the metrics table: cut at the goal, with its window.
+    // That window was checked when the table was computed, so the empty
+    // fallback cannot be reached.
+    let window = report.irl_vs_real.speed_window;
+    let all = |set: &TrajectorySet| pooled_speeds(set, &r.scenario.goal, window).unwrap_or_default();
     Histogram::new(
         Labels::new("Walking speeds, real vs learned", "speed (m/s)", "density"),
         vec![Sample::new("real", all(r.real)), Sample::new("IRL (soft policy)", all(r.irl_paths))],

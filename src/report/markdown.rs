@@ -46,20 +46,34 @@ fn metric_rows(baseline: &PathComparison, irl: &PathComparison) -> Vec<[String; 
             real.procrustes_nearest_other,
         ),
         both("Procrustes to mean real path", &|c| c.learned.procrustes_mean_real, real.procrustes_to_mean),
-        both("path length ratio (to mean real)", &|c| c.learned.path_length_ratio, None),
+        both("path length ratio (to mean real)", &|c| c.learned.path_length_ratio, real.path_length_ratio),
         both("mean speed (m/s)", &|c| c.learned.mean_speed, real.mean_speed),
-        both("speed KS vs real, per path", &|c| c.learned.speed_ks, None),
         row(
-            "speed KS vs real, pooled",
+            "mean speed ratio, pooled (real: one half over the other)",
+            baseline.learned.mean_speed_ratio.map_or("-".into(), number),
+            irl.learned.mean_speed_ratio.map_or("-".into(), number),
+            real.mean_speed_ratio_halves.map_or("-".into(), number),
+        ),
+        row(
+            "speed KS vs real, pooled (real: one half vs the other)",
             baseline.learned.speed_ks_pooled.map_or("-".into(), number),
             irl.learned.speed_ks_pooled.map_or("-".into(), number),
-            "-".into(),
+            real.speed_ks_halves.map_or("-".into(), number),
         ),
         both("time to goal (s)", &|c| c.learned.time_to_goal, real.time_to_goal),
-        row("reached the goal", percent(baseline.learned.goal_share), percent(irl.learned.goal_share), "-".into()),
+        row(
+            "reached the goal",
+            percent(baseline.learned.goal_share),
+            percent(irl.learned.goal_share),
+            percent(real.goal_share),
+        ),
         both("min wall clearance (m)", &|c| c.learned.min_wall_clearance, real.min_wall_clearance),
-        both("Frechet to nearest real (m)", &|c| c.learned.frechet_nearest_real, None),
-        both("DTW to nearest real (m)", &|c| c.learned.dtw_nearest_real, None),
+        both(
+            "Frechet to nearest real (m) (real: nearest other)",
+            &|c| c.learned.frechet_nearest_real,
+            real.frechet_nearest_other,
+        ),
+        both("DTW to nearest real (m) (real: nearest other)", &|c| c.learned.dtw_nearest_real, real.dtw_nearest_other),
     ]
 }
 
@@ -145,7 +159,7 @@ pub(super) fn render(report: &Report<'_>) -> String {
     let _ = writeln!(s, "## Speeds\n\n![speeds](figures/speeds.svg)\n");
     let _ = writeln!(
         s,
-        "Speeds between consecutive samples of the real traces and of the IRL rollouts, as densities on shared bins.\n"
+        "Individual speeds (PedPy's definition, paths cut at the goal) of the real traces and of the IRL rollouts, as densities on shared bins.\n"
     );
     let _ = writeln!(s, "## Metrics\n");
     let _ = writeln!(

@@ -399,7 +399,14 @@ fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
     let learned = &paths["learned"];
     assert!((learned["path_length_ratio"]["mean"].as_f64().unwrap() - 1.0).abs() < 1e-12);
     assert_eq!(learned["speed_ks_pooled"].as_f64().unwrap(), 0.0);
+    assert_eq!(learned["mean_speed_ratio"].as_f64().unwrap(), 1.0);
     assert_eq!(learned["goal_share"].as_f64().unwrap(), 1.0);
+    // Beside them, the real traces against their nearest other: not zero.
+    let spread = &paths["real_spread"];
+    for key in ["procrustes_nearest_other", "frechet_nearest_other", "dtw_nearest_other"] {
+        assert!(spread[key]["min"].as_f64().unwrap() > 0.0, "{key}: {spread}");
+    }
+    assert!(text.contains("real traces, each against its nearest other"), "{text}");
 }
 
 #[test]
