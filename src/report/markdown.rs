@@ -164,7 +164,7 @@ pub(super) fn render(report: &Report<'_>) -> String {
     let _ = writeln!(s, "## Metrics\n");
     let _ = writeln!(
         s,
-        "Means over paths (see docs/analysis.md for each metric; paths resampled to {} points).\n",
+        "Means over paths (see docs/analysis.md for each metric; paths cut at the goal, resampled to {} points).\n",
         report.config.analysis.points
     );
     let _ = writeln!(s, "| metric | Sarsa baseline | IRL | real |\n|---|---|---|---|");
