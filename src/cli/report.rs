@@ -47,7 +47,21 @@ pub fn print_headline(h: &Headline) {
         100.0 * h.success_baseline,
         100.0 * h.success_irl
     );
-    println!("  feature expectations (iteration {}): P = {:.3e}, P_random = {:.3e}", h.best_iteration, h.p, h.p_random);
+    if let (Some(irl), Some(baseline), Some(uniform)) =
+        (h.log_likelihood_irl, h.log_likelihood_baseline, h.log_likelihood_uniform)
+    {
+        let verdict = if h.irl_learned == Some(true) { "IRL learned" } else { "IRL did NOT learn" };
+        println!(
+            "  {verdict}: held-out log-likelihood per step IRL {irl:.3}, baseline {baseline:.3}, uniform {uniform:.3}"
+        );
+    }
+    println!(
+        "  feature expectations (iteration {}): P = {:.3e}, P_random = {:.3e}; iteration 0: P = {}",
+        h.best_iteration,
+        h.p,
+        h.p_random,
+        opt(h.p_iteration_0)
+    );
     println!(
         "  path Procrustes to the nearest real trace: IRL {}, baseline {}; real vs nearest other real {}",
         opt(h.procrustes_irl_vs_real),

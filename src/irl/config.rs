@@ -34,6 +34,19 @@ pub struct IrlConfig {
     pub sigma: Option<f64>,
     /// Add the constant bias feature (see [`RbfFeatures::bias`]).
     pub bias_feature: bool,
+    /// Share of the demonstrations held out of the fit (drawn with the
+    /// seed): the best iteration is the one whose policy explains them best
+    /// (log-likelihood per step of their actions), and the report's
+    /// fidelity is measured on them. 0 fits every demonstration and picks
+    /// the best iteration by the loop's own rollouts, as the reference
+    /// study did.
+    #[serde(default)]
+    pub holdout: f64,
+    /// Control the step on the fitted demonstrations' log-likelihood
+    /// ([`StepControl`](super::step::StepControl)) instead of following the
+    /// scheduled rate blindly.
+    #[serde(default)]
+    pub adaptive_step: bool,
     /// Soft Q-learning settings (its gamma is also the discount of the
     /// feature expectations).
     pub soft_q: SoftQConfig,
@@ -59,7 +72,9 @@ impl IrlConfig {
             prototypes: PrototypeConfig::default(),
             sigma: None,
             bias_feature: true,
-            soft_q: SoftQConfig::default(),
+            holdout: 0.2,
+            adaptive_step: true,
+            soft_q: SoftQConfig { uniform_start: true, ..SoftQConfig::default() },
             // 600 episodes per iteration are below any sensible minimum.
             early_stop: None,
             seed: 0,
@@ -88,7 +103,16 @@ impl IrlConfig {
     /// The reference study's protocol as published: 100 iterations of
     /// 20,000 episodes from scratch, constant learning rate, no stop rule.
     pub fn study() -> Self {
-        Self { warm_start: false, learning_rate_decay: 0.0, early_stop: None, ..Self::full() }
+        let full = Self::full();
+        Self {
+            warm_start: false,
+            learning_rate_decay: 0.0,
+            early_stop: None,
+            holdout: 0.0,
+            adaptive_step: false,
+            soft_q: SoftQConfig { uniform_start: false, ..full.soft_q.clone() },
+            ..full
+        }
     }
 
     /// Checks the settings; the message names the field.
@@ -105,6 +129,9 @@ impl IrlConfig {
         }
         if !(self.learning_rate_decay.is_finite() && self.learning_rate_decay >= 0.0) {
             return bad(format!("the learning-rate decay must be non-negative, got {}", self.learning_rate_decay));
+        }
+        if !(0.0..0.9).contains(&self.holdout) {
+            return bad(format!("holdout must be a share in [0, 0.9), got {}", self.holdout));
         }
         if self.rollouts < 2 {
             return bad("rollouts must be at least 2 (for a standard error)".into());

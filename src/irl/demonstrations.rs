@@ -1,15 +1,29 @@
 //! The demonstrations IRL learns from, as states replayed in the simulator.
 
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+
+use crate::actions::Action;
 use crate::demos::replay::ReplaySet;
 use crate::scenario::Scenario;
+use crate::seeds::mix64;
 use crate::world::StateVector;
 
+/// Salt of the held-out split's seed stream.
+const HOLDOUT_STREAM: u64 = 0x0401_d0a7;
+
 /// The demonstrations IRL learns from: the states each one went through
-/// (as replayed in the simulator) and the scenario route it took.
+/// (as replayed in the simulator), the action that explains each step, and
+/// the scenario route it took.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Demonstrations {
     /// States per demonstration, s_0 first.
     pub states: Vec<Vec<StateVector>>,
+    /// The nearest of the 81 actions explaining each step from a state to
+    /// the next (`actions[d][k]` was taken in `states[d][k]`; a demonstration
+    /// may have one action fewer than states, or none when not known).
+    pub actions: Vec<Vec<Action>>,
     /// Route taken by each demonstration (`None`: no route).
     pub routes: Vec<Option<String>>,
 }
@@ -26,11 +40,48 @@ impl Demonstrations {
                 .filter_map(|k| demo.state_vector(k))
                 .collect();
             if !states.is_empty() {
+                let actions = demo.actions.iter().take(states.len()).copied().collect();
                 demos.states.push(states);
+                demos.actions.push(actions);
                 demos.routes.push(demo.stats.route.clone());
             }
         }
         demos
+    }
+
+    /// The demonstrations at `indices`, in that order.
+    pub fn subset(&self, indices: &[usize]) -> Self {
+        let mut out = Self::default();
+        for &i in indices {
+            if let Some(states) = self.states.get(i) {
+                out.states.push(states.clone());
+                out.actions.push(self.actions.get(i).cloned().unwrap_or_default());
+                out.routes.push(self.routes.get(i).cloned().flatten());
+            }
+        }
+        out
+    }
+
+    /// Splits off a held-out share of the demonstrations, drawn with `seed`:
+    /// (fitted, held out). The held-out part has `round(share * n)`
+    /// demonstrations, at least one when `share > 0` and at least one is
+    /// left to fit; order within each part follows the original.
+    pub fn split(&self, share: f64, seed: u64) -> (Self, Self) {
+        let n = self.states.len();
+        let wanted = (share * n as f64).round() as usize;
+        let held = if share > 0.0 && n >= 2 { wanted.clamp(1, n - 1) } else { 0 };
+        let mut order: Vec<usize> = (0..n).collect();
+        order.shuffle(&mut Pcg64::seed_from_u64(mix64(seed ^ HOLDOUT_STREAM)));
+        let mut held_out: Vec<usize> = order[..held].to_vec();
+        let mut fitted: Vec<usize> = order[held..].to_vec();
+        held_out.sort_unstable();
+        fitted.sort_unstable();
+        (self.subset(&fitted), self.subset(&held_out))
+    }
+
+    /// (state, demonstrated action) pairs of every step.
+    pub fn steps(&self) -> impl Iterator<Item = (&StateVector, Action)> {
+        self.states.iter().zip(&self.actions).flat_map(|(s, a)| s.iter().zip(a.iter().copied()))
     }
 
     /// The route most demonstrations take, if any takes one.

@@ -29,11 +29,15 @@ pub struct IrlModel {
     pub demonstrations: usize,
     /// Demonstration states clustered.
     pub demonstration_states: usize,
+    /// Demonstrations held out of the fit.
+    #[serde(default)]
+    pub held_out: usize,
 }
 
 impl IrlModel {
-    /// Fits prototypes and computes f_demo.
-    pub fn fit(demos: &Demonstrations, config: &IrlConfig) -> Result<Self, IrlError> {
+    /// Fits prototypes and computes f_demo on `demos` (the fitted part);
+    /// `held_out` demonstrations were kept aside.
+    pub fn fit(demos: &Demonstrations, held_out: usize, config: &IrlConfig) -> Result<Self, IrlError> {
         if demos.states.is_empty() || demos.states.iter().all(Vec::is_empty) {
             return Err(IrlError::NoDemonstrations);
         }
@@ -47,6 +51,7 @@ impl IrlModel {
             demonstrated_route: demos.main_route(),
             demonstrations: demos.states.len(),
             demonstration_states: all.len(),
+            held_out,
         })
     }
 }

@@ -38,12 +38,21 @@ pub struct IterationRecord {
     pub theta: Vec<f64>,
     /// f_pi of this iteration.
     pub f_pi: Vec<f64>,
+    /// Log-likelihood per step of the fitted demonstrations' actions under
+    /// this iteration's soft policy (nats; `-ln 81` is uniform).
+    #[serde(default)]
+    pub fit_log_likelihood: Option<f64>,
+    /// The same for the held-out demonstrations: the criterion of the best
+    /// iteration.
+    #[serde(default)]
+    pub holdout_log_likelihood: Option<f64>,
 }
 
-/// The best iteration by the documented criterion: the highest share of
-/// rollouts that take the demonstrated route and reach the goal, ties
-/// broken by the smaller ||f_demo - f_pi|| (without a demonstrated route,
-/// the smallest ||f_demo - f_pi||).
+/// The best iteration by the documented criterion: with held-out
+/// demonstrations, the highest log-likelihood per step of their actions
+/// (data the fit did not see); without, the highest share of the loop's
+/// rollouts that take the demonstrated route and reach the goal. Ties go to
+/// the smaller ||f_demo - f_pi||.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BestIteration {
     /// Iteration index.
@@ -54,6 +63,9 @@ pub struct BestIteration {
     pub gradient_norm: f64,
     /// Its success rate.
     pub success_rate: f64,
+    /// Its held-out log-likelihood per step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holdout_log_likelihood: Option<f64>,
 }
 
 impl BestIteration {
@@ -74,12 +86,16 @@ impl BestIteration {
             route_share: record.route_share,
             gradient_norm: record.gradient_norm,
             success_rate: record.success_rate,
+            holdout_log_likelihood: record.holdout_log_likelihood,
         }
     }
 
     pub(crate) fn better(&self, record: &IterationRecord) -> bool {
-        record.route_share > self.route_share
-            || (record.route_share == self.route_share && record.gradient_norm < self.gradient_norm)
+        let (score, best) = match (record.holdout_log_likelihood, self.holdout_log_likelihood) {
+            (Some(score), Some(best)) => (score, best),
+            _ => (record.route_share, self.route_share),
+        };
+        score > best || (score == best && record.gradient_norm < self.gradient_norm)
     }
 }
 

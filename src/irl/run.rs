@@ -28,7 +28,7 @@ use super::features::RewardWeights;
 use super::model::{IrlModel, LearnedPolicy, LearnedReward};
 use super::records::{BestIteration, IrlSummary, IterationRecord};
 use super::solver::SoftQSolver;
-use super::step::IrlProblem;
+use super::step::{IrlProblem, StepControl};
 use super::IrlError;
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
@@ -93,6 +93,8 @@ struct IrlState {
     theta: RewardWeights,
     records: Vec<IterationRecord>,
     best: Option<BestIteration>,
+    #[serde(default)]
+    step: StepControl,
 }
 
 impl IrlState {
@@ -229,6 +231,9 @@ pub fn run_irl_locked(
     let q_spec = scenario.q_spec();
     let fingerprint = q_spec.scenario_fingerprint;
 
+    // The split is drawn from the seed, so a resumed run holds out the same
+    // demonstrations.
+    let (fitted, held_out) = demos.split(config.holdout, config.seed);
     let (mut state, q, first) = if resume {
         let (next, state, q): (u64, IrlState, QFunction) = checkpoint.load(fingerprint)?;
         let state = state.checked(next, scenario.state_len()).map_err(|reason| CheckpointError::Refused {
@@ -245,11 +250,22 @@ pub fn run_irl_locked(
         q.check_fits(&q_spec, &checkpoint.q_path(next).display().to_string())?;
         (state, q, next as u32)
     } else {
-        let model = IrlModel::fit(demos, params)?;
+        let model = IrlModel::fit(&fitted, held_out.states.len(), params)?;
         let json = serde_json::to_vec_pretty(&model).map_err(|e| io_at(&files.model())(std::io::Error::other(e)))?;
         write_bytes_atomically(&files.model(), &json).map_err(io_at(&files.model()))?;
         let theta = RewardWeights::zeros(model.features.len());
-        (IrlState { config: config.clone(), model, theta, records: Vec::new(), best: None }, QFunction::new(&q_spec), 0)
+        (
+            IrlState {
+                config: config.clone(),
+                model,
+                theta,
+                records: Vec::new(),
+                best: None,
+                step: StepControl::default(),
+            },
+            QFunction::filled(&q_spec, config.soft_q.initial_value()),
+            0,
+        )
     };
     let started = Instant::now();
     let solver =
@@ -261,10 +277,10 @@ pub fn run_irl_locked(
     for i in first..config.iterations {
         let start_q = match q.take() {
             Some(previous) if config.warm_start => previous,
-            _ => QFunction::new(&q_spec),
+            _ => QFunction::filled(&q_spec, config.soft_q.initial_value()),
         };
-        let problem = IrlProblem { scenario, params, model: &state.model };
-        let (record, learned) = problem.iterate(i, &solver, &mut env, start_q, &mut state.theta)?;
+        let problem = IrlProblem { scenario, params, model: &state.model, fitted: &fitted, held_out: &held_out };
+        let (record, learned) = problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;
         if state.best.as_ref().is_none_or(|b| b.better(&record)) {
             save_best(&files, &state.model, params, &record, &learned)?;
             state.best = Some(BestIteration::of(&record));
@@ -333,7 +349,13 @@ pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
 
 /// Column names of `iterations.csv`.
 const CSV_HEADER: &str = "iteration,learning_rate,episodes,train_steps,gradient_norm,f_pi_std_error_norm,\
-success_rate,route_share,mean_wall_contacts,mean_path_length,theta_norm,wall_time_s";
+success_rate,route_share,mean_wall_contacts,mean_path_length,theta_norm,wall_time_s,fit_log_likelihood,\
+holdout_log_likelihood";
+
+/// An optional number as a CSV field (empty when absent).
+fn optional(value: Option<f64>) -> String {
+    value.map(|v| v.to_string()).unwrap_or_default()
+}
 
 fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(), IrlRunError> {
     let mut csv = String::from(CSV_HEADER);
@@ -343,7 +365,7 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
     let encode_error = |e: serde_json::Error| io_at(&jsonl_path)(std::io::Error::other(e));
     for r in records {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.iteration,
             r.learning_rate,
             r.episodes,
@@ -355,7 +377,9 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
             r.mean_wall_contacts,
             r.mean_path_length,
             r.theta_norm,
-            r.wall_time_s
+            r.wall_time_s,
+            optional(r.fit_log_likelihood),
+            optional(r.holdout_log_likelihood)
         ));
         jsonl.push_str(&serde_json::to_string(r).map_err(encode_error)?);
         jsonl.push('\n');

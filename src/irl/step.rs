@@ -4,8 +4,10 @@
 //! `f_demo - f_pi`.
 
 use super::config::IrlParams;
+use super::demonstrations::Demonstrations;
 use super::expectations::estimate_policy;
 use super::features::{LinearReward, RewardWeights};
+use super::likelihood::log_likelihood;
 use super::model::IrlModel;
 use super::records::IterationRecord;
 use super::run::IrlRunError;
@@ -27,13 +29,17 @@ pub struct IrlProblem<'a> {
     pub params: &'a IrlParams,
     /// Features and f_demo.
     pub model: &'a IrlModel,
+    /// The demonstrations fitted (their actions give the fit's likelihood).
+    pub fitted: &'a Demonstrations,
+    /// The held-out demonstrations (empty without a hold-out).
+    pub held_out: &'a Demonstrations,
 }
 
 impl IrlProblem<'_> {
     /// Iteration `i` from the reward weights `theta`, whose forward solve
     /// starts from `start` in `env`: returns its record (with the `theta` it
     /// used) and the learned Q-function, and steps `theta` to the next
-    /// iteration's weights.
+    /// iteration's weights (through `control` with an adaptive step).
     pub fn iterate(
         &self,
         i: u32,
@@ -41,6 +47,7 @@ impl IrlProblem<'_> {
         env: &mut Env,
         start: QFunction,
         theta: &mut RewardWeights,
+        control: &mut StepControl,
     ) -> Result<(IterationRecord, QFunction), IrlRunError> {
         let started = std::time::Instant::now();
         let params = self.params;
@@ -67,7 +74,14 @@ impl IrlProblem<'_> {
         );
         let f_pi = &estimate.expectations;
         let f_demo = &self.model.f_demo;
-        let lr = params.learning_rate_at(i);
+        let fit_log_likelihood = log_likelihood(&learned, params.temperature(), self.fitted).map(|l| l.per_step);
+        let gradient: Vec<f64> = f_demo.mean.iter().zip(&f_pi.mean).map(|(d, p)| d - p).collect();
+        let base_lr = params.learning_rate_at(i);
+        let (next, lr) = if params.adaptive_step {
+            control.step(theta, &gradient, fit_log_likelihood, base_lr)
+        } else {
+            (step_along(theta, &gradient, base_lr), base_lr)
+        };
         let route = self.model.demonstrated_route.as_deref();
         let record = IterationRecord {
             iteration: i,
@@ -84,10 +98,10 @@ impl IrlProblem<'_> {
             wall_time_s: started.elapsed().as_secs_f64(),
             theta: theta.0.clone(),
             f_pi: f_pi.mean.clone(),
+            fit_log_likelihood,
+            holdout_log_likelihood: log_likelihood(&learned, params.temperature(), self.held_out).map(|l| l.per_step),
         };
-        for ((t, d), p) in theta.0.iter_mut().zip(&f_demo.mean).zip(&f_pi.mean) {
-            *t += lr * (d - p);
-        }
+        *theta = next;
         if !theta.all_finite() {
             return Err(IrlRunError::Diverged {
                 iteration: i,
@@ -96,5 +110,108 @@ impl IrlProblem<'_> {
             });
         }
         Ok((record, learned))
+    }
+}
+
+/// `theta + lr * gradient`.
+fn step_along(theta: &RewardWeights, gradient: &[f64], lr: f64) -> RewardWeights {
+    RewardWeights(theta.0.iter().zip(gradient).map(|(t, g)| t + lr * g).collect())
+}
+
+/// Factor the step shrinks by after a step that lowered the fit's
+/// log-likelihood.
+const BACKTRACK: f64 = 0.5;
+/// Factor it grows by (up to the scheduled rate) after a step that raised it.
+const GROWTH: f64 = 1.25;
+
+/// Step-size control on the objective IRL maximises, the log-likelihood of
+/// the fitted demonstrations' actions ("bold driver"): a step that raised
+/// it is kept and the next one may be a little longer; a step that lowered
+/// it is taken back, and the gradient of the last good weights is followed
+/// again with half the step. Plain gradient ascent with a decaying rate
+/// overshoots: measured on the maze, the log-likelihood rose for three
+/// iterations and then fell ten times below uniform choice.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StepControl {
+    /// Multiplier of the scheduled learning rate, in (0, 1].
+    pub scale: f64,
+    /// The last weights whose step raised the log-likelihood, with their
+    /// gradient and log-likelihood.
+    pub accepted: Option<AcceptedStep>,
+}
+
+/// Reward weights a step was accepted at.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AcceptedStep {
+    /// The weights.
+    pub theta: Vec<f64>,
+    /// `f_demo - f_pi` at them.
+    pub gradient: Vec<f64>,
+    /// The fit's log-likelihood per step at them.
+    pub log_likelihood: f64,
+}
+
+impl Default for StepControl {
+    fn default() -> Self {
+        Self { scale: 1.0, accepted: None }
+    }
+}
+
+impl StepControl {
+    /// The next weights after `theta` (whose gradient is `gradient` and
+    /// whose policy explains the fitted demonstrations with
+    /// `log_likelihood`), at scheduled rate `lr`; returns them with the rate
+    /// used.
+    pub fn step(
+        &mut self,
+        theta: &RewardWeights,
+        gradient: &[f64],
+        log_likelihood: Option<f64>,
+        lr: f64,
+    ) -> (RewardWeights, f64) {
+        let Some(ll) = log_likelihood else {
+            return (step_along(theta, gradient, lr), lr);
+        };
+        let improved = self.accepted.as_ref().is_none_or(|a| ll >= a.log_likelihood);
+        if improved {
+            if self.accepted.is_some() {
+                self.scale = (self.scale * GROWTH).min(1.0);
+            }
+            self.accepted =
+                Some(AcceptedStep { theta: theta.0.clone(), gradient: gradient.to_vec(), log_likelihood: ll });
+        } else {
+            self.scale *= BACKTRACK;
+        }
+        let rate = lr * self.scale;
+        match &self.accepted {
+            Some(a) => (step_along(&RewardWeights(a.theta.clone()), &a.gradient, rate), rate),
+            None => (step_along(theta, gradient, rate), rate),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_that_lowers_the_likelihood_is_taken_back_with_half_the_rate() {
+        let mut control = StepControl::default();
+        let (first, rate) = control.step(&RewardWeights(vec![0.0]), &[1.0], Some(-4.0), 1.0);
+        assert_eq!((first.0.clone(), rate), (vec![1.0], 1.0));
+        // Worse at theta = 1: back to theta = 0's gradient, half the step.
+        let (second, rate) = control.step(&first, &[5.0], Some(-6.0), 1.0);
+        assert_eq!((second.0, rate), (vec![0.5], 0.5));
+        // Better at 0.5: accepted, the step grows again.
+        let (third, rate) = control.step(&RewardWeights(vec![0.5]), &[2.0], Some(-3.0), 1.0);
+        assert_eq!(rate, 0.625);
+        assert_eq!(third.0, vec![0.5 + 0.625 * 2.0]);
+    }
+
+    #[test]
+    fn without_a_likelihood_it_is_plain_gradient_ascent() {
+        let mut control = StepControl::default();
+        let (next, rate) = control.step(&RewardWeights(vec![1.0, 2.0]), &[1.0, -1.0], None, 0.5);
+        assert_eq!((next.0, rate), (vec![1.5, 1.5], 0.5));
     }
 }

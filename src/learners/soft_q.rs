@@ -67,6 +67,15 @@ pub struct SoftQConfig {
     pub lambda: f64,
     /// Traces below this value are dropped.
     pub trace_min: f64,
+    /// Start a fresh Q-function at the soft value of acting uniformly
+    /// forever, `T ln 81 / (1 - gamma)` (the exact answer for a zero reward)
+    /// instead of 0. From 0, every update pulls the values it touches
+    /// towards that much larger value, so the actions tried most early on
+    /// pull ahead and the soft policy grows peaked by chance (measured with
+    /// theta = 0 on the maze: the demonstrations' log-likelihood per step
+    /// fell from -7.3 to -9.3 over six iterations where -4.39 is exact).
+    #[serde(default)]
+    pub uniform_start: bool,
 }
 
 impl Default for SoftQConfig {
@@ -80,6 +89,7 @@ impl Default for SoftQConfig {
             behaviour: Behaviour::Mixture { epsilon: 0.2 },
             lambda: 0.9,
             trace_min: 0.01,
+            uniform_start: false,
         }
     }
 }
@@ -118,14 +128,25 @@ impl SoftQConfig {
         SoftBackup { gamma: self.gamma, temperature: self.temperature }
     }
 
+    /// The soft value of acting uniformly forever with zero reward,
+    /// `T ln 81 / (1 - gamma)`.
+    pub fn uniform_value(&self) -> f64 {
+        self.temperature * (crate::actions::NUM_ACTIONS as f64).ln() / (1.0 - self.gamma)
+    }
+
+    /// The value a fresh Q-function starts from (see [`Self::uniform_start`]).
+    pub fn initial_value(&self) -> f64 {
+        if self.uniform_start {
+            self.uniform_value()
+        } else {
+            0.0
+        }
+    }
+
     /// Value of reaching the goal beyond R(s): the bonus plus, for an
     /// absorbing goal, the discounted soft value of staying there.
     pub fn goal_value(&self) -> f64 {
-        let absorbing = if self.absorbing_goal {
-            self.gamma * self.temperature * (crate::actions::NUM_ACTIONS as f64).ln() / (1.0 - self.gamma)
-        } else {
-            0.0
-        };
+        let absorbing = if self.absorbing_goal { self.gamma * self.uniform_value() } else { 0.0 };
         self.goal_bonus + absorbing
     }
 }

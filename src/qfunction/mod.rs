@@ -55,9 +55,16 @@ impl QFunctionSpec {
 impl QFunction {
     /// A zero-initialised Q-function of `spec`'s shape.
     pub fn new(spec: &QFunctionSpec) -> Self {
+        Self::filled(spec, 0.0)
+    }
+
+    /// A Q-function of `spec`'s shape with `Q(s, a) = value` everywhere
+    /// (each tiling's weight `value / tilings`).
+    pub fn filled(spec: &QFunctionSpec, value: f64) -> Self {
+        let per_tiling = (value / spec.coder.tilings().max(1) as f64) as f32;
         Self {
             coder: spec.coder.clone(),
-            table: QTable::new(spec.table_rows, 0.0),
+            table: QTable::new(spec.table_rows, per_tiling),
             scenario_fingerprint: spec.scenario_fingerprint,
         }
     }

@@ -71,16 +71,62 @@ pub(super) fn render(report: &Report<'_>) -> String {
     let mut s = String::new();
     // Writing into a String cannot fail.
     let _ = writeln!(s, "# IRL study report: `{}`\n", r.scenario.name);
+    let criterion = if h.log_likelihood_irl.is_some() {
+        "the highest log-likelihood of held-out demonstrations' actions".to_string()
+    } else {
+        format!("highest share of rollouts on the demonstrated route `{route}` to the goal")
+    };
     let _ = writeln!(
         s,
         "{} real traces (after the scenario's demonstration selection), {} IRL iterations, best iteration {} \
-         (highest share of rollouts on the demonstrated route `{route}` to the goal). The Sarsa(lambda) baseline \
-         acts greedily, the IRL pedestrian with its soft policy; both are rolled out from the same {} start draws.\n",
+         ({criterion}). The Sarsa(lambda) baseline acts greedily, the IRL pedestrian with its soft policy; both \
+         are rolled out from the same {} start draws.\n",
         r.real.trajectories.len(),
         r.records.len(),
         h.best_iteration,
         r.baseline.episodes
     );
+    let _ = writeln!(s, "## Did IRL learn?\n");
+    let nats = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+    match (h.irl_learned, r.fidelity) {
+        (Some(learned), Some(f)) => {
+            let verdict = if learned {
+                "**Yes**: the learned policy explains the held-out demonstrations' actions better than uniform \
+                 choice and better than the goal-rewarded baseline."
+            } else {
+                "**No**: the learned policy does not explain the held-out demonstrations' actions better than \
+                 uniform choice and the goal-rewarded baseline; treat the numbers below as those of a policy \
+                 that did not learn from the demonstrations."
+            };
+            let _ = writeln!(s, "{verdict}\n");
+            let _ = writeln!(
+                s,
+                "| log-likelihood per step of {} held-out demonstrations ({} steps), nats | value |\n|---|---|",
+                f.held_out_demonstrations, f.held_out_steps
+            );
+            let _ = writeln!(
+                s,
+                "| IRL, best iteration (T = {}) | {} |",
+                f.irl.map_or(0.0, |l| l.temperature),
+                nats(h.log_likelihood_irl)
+            );
+            let _ = writeln!(s, "| IRL, iteration 0 (theta = 0) | {} |", nats(f.irl_iteration_0));
+            let _ = writeln!(
+                s,
+                "| Sarsa baseline at its best temperature (T = {}) | {} |",
+                f.baseline.map_or(0.0, |l| l.temperature),
+                nats(h.log_likelihood_baseline)
+            );
+            let _ = writeln!(s, "| uniform choice (-ln 81) | {} |\n", nats(h.log_likelihood_uniform));
+        }
+        _ => {
+            let _ = writeln!(
+                s,
+                "No demonstrations were held out of the fit (`holdout = 0`), so there is no evidence either way; \
+                 the route share and P below are measured on the loop's own terms.\n"
+            );
+        }
+    }
     let _ = writeln!(s, "## Headline\n");
     let _ = writeln!(s, "| | Sarsa baseline | IRL |\n|---|---|---|");
     let _ = writeln!(
@@ -101,12 +147,14 @@ pub(super) fn render(report: &Report<'_>) -> String {
     let _ = writeln!(
         s,
         "\nReal traces to their nearest other real trace: {} (the natural spread). \
-         Feature expectations of iteration {}: P = {} against P_random = {} (mean of {} random vectors).\n",
+         Feature expectations of iteration {}: P = {} against P_random = {} (mean of {} random vectors); \
+         iteration 0, before any learning, already has P = {}.\n",
         opt(h.procrustes_real_vs_real),
         h.best_iteration,
         number(h.p),
         number(h.p_random),
-        report.features.random_draws
+        report.features.random_draws,
+        opt(h.p_iteration_0)
     );
 
     let _ = writeln!(s, "## Paths\n\n![paths](figures/paths.svg)\n");

@@ -82,6 +82,7 @@ mod tests {
             demonstrated_route: None,
             demonstrations: 1,
             demonstration_states: 1,
+            held_out: 0,
         };
         (model, LearnedReward { iteration: 0, features, theta: RewardWeights(theta), goal_bonus: 0.0 })
     }

@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::fidelity::Fidelity;
 use crate::analysis::compare::{
     compare_paths, FeatureComparison, PathComparison, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
 };
@@ -46,6 +47,8 @@ pub struct StudyResults<'a> {
     pub baseline: &'a Evaluation,
     /// The IRL policy's evaluation on the comparison rollouts.
     pub irl: &'a Evaluation,
+    /// Held-out log-likelihoods (absent without a hold-out).
+    pub fidelity: Option<&'a Fidelity>,
     /// The fitted model (features, f_demo, demonstrated route).
     pub model: &'a IrlModel,
     /// Every iteration's record.
@@ -57,6 +60,24 @@ pub struct StudyResults<'a> {
 /// The numbers a study is summed up by.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Headline {
+    /// Whether IRL learned: its policy explains held-out demonstrations
+    /// better than uniform choice and than the baseline (`None`: no
+    /// hold-out, no verdict).
+    #[serde(default)]
+    pub irl_learned: Option<bool>,
+    /// Held-out log-likelihood per step of the IRL policy (nats).
+    #[serde(default)]
+    pub log_likelihood_irl: Option<f64>,
+    /// The same for the baseline at its best temperature.
+    #[serde(default)]
+    pub log_likelihood_baseline: Option<f64>,
+    /// The same for uniform choice, `-ln 81`.
+    #[serde(default)]
+    pub log_likelihood_uniform: Option<f64>,
+    /// P(f_demo, f_pi) of iteration 0 (theta = 0), beside the best
+    /// iteration's P: what P is worth without any learning.
+    #[serde(default)]
+    pub p_iteration_0: Option<f64>,
     /// Demonstrated route (the route test).
     pub route: Option<String>,
     /// Share of baseline rollouts taking the route to the goal.
@@ -163,9 +184,30 @@ impl StudyAnalysis {
             .map_err(analysis("comparing the baseline's paths with the real traces"))?;
         let irl_vs_real = compare_paths(scenario, results.real, results.irl_paths, config.points)
             .map_err(analysis("comparing the IRL paths with the real traces"))?;
+        let p_iteration_0 = results
+            .records
+            .first()
+            .filter(|r| r.f_pi.len() == results.model.f_demo.mean.len())
+            .and_then(|r| {
+                FeatureComparison::compute(
+                    &results.model.f_demo.mean,
+                    &r.f_pi,
+                    r.iteration,
+                    config.random_draws,
+                    config.seed,
+                )
+                .ok()
+            })
+            .map(|c| c.p);
+        let fidelity = results.fidelity;
         let route = results.model.demonstrated_route.clone();
         let share = |e: &Evaluation| route.as_deref().map_or(0.0, |r| e.route_goal_share(r));
         let headline = Headline {
+            irl_learned: fidelity.map(Fidelity::irl_learned),
+            log_likelihood_irl: fidelity.and_then(|f| f.irl).map(|l| l.per_step),
+            log_likelihood_baseline: fidelity.and_then(|f| f.baseline).map(|l| l.per_step),
+            log_likelihood_uniform: fidelity.map(|f| f.uniform),
+            p_iteration_0,
             route_share_baseline: share(results.baseline),
             route_share_irl: share(results.irl),
             route: route.clone(),

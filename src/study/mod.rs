@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod config;
 pub mod demonstrations;
+pub mod fidelity;
 pub mod files;
 pub mod paths;
 pub mod summary;
@@ -20,6 +21,7 @@ use std::path::{Path, PathBuf};
 pub use analysis::{AnalysisConfig, Headline, StudyAnalysis, StudyAnalysisError, StudyResults};
 pub use config::{BaselineConfig, Protocol, StudyConfig, DEFAULT_DEMOS};
 pub use demonstrations::{ReplayedDemonstrations, SelectedTraces};
+pub use fidelity::Fidelity;
 pub use files::StudyFiles;
 pub use summary::StudySummary;
 
@@ -346,6 +348,10 @@ impl Study {
         )?;
         let learned = LearnedPolicy::load(&files.irl().best_dir(), &scenario.q_spec())?;
         let temperature = learned.settings.temperature;
+        let (_, held_out) = self.demonstrations.split(self.params.holdout, self.params.seed);
+        let iteration_0 = files.irl().load_records()?.first().and_then(|r| r.holdout_log_likelihood);
+        let fidelity = (!held_out.states.is_empty())
+            .then(|| Fidelity::measure(&held_out, &learned.q, temperature, &baseline_q, iteration_0));
         let irl_best = record_rollouts(
             scenario,
             &learned.q,
@@ -366,6 +372,7 @@ impl Study {
             baseline_dir: baseline_dir.display().to_string(),
             scenario_file: self.config.scenario.as_ref().map(|p| p.display().to_string()),
             demos_file: self.config.demos_path().display().to_string(),
+            fidelity,
             headline: None,
         };
         summary.write(&files.summary())?;
@@ -529,6 +536,7 @@ impl StudyRun {
             irl_paths: &self.irl_paths,
             baseline: &self.summary.baseline,
             irl: &self.summary.irl_best,
+            fidelity: self.summary.fidelity.as_ref(),
             model: &self.model,
             records: &self.records,
             reward: &self.reward,

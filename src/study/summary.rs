@@ -5,6 +5,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::analysis::Headline;
+use super::fidelity::Fidelity;
 use super::StudyError;
 use crate::irl::IrlSummary;
 use crate::learners::Evaluation;
@@ -31,6 +32,9 @@ pub struct StudySummary {
     pub scenario_file: Option<String>,
     /// Demonstrations file.
     pub demos_file: String,
+    /// Held-out log-likelihoods of the policies (absent without a hold-out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fidelity: Option<Fidelity>,
     /// Headline numbers (`pedirl run`, after the report).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub headline: Option<Headline>,

@@ -387,7 +387,7 @@ mod irl_options {
 
     #[test]
     fn zero_demonstrations_after_filtering() {
-        let err = IrlModel::fit(&Demonstrations::default(), &IrlConfig::fast()).unwrap_err();
+        let err = IrlModel::fit(&Demonstrations::default(), 0, &IrlConfig::fast()).unwrap_err();
         assert!(matches!(err, IrlError::NoDemonstrations), "{err:?}");
         let dir = tempfile::tempdir().unwrap();
         let empty = dir.path().join("none.mcap");

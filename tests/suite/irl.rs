@@ -246,3 +246,67 @@ fn an_inconsistent_checkpoint_state_is_refused() {
     let message = err.to_string();
     assert!(message.contains("checkpoint.json") && message.contains("one value per feature"), "{message}");
 }
+
+/// The held-out split is drawn from the seed, keeps every demonstration in
+/// exactly one part, and holds out the asked share (at least one, never
+/// all).
+#[test]
+fn demonstrations_split_into_fitted_and_held_out_parts_by_seed() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 10);
+    let (fitted, held_out) = demos.split(0.2, 7);
+    assert_eq!((fitted.states.len(), held_out.states.len()), (8, 2));
+    let mut all: Vec<_> = fitted.states.iter().chain(&held_out.states).cloned().collect();
+    let mut original = demos.states.clone();
+    let key = |s: &Vec<StateVector>| format!("{s:?}");
+    all.sort_by_key(key);
+    original.sort_by_key(key);
+    assert_eq!(all, original, "every demonstration in exactly one part");
+    assert_eq!(demos.split(0.2, 7), (fitted.clone(), held_out.clone()), "same seed, same split");
+    assert_ne!(demos.split(0.2, 8).1, held_out, "another seed draws another split");
+    assert_eq!(demos.split(0.0, 7).1.states.len(), 0);
+    assert_eq!(demos.split(0.01, 7).1.states.len(), 1, "a positive share holds out at least one");
+}
+
+/// The log-likelihood per step is exact on known policies: a constant
+/// Q-function is uniform choice (-ln 81), and the soft policy of a
+/// Q-function that prefers the demonstrated action by `d` scores
+/// `d - ln(e^d + 80)`; the baseline's search over temperatures finds the
+/// sharpest it offers.
+#[test]
+fn log_likelihood_of_demonstrated_actions_is_exact_on_known_policies() {
+    use pedirl::actions::Action;
+    use pedirl::irl::{best_log_likelihood, log_likelihood, uniform_per_step};
+
+    let scenario = common::open_room();
+    let mut demos = straight_demos(&scenario, 2);
+    let keep = Action::from_parts(4, 4).unwrap();
+    demos.actions = demos.states.iter().map(|s| vec![keep; s.len()]).collect();
+    let flat = QFunction::filled(&scenario.q_spec(), 3.0);
+    let uniform = log_likelihood(&flat, 1.0, &demos).unwrap();
+    assert!((uniform.per_step - uniform_per_step()).abs() < 1e-6, "{uniform:?}");
+    assert_eq!(uniform.steps, demos.states.iter().map(Vec::len).sum::<usize>());
+
+    // Raise Q(s, keep) by d = 2 everywhere the demonstrations go.
+    let mut q = QFunction::new(&scenario.q_spec());
+    let d = 2.0f32;
+    let tilings = q.coder().tilings();
+    let mut tiles = Vec::new();
+    let mut touched = std::collections::HashSet::new();
+    for (state, _) in demos.steps() {
+        q.tiles_into(state, &mut tiles);
+        for &row in &tiles {
+            if touched.insert(row) {
+                q.table_mut().add(&[row], keep.index(), d / tilings as f32);
+            }
+        }
+    }
+    // Rows shared between demonstrated states were raised once, so the
+    // preference is at most d; where the states' tiles are all distinct it
+    // is exactly d.
+    let ll = log_likelihood(&q, 1.0, &demos).unwrap().per_step;
+    let exact = f64::from(d) - (f64::from(d).exp() + 80.0).ln();
+    assert!(ll > uniform_per_step() && ll <= exact + 1e-6, "{ll} vs {exact}");
+    let best = best_log_likelihood(&q, &demos).unwrap();
+    assert!(best.per_step >= ll && best.temperature < 1.0, "{best:?}");
+}
