@@ -18,6 +18,7 @@ mod layering;
 mod learning;
 mod mcap_roundtrip;
 mod qfunction_file;
+mod recordings;
 mod replay;
 mod report;
 mod scenario_validation;

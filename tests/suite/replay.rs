@@ -335,37 +335,13 @@ mod scenario_fields {
 /// The real HERMES walks in the HERMES scenarios (skipped without the files).
 mod hermes {
     use super::*;
-    use crate::common::{hermes_file, HERMES_BO, HERMES_UO};
+    use crate::common::{
+        assert_no_trace_inside_walls, hermes_file, import_demonstrations, print_replay_summary, HERMES_BO, HERMES_UO,
+    };
 
-    /// Imports a recording into a scenario's frame and selects its
-    /// demonstrations, as `pedirl import --scenario` and `pedirl replay` do.
+    /// The recording `file` imported into `scenario`'s frame: (everything, the selection).
     fn demonstrations(file: &str, scenario: &Scenario) -> Option<(TrajectorySet, TrajectorySet)> {
-        let path = hermes_file(file)?;
-        let options = ImportOptions::default().with_transform(scenario.demo_transform);
-        let (all, report) = import_file(&path, TraceFormat::Juelich, &options).unwrap();
-        println!(
-            "{file}: {} pedestrians, {} samples read; {} and {} kept; repairs: {:?}",
-            report.pedestrians_read, report.samples_read, report.pedestrians_kept, report.samples_kept, report.repairs
-        );
-        let selected = scenario.demo_selection.select(&all).unwrap().set;
-        Some((all, selected))
-    }
-
-    /// No recorded position may lie inside a wall. Samples are at most
-    /// 0.13 m apart (2 m/s at 16 fps), so a sample pair can only straddle a
-    /// wall if one of them lies within 0.065 m of its centre line; the
-    /// margin asserted below rules that out.
-    fn assert_no_trace_inside_walls(scenario: &Scenario, set: &TrajectorySet) {
-        let mut point = Sensor::new(&scenario.wall_segments(), scenario.goal, 0.0, 1);
-        let mut closest = f64::INFINITY;
-        for t in &set.trajectories {
-            for s in &t.samples {
-                point.wall_readings(s.position);
-                closest = closest.min(point.clearance());
-            }
-        }
-        println!("{}: closest recorded position to a wall face: {closest:.3} m", scenario.name);
-        assert!(closest > 0.1, "{}: a trace comes within {closest} m of a wall face", scenario.name);
+        Some(import_demonstrations(&hermes_file(file)?, TraceFormat::Juelich, scenario))
     }
 
     fn check(file: &str, scenario_file: &str, expected_selected: usize) {
@@ -377,23 +353,7 @@ mod hermes {
         assert_eq!(selected.trajectories.len(), expected_selected);
         let replay = replay_trajectories(&scenario, &selected, &ReplayOptions::default()).unwrap();
         let summary = replay.summary();
-        println!(
-            "{}: selected {} of {}, replayed {}; penetration-free {} ({:.3}), deepest {:.3} m; \
-             residuals speed mean {:.4} max {:.4} v_max, heading mean {:.4} max {:.4} rad; routes {:?}; goal {}",
-            scenario.name,
-            selected.trajectories.len(),
-            all.trajectories.len(),
-            summary.replayed,
-            summary.penetration_free,
-            summary.penetration_free_share,
-            summary.max_penetration,
-            summary.residuals.speed_mean,
-            summary.residuals.speed_max,
-            summary.residuals.heading_mean,
-            summary.residuals.heading_max,
-            summary.routes,
-            summary.reached_goal
-        );
+        print_replay_summary(&scenario, &all, &selected, &summary);
         assert!(summary.skipped.is_empty());
         assert!(summary.penetration_free_share >= 0.95, "{}", summary.penetration_free_share);
         assert_eq!(summary.samples_outside_walls, 0);
