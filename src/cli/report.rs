@@ -50,9 +50,13 @@ pub fn print_headline(h: &Headline) {
     if let (Some(irl), Some(baseline), Some(uniform)) =
         (h.log_likelihood_irl, h.log_likelihood_baseline, h.log_likelihood_uniform)
     {
-        let verdict = if h.irl_learned == Some(true) { "IRL learned" } else { "IRL did NOT learn" };
+        let verdict = if h.irl_learned == Some(true) {
+            "IRL beats uniform choice, the baseline and its first iteration"
+        } else {
+            "IRL did NOT learn (it does not beat uniform choice, the baseline and its first iteration)"
+        };
         println!(
-            "  {verdict}: held-out log-likelihood per step IRL {irl:.3}, baseline {baseline:.3}, uniform {uniform:.3}"
+            "  held-out log-likelihood per step: IRL {irl:.3}, baseline {baseline:.3}, uniform {uniform:.3}: {verdict}"
         );
     }
     println!(

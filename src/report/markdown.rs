@@ -104,13 +104,26 @@ pub(super) fn render(report: &Report<'_>) -> String {
     let nats = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
     match (h.irl_learned, r.fidelity) {
         (Some(learned), Some(f)) => {
+            let reference = f.baseline.map_or(f.uniform, |b| b.per_step.max(f.uniform));
+            let gain = f.irl.map_or(0.0, |l| l.per_step - reference);
             let verdict = if learned {
-                "**Yes**: the learned policy explains the held-out demonstrations' actions better than uniform \
-                 choice and better than the goal-rewarded baseline."
+                format!(
+                    "**Yes, by {gain:.3} nats per step**: the learned policy explains the held-out demonstrations' \
+                     actions better than uniform choice, the goal-rewarded baseline and its own first iteration. \
+                     It reaches the goal in {} of fresh rollouts (the baseline {}).",
+                    percent(h.success_irl),
+                    percent(h.success_baseline)
+                )
             } else {
-                "**No**: the learned policy does not explain the held-out demonstrations' actions better than \
-                 uniform choice and the goal-rewarded baseline; treat the numbers below as those of a policy \
-                 that did not learn from the demonstrations."
+                format!(
+                    "**No**: the learned policy does not explain the held-out demonstrations' actions better than \
+                     uniform choice, the goal-rewarded baseline and its own first iteration ({gain:.3} nats per step \
+                     against the better of uniform and baseline); treat the numbers below as those of a policy that \
+                     did not learn from the demonstrations. It reaches the goal in {} of fresh rollouts (the \
+                     baseline {}).",
+                    percent(h.success_irl),
+                    percent(h.success_baseline)
+                )
             };
             let _ = writeln!(s, "{verdict}\n");
             let _ = writeln!(
