@@ -5,13 +5,21 @@ mod cli;
 use std::process::ExitCode;
 
 use clap::Parser;
+use std::io;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
+    let args = match cli::Cli::try_parse() {
+        Ok(args) => args,
+        Err(usage) => return usage_exit(&usage),
+    };
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of a pipe went away (`pedirl ... | head`): it wanted no
+        // more, and everything the command writes to files was written
+        // before it printed (docs/robustness.md, "Standard output").
+        Err(err) if cli::stdout_error(&err).is_some_and(cli::StdoutError::is_closed_pipe) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {}", error_chain(&err));
+            cli::stderr_line(format_args!("error: {}", error_chain(&err)));
             ExitCode::FAILURE
         }
     }
@@ -32,4 +40,18 @@ fn error_chain(err: &anyhow::Error) -> String {
         previous = text;
     }
     message
+}
+
+/// Prints clap's help, version or usage error (`clap::Error::exit` would
+/// ignore a failed write of `--help > /dev/full`) and returns its status; a
+/// closed pipe is quiet as in [`main`].
+fn usage_exit(usage: &clap::Error) -> ExitCode {
+    match usage.print() {
+        Ok(()) => ExitCode::from(u8::try_from(usage.exit_code()).unwrap_or(u8::MAX)),
+        Err(e) if e.kind() == io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            cli::stderr_line(format_args!("error: {}", cli::StdoutError { source: e }));
+            ExitCode::FAILURE
+        }
+    }
 }

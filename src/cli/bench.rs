@@ -91,9 +91,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         target_steps_per_second_per_core: TARGET_SHARE_OF_FLOOR * 1e6 / TRAINING_STEP_FLOOR_US,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print_report(&report);
+        print_report(&report)?;
     }
     Ok(())
 }
@@ -183,12 +183,12 @@ fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-fn print_report(r: &Report) {
-    println!("pedirl bench on `{}` ({} cores)", r.scenario, r.cores);
-    println!("{:<12} {:>7} {:>14} {:>10} {:>10}", "mode", "threads", "steps/s", "us/step", "of floor");
+fn print_report(r: &Report) -> Result<(), super::StdoutError> {
+    outln!("pedirl bench on `{}` ({} cores)", r.scenario, r.cores);
+    outln!("{:<12} {:>7} {:>14} {:>10} {:>10}", "mode", "threads", "steps/s", "us/step", "of floor");
     for m in &r.measurements {
         let floor_share = TRAINING_STEP_FLOOR_US / m.microseconds_per_step;
-        println!(
+        outln!(
             "{:<12} {:>7} {:>14.0} {:>10.2} {:>9.0}%",
             format!("{:?}", m.mode),
             m.threads,
@@ -198,12 +198,13 @@ fn print_report(r: &Report) {
         );
     }
     if let Some(rss) = r.peak_rss_mb {
-        println!("peak memory (RSS): {rss:.0} MB");
+        outln!("peak memory (RSS): {rss:.0} MB");
     }
-    println!(
+    outln!(
         "floor: {:.1} us per training step; target {:.0} steps/s per core ({:.0}% of the floor's speed)",
         r.training_step_floor_us,
         r.target_steps_per_second_per_core,
         100.0 * TARGET_SHARE_OF_FLOOR
     );
+    Ok(())
 }

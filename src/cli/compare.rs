@@ -86,7 +86,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         } else {
             let selected = SelectedTraces::select(&scenario, real, real_path)?;
             if let Some(note) = selected.note() {
-                eprintln!("{note}");
+                noteln!("{note}");
             }
             if selected.set.trajectories.is_empty() {
                 return Err(pedirl::study::StudyError::NoneSelected {
@@ -115,11 +115,11 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", out.display()))?;
     }
     if args.json {
-        println!("{}", String::from_utf8_lossy(&json));
+        outln!("{}", String::from_utf8_lossy(&json));
     } else {
-        print_report(&report);
+        print_report(&report)?;
         if let Some(out) = &args.out {
-            println!("wrote {}", out.display());
+            outln!("wrote {}", out.display());
         }
     }
     Ok(())
@@ -135,11 +135,11 @@ fn feature_comparison(dir: &Path, draws: usize, seed: u64) -> anyhow::Result<Fea
     })
 }
 
-fn print_report(report: &CompareReport) {
-    println!("compare on `{}`", report.scenario);
+fn print_report(report: &CompareReport) -> Result<(), super::StdoutError> {
+    outln!("compare on `{}`", report.scenario);
     if let Some(c) = &report.paths {
         let skipped = |n: usize| if n == 0 { String::new() } else { format!(" ({n} skipped: too short)") };
-        println!(
+        outln!(
             "  {} learned paths vs {} real traces{}{}, resampled to {} points",
             c.learned_paths,
             c.real_traces,
@@ -147,7 +147,7 @@ fn print_report(report: &CompareReport) {
             skipped(c.real_skipped.len()),
             c.points
         );
-        println!("  {:<34} {:>10} {:>10} {:>10} {:>10}", "metric (learned paths)", "mean", "median", "min", "max");
+        outln!("  {:<34} {:>10} {:>10} {:>10} {:>10}", "metric (learned paths)", "mean", "median", "min", "max");
         let s = &c.learned;
         let r = &c.real_spread;
         let rows: [(&str, Option<Stats>); 12] = [
@@ -166,29 +166,34 @@ fn print_report(report: &CompareReport) {
         ];
         for (name, stats) in rows {
             match stats {
-                Some(st) => println!(
+                Some(st) => outln!(
                     "  {name:<34} {:>10} {:>10} {:>10} {:>10}",
                     number(st.mean),
                     number(st.median),
                     number(st.min),
                     number(st.max)
                 ),
-                None => println!("  {name:<34} {:>10}", "-"),
+                None => outln!("  {name:<34} {:>10}", "-"),
             }
         }
         let pooled = s.speed_ks_pooled.map_or("-".to_string(), |v| format!("{v:.4}"));
-        println!("  reached the goal: {:.0}%; pooled speed KS: {pooled}", 100.0 * s.goal_share);
+        outln!("  reached the goal: {:.0}%; pooled speed KS: {pooled}", 100.0 * s.goal_share);
         let routes: Vec<String> = c
             .routes
             .iter()
             .map(|r| format!("{} {:.0}% real / {:.0}% learned", r.route, 100.0 * r.real, 100.0 * r.learned))
             .collect();
-        println!("  routes: {}", routes.join(", "));
+        outln!("  routes: {}", routes.join(", "));
     }
     if let Some(f) = &report.features {
-        println!(
+        outln!(
             "  feature expectations, best iteration {} ({} features): P = {:.3e}, P_random = {:.3e} (mean of {} draws)",
-            f.iteration, f.features, f.p, f.p_random, f.random_draws
+            f.iteration,
+            f.features,
+            f.p,
+            f.p_random,
+            f.random_draws
         );
     }
+    Ok(())
 }

@@ -63,17 +63,22 @@ fn synth(args: SynthArgs) -> anyhow::Result<()> {
     write_trajectories(&args.out, &output.set, Some(&scene))?;
     let s = &output.summary;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(s)?);
+        outln!("{}", serde_json::to_string_pretty(s)?);
     } else {
-        println!(
+        outln!(
             "{} synthetic walkers on `{}` along route `{}` (seed {}): {} samples at {} Hz",
-            s.walkers, s.scenario, s.route, s.seed, s.samples, s.config.sample_rate
+            s.walkers,
+            s.scenario,
+            s.route,
+            s.seed,
+            s.samples,
+            s.config.sample_rate
         );
-        println!(
+        outln!(
             "  preferred speed mean {:.3} sd {:.3} m/s; walked mean {:.3} m/s; mean duration {:.1} s; closest to a wall {:.3} m",
             s.mean_preferred_speed, s.sd_preferred_speed, s.mean_speed, s.mean_duration, s.min_clearance
         );
-        println!("wrote {}", args.out.display());
+        outln!("wrote {}", args.out.display());
     }
     Ok(())
 }

@@ -171,15 +171,22 @@ fn finish_with_sections(dir: &Path, report: &Report, sections: &[Section]) -> an
         .with_context(|| format!("cannot write the report into {}", dir.display()))?;
     for run in &report.runs {
         let (t, r) = (run.true_peak(), run.recovered_peak());
-        println!(
+        outln!(
             "{}: {} — policy loss {:.4}, reward loss {:.4}, true peak ({}, {}), recovered peak ({}, {})",
-            report.name, run.label, run.policy_loss, run.reward_loss, t.cell.x, t.cell.y, r.cell.x, r.cell.y
+            report.name,
+            run.label,
+            run.policy_loss,
+            run.reward_loss,
+            t.cell.x,
+            t.cell.y,
+            r.cell.x,
+            r.cell.y
         );
     }
     for f in &report.findings {
-        println!("  {f}");
+        outln!("  {f}");
     }
-    println!("wrote {} files into {}", files.len(), dir.display());
+    outln!("wrote {} files into {}", files.len(), dir.display());
     Ok(())
 }
 

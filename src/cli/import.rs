@@ -81,16 +81,16 @@ pub fn run(args: ImportArgs) -> anyhow::Result<()> {
     write_trajectories(&args.out, &set, scene.as_ref())?;
 
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print_report(&report);
+        print_report(&report)?;
         if let (Some(s), TraceFormat::Mcap) = (&scenario, args.format) {
-            println!(
+            outln!(
                 "  note: MCAP input is not moved by the scenario's demo_transform; only the scene of `{}` was added",
                 s.name
             );
         }
-        println!("wrote {} ({} trajectories)", args.out.display(), set.trajectories.len());
+        outln!("wrote {} ({} trajectories)", args.out.display(), set.trajectories.len());
     }
     Ok(())
 }
@@ -152,24 +152,24 @@ fn read_options(path: &Path) -> anyhow::Result<ImportOptions> {
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("import options {}: {e}", path.display()))
 }
 
-fn print_report(r: &ImportReport) {
-    println!("imported {} ({}, layout {})", r.file.display(), r.format.name(), r.layout);
+fn print_report(r: &ImportReport) -> Result<(), super::StdoutError> {
+    outln!("imported {} ({}, layout {})", r.file.display(), r.format.name(), r.layout);
     let rate = match (r.frame_rate, r.frame_step) {
         (Some(rate), Some(step)) => format!("{rate} fps, frame step {step}, "),
         (Some(rate), None) => format!("{rate} Hz, "),
         _ => String::new(),
     };
-    println!("  {rate}unit {} m, {} comment/blank lines ignored", r.unit_scale, r.lines_ignored);
-    println!("  pedestrians: {} read, {} kept", r.pedestrians_read, r.pedestrians_kept);
-    println!("  samples: {} read, {} kept", r.samples_read, r.samples_kept);
+    outln!("  {rate}unit {} m, {} comment/blank lines ignored", r.unit_scale, r.lines_ignored);
+    outln!("  pedestrians: {} read, {} kept", r.pedestrians_read, r.pedestrians_kept);
+    outln!("  samples: {} read, {} kept", r.samples_read, r.samples_kept);
     if r.repairs.is_empty() {
-        println!("  repairs and drops: none");
+        outln!("  repairs and drops: none");
     }
     for repair in &r.repairs {
         let shown: Vec<String> = repair.pedestrians.iter().take(10).map(u64::to_string).collect();
         let more = repair.pedestrians.len().saturating_sub(shown.len());
         let more = if more > 0 { format!(" and {more} more") } else { String::new() };
-        println!(
+        outln!(
             "  {}: {} times, {} samples, pedestrians {}{more} ({})",
             serde_json::to_value(repair.kind).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
             repair.count,
@@ -178,4 +178,5 @@ fn print_report(r: &ImportReport) {
             repair.reason
         );
     }
+    Ok(())
 }

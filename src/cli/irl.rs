@@ -27,9 +27,9 @@ pub fn run(args: IrlArgs) -> anyhow::Result<()> {
     let mut progress = StudyProgress::new();
     let (summary, _lock) = study.run(&args.out, args.study.resume, &mut |e| progress.show(e))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_summary(&summary, &args.out);
+        print_summary(&summary, &args.out)?;
     }
     Ok(())
 }

@@ -1,5 +1,9 @@
 //! Command definitions and dispatch.
 
+// First, so that its macros are in scope in every command module.
+#[macro_use]
+mod output;
+
 mod bench;
 mod compare;
 mod demos;
@@ -19,6 +23,8 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+
+pub use output::{stderr_line, stdout_error, StdoutError};
 
 use pedirl::scenario::Scenario;
 

@@ -76,7 +76,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
 
     // Loud, on stderr, one line per problem.
     for demo in replay.flagged() {
-        eprintln!(
+        noteln!(
             "warning: trajectory {} ({}) penetrates a wall by {:.3} m at t = {:.2} s (tolerance {} m)",
             demo.trajectory_id,
             demo.source.origin,
@@ -86,20 +86,20 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
         );
     }
     for demo in replay.demos.iter().filter(|d| d.stats.samples_outside_walls > 0) {
-        eprintln!(
+        noteln!(
             "warning: trajectory {} has {} samples outside the walls' bounding box; are the traces in this scenario's frame (pedirl import --scenario)?",
             demo.trajectory_id, demo.stats.samples_outside_walls
         );
     }
     for skip in &replay.skipped {
-        eprintln!("warning: trajectory {} ({}) skipped: {}", skip.trajectory_id, skip.origin, skip.reason);
+        noteln!("warning: trajectory {} ({}) skipped: {}", skip.trajectory_id, skip.origin, skip.reason);
     }
 
     let summary = replay.write(&args.out)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_summary(&summary, &args.out);
+        print_summary(&summary, &args.out)?;
     }
     Ok(())
 }
@@ -109,20 +109,20 @@ fn read_toml<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> anyhow:
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("{what} {}: {e}", path.display()))
 }
 
-fn print_summary(s: &ReplaySummary, out: &Path) {
+fn print_summary(s: &ReplaySummary, out: &Path) -> Result<(), super::StdoutError> {
     if let Some(sel) = &s.selection {
         let rejected: Vec<String> = sel.rejected.iter().map(|(r, n)| format!("{n} {r}")).collect();
         let rejected = if rejected.is_empty() { "none".to_string() } else { rejected.join(", ") };
-        println!("selected {} of {} trajectories (rejected: {rejected})", sel.selected, sel.considered);
+        outln!("selected {} of {} trajectories (rejected: {rejected})", sel.selected, sel.considered);
     }
-    println!(
+    outln!(
         "replayed {} trajectories ({} states) in `{}`, {} skipped",
         s.replayed,
         s.states,
         s.scenario,
         s.skipped.len()
     );
-    println!(
+    outln!(
         "  without wall penetration above {} m: {} of {} ({:.1}%); deepest {:.3} m",
         s.penetration_tolerance,
         s.penetration_free,
@@ -131,16 +131,17 @@ fn print_summary(s: &ReplaySummary, out: &Path) {
         s.max_penetration
     );
     let r = &s.residuals;
-    println!(
+    outln!(
         "  action fit over {} actions: speed residual mean {:.4} max {:.4} v_max, heading residual mean {:.4} max {:.4} rad",
         r.actions, r.speed_mean, r.speed_max, r.heading_mean, r.heading_max
     );
     let routes: Vec<String> = s.routes.iter().map(|(name, n)| format!("{name} {n}")).collect();
-    println!(
+    outln!(
         "  routes: {}; reached goal: {}; states above max speed: {}",
         routes.join(", "),
         s.reached_goal,
         s.steps_above_max_speed
     );
-    println!("  wrote {}/{{{REPLAY_FILE}, {SUMMARY_FILE}}}", out.display());
+    outln!("  wrote {}/{{{REPLAY_FILE}, {SUMMARY_FILE}}}", out.display());
+    Ok(())
 }

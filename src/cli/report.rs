@@ -27,31 +27,32 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
     let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
     let real = run.real()?;
     if let Some(note) = real.note() {
-        eprintln!("{note}");
+        noteln!("{note}");
     }
     let out = args.out.unwrap_or_else(|| run.files.report_dir());
     let headline = write_study_report(&run, &real.set, &out)?;
-    println!("wrote {}", out.join("report.md").display());
-    print_headline(&headline);
+    outln!("wrote {}", out.join("report.md").display());
+    print_headline(&headline)?;
     Ok(())
 }
 
 /// The headline numbers, one line each.
-pub fn print_headline(h: &Headline) {
+pub fn print_headline(h: &Headline) -> Result<(), super::StdoutError> {
     let route = h.route.as_deref().unwrap_or("none");
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
-    println!(
+    outln!(
         "  route `{route}` to the goal: baseline {:.0}%, IRL {:.0}%; success: baseline {:.0}%, IRL {:.0}%",
         100.0 * h.route_share_baseline,
         100.0 * h.route_share_irl,
         100.0 * h.success_baseline,
         100.0 * h.success_irl
     );
-    println!("  feature expectations (iteration {}): P = {:.3e}, P_random = {:.3e}", h.best_iteration, h.p, h.p_random);
-    println!(
+    outln!("  feature expectations (iteration {}): P = {:.3e}, P_random = {:.3e}", h.best_iteration, h.p, h.p_random);
+    outln!(
         "  path Procrustes to the nearest real trace: IRL {}, baseline {}; real vs nearest other real {}",
         opt(h.procrustes_irl_vs_real),
         opt(h.procrustes_baseline_vs_real),
         opt(h.procrustes_real_vs_real)
     );
+    Ok(())
 }

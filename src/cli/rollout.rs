@@ -103,7 +103,7 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     }
     writer.finish()?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&evaluation)?);
+        outln!("{}", serde_json::to_string_pretty(&evaluation)?);
     } else {
         let routes = evaluation
             .route_shares
@@ -111,14 +111,14 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
             .map(|(n, s)| format!("{n} {:.0}%", 100.0 * s))
             .collect::<Vec<_>>()
             .join(", ");
-        println!(
+        outln!(
             "{} episodes: success {:.1}%, mean path {:.2} m, wall contacts {:.2}/episode, routes: {routes}",
             evaluation.episodes,
             100.0 * evaluation.success_rate,
             evaluation.mean_success_path_length,
             evaluation.mean_wall_contacts
         );
-        println!("wrote {}", args.out.display());
+        outln!("wrote {}", args.out.display());
     }
     Ok(())
 }

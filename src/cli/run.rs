@@ -31,7 +31,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let (mut summary, lock) = study.run(&args.out, args.study.resume, &mut |e| progress.show(e))?;
     let finished = StudyRun::open(&args.out, &OpenOptions::default())?;
     let report_dir = finished.files.report_dir();
-    eprintln!("writing the report into {}", report_dir.display());
+    noteln!("writing the report into {}", report_dir.display());
     let real = finished.real()?;
     let headline = write_study_report(&finished, &real.set, &report_dir)?;
     let replay = write_replay(&finished, study.config().seed)?;
@@ -40,20 +40,23 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     drop(lock);
 
     let out = args.out.display();
-    println!(
+    outln!(
         "study on `{}`: {} IRL iterations, best iteration {}, {:.1} s",
-        summary.irl.scenario, summary.irl.iterations, summary.irl.best.iteration, summary.irl.wall_time_s
+        summary.irl.scenario,
+        summary.irl.iterations,
+        summary.irl.best.iteration,
+        summary.irl.wall_time_s
     );
     if let Some(h) = &summary.headline {
-        print_headline(h);
+        print_headline(h)?;
     }
-    println!("  report:   {}", report_dir.join("report.md").display());
-    println!("  rollouts: {out}/baseline/rollouts.mcap (Sarsa baseline), {out}/best/rollouts.mcap (IRL)");
+    outln!("  report:   {}", report_dir.join("report.md").display());
+    outln!("  rollouts: {out}/baseline/rollouts.mcap (Sarsa baseline), {out}/best/rollouts.mcap (IRL)");
     match replay {
-        Some(path) => println!("  replay:   {}", path.display()),
-        None => println!("  replay:   needs the `rerun` feature: `cargo run --release --features rerun -- view {out}`"),
+        Some(path) => outln!("  replay:   {}", path.display()),
+        None => outln!("  replay:   needs the `rerun` feature: `cargo run --release --features rerun -- view {out}`"),
     }
-    println!("  summary:  {out}/summary.json");
+    outln!("  summary:  {out}/summary.json");
     Ok(())
 }
 

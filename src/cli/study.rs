@@ -169,7 +169,7 @@ impl StudyArgs {
     /// true: the command has nothing more to do.
     pub fn printed_config(&self) -> anyhow::Result<bool> {
         if self.print_config {
-            print!("{}", self.config()?.to_toml()?);
+            out!("{}", self.config()?.to_toml()?);
         }
         Ok(self.print_config)
     }
@@ -179,7 +179,7 @@ impl StudyArgs {
     pub fn study(&self) -> anyhow::Result<Study> {
         let study = Study::new(self.config()?, self.resume)?;
         for note in study.demonstrations().notes() {
-            eprintln!("{note}");
+            noteln!("{note}");
         }
         Ok(study)
     }
@@ -207,10 +207,10 @@ impl StudyProgress {
     pub fn show(&mut self, event: StudyEvent<'_>) {
         match event {
             StudyEvent::BaselineReused { dir } => {
-                eprintln!("using the Sarsa(lambda) baseline already trained in {}", dir.display());
+                noteln!("using the Sarsa(lambda) baseline already trained in {}", dir.display());
             }
             StudyEvent::BaselineStarted { episodes, dir } => {
-                eprintln!("training the Sarsa(lambda) baseline ({episodes} episodes) into {}", dir.display());
+                noteln!("training the Sarsa(lambda) baseline ({episodes} episodes) into {}", dir.display());
                 self.bar = Some(super::progress_bar(episodes, "baseline episodes"));
             }
             StudyEvent::BaselineProgress { done } => self.with_bar(|b| b.set_position(done)),
@@ -244,9 +244,9 @@ impl StudyProgress {
 }
 
 /// The run's summary in a few lines.
-pub fn print_summary(s: &StudySummary, out: &std::path::Path) {
+pub fn print_summary(s: &StudySummary, out: &std::path::Path) -> Result<(), super::StdoutError> {
     let route = s.irl.demonstrated_route.as_deref().unwrap_or("none");
-    println!(
+    outln!(
         "IRL on `{}`: {} iterations in {:.1} s ({:.1} s per iteration), {} demonstrations ({} states), {} prototypes, sigma {:.3}",
         s.irl.scenario,
         s.irl.iterations,
@@ -257,7 +257,7 @@ pub fn print_summary(s: &StudySummary, out: &std::path::Path) {
         s.irl.prototypes,
         s.irl.sigma
     );
-    println!(
+    outln!(
         "  best iteration {}: route `{route}` {:.0}%, success {:.0}%; last 10 iterations: route {:.0}%, success {:.0}%",
         s.irl.best.iteration,
         100.0 * s.irl.best.route_share,
@@ -266,7 +266,7 @@ pub fn print_summary(s: &StudySummary, out: &std::path::Path) {
         100.0 * s.irl.success_rate_last_10
     );
     for (name, e) in [("baseline (Sarsa, greedy)", &s.baseline), ("IRL best (soft policy)", &s.irl_best)] {
-        println!(
+        outln!(
             "  {name}: route `{route}` to the goal {:.0}% of {} rollouts, success {:.0}%, wall contacts {:.2}/episode, mean path {:.2} m",
             100.0 * e.route_goal_share(route),
             e.episodes,
@@ -275,8 +275,9 @@ pub fn print_summary(s: &StudySummary, out: &std::path::Path) {
             e.mean_success_path_length
         );
     }
-    println!(
+    outln!(
         "  wrote {}/{{summary.json, iterations.csv, iterations.jsonl, model.json, best/, baseline/rollouts.mcap}}",
         out.display()
     );
+    Ok(())
 }

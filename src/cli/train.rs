@@ -93,14 +93,14 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
     })?;
     bar.finish_and_clear();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_summary(&summary, &out);
+        print_summary(&summary, &out)?;
     }
     Ok(())
 }
 
-fn print_summary(s: &TrainingSummary, out: &std::path::Path) {
+fn print_summary(s: &TrainingSummary, out: &std::path::Path) -> Result<(), super::StdoutError> {
     let shares = |e: &pedirl::learners::Evaluation| {
         e.route_shares
             .iter()
@@ -108,18 +108,23 @@ fn print_summary(s: &TrainingSummary, out: &std::path::Path) {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!(
+    outln!(
         "trained {} on `{}`: {} episodes, {} steps in {:.1} s ({:.0} steps/s)",
-        s.algo, s.scenario, s.episodes, s.env_steps, s.wall_time_s, s.steps_per_second
+        s.algo,
+        s.scenario,
+        s.episodes,
+        s.env_steps,
+        s.wall_time_s,
+        s.steps_per_second
     );
-    println!(
+    outln!(
         "  last {} episodes: success {:.1}%, mean path {:.2} m, routes: {}",
         s.last_window.episodes,
         100.0 * s.last_window.success_rate,
         s.mean_path_length,
         shares(&s.last_window)
     );
-    println!(
+    outln!(
         "  greedy evaluation ({} episodes): success {:.1}%, mean path {:.2} m, wall contacts {:.2}/episode, routes: {}",
         s.greedy_evaluation.episodes,
         100.0 * s.greedy_evaluation.success_rate,
@@ -127,5 +132,6 @@ fn print_summary(s: &TrainingSummary, out: &std::path::Path) {
         s.greedy_evaluation.mean_wall_contacts,
         shares(&s.greedy_evaluation)
     );
-    println!("  wrote {}/{{q.bin, curve.csv, summary.json}}", out.display());
+    outln!("  wrote {}/{{q.bin, curve.csv, summary.json}}", out.display());
+    Ok(())
 }

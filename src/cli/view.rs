@@ -46,9 +46,9 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
     let recorded = pedirl::view::record_study(&run, args.out.as_deref(), args.episodes, args.seed)?;
     for note in &recorded.notes {
-        eprintln!("{note}");
+        noteln!("{note}");
     }
-    println!(
+    outln!(
         "wrote {} ({} bytes): {} demonstrations, {} baseline and {} IRL episodes on `{}`, {} entities",
         recorded.path.display(),
         recorded.bytes,
@@ -62,7 +62,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     if args.spawn {
         open_viewer(&recorded.path, &version)
     } else {
-        println!("open it with `rerun {}` (viewer: pip install rerun-sdk=={version})", recorded.path.display());
+        outln!("open it with `rerun {}` (viewer: pip install rerun-sdk=={version})", recorded.path.display());
         Ok(())
     }
 }
@@ -84,7 +84,7 @@ fn open_viewer(path: &std::path::Path, version: &str) -> anyhow::Result<()> {
 
     match std::process::Command::new("rerun").arg(path).spawn() {
         Ok(_viewer) => {
-            println!("opened {} in the rerun viewer", path.display());
+            outln!("opened {} in the rerun viewer", path.display());
             Ok(())
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => anyhow::bail!(

@@ -21,6 +21,7 @@ mod qfunction_file;
 mod replay;
 mod report;
 mod scenario_validation;
+mod stdout;
 mod study;
 mod tabular;
 mod view;
