@@ -70,6 +70,23 @@ struct CompareReport {
 }
 
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    if let Some(out) = &args.out {
+        let irl_files = args.irl.as_deref().map(IrlFiles::new);
+        let (model, records) = match &irl_files {
+            Some(f) => (Some(f.model()), Some(f.iterations_jsonl())),
+            None => (None, None),
+        };
+        super::check_output(
+            out,
+            &[
+                args.scenario.as_deref(),
+                args.real.as_deref(),
+                args.learned.as_deref(),
+                model.as_deref(),
+                records.as_deref(),
+            ],
+        )?;
+    }
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let mut report = CompareReport {
         scenario: scenario.name.clone(),

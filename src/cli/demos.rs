@@ -44,6 +44,7 @@ pub fn run(cmd: DemosCommand) -> anyhow::Result<()> {
 }
 
 fn synth(args: SynthArgs) -> anyhow::Result<()> {
+    super::check_output(&args.out, &[args.scenario.as_deref(), args.config.as_deref()])?;
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let config: WalkerConfig = match &args.config {
         Some(path) => {

@@ -109,6 +109,13 @@ fn progress_bar(total: u64, unit: &str) -> ProgressBar {
     bar
 }
 
+/// Refuses an output file that is one of the command's inputs, a device, a
+/// FIFO or a directory (`pedirl::store::output`), before any work is done.
+fn check_output(out: &Path, inputs: &[Option<&Path>]) -> anyhow::Result<()> {
+    let inputs: Vec<&Path> = inputs.iter().flatten().copied().collect();
+    Ok(pedirl::store::output::check_not_input(out, &inputs)?)
+}
+
 /// Default output directory under `runs/`.
 fn default_out(name: &str) -> PathBuf {
     PathBuf::from("runs").join(name)

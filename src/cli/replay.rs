@@ -42,6 +42,11 @@ pub struct ReplayArgs {
 }
 
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
+    let inputs =
+        [Some(args.traces.as_path()), args.scenario.as_deref(), args.select.as_deref(), args.options.as_deref()];
+    for name in [REPLAY_FILE, SUMMARY_FILE] {
+        super::check_output(&args.out.join(name), &inputs)?;
+    }
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let mut options: ReplayOptions = match &args.options {
         Some(path) => read_toml(path, "replay options")?,

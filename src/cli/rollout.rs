@@ -47,6 +47,7 @@ pub struct RolloutArgs {
 }
 
 pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
+    super::check_output(&args.out, &[Some(&args.policy), args.scenario.as_deref()])?;
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let q = QFunction::load(&args.policy)?;
     q.check_fits(&scenario.q_spec(), &args.policy.display().to_string())?;

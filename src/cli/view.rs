@@ -43,6 +43,9 @@ pub struct ViewArgs {
 pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     use pedirl::study::{OpenOptions, StudyRun};
 
+    if let Some(out) = &args.out {
+        check_not_a_run_input(out, &args)?;
+    }
     let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
     let recorded = pedirl::view::record_study(&run, args.out.as_deref(), args.episodes, args.seed)?;
     for note in &recorded.notes {
@@ -65,6 +68,23 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         outln!("open it with `rerun {}` (viewer: pip install rerun-sdk=={version})", recorded.path.display());
         Ok(())
     }
+}
+
+/// Refuses `--out` onto a file the recording is made from: the scenario,
+/// the demonstrations, or a file of the run directory (or of its `best/`
+/// and `baseline/`) other than its own `replay.rrd`.
+#[cfg(feature = "rerun")]
+fn check_not_a_run_input(out: &std::path::Path, args: &ViewArgs) -> anyhow::Result<()> {
+    use pedirl::study::StudyFiles;
+
+    let files = StudyFiles::new(&args.run_dir);
+    let mut inputs: Vec<PathBuf> = args.scenario.iter().chain(&args.demos).cloned().collect();
+    for dir in [args.run_dir.clone(), files.irl().best_dir(), files.baseline_dir()] {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        inputs.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_file() && *p != files.replay()));
+    }
+    let inputs: Vec<Option<&std::path::Path>> = inputs.iter().map(|p| Some(p.as_path())).collect();
+    super::check_output(out, &inputs)
 }
 
 #[cfg(not(feature = "rerun"))]

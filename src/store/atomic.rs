@@ -1,11 +1,19 @@
 //! Atomic file writes: write a temporary file beside the target and rename
 //! it into place, so an interrupted run never leaves a half-written file.
 
+use std::ffi::OsString;
 use std::fs::File;
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Name prefix of the temporary files [`write_atomically`] creates.
+use tempfile::NamedTempFile;
+
+use super::output::resolve_output;
+
+/// Name prefix of every temporary file pedirl creates (atomic writes and
+/// the MCAP writer alike): `.pedirl-<target name>.<random>.tmp`, beside the
+/// file it will replace. One rule, so [`is_temp_name`] recognises them all
+/// and the run-directory lock can remove what a killed run left.
 pub const TEMP_PREFIX: &str = ".pedirl-";
 /// Name suffix of those temporary files.
 pub const TEMP_SUFFIX: &str = ".tmp";
@@ -22,36 +30,58 @@ pub const PAUSE_IN_WRITE_ENV: &str = "PEDIRL_TEST_PAUSE_IN_WRITE";
 /// The marker [`PAUSE_IN_WRITE_ENV`] prints before it sleeps.
 pub const PAUSED_MARKER: &str = "pedirl: paused in the write of";
 
-/// True for the name of a temporary file of [`write_atomically`].
+/// True for the name of a temporary file of [`temp_file_beside`].
 pub fn is_temp_name(name: &str) -> bool {
     name.starts_with(TEMP_PREFIX) && name.ends_with(TEMP_SUFFIX)
 }
 
-/// Writes `path` by calling `write` on a temporary file in the same
-/// directory, syncing it, and renaming it over `path`. On any error the
-/// temporary file is removed and `path` is untouched.
-pub fn write_atomically<F>(path: &Path, write: F) -> io::Result<()>
-where
-    F: FnOnce(&mut File) -> io::Result<()>,
-{
-    let dir = match path.parent() {
+/// True for the temporary name the MCAP writer used before [`TEMP_PREFIX`]
+/// was the one rule (`.<name>.mcap.<random>.tmp`), so the lock also removes
+/// those left by a killed run of an older pedirl.
+pub fn is_legacy_temp_name(name: &str) -> bool {
+    name.starts_with('.') && name.ends_with(TEMP_SUFFIX) && name.contains(".mcap.")
+}
+
+/// The file a write of `path` replaces ([`resolve_output`]: `path`, or the
+/// target of its symbolic links) and a new temporary file beside it, in the
+/// same directory so that the final rename is atomic. Refuses a `path` that
+/// is a directory, device, FIFO or socket.
+pub fn temp_file_beside(path: &Path) -> io::Result<(PathBuf, NamedTempFile)> {
+    let target = resolve_output(path)?;
+    let dir = match target.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    let mut prefix = OsString::from(TEMP_PREFIX);
+    prefix.push(target.file_name().unwrap_or_default());
+    prefix.push(".");
     let mut builder = tempfile::Builder::new();
-    builder.prefix(TEMP_PREFIX).suffix(TEMP_SUFFIX);
+    builder.prefix(&prefix).suffix(TEMP_SUFFIX);
     // Temporary files default to mode 0600; the output should get the usual
-    // permissions (0666 less the umask), as the MCAP writer's do.
+    // permissions (0666 less the umask) like any other created file.
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    let mut tmp = builder.tempfile_in(dir)?;
+    let tmp = builder.tempfile_in(dir)?;
+    Ok((target, tmp))
+}
+
+/// Writes `path` by calling `write` on a temporary file in the same
+/// directory, syncing it, and renaming it over `path` (through a symbolic
+/// link: the link's target is replaced). On any error the temporary file
+/// is removed and `path` is untouched; a `path` that is not a regular file
+/// is refused ([`resolve_output`]).
+pub fn write_atomically<F>(path: &Path, write: F) -> io::Result<()>
+where
+    F: FnOnce(&mut File) -> io::Result<()>,
+{
+    let (target, mut tmp) = temp_file_beside(path)?;
     write(tmp.as_file_mut())?;
     pause_if_requested(path, tmp.as_file())?;
     tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
+    tmp.persist(&target).map_err(|e| e.error)?;
     Ok(())
 }
 

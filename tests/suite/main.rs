@@ -17,6 +17,7 @@ mod irl;
 mod layering;
 mod learning;
 mod mcap_roundtrip;
+mod output_paths;
 mod qfunction_file;
 mod replay;
 mod report;

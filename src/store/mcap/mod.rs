@@ -89,6 +89,10 @@ const PREALLOC_SAMPLES_LIMIT: usize = 1 << 16;
 /// the file concerned.
 #[derive(Debug, Error)]
 pub enum McapError {
+    /// The output path is not one pedirl may write
+    /// ([`crate::store::output`]).
+    #[error(transparent)]
+    Output(#[from] crate::store::output::OutputPathError),
     /// The file (or its temporary sibling) could not be created, read,
     /// written or renamed.
     #[error("{}: {action}: {source}", .path.display())]

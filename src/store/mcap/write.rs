@@ -3,7 +3,6 @@
 use super::foxglove::*;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::fs;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
@@ -56,7 +55,10 @@ pub fn write_trajectories(path: &Path, set: &TrajectorySet, scene: Option<&Scene
 ///
 /// [`finish`]: TrajectoryWriter::finish
 pub struct TrajectoryWriter {
+    /// The output path as given (named in errors).
     path: PathBuf,
+    /// The file the finished output replaces (`path` through its links).
+    target: PathBuf,
     mcap: ::mcap::Writer<BufWriter<NamedTempFile>>,
     meta: TrajectorySetMeta,
     info: Channel,
@@ -89,7 +91,7 @@ impl TrajectoryWriter {
         if let Some(scene) = scene {
             validate_scene(path, scene)?;
         }
-        let temp = create_temp_sibling(path)?;
+        let (target, temp) = create_temp_sibling(path)?;
 
         let options = ::mcap::WriteOptions::new()
             .library(format!("pedirl/{} ({})", env!("CARGO_PKG_VERSION"), ::mcap::LIBRARY_IDENTIFIER))
@@ -117,6 +119,7 @@ impl TrajectoryWriter {
 
         let mut writer = Self {
             path: path.to_path_buf(),
+            target,
             mcap,
             meta,
             info,
@@ -196,7 +199,8 @@ impl TrajectoryWriter {
             .map_err(|e| io_error(&path, "cannot flush the temporary file", e.into_error()))?;
         // Make the data durable before the rename makes it visible.
         temp.as_file().sync_all().map_err(|e| io_error(&path, "cannot sync the temporary file", e))?;
-        temp.persist(&path).map_err(|e| io_error(&path, "cannot move the temporary file into place", e.error))?;
+        temp.persist(&self.target)
+            .map_err(|e| io_error(&path, "cannot move the temporary file into place", e.error))?;
         Ok(())
     }
 
@@ -255,31 +259,21 @@ impl TrajectoryWriter {
     }
 }
 
-/// Creates the temporary file in the destination's directory, so the final
-/// rename stays on one file system and is atomic.
-pub(super) fn create_temp_sibling(path: &Path) -> Result<NamedTempFile, McapError> {
-    let file_name = path.file_name().ok_or_else(|| McapError::InvalidInput {
-        path: path.to_path_buf(),
-        what: "the output path".to_string(),
-        reason: "it has no file name",
-    })?;
-    let dir = match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() => dir,
-        _ => Path::new("."),
-    };
-    let mut prefix = std::ffi::OsString::from(".");
-    prefix.push(file_name);
-    prefix.push(".");
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(".tmp");
-    // Temporary files default to mode 0600; the output should get the usual
-    // permissions (0666 less the umask) like any other created file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(fs::Permissions::from_mode(0o666));
+/// Creates the temporary file beside the destination (the one rule of
+/// [`crate::store::atomic::temp_file_beside`]: same directory, so the final
+/// rename is atomic; through a symbolic link; never over a special file).
+/// Returns the file to replace and the temporary file.
+pub(super) fn create_temp_sibling(path: &Path) -> Result<(PathBuf, NamedTempFile), McapError> {
+    if path.file_name().is_none() {
+        return Err(McapError::InvalidInput {
+            path: path.to_path_buf(),
+            what: "the output path".to_string(),
+            reason: "it has no file name",
+        });
     }
-    builder.tempfile_in(dir).map_err(|e| io_error(path, "cannot create a temporary file next to it", e))
+    crate::store::output::resolve_output(path)?;
+    crate::store::atomic::temp_file_beside(path)
+        .map_err(|e| io_error(path, "cannot create a temporary file next to it", e))
 }
 
 pub(super) fn write_error(path: &Path, source: ::mcap::McapError) -> McapError {
