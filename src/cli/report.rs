@@ -3,7 +3,10 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::Args;
+
+use pedirl::store::lock::DirLock;
 
 use pedirl::report::write_study_report;
 use pedirl::study::{Headline, OpenOptions, StudyRun};
@@ -29,8 +32,17 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
     if let Some(note) = real.note() {
         noteln!("{note}");
     }
-    let out = args.out.unwrap_or_else(|| run.files.report_dir());
+    // The run directory is locked for the default report folder inside it
+    // (a run still writing there is refused), else the report folder;
+    // either way what a killed report left is removed under the lock.
+    let (out, locked) = match args.out {
+        Some(out) => (out.clone(), out),
+        None => (run.files.report_dir(), args.run_dir.clone()),
+    };
+    std::fs::create_dir_all(&locked).with_context(|| format!("creating {}", locked.display()))?;
+    let lock = DirLock::acquire(&locked)?;
     let headline = write_study_report(&run, &real.set, &out)?;
+    drop(lock);
     outln!("wrote {}", out.join("report.md").display());
     print_headline(&headline)?;
     Ok(())

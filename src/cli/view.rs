@@ -47,7 +47,15 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         check_not_a_run_input(out, &args)?;
     }
     let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
+    // The default recording goes into the run directory: locked, so that a
+    // run still writing there is refused and what a killed one left is
+    // removed.
+    let lock = match &args.out {
+        None => Some(pedirl::store::lock::DirLock::acquire(&args.run_dir)?),
+        Some(_) => None,
+    };
     let recorded = pedirl::view::record_study(&run, args.out.as_deref(), args.episodes, args.seed)?;
+    drop(lock);
     for note in &recorded.notes {
         noteln!("{note}");
     }

@@ -88,7 +88,7 @@ where
 /// The [`PAUSE_IN_WRITE_ENV`] hook: returns at once unless this write of
 /// `path` is the one it names.
 #[cfg(feature = "test-hooks")]
-fn pause_if_requested(path: &Path, tmp: &File) -> io::Result<()> {
+pub(crate) fn pause_if_requested(path: &Path, tmp: &File) -> io::Result<()> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::time::Duration;
 
@@ -117,7 +117,7 @@ fn pause_if_requested(path: &Path, tmp: &File) -> io::Result<()> {
 /// Without the `test-hooks` feature there is no hook.
 #[cfg(not(feature = "test-hooks"))]
 #[inline]
-fn pause_if_requested(_path: &Path, _tmp: &File) -> io::Result<()> {
+pub(crate) fn pause_if_requested(_path: &Path, _tmp: &File) -> io::Result<()> {
     Ok(())
 }
 

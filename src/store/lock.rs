@@ -9,7 +9,9 @@
 //! the old one.
 //!
 //! Under the lock, temporary files (`.pedirl-*.tmp`) that a killed run left
-//! behind are removed: no other run can be writing them.
+//! behind are removed, in the run directory and its subdirectories (`best/`,
+//! `baseline/`, `report/`, `report/figures/`): no other run can be writing
+//! them.
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::path::{Path, PathBuf};
@@ -79,27 +81,49 @@ impl DirLock {
         }
     }
 
-    /// Removes temporary files of [`super::atomic::write_atomically`] left
-    /// in `dir` (the locked directory or one inside it) by a killed run.
-    /// Safe only under the lock: no other run can be writing there.
+    /// Removes temporary files ([`super::atomic::is_temp_name`], and the
+    /// MCAP writer's older names, [`super::atomic::is_legacy_temp_name`])
+    /// left by a killed run in `dir` (the locked directory or one inside it)
+    /// and in its subdirectories down to [`CLEANUP_DEPTH`] levels (`best/`,
+    /// `baseline/`, `report/`, `report/figures/`). Symbolic links are not
+    /// followed: what they point to is not this directory's. Safe only
+    /// under the lock: no other run can be writing there.
     pub fn remove_stale_temp_files(&self, dir: &Path) -> Result<(), LockError> {
-        let Ok(entries) = std::fs::read_dir(dir) else {
-            // Nothing there yet, so nothing stale.
-            return Ok(());
-        };
-        for entry in entries.flatten() {
-            if entry.file_name().to_str().is_some_and(super::atomic::is_temp_name) {
-                let path = entry.path();
-                std::fs::remove_file(&path).map_err(|source| LockError::Cleanup { file: path, source })?;
-            }
-        }
-        Ok(())
+        remove_temp_files_in(dir, CLEANUP_DEPTH)
     }
 
     /// The locked directory.
     pub fn dir(&self) -> &Path {
         &self.dir
     }
+}
+
+/// Levels of subdirectories below a run directory that the lock cleans:
+/// the deepest folder pedirl writes into is `report/figures/`.
+pub const CLEANUP_DEPTH: usize = 2;
+
+fn remove_temp_files_in(dir: &Path, depth: usize) -> Result<(), LockError> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        // Nothing there yet, so nothing stale.
+        return Ok(());
+    };
+    for entry in entries.flatten() {
+        let Ok(file_type) = entry.file_type() else { continue };
+        let path = entry.path();
+        if file_type.is_dir() {
+            if depth > 0 {
+                remove_temp_files_in(&path, depth - 1)?;
+            }
+        } else if file_type.is_file()
+            && entry
+                .file_name()
+                .to_str()
+                .is_some_and(|n| super::atomic::is_temp_name(n) || super::atomic::is_legacy_temp_name(n))
+        {
+            std::fs::remove_file(&path).map_err(|source| LockError::Cleanup { file: path, source })?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

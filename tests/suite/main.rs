@@ -25,5 +25,7 @@ mod scenario_validation;
 mod stdout;
 mod study;
 mod tabular;
+#[cfg(feature = "test-hooks")]
+mod temp_files;
 mod view;
 mod world;

@@ -197,6 +197,8 @@ impl TrajectoryWriter {
             .into_inner()
             .into_inner()
             .map_err(|e| io_error(&path, "cannot flush the temporary file", e.into_error()))?;
+        crate::store::atomic::pause_if_requested(&path, temp.as_file())
+            .map_err(|e| io_error(&path, "cannot write the temporary file", e))?;
         // Make the data durable before the rename makes it visible.
         temp.as_file().sync_all().map_err(|e| io_error(&path, "cannot sync the temporary file", e))?;
         temp.persist(&self.target)
