@@ -296,6 +296,26 @@ fn region_wall_distance(region: &(Pose, Box<dyn Shape>), wall: &Wall) -> f64 {
         .unwrap_or(0.0)
 }
 
+/// The y-range of the part of segment `a`-`b` whose x lies in
+/// `[xlo, xhi]`, or `None` when no part does.
+fn segment_y_range(a: Point, b: Point, xlo: f64, xhi: f64) -> Option<(f64, f64)> {
+    let dx = b[0] - a[0];
+    let (t0, t1) = if dx == 0.0 {
+        if !(xlo..=xhi).contains(&a[0]) {
+            return None;
+        }
+        (0.0, 1.0)
+    } else {
+        let (u, v) = ((xlo - a[0]) / dx, (xhi - a[0]) / dx);
+        (u.min(v).max(0.0), u.max(v).min(1.0))
+    };
+    if t0 > t1 {
+        return None;
+    }
+    let (y0, y1) = (a[1] + t0 * (b[1] - a[1]), a[1] + t1 * (b[1] - a[1]));
+    Some((y0.min(y1), y0.max(y1)))
+}
+
 /// Representative start point for the reachability flood fill.
 fn start_point(region: &Region) -> Point {
     match *region {
@@ -312,6 +332,10 @@ struct OccupancyGrid {
     nx: usize,
     ny: usize,
     free: Vec<bool>,
+    /// Wall distances computed while building (the work done; tests bound
+    /// it).
+    #[cfg_attr(not(test), allow(dead_code))]
+    distance_checks: usize,
 }
 
 struct Reach {
@@ -347,14 +371,35 @@ impl OccupancyGrid {
                 "the arena is too large for the reachability check at this agent radius ({nx} x {ny} cells)"
             ));
         }
-        let mut free = vec![false; nx * ny];
-        for iy in 0..ny {
-            for ix in 0..nx {
-                let p = [origin[0] + ix as f64 * cell, origin[1] + iy as f64 * cell];
-                free[iy * nx + ix] = walls.iter().all(|w| w.surface_distance(p) >= radius);
+        // A cell is blocked when some wall comes closer than the radius.
+        // Each wall can only block cells within `radius + thickness / 2` of
+        // its segment, so it visits the band of cells along it, not the
+        // whole grid: the work grows with the walls' length, not with
+        // walls x cells (606 segments took minutes that way).
+        let mut free = vec![true; nx * ny];
+        let mut distance_checks = 0;
+        for w in walls {
+            let reach = radius + w.thickness / 2.0;
+            let to_cell = |v: f64, o: f64| (v - o) / cell;
+            let ix0 = to_cell(w.a[0].min(w.b[0]) - reach, origin[0]).floor().max(0.0) as usize;
+            let ix1 = (to_cell(w.a[0].max(w.b[0]) + reach, origin[0]).ceil().max(0.0) as usize).min(nx - 1);
+            for ix in ix0..=ix1 {
+                let x = origin[0] + ix as f64 * cell;
+                let Some((ylo, yhi)) = segment_y_range(w.a, w.b, x - reach, x + reach) else {
+                    continue;
+                };
+                let iy0 = to_cell(ylo - reach, origin[1]).floor().max(0.0) as usize;
+                let iy1 = (to_cell(yhi + reach, origin[1]).ceil().max(0.0) as usize).min(ny - 1);
+                for iy in iy0..=iy1 {
+                    let k = iy * nx + ix;
+                    if free[k] {
+                        distance_checks += 1;
+                        free[k] = w.surface_distance([x, origin[1] + iy as f64 * cell]) >= radius;
+                    }
+                }
             }
         }
-        Ok(Self { origin, cell, nx, ny, free })
+        Ok(Self { origin, cell, nx, ny, free, distance_checks })
     }
 
     fn index_of(&self, p: Point) -> Option<usize> {
@@ -421,5 +466,79 @@ impl OccupancyGrid {
             }
         }
         best.map(|cells| cells * self.cell)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic stream of numbers in [0, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn start_and_goal() -> (Region, Disc) {
+        (Region::Point { at: [1.0, 1.0] }, Disc { center: [2.0, 2.0], radius: 0.3 })
+    }
+
+    #[test]
+    fn the_banded_grid_equals_checking_every_wall_at_every_cell() {
+        let mut state = 7;
+        let mut walls = Vec::new();
+        for _ in 0..60 {
+            let a = [20.0 * uniform(&mut state) - 5.0, 20.0 * uniform(&mut state) - 5.0];
+            // Horizontal, vertical and slanted segments of all lengths.
+            let b = match walls.len() % 3 {
+                0 => [a[0] + 8.0 * uniform(&mut state), a[1]],
+                1 => [a[0], a[1] - 8.0 * uniform(&mut state)],
+                _ => [a[0] + 6.0 * uniform(&mut state) - 3.0, a[1] + 6.0 * uniform(&mut state) - 3.0],
+            };
+            walls.push(Wall { a, b, thickness: 0.5 * uniform(&mut state) + 0.01 });
+        }
+        let (start, goal) = start_and_goal();
+        for radius in [0.05, 0.2, 0.7] {
+            let grid = OccupancyGrid::build(&walls, radius, &start, &goal).unwrap();
+            for iy in 0..grid.ny {
+                for ix in 0..grid.nx {
+                    let p = [grid.origin[0] + ix as f64 * grid.cell, grid.origin[1] + iy as f64 * grid.cell];
+                    let brute = walls.iter().all(|w| w.surface_distance(p) >= radius);
+                    assert_eq!(grid.free[iy * grid.nx + ix], brute, "cell ({ix}, {iy}) at radius {radius}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn building_the_grid_visits_only_the_cells_along_the_walls() {
+        // A room whose floor is a comb of 4,000 short segments.
+        let radius = 0.2;
+        let cell = radius * GRID_CELL_PER_RADIUS;
+        let mut walls = vec![
+            Wall { a: [0.0, 0.0], b: [200.0, 0.0], thickness: 0.1 },
+            Wall { a: [200.0, 0.0], b: [200.0, 20.0], thickness: 0.1 },
+            Wall { a: [200.0, 20.0], b: [0.0, 20.0], thickness: 0.1 },
+            Wall { a: [0.0, 20.0], b: [0.0, 0.0], thickness: 0.1 },
+        ];
+        for i in 0..4_000 {
+            let x = 0.05 * i as f64;
+            walls.push(Wall { a: [x, 15.0], b: [x + 0.04, 15.5 + 0.001 * (i % 7) as f64], thickness: 0.02 });
+        }
+        let (start, goal) = start_and_goal();
+        let grid = OccupancyGrid::build(&walls, radius, &start, &goal).unwrap();
+        // The band of each wall: its extent widened by its reach on both sides.
+        let band: f64 = walls
+            .iter()
+            .map(|w| {
+                let reach = radius + w.thickness / 2.0;
+                let columns = ((w.a[0] - w.b[0]).abs() + 2.0 * reach) / cell + 3.0;
+                let rows = ((w.a[1] - w.b[1]).abs() + 4.0 * reach) / cell + 3.0;
+                columns * rows
+            })
+            .sum();
+        assert!(grid.distance_checks as f64 <= band, "{} checks, band bound {band}", grid.distance_checks);
+        let everywhere = walls.len() * grid.free.len();
+        assert!(grid.distance_checks * 100 < everywhere, "{} checks vs {everywhere}", grid.distance_checks);
     }
 }

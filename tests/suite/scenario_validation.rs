@@ -140,3 +140,42 @@ fn an_oversized_or_binary_scenario_file_is_refused() {
     let err = Scenario::load(&binary).unwrap_err();
     assert!(err.to_string().contains("binary.toml") && err.to_string().contains("not UTF-8"), "{err}");
 }
+
+/// A 60 m x 60 m room with `segments` wall segments: the outer walls and a
+/// serrated inner wall across it (one polyline), leaving the way round it.
+fn room_with_segments(segments: usize) -> String {
+    let inner = segments.saturating_sub(4).max(2);
+    let points: Vec<String> = (0..=inner)
+        .map(|i| {
+            let x = 5.0 + 50.0 * i as f64 / inner as f64;
+            let y = if i % 2 == 0 { 30.0 } else { 30.2 };
+            format!("[{x}, {y}]")
+        })
+        .collect();
+    open_toml()
+        .replace("center = [1.2, 1.2], radius = 0.3", "center = [30.0, 10.0], radius = 0.3")
+        .replace("center = [4.5, 4.5]", "center = [30.0, 50.0]")
+        .replace(
+            "points = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0], [0.0, 0.0]]",
+            &format!(
+                "points = [[0.0, 0.0], [60.0, 0.0], [60.0, 60.0], [0.0, 60.0], [0.0, 0.0]]\n\n[[walls]]\npoints = [{}]",
+                points.join(", ")
+            ),
+        )
+}
+
+/// `scenario check` grew with walls x grid cells (606 segments took 158 s,
+/// 20,000 never ended); each wall now visits only the cells along it. The
+/// bound on the work is a unit test of `scenario::validate`; here
+/// scenarios of thousands of segments validate (and route the shortest path
+/// round the inner wall).
+#[test]
+fn scenarios_with_thousands_of_wall_segments_validate() {
+    for segments in [600, 5_000, 20_000] {
+        let text = room_with_segments(segments);
+        let scenario = Scenario::from_toml_str(&text, ORIGIN).unwrap();
+        let summary = scenario.summary(ORIGIN).unwrap();
+        assert!(summary.wall_segments >= segments, "{} segments", summary.wall_segments);
+        assert!(summary.shortest_path > 40.0, "goes round the inner wall: {}", summary.shortest_path);
+    }
+}
