@@ -49,6 +49,13 @@ pub const DEFAULT_SMOOTHING_WINDOW: f64 = 0.5;
 /// that float rounding of `n * step` does not drop the last sample.
 const GRID_TOLERANCE: f64 = 1e-6;
 
+/// Most samples one resampled trajectory may have, at the native rate or
+/// at the control step: a million are 28 hours at a 0.1 s control step or
+/// 17 hours at 16 fps, longer than any recorded walk; more means a time
+/// jump, a wrong time unit or a tiny `dt`, and would allocate without bound
+/// (a 1e9 s jump asked for 8e18 bytes).
+pub const MAX_RESAMPLED_SAMPLES: usize = 1_000_000;
+
 /// How positions are smoothed before resampling.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
@@ -118,6 +125,21 @@ pub enum ResampleError {
         /// Index of the offending sample.
         index: usize,
     },
+    /// Resampling would produce more than [`MAX_RESAMPLED_SAMPLES`].
+    #[error(
+        "trajectory {id} lasts {duration} s: at a step of {step} s that is more than {limit} samples \
+         (a time jump or a wrong time unit in the recording, or a tiny dt?)"
+    )]
+    TooManySamples {
+        /// Trajectory id.
+        id: u64,
+        /// Its duration, seconds.
+        duration: f64,
+        /// The step of the grid, seconds.
+        step: f64,
+        /// [`MAX_RESAMPLED_SAMPLES`].
+        limit: usize,
+    },
     /// The trajectory is shorter than one step, so it has no velocity.
     #[error("trajectory {id} lasts {duration} s, shorter than dt = {dt} s; filter by min_duration first")]
     TooShort {
@@ -158,7 +180,7 @@ pub fn resample(trajectory: &Trajectory, options: &ResampleOptions) -> Result<Tr
                 return Err(ResampleError::Window(window));
             }
             let step = native_step(&times);
-            let grid = uniform_grid(t0, times[times.len() - 1], step);
+            let grid = uniform_grid(id, t0, times[times.len() - 1], step)?;
             let native: Vec<[f64; 2]> = grid.iter().map(|&t| interpolate(&times, &positions, t)).collect();
             // Nearest odd window: half-width in samples, rounded.
             let half_width = (window / (2.0 * step)).round() as usize;
@@ -171,7 +193,7 @@ pub fn resample(trajectory: &Trajectory, options: &ResampleOptions) -> Result<Tr
     };
 
     let end = curve_times[curve_times.len() - 1];
-    let grid = uniform_grid(t0, end, dt);
+    let grid = uniform_grid(id, t0, end, dt)?;
     if grid.len() < 2 {
         return Err(ResampleError::TooShort { id, duration: end - t0, dt });
     }
@@ -270,10 +292,15 @@ fn native_step(times: &[f64]) -> f64 {
     duration / count
 }
 
-/// `t0, t0 + step, ...` up to `end` (within [`GRID_TOLERANCE`] steps).
-fn uniform_grid(t0: f64, end: f64, step: f64) -> Vec<f64> {
-    let steps = ((end - t0) / step + GRID_TOLERANCE).floor() as usize;
-    (0..=steps).map(|k| t0 + k as f64 * step).collect()
+/// `t0, t0 + step, ...` up to `end` (within [`GRID_TOLERANCE`] steps), or
+/// [`ResampleError::TooManySamples`] before anything is allocated.
+fn uniform_grid(id: u64, t0: f64, end: f64, step: f64) -> Result<Vec<f64>, ResampleError> {
+    let steps = ((end - t0) / step + GRID_TOLERANCE).floor();
+    // Also false for NaN: nothing is allocated unless the count is known small.
+    if !(steps < MAX_RESAMPLED_SAMPLES as f64) {
+        return Err(ResampleError::TooManySamples { id, duration: end - t0, step, limit: MAX_RESAMPLED_SAMPLES });
+    }
+    Ok((0..=steps as usize).map(|k| t0 + k as f64 * step).collect())
 }
 
 /// Linear interpolation of `positions` at time `t`, clamped to the ends.

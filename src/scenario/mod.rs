@@ -22,7 +22,7 @@ use crate::trajectory::select::TrajectoryFilter;
 use crate::trajectory::DatasetTransform;
 use crate::world::spec::{AgentConfig, RewardConfig, SimulationConfig, StartConfig, WallSpec, WorldSpec};
 
-pub use validate::ScenarioSummary;
+pub use validate::{ScenarioSummary, MAX_AGENT_SPEED, MAX_COORDINATE, MAX_DT, MAX_REWARD, MIN_DT};
 
 /// The default scenario (`assets/maze.toml`), embedded so the binary runs
 /// without any file.

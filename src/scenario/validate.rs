@@ -25,6 +25,26 @@ const MAX_Q_TABLE_BYTES: usize = 4 << 30;
 /// Largest occupancy grid accepted (cells), to keep validation instant.
 const MAX_GRID_CELLS: usize = 4_000_000;
 
+/// Largest coordinate accepted, metres (100 km): rapier2d computes in f32,
+/// whose spacing at 1e5 m is 8 mm, still far below a pedestrian's size;
+/// beyond it the physics loses the agent (at 1e39 f32 is infinite).
+pub const MAX_COORDINATE: f64 = 1e5;
+/// Shortest control step accepted, seconds: 1 ms is two orders below human
+/// reaction times; shorter steps only multiply episode and replay lengths
+/// (a 1e-12 s step asked replay for 1e14 bytes).
+pub const MIN_DT: f64 = 1e-3;
+/// Longest control step accepted, seconds: at 10 s a walker crosses 15 m
+/// between decisions, more than most arenas.
+pub const MAX_DT: f64 = 10.0;
+/// Highest agent speed accepted, m/s: above the fastest human sprint
+/// (about 12.4 m/s); higher speeds tunnel through walls within a step.
+pub const MAX_AGENT_SPEED: f64 = 15.0;
+/// Largest reward magnitude accepted: Q-values are f32 sums of discounted
+/// rewards over episodes and their differences drive learning; beyond 1e6
+/// they lose the precision that learning needs, and towards 1e38 overflow
+/// (`reward.goal = 1e300` trained to NaN).
+pub const MAX_REWARD: f64 = 1e6;
+
 /// What `pedirl scenario check` prints about a valid scenario.
 #[derive(Debug, Clone, Serialize)]
 pub struct ScenarioSummary {
@@ -73,6 +93,16 @@ impl Scenario {
 
         positive("agent.radius", self.agent.radius)?;
         positive("agent.max_speed", self.agent.max_speed)?;
+        if self.agent.max_speed > MAX_AGENT_SPEED {
+            return Err(invalid(
+                "agent.max_speed",
+                format!("{} m/s is faster than any pedestrian (at most {MAX_AGENT_SPEED} m/s)", self.agent.max_speed),
+            ));
+        }
+        let radius = self.agent.radius;
+        if radius > MAX_COORDINATE {
+            return Err(invalid("agent.radius", format!("{radius} m exceeds {MAX_COORDINATE} m")));
+        }
         if !(0.0..=self.agent.max_speed).contains(&self.agent.initial_speed) {
             return Err(invalid(
                 "agent.initial_speed",
@@ -80,6 +110,15 @@ impl Scenario {
             ));
         }
         positive("simulation.dt", self.simulation.dt)?;
+        if !(MIN_DT..=MAX_DT).contains(&self.simulation.dt) {
+            return Err(invalid(
+                "simulation.dt",
+                format!(
+                    "{} s is outside [{MIN_DT}, {MAX_DT}] s, the control steps pedirl supports",
+                    self.simulation.dt
+                ),
+            ));
+        }
         if !(self.simulation.contact_distance.is_finite() && self.simulation.contact_distance >= 0.0) {
             return Err(invalid("simulation.contact_distance", "must be a non-negative distance".into()));
         }
@@ -93,6 +132,14 @@ impl Scenario {
         check_point("goal.center", self.goal.center).map_err(|r| invalid("goal.center", r))?;
         if !(self.reward.goal.is_finite() && self.reward.wall_contact.is_finite()) {
             return Err(invalid("reward", "rewards must be finite".into()));
+        }
+        for (field, value) in [("reward.goal", self.reward.goal), ("reward.wall_contact", self.reward.wall_contact)] {
+            if value.abs() > MAX_REWARD {
+                return Err(invalid(
+                    field,
+                    format!("|{value}| exceeds {MAX_REWARD}: Q-values would lose their precision or overflow"),
+                ));
+            }
         }
 
         let tc = &self.tile_coding;
@@ -187,6 +234,13 @@ impl Scenario {
                 ));
             }
         }
+        // A start inside the goal ends every episode before it begins.
+        if start_meets_goal(&self.start.region, &self.goal) {
+            return Err(invalid(
+                "goal",
+                "the goal disc overlaps the start region: every episode would end at its first step".into(),
+            ));
+        }
         // Every start position must leave room for the agent's body.
         let start_shape = start_region_shape(&self.start.region).map_err(|r| invalid("start.region", r))?;
         for (i, wall) in walls.iter().enumerate() {
@@ -245,11 +299,15 @@ impl Scenario {
 }
 
 fn check_point(field: &str, p: Point) -> Result<(), String> {
-    if p.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(format!("{field} has a non-finite coordinate {p:?}"))
+    if !p.iter().all(|v| v.is_finite()) {
+        return Err(format!("{field} has a non-finite coordinate {p:?}"));
     }
+    if !p.iter().all(|v| v.abs() <= MAX_COORDINATE) {
+        return Err(format!(
+            "{field} = {p:?} lies beyond {MAX_COORDINATE} m from the origin, where f32 physics loses precision"
+        ));
+    }
+    Ok(())
 }
 
 /// The start region as a parry shape with its pose.
@@ -294,6 +352,19 @@ fn region_wall_distance(region: &(Pose, Box<dyn Shape>), wall: &Wall) -> f64 {
     query::distance(&region.0, region.1.as_ref(), &Pose::IDENTITY, &capsule)
         .map(|d| f64::from(d.distance))
         .unwrap_or(0.0)
+}
+
+/// True when some start position lies inside the goal disc.
+fn start_meets_goal(region: &Region, goal: &Disc) -> bool {
+    let gap = |p: Point| (p[0] - goal.center[0]).hypot(p[1] - goal.center[1]);
+    match *region {
+        Region::Point { at } => gap(at) <= goal.radius,
+        Region::Disc { center, radius } => gap(center) <= goal.radius + radius,
+        Region::Box { min, max } => {
+            let nearest = [goal.center[0].clamp(min[0], max[0]), goal.center[1].clamp(min[1], max[1])];
+            gap(nearest) <= goal.radius
+        }
+    }
 }
 
 /// The y-range of the part of segment `a`-`b` whose x lies in

@@ -422,3 +422,29 @@ mod hermes {
         assert!(right * 10 >= selected.trajectories.len() * 9, "{routes:?}");
     }
 }
+
+/// A valid recording with a time jump (or any trace lasting longer than
+/// `MAX_RESAMPLED_SAMPLES` steps) is refused by resampling before it
+/// allocates, naming the trajectory (a 1e9 s jump asked for 8e18 bytes).
+#[test]
+fn time_jumps_of_any_size_are_refused_before_resampling_allocates() {
+    use pedirl::demos::resample::{resample, ResampleError, ResampleOptions, Smoothing, MAX_RESAMPLED_SAMPLES};
+    use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySource};
+    // At dt = 0.5 s, MAX_RESAMPLED_SAMPLES steps span 5e5 s.
+    for jump in [6e5, 1e7, 1e9, 1e15, 1e300] {
+        let times = [0.0, 0.0625, 0.125, 0.125 + jump];
+        let samples = times.iter().enumerate().map(|(i, &t)| TrajectorySample::at(t, [i as f64, 1.0])).collect();
+        let t = Trajectory { id: 7, samples, source: TrajectorySource::default() };
+        for smoothing in [Smoothing::None, Smoothing::default()] {
+            let Err(err) = resample(&t, &ResampleOptions::new(0.5).with_smoothing(smoothing)) else {
+                panic!("a jump of {jump} s was resampled");
+            };
+            assert!(matches!(err, ResampleError::TooManySamples { id: 7, limit: MAX_RESAMPLED_SAMPLES, .. }), "{err}");
+            assert!(err.to_string().contains("trajectory 7"), "{err}");
+        }
+    }
+    // A tiny step on an ordinary walk too.
+    let walk = Trajectory::straight(3, [0.0, 0.0], [1.0, 0.0], 60.0, 16.0, TrajectorySource::default());
+    let Err(err) = resample(&walk, &ResampleOptions::new(1e-12)) else { panic!("dt = 1e-12 s was resampled") };
+    assert!(matches!(err, ResampleError::TooManySamples { id: 3, .. }), "{err}");
+}

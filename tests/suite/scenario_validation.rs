@@ -179,3 +179,81 @@ fn scenarios_with_thousands_of_wall_segments_validate() {
         assert!(summary.shortest_path > 40.0, "goes round the inner wall: {}", summary.shortest_path);
     }
 }
+
+/// The maze with `key = value` set in `[section]` (replacing the line that
+/// sets it).
+fn maze_with(section_key: &str, value: &str) -> String {
+    let (section, key) = section_key.split_once('.').unwrap();
+    let mut in_section = false;
+    DEFAULT_SCENARIO_TOML
+        .lines()
+        .map(|line| {
+            if line.starts_with('[') {
+                in_section = line.trim() == format!("[{section}]");
+            }
+            if in_section && line.split('=').next().is_some_and(|k| k.trim() == key) {
+                format!("{key} = {value}")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Physical plausibility limits (docs/robustness.md, "Limits"): values that
+/// are finite but absurd are refused naming the field and the limit, at
+/// every magnitude beyond it, not only at the reported ones.
+#[test]
+fn implausible_time_steps_speeds_and_rewards_are_refused_naming_field_and_limit() {
+    use pedirl::scenario::{MAX_AGENT_SPEED, MAX_DT, MAX_REWARD, MIN_DT};
+    let cases: Vec<(&str, Vec<f64>, &str)> = vec![
+        ("simulation.dt", vec![1e-12, 1e-6, MIN_DT / 2.0, MAX_DT * 1.5, 1e300], "outside"),
+        ("agent.max_speed", vec![MAX_AGENT_SPEED * 1.01, 1e3, 1e300], "faster than any pedestrian"),
+        ("reward.goal", vec![MAX_REWARD * 2.0, 1e300, -1e300, -MAX_REWARD * 2.0], "exceeds"),
+        ("reward.wall_contact", vec![-1e300, MAX_REWARD * 10.0], "exceeds"),
+    ];
+    for (field, values, reason) in cases {
+        for value in values {
+            expect_invalid(&maze_with(field, &format!("{value:e}")), field, reason);
+        }
+    }
+    // At the limits themselves the maze still validates.
+    for (field, value) in [("simulation.dt", MIN_DT), ("simulation.dt", MAX_DT), ("reward.goal", MAX_REWARD)] {
+        Scenario::from_toml_str(&maze_with(field, &format!("{value:e}")), ORIGIN)
+            .unwrap_or_else(|e| panic!("{field} = {value}: {e}"));
+    }
+}
+
+#[test]
+fn coordinates_beyond_the_f32_safe_range_are_refused_for_that_reason_in_every_point_field() {
+    use pedirl::scenario::MAX_COORDINATE;
+    // 1e39 is a finite f64 but an infinite f32.
+    for far in [MAX_COORDINATE * 1.5, 1e10, 1e39, -1e39, 1e300] {
+        let cases = [
+            ("goal.center", maze_with("goal.center", &format!("[{far:e}, 2.0]"))),
+            (
+                "start.region",
+                maze_with("start.region", &format!("{{ shape = \"disc\", center = [1.5, {far:e}], radius = 0.4 }}")),
+            ),
+            ("walls[0].points[1]", open_toml().replace("[6.0, 0.0]", &format!("[{far:e}, 0.0]"))),
+        ];
+        for (field, text) in cases {
+            expect_invalid(&text, field, "beyond");
+        }
+    }
+}
+
+#[test]
+fn a_goal_that_contains_or_touches_the_start_is_refused() {
+    let shapes = [
+        "{ shape = \"point\", at = [4.5, 4.5] }",
+        "{ shape = \"point\", at = [4.9, 4.5] }",
+        "{ shape = \"disc\", center = [3.6, 4.5], radius = 0.4 }",
+        "{ shape = \"box\", min = [1.0, 1.0], max = [4.0, 4.2] }",
+    ];
+    for shape in shapes {
+        let text = open_toml().replace("{ shape = \"disc\", center = [1.2, 1.2], radius = 0.3 }", shape);
+        expect_invalid(&text, "goal", "overlaps the start region");
+    }
+}
