@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::metrics::{
     discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance, path_length_ratio, polyline_length,
-    positions, resample_by_arc_length, speeds, time_to_goal, MIN_PATH_POINTS,
+    positions, resample_by_arc_length, speeds, time_to_goal, MAX_PATH_POINTS, MIN_PATH_POINTS,
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
 use super::AnalysisError;
@@ -184,6 +184,13 @@ fn prepare(set: &TrajectorySet, points: usize) -> Result<(Vec<Prepared<'_>>, Vec
         return Err(AnalysisError::TooFewPoints {
             what: "arc-length resampling (output)",
             needed: MIN_PATH_POINTS,
+            got: points,
+        });
+    }
+    if points > MAX_PATH_POINTS {
+        return Err(AnalysisError::TooManyPoints {
+            what: "arc-length resampling (--points)",
+            limit: MAX_PATH_POINTS,
             got: points,
         });
     }

@@ -26,6 +26,11 @@ fn distance(a: Point, b: Point) -> f64 {
 /// Fewest points of a path: both ends are kept, so fewer cannot describe
 /// one.
 pub const MIN_PATH_POINTS: usize = 2;
+/// Most points per path a comparison resamples to: Fréchet and DTW cost
+/// points^2 per pair of paths (1,000 points took 35 s on the maze
+/// demonstrations, and `--points 18446744073709551615` panicked allocating);
+/// 1,000 points are a point every 2 cm on a 20 m walk.
+pub const MAX_PATH_POINTS: usize = 1_000;
 
 /// `n` points equally spaced by arc length along `path`, from its first to
 /// its last point.

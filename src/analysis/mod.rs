@@ -37,6 +37,16 @@ pub enum AnalysisError {
         /// Points given.
         got: usize,
     },
+    /// More points than [`metrics::MAX_PATH_POINTS`] asked for.
+    #[error("{what} allows at most {limit} points (its cost grows with their square), got {got}")]
+    TooManyPoints {
+        /// What was being computed.
+        what: &'static str,
+        /// The limit.
+        limit: usize,
+        /// Points asked for.
+        got: usize,
+    },
     /// All points of a shape coincide, so it cannot be scaled to unit size.
     #[error("the {which} point set has zero spread (all points coincide)")]
     ZeroSpread {

@@ -67,8 +67,9 @@ struct Report {
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let scenario = super::load_scenario(args.scenario.as_deref())?;
-    if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        anyhow::bail!("--seconds must be positive, got {}", args.seconds);
+    let most = super::limits::MAX_BENCH_SECONDS;
+    if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= most) {
+        anyhow::bail!("--seconds must lie in (0, {most}], got {}", args.seconds);
     }
     let budget = Duration::from_secs_f64(args.seconds);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());

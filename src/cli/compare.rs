@@ -10,6 +10,7 @@ use serde::Serialize;
 use pedirl::analysis::compare::{
     compare_paths, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
 };
+use pedirl::analysis::metrics::{MAX_PATH_POINTS, MIN_PATH_POINTS};
 use pedirl::irl::IrlFiles;
 use pedirl::report::format_metric as number;
 use pedirl::store::mcap::read_trajectories;
@@ -32,8 +33,10 @@ pub struct CompareArgs {
     /// Use every real trace, ignoring the scenario's [demo_selection].
     #[arg(long)]
     all_real: bool,
-    /// Points per path after arc-length resampling.
-    #[arg(long, default_value_t = DEFAULT_POINTS)]
+    /// Points per path after arc-length resampling (2 to 1,000: the cost
+    /// grows with their square).
+    #[arg(long, default_value_t = DEFAULT_POINTS,
+          value_parser = super::count::<usize, { MIN_PATH_POINTS as u64 }, { MAX_PATH_POINTS as u64 }>)]
     points: usize,
     /// IRL run directory (with model.json and iterations.jsonl): P of the
     /// best iteration's f_pi against f_demo, and P_random.

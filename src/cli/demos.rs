@@ -20,8 +20,8 @@ pub struct SynthArgs {
     /// Scenario TOML file (default: the embedded assets/maze.toml).
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Number of walkers.
-    #[arg(long, default_value_t = 50)]
+    /// Number of walkers (1 to 10,000).
+    #[arg(long, default_value_t = 50, value_parser = super::count::<usize, 1, { super::limits::MAX_WALKERS }>)]
     walkers: usize,
     /// Master seed: same seed, same walks.
     #[arg(long, default_value_t = 0)]

@@ -73,10 +73,10 @@ pub struct EntropyArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Number of expert demonstrations.
-    #[arg(long, default_value_t = 150)]
+    #[arg(long, default_value_t = 150, value_parser = super::count::<usize, 1, { super::limits::MAX_GRID_DEMOS }>)]
     demos: usize,
     /// Gradient steps.
-    #[arg(long, default_value_t = 750)]
+    #[arg(long, default_value_t = 750, value_parser = super::count::<usize, 1, { super::limits::MAX_GRID_ITERATIONS }>)]
     iterations: usize,
     /// Constant learning rate of the gradient ascent.
     #[arg(long, default_value_t = 0.05)]

@@ -116,6 +116,36 @@ fn check_output(out: &Path, inputs: &[Option<&Path>]) -> anyhow::Result<()> {
     Ok(pedirl::store::output::check_not_input(out, &inputs)?)
 }
 
+/// Limits of the command line's count and duration flags (library limits
+/// live with their validators); each is far above any real use and far
+/// below what exhausts memory or time. Listed in docs/robustness.md.
+pub(crate) mod limits {
+    /// `demos synth --walkers`: every walk is held until the file is
+    /// written (about 10 kB each); 10,000 walkers are 100 MB.
+    pub const MAX_WALKERS: u64 = 10_000;
+    /// `grid --demos`: demonstrations are held in memory and each gradient
+    /// step visits them all.
+    pub const MAX_GRID_DEMOS: u64 = 100_000;
+    /// `grid --iterations`: gradient or apprenticeship steps; a million
+    /// take hours on the largest grid.
+    pub const MAX_GRID_ITERATIONS: u64 = 1_000_000;
+    /// `grid --runs`, `--seeds`: repetitions of a whole experiment.
+    pub const MAX_GRID_REPEATS: u64 = 1_000;
+    /// `bench --seconds`: per mode and thread count (eight measurements);
+    /// an hour each is already a working day, and 1e20 s overflowed the
+    /// timer.
+    pub const MAX_BENCH_SECONDS: f64 = 3600.0;
+}
+
+/// clap parser of a whole number in `[MIN, MAX]`, naming the range.
+fn count<T: TryFrom<u64>, const MIN: u64, const MAX: u64>(text: &str) -> Result<T, String> {
+    let value: u64 = text.trim().parse().map_err(|_| format!("expected a whole number in [{MIN}, {MAX}]"))?;
+    if !(MIN..=MAX).contains(&value) {
+        return Err(format!("{value} is outside [{MIN}, {MAX}]"));
+    }
+    T::try_from(value).map_err(|_| format!("{value} does not fit this machine"))
+}
+
 /// Default output directory under `runs/`.
 fn default_out(name: &str) -> PathBuf {
     PathBuf::from("runs").join(name)

@@ -296,7 +296,7 @@ fn native_step(times: &[f64]) -> f64 {
 /// [`ResampleError::TooManySamples`] before anything is allocated.
 fn uniform_grid(id: u64, t0: f64, end: f64, step: f64) -> Result<Vec<f64>, ResampleError> {
     let steps = ((end - t0) / step + GRID_TOLERANCE).floor();
-    // Also false for NaN: nothing is allocated unless the count is known small.
+    // Nothing is allocated unless the count is known to be small.
     if steps.is_nan() || steps >= MAX_RESAMPLED_SAMPLES as f64 {
         return Err(ResampleError::TooManySamples { id, duration: end - t0, step, limit: MAX_RESAMPLED_SAMPLES });
     }

@@ -524,3 +524,66 @@ mod lock {
             .success();
     }
 }
+
+/// Count and duration flags outside their documented limits
+/// (docs/robustness.md, "Limits") fail at once naming the flag, at every
+/// magnitude (0, just past the limit, 1e8, u64::MAX, float spellings), never
+/// by a panic, a hang or an allocation failure.
+mod limits {
+    use super::*;
+
+    fn refused(args: &[&str], flag: &str) {
+        let out = pedirl().args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && out.status.code() != Some(101), "pedirl {args:?}: {}", out.status);
+        assert!(!err.contains("panicked") && err.contains(flag), "pedirl {args:?}: {err}");
+    }
+
+    #[test]
+    fn count_and_duration_flags_beyond_their_limits_are_refused_naming_the_flag() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out.mcap").display().to_string();
+        let huge = ["0", "10001", "100000000", "1e8", "18446744073709551615"];
+        for v in huge {
+            refused(&["demos", "synth", "--walkers", v, "--out", &out], "--walkers");
+        }
+        for v in ["0", "1", "1001", "1e9", "18446744073709551615"] {
+            let real = ["compare", "--real", "data/maze-demos.mcap", "--learned", "data/maze-demos.mcap"];
+            refused(&[&real[..], &["--points", v]].concat(), "--points");
+        }
+        for v in ["0", "3601", "1e20", "inf", "NaN"] {
+            refused(&["bench", "--seconds", v], "--seconds");
+        }
+        let grid = dir.path().join("grid").display().to_string();
+        for (flag, v) in [("--iterations", "0"), ("--iterations", "1000000000000"), ("--demos", "100000000000")] {
+            refused(&["grid", "maxent-5x5", flag, v, "--out", &grid], flag);
+        }
+        for (cmd, flag) in [("max-margin", "--runs"), ("projection-32x32", "--seeds"), ("learned-model", "--seeds")] {
+            for v in ["0", "1001", "18446744073709551615"] {
+                refused(&["grid", cmd, flag, v, "--out", &grid], flag);
+            }
+        }
+        for v in ["1001", "4294967295"] {
+            let input = "tests/fixtures/import/juelich_good.txt";
+            refused(&["import", "--format", "juelich", input, "--max-gap-frames", v, "--out", &out], "max-gap-frames");
+        }
+        assert!(entries(dir.path()).is_empty(), "left behind: {:?}", entries(dir.path()));
+    }
+
+    #[test]
+    fn library_limits_on_points_and_gaps_are_typed_errors() {
+        use pedirl::analysis::compare::compare_paths;
+        use pedirl::analysis::metrics::MAX_PATH_POINTS;
+        use pedirl::analysis::AnalysisError;
+        use pedirl::demos::import::MAX_GAP_FRAMES_LIMIT;
+        let set = read_trajectories(&common::fixture("../../data/maze-demos.mcap")).unwrap();
+        for points in [MAX_PATH_POINTS + 1, usize::MAX] {
+            let err = compare_paths(&common::maze(), &set, &set, points).unwrap_err();
+            assert!(matches!(err, AnalysisError::TooManyPoints { got, .. } if got == points), "{err}");
+        }
+        let mut options = ImportOptions::default();
+        options.repair.max_gap_frames = MAX_GAP_FRAMES_LIMIT + 1;
+        let err = import_file(&common::fixture("import/juelich_good.txt"), TraceFormat::Juelich, &options).unwrap_err();
+        assert!(err.to_string().contains("max_gap_frames"), "{err}");
+    }
+}

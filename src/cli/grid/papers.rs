@@ -31,7 +31,7 @@ pub struct LpIrlArgs {
     #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.25, 0.5, 0.75, 1.0, 1.05, 1.5, 2.0])]
     lambdas: Vec<f64>,
     /// Expert demonstrations of the sampled-trajectory version.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = crate::cli::count::<usize, 1, { crate::cli::limits::MAX_GRID_DEMOS }>)]
     demos: usize,
     /// Seed of those demonstrations.
     #[arg(long, default_value_t = 0)]
@@ -68,10 +68,10 @@ pub struct ProjectionArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Number of seeds (random reward weights), 0, 1, ...
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = crate::cli::count::<u64, 1, { crate::cli::limits::MAX_GRID_REPEATS }>)]
     seeds: u64,
     /// Iterations per seed.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = crate::cli::count::<usize, 1, { crate::cli::limits::MAX_GRID_ITERATIONS }>)]
     iterations: usize,
 }
 
@@ -95,7 +95,7 @@ pub struct BirlArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Worlds per kind.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = crate::cli::count::<usize, 1, { crate::cli::limits::MAX_GRID_REPEATS }>)]
     runs: usize,
     /// First seed.
     #[arg(long, default_value_t = 0)]
@@ -139,7 +139,7 @@ pub struct LearnedArgs {
     #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 3, 5, 10, 20, 50])]
     trials: Vec<usize>,
     /// Seeds per number of trials.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = crate::cli::count::<usize, 1, { crate::cli::limits::MAX_GRID_REPEATS }>)]
     seeds: usize,
     /// Stop once within this of the expert's value.
     #[arg(long, default_value_t = 0.01)]

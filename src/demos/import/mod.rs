@@ -30,7 +30,8 @@ use serde::{Deserialize, Serialize};
 
 pub use error::{ImportError, Stamp};
 pub use options::{
-    CsvOptions, DuplicatePolicy, ImportOptions, OptionsError, RepairPolicy, DEFAULT_MAX_GAP_FRAMES, MAX_PLAUSIBLE_SPEED,
+    CsvOptions, DuplicatePolicy, ImportOptions, OptionsError, RepairPolicy, DEFAULT_MAX_GAP_FRAMES,
+    MAX_GAP_FRAMES_LIMIT, MAX_PLAUSIBLE_SPEED,
 };
 pub use report::{ImportReport, Repair, RepairKind};
 pub use text::MAX_LINE_BYTES;

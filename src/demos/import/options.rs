@@ -10,6 +10,10 @@ use crate::trajectory::transform::{DatasetTransform, TransformError};
 /// 16 fps PeTrack recording, short enough that a straight line is a fair
 /// guess of where the person walked.
 pub const DEFAULT_MAX_GAP_FRAMES: u32 = 8;
+/// Largest `max_gap_frames` accepted: 1,000 frames are a minute at 16 fps;
+/// interpolating longer gaps invents walking nobody recorded, and a limit
+/// of 4e9 frames let one gap allocate without bound.
+pub const MAX_GAP_FRAMES_LIMIT: u32 = 1_000;
 
 /// Speed above which consecutive samples are taken as a unit error rather
 /// than a walker, metres per second (sprinters reach about 10 m/s).
@@ -114,6 +118,9 @@ impl ImportOptions {
         if !(self.max_speed.is_finite() && self.max_speed > 0.0) {
             return Err(OptionsError::MaxSpeed(self.max_speed));
         }
+        if self.repair.max_gap_frames > MAX_GAP_FRAMES_LIMIT {
+            return Err(OptionsError::MaxGapFrames(self.repair.max_gap_frames));
+        }
         self.csv.delimiter_byte()?;
         Ok(())
     }
@@ -200,6 +207,9 @@ pub enum OptionsError {
     /// Frame step of zero.
     #[error("frame_step must be at least 1")]
     FrameStep,
+    /// `max_gap_frames` above [`MAX_GAP_FRAMES_LIMIT`].
+    #[error("max_gap_frames (--max-gap-frames) must be at most {MAX_GAP_FRAMES_LIMIT} frames, got {0}")]
+    MaxGapFrames(u32),
     /// Speed limit not finite and positive.
     #[error("max_speed must be finite and positive, got {0}")]
     MaxSpeed(f64),
