@@ -36,9 +36,11 @@ pub const MIN_DT: f64 = 1e-3;
 /// Longest control step accepted, seconds: at 10 s a walker crosses 15 m
 /// between decisions, more than most arenas.
 pub const MAX_DT: f64 = 10.0;
-/// Highest agent speed accepted, m/s: above the fastest human sprint
-/// (about 12.4 m/s); higher speeds tunnel through walls within a step.
-pub const MAX_AGENT_SPEED: f64 = 15.0;
+/// Highest agent speed accepted, m/s: four times the fastest human sprint
+/// (about 12.4 m/s), room for stress tests of the physics (the world is
+/// tested against tunnelling at 40 m/s); far beyond it (1e300) speeds and
+/// the Q-values built on them overflow.
+pub const MAX_AGENT_SPEED: f64 = 50.0;
 /// Largest reward magnitude accepted: Q-values are f32 sums of discounted
 /// rewards over episodes and their differences drive learning; beyond 1e6
 /// they lose the precision that learning needs, and towards 1e38 overflow
