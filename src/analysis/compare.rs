@@ -13,7 +13,8 @@ use serde::Serialize;
 
 use super::metrics::{
     cut_at_goal, discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance, path_length_ratio,
-    polyline_length, positions, resample_by_arc_length, time_to_goal, windowed_speeds, MIN_PATH_POINTS,
+    polyline_length, positions, resample_by_arc_length, time_to_goal, windowed_speeds, MAX_PATH_POINTS,
+    MIN_PATH_POINTS,
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
 use super::AnalysisError;
@@ -63,6 +64,13 @@ impl ComparisonConfig {
             return Err(AnalysisError::TooFewPoints {
                 what: "arc-length resampling (output)",
                 needed: MIN_PATH_POINTS,
+                got: self.points,
+            });
+        }
+        if self.points > MAX_PATH_POINTS {
+            return Err(AnalysisError::TooManyPoints {
+                what: "arc-length resampling (--points)",
+                limit: MAX_PATH_POINTS,
                 got: self.points,
             });
         }

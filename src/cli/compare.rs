@@ -11,6 +11,7 @@ use pedirl::analysis::compare::{
     compare_paths_with, ComparisonConfig, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS,
     DEFAULT_RANDOM_DRAWS, DEFAULT_SPEED_WINDOW,
 };
+use pedirl::analysis::metrics::{MAX_PATH_POINTS, MIN_PATH_POINTS};
 use pedirl::irl::IrlFiles;
 use pedirl::report::format_metric as number;
 use pedirl::store::mcap::read_trajectories;
@@ -33,8 +34,10 @@ pub struct CompareArgs {
     /// Use every real trace, ignoring the scenario's [demo_selection].
     #[arg(long)]
     all_real: bool,
-    /// Points per path after arc-length resampling.
-    #[arg(long, default_value_t = DEFAULT_POINTS)]
+    /// Points per path after arc-length resampling (2 to 1,000: the cost
+    /// grows with their square).
+    #[arg(long, default_value_t = DEFAULT_POINTS,
+          value_parser = super::count::<usize, { MIN_PATH_POINTS as u64 }, { MAX_PATH_POINTS as u64 }>)]
     points: usize,
     /// Window of the individual speed, seconds (PedPy's 2 x frame step /
     /// fps); each trajectory uses the frame step closest to it.
@@ -75,6 +78,23 @@ struct CompareReport {
 }
 
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    if let Some(out) = &args.out {
+        let irl_files = args.irl.as_deref().map(IrlFiles::new);
+        let (model, records) = match &irl_files {
+            Some(f) => (Some(f.model()), Some(f.iterations_jsonl())),
+            None => (None, None),
+        };
+        super::check_output(
+            out,
+            &[
+                args.scenario.as_deref(),
+                args.real.as_deref(),
+                args.learned.as_deref(),
+                model.as_deref(),
+                records.as_deref(),
+            ],
+        )?;
+    }
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let mut report = CompareReport {
         scenario: scenario.name.clone(),
@@ -91,7 +111,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         } else {
             let selected = SelectedTraces::select(&scenario, real, real_path)?;
             if let Some(note) = selected.note() {
-                eprintln!("{note}");
+                noteln!("{note}");
             }
             if selected.set.trajectories.is_empty() {
                 return Err(pedirl::study::StudyError::NoneSelected {
@@ -121,11 +141,11 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", out.display()))?;
     }
     if args.json {
-        println!("{}", String::from_utf8_lossy(&json));
+        outln!("{}", String::from_utf8_lossy(&json));
     } else {
-        print_report(&report);
+        print_report(&report)?;
         if let Some(out) = &args.out {
-            println!("wrote {}", out.display());
+            outln!("wrote {}", out.display());
         }
     }
     Ok(())
@@ -141,11 +161,11 @@ fn feature_comparison(dir: &Path, draws: usize, seed: u64) -> anyhow::Result<Fea
     })
 }
 
-fn print_report(report: &CompareReport) {
-    println!("compare on `{}`", report.scenario);
+fn print_report(report: &CompareReport) -> Result<(), super::StdoutError> {
+    outln!("compare on `{}`", report.scenario);
     if let Some(c) = &report.paths {
         let skipped = |n: usize| if n == 0 { String::new() } else { format!(" ({n} skipped: too short)") };
-        println!(
+        outln!(
             "  {} learned paths vs {} real traces{}{}, cut at the goal, resampled to {} points, speed window {} s",
             c.learned_paths,
             c.real_traces,
@@ -154,38 +174,46 @@ fn print_report(report: &CompareReport) {
             c.points,
             c.speed_window
         );
-        print_table(c);
+        print_table(c)?;
         let routes: Vec<String> = c
             .routes
             .iter()
             .map(|r| format!("{} {:.0}% real / {:.0}% learned", r.route, 100.0 * r.real, 100.0 * r.learned))
             .collect();
-        println!("  routes: {}", routes.join(", "));
+        outln!("  routes: {}", routes.join(", "));
     }
     if let Some(f) = &report.features {
-        println!(
+        outln!(
             "  feature expectations, best iteration {} ({} features): P = {:.3e}, P_random = {:.3e} (mean of {} draws)",
-            f.iteration, f.features, f.p, f.p_random, f.random_draws
+            f.iteration,
+            f.features,
+            f.p,
+            f.p_random,
+            f.random_draws
         );
     }
+    Ok(())
 }
 
 /// The metrics, learned paths beside the real traces measured the same way
 /// (the distances of each real trace to its nearest other one).
-fn print_table(c: &PathComparison) {
+fn print_table(c: &PathComparison) -> Result<(), super::StdoutError> {
     const NAME: usize = 32;
     const COLUMN: usize = 10;
     let s = &c.learned;
     let r = &c.real_spread;
-    println!(
-        "  {:<NAME$} {:<w$} | real traces, each against its nearest other",
-        "",
-        "learned paths",
-        w = 4 * COLUMN + 3
-    );
-    println!(
+    outln!("  {:<NAME$} {:<w$} | real traces, each against its nearest other", "", "learned paths", w = 4 * COLUMN + 3);
+    outln!(
         "  {:<NAME$} {:>COLUMN$} {:>COLUMN$} {:>COLUMN$} {:>COLUMN$} | {:>COLUMN$} {:>COLUMN$} {:>COLUMN$} {:>COLUMN$}",
-        "metric", "mean", "median", "min", "max", "mean", "median", "min", "max"
+        "metric",
+        "mean",
+        "median",
+        "min",
+        "max",
+        "mean",
+        "median",
+        "min",
+        "max"
     );
     let cell = |v: Option<f64>| v.map_or("-".to_string(), number);
     let cells = |st: Option<Stats>| {
@@ -205,7 +233,7 @@ fn print_table(c: &PathComparison) {
         ("min wall clearance (m)", s.min_wall_clearance, r.min_wall_clearance),
     ];
     for (name, learned, real) in rows {
-        println!("  {name:<NAME$} {} | {}", cells(learned), cells(real));
+        outln!("  {name:<NAME$} {} | {}", cells(learned), cells(real));
     }
     // Group-level numbers: the learned group against all real traces, the
     // real traces at even positions against those at odd ones.
@@ -215,6 +243,7 @@ fn print_table(c: &PathComparison) {
         ("reached the goal (share)", Some(s.goal_share), Some(r.goal_share)),
     ];
     for (name, learned, real) in scalars {
-        println!("  {name:<NAME$} {:>COLUMN$} {:>w$} | {:>COLUMN$}", cell(learned), "", cell(real), w = 3 * COLUMN + 2);
+        outln!("  {name:<NAME$} {:>COLUMN$} {:>w$} | {:>COLUMN$}", cell(learned), "", cell(real), w = 3 * COLUMN + 2);
     }
+    Ok(())
 }

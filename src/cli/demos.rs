@@ -20,8 +20,8 @@ pub struct SynthArgs {
     /// Scenario TOML file (default: the embedded assets/maze.toml).
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Number of walkers.
-    #[arg(long, default_value_t = 50)]
+    /// Number of walkers (1 to 10,000).
+    #[arg(long, default_value_t = 50, value_parser = super::count::<usize, 1, { super::limits::MAX_WALKERS }>)]
     walkers: usize,
     /// Master seed: same seed, same walks.
     #[arg(long, default_value_t = 0)]
@@ -44,6 +44,7 @@ pub fn run(cmd: DemosCommand) -> anyhow::Result<()> {
 }
 
 fn synth(args: SynthArgs) -> anyhow::Result<()> {
+    super::check_output(&args.out, &[args.scenario.as_deref(), args.config.as_deref()])?;
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let config: WalkerConfig = match &args.config {
         Some(path) => {
@@ -63,17 +64,22 @@ fn synth(args: SynthArgs) -> anyhow::Result<()> {
     write_trajectories(&args.out, &output.set, Some(&scene))?;
     let s = &output.summary;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(s)?);
+        outln!("{}", serde_json::to_string_pretty(s)?);
     } else {
-        println!(
+        outln!(
             "{} synthetic walkers on `{}` along route `{}` (seed {}): {} samples at {} Hz",
-            s.walkers, s.scenario, s.route, s.seed, s.samples, s.config.sample_rate
+            s.walkers,
+            s.scenario,
+            s.route,
+            s.seed,
+            s.samples,
+            s.config.sample_rate
         );
-        println!(
+        outln!(
             "  preferred speed mean {:.3} sd {:.3} m/s; walked mean {:.3} m/s; mean duration {:.1} s; closest to a wall {:.3} m",
             s.mean_preferred_speed, s.sd_preferred_speed, s.mean_speed, s.mean_duration, s.min_clearance
         );
-        println!("wrote {}", args.out.display());
+        outln!("wrote {}", args.out.display());
     }
     Ok(())
 }

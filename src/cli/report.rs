@@ -3,7 +3,10 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::Args;
+
+use pedirl::store::lock::DirLock;
 
 use pedirl::report::write_study_report;
 use pedirl::study::{Headline, OpenOptions, StudyRun};
@@ -27,20 +30,29 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
     let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
     let real = run.real()?;
     if let Some(note) = real.note() {
-        eprintln!("{note}");
+        noteln!("{note}");
     }
-    let out = args.out.unwrap_or_else(|| run.files.report_dir());
+    // The run directory is locked for the default report folder inside it
+    // (a run still writing there is refused), else the report folder;
+    // either way what a killed report left is removed under the lock.
+    let (out, locked) = match args.out {
+        Some(out) => (out.clone(), out),
+        None => (run.files.report_dir(), args.run_dir.clone()),
+    };
+    std::fs::create_dir_all(&locked).with_context(|| format!("creating {}", locked.display()))?;
+    let lock = DirLock::acquire(&locked)?;
     let headline = write_study_report(&run, &real.set, &out)?;
-    println!("wrote {}", out.join("report.md").display());
-    print_headline(&headline);
+    drop(lock);
+    outln!("wrote {}", out.join("report.md").display());
+    print_headline(&headline)?;
     Ok(())
 }
 
 /// The headline numbers, one line each.
-pub fn print_headline(h: &Headline) {
+pub fn print_headline(h: &Headline) -> Result<(), super::StdoutError> {
     let route = h.route.as_deref().unwrap_or("none");
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
-    println!(
+    outln!(
         "  route `{route}` to the goal: baseline {:.0}%, IRL {:.0}%; success: baseline {:.0}%, IRL {:.0}%",
         100.0 * h.route_share_baseline,
         100.0 * h.route_share_irl,
@@ -55,21 +67,22 @@ pub fn print_headline(h: &Headline) {
         } else {
             "IRL did NOT learn (it does not beat uniform choice, the baseline and its first iteration)"
         };
-        println!(
+        outln!(
             "  held-out log-likelihood per step: IRL {irl:.3}, baseline {baseline:.3}, uniform {uniform:.3}: {verdict}"
         );
     }
-    println!(
+    outln!(
         "  feature expectations (iteration {}): P = {:.3e}, P_random = {:.3e}; iteration 0: P = {}",
         h.best_iteration,
         h.p,
         h.p_random,
         opt(h.p_iteration_0)
     );
-    println!(
+    outln!(
         "  path Procrustes to the nearest real trace: IRL {}, baseline {}; real vs nearest other real {}",
         opt(h.procrustes_irl_vs_real),
         opt(h.procrustes_baseline_vs_real),
         opt(h.procrustes_real_vs_real)
     );
+    Ok(())
 }

@@ -43,12 +43,23 @@ pub struct ViewArgs {
 pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     use pedirl::study::{OpenOptions, StudyRun};
 
-    let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
-    let recorded = pedirl::view::record_study(&run, args.out.as_deref(), args.episodes, args.seed)?;
-    for note in &recorded.notes {
-        eprintln!("{note}");
+    if let Some(out) = &args.out {
+        check_not_a_run_input(out, &args)?;
     }
-    println!(
+    let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
+    // The default recording goes into the run directory: locked, so that a
+    // run still writing there is refused and what a killed one left is
+    // removed.
+    let lock = match &args.out {
+        None => Some(pedirl::store::lock::DirLock::acquire(&args.run_dir)?),
+        Some(_) => None,
+    };
+    let recorded = pedirl::view::record_study(&run, args.out.as_deref(), args.episodes, args.seed)?;
+    drop(lock);
+    for note in &recorded.notes {
+        noteln!("{note}");
+    }
+    outln!(
         "wrote {} ({} bytes): {} demonstrations, {} baseline and {} IRL episodes on `{}`, {} entities",
         recorded.path.display(),
         recorded.bytes,
@@ -62,9 +73,26 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     if args.spawn {
         open_viewer(&recorded.path, &version)
     } else {
-        println!("open it with `rerun {}` (viewer: pip install rerun-sdk=={version})", recorded.path.display());
+        outln!("open it with `rerun {}` (viewer: pip install rerun-sdk=={version})", recorded.path.display());
         Ok(())
     }
+}
+
+/// Refuses `--out` onto a file the recording is made from: the scenario,
+/// the demonstrations, or a file of the run directory (or of its `best/`
+/// and `baseline/`) other than its own `replay.rrd`.
+#[cfg(feature = "rerun")]
+fn check_not_a_run_input(out: &std::path::Path, args: &ViewArgs) -> anyhow::Result<()> {
+    use pedirl::study::StudyFiles;
+
+    let files = StudyFiles::new(&args.run_dir);
+    let mut inputs: Vec<PathBuf> = args.scenario.iter().chain(&args.demos).cloned().collect();
+    for dir in [args.run_dir.clone(), files.irl().best_dir(), files.baseline_dir()] {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        inputs.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_file() && *p != files.replay()));
+    }
+    let inputs: Vec<Option<&std::path::Path>> = inputs.iter().map(|p| Some(p.as_path())).collect();
+    super::check_output(out, &inputs)
 }
 
 #[cfg(not(feature = "rerun"))]
@@ -84,7 +112,7 @@ fn open_viewer(path: &std::path::Path, version: &str) -> anyhow::Result<()> {
 
     match std::process::Command::new("rerun").arg(path).spawn() {
         Ok(_viewer) => {
-            println!("opened {} in the rerun viewer", path.display());
+            outln!("opened {} in the rerun viewer", path.display());
             Ok(())
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => anyhow::bail!(

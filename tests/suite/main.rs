@@ -17,12 +17,16 @@ mod irl;
 mod layering;
 mod learning;
 mod mcap_roundtrip;
+mod output_paths;
 mod qfunction_file;
 mod recordings;
 mod replay;
 mod report;
 mod scenario_validation;
+mod stdout;
 mod study;
 mod tabular;
+#[cfg(feature = "test-hooks")]
+mod temp_files;
 mod view;
 mod world;
