@@ -3,27 +3,10 @@
 //! command quietly with status 0, a full disk with status 1 and a message
 //! naming standard output (docs/robustness.md, "Standard output").
 
+use crate::common::TINY_STUDY;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-
-/// A study small enough for a test (a few seconds).
-const TINY_STUDY: [&str; 14] = [
-    "--iterations",
-    "2",
-    "--first-episodes",
-    "40",
-    "--episodes",
-    "20",
-    "--rollouts",
-    "4",
-    "--baseline-episodes",
-    "40",
-    "--compare-rollouts",
-    "2",
-    "--prototypes",
-    "16",
-];
 
 fn binary() -> PathBuf {
     assert_cmd::cargo::cargo_bin("pedirl")

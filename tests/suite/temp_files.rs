@@ -4,30 +4,13 @@
 //! and in `best/`, `baseline/`, `report/` and `report/figures/`
 //! (docs/robustness.md, "Interruption").
 
+use crate::common::TINY_STUDY;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use pedirl::store::atomic::{is_temp_name, temp_file_beside, PAUSED_MARKER, PAUSE_IN_WRITE_ENV};
 use pedirl::store::lock::DirLock;
-
-/// A study small enough for a test (a few seconds).
-const TINY_STUDY: [&str; 14] = [
-    "--iterations",
-    "2",
-    "--first-episodes",
-    "40",
-    "--episodes",
-    "20",
-    "--rollouts",
-    "4",
-    "--baseline-episodes",
-    "40",
-    "--compare-rollouts",
-    "2",
-    "--prototypes",
-    "16",
-];
 
 /// The folders of a run directory pedirl writes into.
 const RUN_FOLDERS: [&str; 5] = ["", "best", "baseline", "report", "report/figures"];

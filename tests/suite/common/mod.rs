@@ -120,3 +120,21 @@ pub fn print_replay_summary(
         summary.reached_goal
     );
 }
+
+/// A study small enough for a test (a few seconds).
+pub const TINY_STUDY: [&str; 14] = [
+    "--iterations",
+    "2",
+    "--first-episodes",
+    "40",
+    "--episodes",
+    "20",
+    "--rollouts",
+    "4",
+    "--baseline-episodes",
+    "40",
+    "--compare-rollouts",
+    "2",
+    "--prototypes",
+    "16",
+];
