@@ -10,7 +10,8 @@ use pedirl::scenario::Scenario;
 pub enum ScenarioCommand {
     /// Validate a scenario file and print its summary.
     Check {
-        /// Scenario TOML file.
+        /// Scenario TOML file, or the name of a shipped scenario (maze,
+        /// hermes-uo, hermes-bo, ..., eth-univ).
         file: PathBuf,
         /// Print the summary as JSON.
         #[arg(long)]
@@ -21,7 +22,7 @@ pub enum ScenarioCommand {
 pub fn run(cmd: ScenarioCommand) -> anyhow::Result<()> {
     match cmd {
         ScenarioCommand::Check { file, json } => {
-            let scenario = Scenario::load(&file)?;
+            let scenario = Scenario::load_file_or_shipped(&file)?;
             let summary = scenario.summary(&file.display().to_string())?;
             if json {
                 outln!("{}", serde_json::to_string_pretty(&summary)?);

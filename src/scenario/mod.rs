@@ -28,6 +28,19 @@ pub use validate::{ScenarioSummary, MAX_AGENT_SPEED, MAX_COORDINATE, MAX_DT, MAX
 /// without any file.
 pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../assets/maze.toml");
 
+/// The scenarios shipped in `assets/`, embedded by file stem, so that
+/// `--scenario NAME` works from any directory.
+pub const SHIPPED_SCENARIOS: [(&str, &str); 8] = [
+    ("maze", DEFAULT_SCENARIO_TOML),
+    ("hermes-uo", include_str!("../../assets/hermes-uo.toml")),
+    ("hermes-uo-060", include_str!("../../assets/hermes-uo-060.toml")),
+    ("hermes-uo-100", include_str!("../../assets/hermes-uo-100.toml")),
+    ("hermes-bo", include_str!("../../assets/hermes-bo.toml")),
+    ("hermes-bo-075", include_str!("../../assets/hermes-bo-075.toml")),
+    ("hermes-boa", include_str!("../../assets/hermes-boa.toml")),
+    ("eth-univ", include_str!("../../assets/eth-univ.toml")),
+];
+
 /// Name used in messages for the embedded default scenario.
 pub const DEFAULT_SCENARIO_ORIGIN: &str = "<embedded assets/maze.toml>";
 /// Largest scenario file read (16 MiB): scenarios are a few kB, so a
@@ -138,6 +151,36 @@ impl Scenario {
         }
         let text = String::from_utf8(bytes).map_err(|e| invalid(format!("not UTF-8 text ({e})")))?;
         Self::from_toml_str(&text, &origin)
+    }
+
+    /// A shipped scenario by name (see [`SHIPPED_SCENARIOS`]); `None` for
+    /// an unknown name.
+    pub fn shipped(name: &str) -> Option<Result<Self, ScenarioError>> {
+        SHIPPED_SCENARIOS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, text)| Self::from_toml_str(text, &format!("<embedded assets/{n}.toml>")))
+    }
+
+    /// Loads `spec`: a scenario file, or, when no such file exists and it is
+    /// a bare name, the shipped scenario of that name. An unknown name is
+    /// refused with the list of shipped ones.
+    pub fn load_file_or_shipped(spec: &Path) -> Result<Self, ScenarioError> {
+        let bare = spec.components().count() == 1 && spec.extension().is_none();
+        if bare && !spec.exists() {
+            let name = spec.to_string_lossy();
+            return Self::shipped(&name).unwrap_or_else(|| {
+                let names: Vec<&str> = SHIPPED_SCENARIOS.iter().map(|(n, _)| *n).collect();
+                Err(ScenarioError::Read {
+                    file: name.to_string(),
+                    source: std::io::Error::new(
+                        std::io::ErrorKind::NotFound,
+                        format!("no such file, and no shipped scenario of that name (shipped: {})", names.join(", ")),
+                    ),
+                })
+            });
+        }
+        Self::load(spec)
     }
 
     /// The embedded default maze.

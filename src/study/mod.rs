@@ -380,10 +380,11 @@ impl Study {
     }
 }
 
-/// Loads the scenario file at `path`, or the embedded default maze.
+/// Loads the scenario file at `path` (or, for a bare name, the shipped
+/// scenario of that name), or the embedded default maze without one.
 pub fn load_scenario(path: Option<&Path>) -> Result<Scenario, StudyError> {
     match path {
-        Some(p) => Ok(Scenario::load(p)?),
+        Some(p) => Ok(Scenario::load_file_or_shipped(p)?),
         None => Scenario::default_maze().map_err(StudyError::DefaultScenario),
     }
 }

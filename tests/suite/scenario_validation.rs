@@ -257,3 +257,35 @@ fn a_goal_that_contains_or_touches_the_start_is_refused() {
         expect_invalid(&text, "goal", "overlaps the start region");
     }
 }
+
+/// Every shipped scenario loads by name from any directory (it is
+/// embedded), equals its file in assets/, and an unknown name is refused
+/// with the list of names.
+#[test]
+fn shipped_scenarios_load_by_name_and_an_unknown_name_lists_them() {
+    use pedirl::scenario::SHIPPED_SCENARIOS;
+    let assets = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut files: Vec<String> = std::fs::read_dir(&assets)
+        .unwrap()
+        .filter_map(|e| e.ok()?.path().file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .collect();
+    files.sort();
+    let mut names: Vec<String> = SHIPPED_SCENARIOS.iter().map(|(n, _)| n.to_string()).collect();
+    names.sort();
+    assert_eq!(names, files, "every file in assets/ is shipped, and only those");
+    for (name, _) in SHIPPED_SCENARIOS {
+        let by_name = Scenario::load_file_or_shipped(std::path::Path::new(name)).unwrap();
+        let by_file = Scenario::load(&assets.join(format!("{name}.toml"))).unwrap();
+        assert_eq!(by_name, by_file, "{name}");
+    }
+    let err = Scenario::load_file_or_shipped(std::path::Path::new("hermes-xx")).unwrap_err().to_string();
+    assert!(err.contains("hermes-xx") && err.contains("hermes-bo") && err.contains("eth-univ"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = assert_cmd::Command::cargo_bin("pedirl")
+        .unwrap()
+        .current_dir(dir.path())
+        .args(["scenario", "check", "hermes-bo"])
+        .assert()
+        .success();
+    assert!(String::from_utf8_lossy(&out.get_output().stdout).contains("hermes-bo"));
+}
