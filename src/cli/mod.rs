@@ -3,6 +3,7 @@
 // First, so that its macros are in scope in every command module.
 #[macro_use]
 mod output;
+mod progress;
 
 mod bench;
 mod compare;
@@ -22,7 +23,6 @@ mod view;
 use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
 
 pub use output::{stderr_line, stdout_error, StdoutError};
 
@@ -99,14 +99,9 @@ fn load_scenario(path: Option<&Path>) -> anyhow::Result<Scenario> {
     Ok(pedirl::study::load_scenario(path)?)
 }
 
-/// A progress bar for `total` units (hidden when stderr is not a terminal).
-fn progress_bar(total: u64, unit: &str) -> ProgressBar {
-    let bar = ProgressBar::new(total);
-    let template = format!("{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}} left) {{msg}}");
-    if let Ok(style) = ProgressStyle::with_template(&template) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
+/// Progress over `total` units: a bar on a terminal, plain lines otherwise.
+fn progress_bar(total: u64, unit: &str) -> progress::Progress {
+    progress::Progress::new(total, unit)
 }
 
 /// Refuses an output file that is one of the command's inputs, a device, a

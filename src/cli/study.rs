@@ -6,7 +6,6 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use indicatif::ProgressBar;
 
 use pedirl::learners::ConvergenceRule;
 use pedirl::study::config::{set_assignment, set_key};
@@ -194,7 +193,7 @@ fn integer(value: Option<u64>, flag: &str) -> anyhow::Result<Option<toml::Value>
 
 /// Progress bars for a running study's events.
 pub struct StudyProgress {
-    bar: Option<ProgressBar>,
+    bar: Option<super::progress::Progress>,
 }
 
 impl StudyProgress {
@@ -236,7 +235,7 @@ impl StudyProgress {
         }
     }
 
-    fn with_bar(&self, f: impl FnOnce(&ProgressBar)) {
+    fn with_bar(&self, f: impl FnOnce(&super::progress::Progress)) {
         if let Some(bar) = &self.bar {
             f(bar);
         }

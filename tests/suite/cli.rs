@@ -473,3 +473,13 @@ fn study_settings_come_from_the_file_then_the_flags_then_set() {
     let err = String::from_utf8_lossy(&failed.get_output().stderr).into_owned();
     assert!(err.contains("gama"), "{err}");
 }
+
+/// Where stderr is no terminal (a log file, a batch job), long work still
+/// reports progress, as plain lines, ending with how far it got.
+#[test]
+fn progress_shows_as_plain_lines_when_stderr_is_not_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = pedirl().args(["train", "--episodes", "300", "--out"]).arg(dir.path().join("train")).assert().success();
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(stderr.lines().any(|l| l.starts_with("progress: 300/300 episodes after ")), "{stderr}");
+}
