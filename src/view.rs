@@ -30,7 +30,7 @@ use crate::learners::Greedy;
 use crate::scenario::Scenario;
 use crate::store::atomic::write_bytes_atomically;
 use crate::study::paths::{demonstration_paths, RewardedEpisodes};
-use crate::study::StudyRun;
+use crate::study::{ReplayedDemonstrations, StudyRun};
 use crate::trajectory::Trajectory;
 use crate::world::spec::Region;
 
@@ -448,20 +448,24 @@ pub struct RecordedStudy {
     pub irl_episodes: usize,
     /// Rows per entity of the recording.
     pub summary: RecordingSummary,
-    /// What reading the demonstrations had to say (selection, warnings).
-    pub notes: Vec<String>,
 }
 
 /// Writes the rerun recording of the finished study `run` to `out`
-/// (default `RUN_DIR/replay.rrd`): the demonstrations, and `episodes` fresh
+/// (default `RUN_DIR/replay.rrd`): the demonstrations `demos` (replayed in
+/// the run's scenario, see [`StudyRun::replayed_demonstrations`]), and `episodes` fresh
 /// episodes each of the baseline (greedy) and of the best IRL iteration
 /// (its learned soft policy), all with the learned reward `R_theta` along
 /// the path; the episodes' start draws and choices come from `seed`.
-pub fn record_study(run: &StudyRun, out: Option<&Path>, episodes: u64, seed: u64) -> Result<RecordedStudy, RerunError> {
+pub fn record_study(
+    run: &StudyRun,
+    demos: &ReplayedDemonstrations,
+    out: Option<&Path>,
+    episodes: u64,
+    seed: u64,
+) -> Result<RecordedStudy, RerunError> {
     let scenario = &run.scenario;
     let learned = run.learned_policy()?;
     let baseline_q = run.baseline_q()?;
-    let demos = run.replayed_demonstrations()?;
     let demo_paths = demonstration_paths(&demos.replay, scenario, &run.reward);
     let runner = RewardedEpisodes { scenario, reward: &run.reward, episodes, seed };
     let baseline = runner.paths(&baseline_q, &Greedy, "baseline (greedy)");
@@ -484,7 +488,6 @@ pub fn record_study(run: &StudyRun, out: Option<&Path>, episodes: u64, seed: u64
         baseline_episodes: baseline.len(),
         irl_episodes: irl.len(),
         summary: recording.summary()?,
-        notes: demos.notes(),
     })
 }
 

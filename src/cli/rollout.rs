@@ -49,8 +49,7 @@ pub struct RolloutArgs {
 pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     super::check_output(&args.out, &[Some(&args.policy), args.scenario.as_deref()])?;
     let scenario = super::load_scenario(args.scenario.as_deref())?;
-    let q = QFunction::load(&args.policy)?;
-    q.check_fits(&scenario.q_spec(), &args.policy.display().to_string())?;
+    let q = QFunction::load_fitting(&args.policy, &scenario.q_spec())?;
     if !(args.temperature.is_finite() && args.temperature > 0.0) {
         anyhow::bail!("--temperature must be positive, got {}", args.temperature);
     }

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use pedirl::report::write_study_report;
-use pedirl::study::{OpenOptions, StudyRun};
+use pedirl::study::{OpenOptions, ReplayedDemonstrations, StudyRun};
 
 use super::report::print_headline;
 use super::study::{StudyArgs, StudyProgress};
@@ -32,9 +32,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let finished = StudyRun::open(&args.out, &OpenOptions::default())?;
     let report_dir = finished.files.report_dir();
     noteln!("writing the report into {}", report_dir.display());
-    let real = finished.real()?;
-    let headline = write_study_report(&finished, &real.set, &report_dir)?;
-    let replay = write_replay(&finished, study.config().seed)?;
+    // The demonstrations as the study read and replayed them: the real
+    // traces of the report and the demonstrations of the recording.
+    let demos = study.demonstrations();
+    let headline = write_study_report(&finished, &demos.selected.set, &report_dir)?;
+    let replay = write_replay(&finished, demos, study.config().seed)?;
     summary.headline = Some(headline);
     summary.write(&finished.files.summary())?;
     drop(lock);
@@ -63,13 +65,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 /// The .rrd replay of the run (`OUT/replay.rrd`), when this build has the
 /// `rerun` feature.
 #[cfg(feature = "rerun")]
-fn write_replay(run: &StudyRun, seed: u64) -> anyhow::Result<Option<PathBuf>> {
-    Ok(Some(pedirl::view::record_study(run, None, super::view::DEFAULT_EPISODES, seed)?.path))
+fn write_replay(run: &StudyRun, demos: &ReplayedDemonstrations, seed: u64) -> anyhow::Result<Option<PathBuf>> {
+    Ok(Some(pedirl::view::record_study(run, demos, None, super::view::DEFAULT_EPISODES, seed)?.path))
 }
 
 /// Without the `rerun` feature there is no recorder: `run` says so and
 /// `pedirl view` (built with the feature) writes the replay later.
 #[cfg(not(feature = "rerun"))]
-fn write_replay(_run: &StudyRun, _seed: u64) -> anyhow::Result<Option<PathBuf>> {
+fn write_replay(_run: &StudyRun, _demos: &ReplayedDemonstrations, _seed: u64) -> anyhow::Result<Option<PathBuf>> {
     Ok(None)
 }

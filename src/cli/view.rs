@@ -54,9 +54,10 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         None => Some(pedirl::store::lock::DirLock::acquire(&args.run_dir)?),
         Some(_) => None,
     };
-    let recorded = pedirl::view::record_study(&run, args.out.as_deref(), args.episodes, args.seed)?;
+    let demos = run.replayed_demonstrations()?;
+    let recorded = pedirl::view::record_study(&run, &demos, args.out.as_deref(), args.episodes, args.seed)?;
     drop(lock);
-    for note in &recorded.notes {
+    for note in demos.notes() {
         noteln!("{note}");
     }
     outln!(

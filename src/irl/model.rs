@@ -130,8 +130,7 @@ impl LearnedPolicy {
     /// `spec`.
     pub fn load(dir: &Path, spec: &QFunctionSpec) -> Result<Self, IrlRunError> {
         let q_path = dir.join(POLICY_Q_FILE);
-        let q = QFunction::load(&q_path)?;
-        q.check_fits(spec, &q_path.display().to_string())?;
+        let q = QFunction::load_fitting(&q_path, spec)?;
         let path = dir.join(POLICY_FILE);
         let text = std::fs::read_to_string(&path).map_err(io_at(&path))?;
         let settings: PolicySettings = serde_json::from_str(&text).map_err(|e| IrlRunError::Parse {

@@ -162,6 +162,14 @@ impl QFunction {
         Ok(QFunction::from_parts(TileCoder::new(tilings as usize, &widths, rows), table, fingerprint))
     }
 
+    /// Reads `path` and checks that it was made for the scenario `spec`
+    /// describes (errors name the file).
+    pub fn load_fitting(path: &Path, spec: &QFunctionSpec) -> Result<Self, QFunctionError> {
+        let q = Self::load(path)?;
+        q.check_fits(spec, &path.display().to_string())?;
+        Ok(q)
+    }
+
     /// Checks that this Q-function was made for the scenario `spec`
     /// describes.
     pub fn check_fits(&self, spec: &QFunctionSpec, file: &str) -> Result<(), QFunctionError> {

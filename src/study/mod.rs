@@ -391,9 +391,7 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario, StudyError> {
 
 /// Loads a Q-function and checks that it fits the scenario.
 pub fn load_q(scenario: &Scenario, path: &Path) -> Result<QFunction, StudyError> {
-    let q = QFunction::load(path)?;
-    q.check_fits(&scenario.q_spec(), &path.display().to_string())?;
-    Ok(q)
+    Ok(QFunction::load_fitting(path, &scenario.q_spec())?)
 }
 
 /// Rolls `policy` out `episodes` times into the MCAP file `out` (with the
