@@ -7,7 +7,7 @@ use clap::Args;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use pedirl::irl::{RbfFeatures, RewardWeights};
+use pedirl::irl::{RewardFeatures, RewardWeights};
 use pedirl::learners::policy::random_action;
 use pedirl::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use pedirl::learners::{Learner, SarsaConfig, SarsaLambda, SoftQConfig, SoftQLearning, Softmax};
@@ -154,7 +154,8 @@ fn worker(scenario: &Scenario, mode: Mode, worker: u64, budget: Duration) -> u64
             Mode::Rollout => {
                 let policy = Softmax { temperature: 1.0 };
                 u64::from(
-                    run_policy_episode(&mut env, &q, &policy, episode, seed, &routes, &mut recorder, &mut |_| {}).steps,
+                    run_policy_episode(&mut env, &q, &policy, episode, seed, &routes, &mut recorder, &mut |_, _| {})
+                        .steps,
                 )
             }
         };
@@ -163,7 +164,7 @@ fn worker(scenario: &Scenario, mode: Mode, worker: u64, budget: Duration) -> u64
     steps
 }
 
-fn bench_features(scenario: &Scenario) -> RbfFeatures {
+fn bench_features(scenario: &Scenario) -> RewardFeatures {
     let mut env = Env::new(&scenario.world());
     let states: Vec<_> = (0..256).map(|i| env.reset(i)).collect();
     let count = 128.min(states.len());
@@ -173,7 +174,7 @@ fn bench_features(scenario: &Scenario) -> RbfFeatures {
                 normaliser: pedirl::irl::StateNormaliser::fit(&states),
                 centres: vec![vec![0.0; scenario.state_len()]],
             });
-    RbfFeatures::new(prototypes, None, true)
+    RewardFeatures::new(prototypes, None, true)
 }
 
 /// Peak resident set size from /proc (Linux), MB.

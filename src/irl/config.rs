@@ -32,8 +32,17 @@ pub struct IrlConfig {
     pub prototypes: PrototypeConfig,
     /// RBF width; `None` derives it from the prototype spacing.
     pub sigma: Option<f64>,
-    /// Add the constant bias feature (see [`RbfFeatures::bias`]).
+    /// Add the constant bias feature (see [`RewardFeatures::bias`](super::RewardFeatures::bias)).
     pub bias_feature: bool,
+    /// Add the goal feature (see [`RewardFeatures::goal`](super::RewardFeatures::goal)):
+    /// a learned reward for having arrived.
+    #[serde(default)]
+    pub goal_feature: bool,
+    /// Add the action features (see [`RewardFeatures::actions`](super::RewardFeatures::actions)):
+    /// indicators of each speed and heading change, so the reward can price
+    /// accelerating and turning.
+    #[serde(default)]
+    pub action_features: bool,
     /// Share of the demonstrations held out of the fit (drawn with the
     /// seed): the best iteration is the one whose policy explains them best
     /// (log-likelihood per step of their actions), and the report's
@@ -72,6 +81,8 @@ impl IrlConfig {
             prototypes: PrototypeConfig::default(),
             sigma: None,
             bias_feature: true,
+            goal_feature: true,
+            action_features: true,
             holdout: 0.2,
             adaptive_step: true,
             soft_q: SoftQConfig { uniform_start: true, ..SoftQConfig::default() },
@@ -110,6 +121,8 @@ impl IrlConfig {
             early_stop: None,
             holdout: 0.0,
             adaptive_step: false,
+            goal_feature: false,
+            action_features: false,
             soft_q: SoftQConfig { uniform_start: false, ..full.soft_q.clone() },
             ..full
         }

@@ -26,6 +26,9 @@ pub struct Demonstrations {
     pub actions: Vec<Vec<Action>>,
     /// Route taken by each demonstration (`None`: no route).
     pub routes: Vec<Option<String>>,
+    /// Whether each demonstration reaches the goal (its last action steps
+    /// into it).
+    pub reached_goal: Vec<bool>,
 }
 
 impl Demonstrations {
@@ -35,15 +38,18 @@ impl Demonstrations {
     pub fn from_replay(replay: &ReplaySet, scenario: &Scenario) -> Self {
         let mut demos = Self::default();
         for demo in &replay.demos {
-            let states: Vec<StateVector> = (0..demo.len())
-                .take_while(|&k| demo.agents.get(k).is_some_and(|a| !scenario.goal.contains(a.position)))
-                .filter_map(|k| demo.state_vector(k))
-                .collect();
+            // The first step in the goal (or past the recorded agents).
+            let end = (0..demo.len())
+                .find(|&k| demo.agents.get(k).is_none_or(|a| scenario.goal.contains(a.position)))
+                .unwrap_or(demo.len());
+            let reached = demo.agents.get(end).is_some_and(|a| scenario.goal.contains(a.position));
+            let states: Vec<StateVector> = (0..end).filter_map(|k| demo.state_vector(k)).collect();
             if !states.is_empty() {
                 let actions = demo.actions.iter().take(states.len()).copied().collect();
                 demos.states.push(states);
                 demos.actions.push(actions);
                 demos.routes.push(demo.stats.route.clone());
+                demos.reached_goal.push(reached);
             }
         }
         demos
@@ -57,6 +63,7 @@ impl Demonstrations {
                 out.states.push(states.clone());
                 out.actions.push(self.actions.get(i).cloned().unwrap_or_default());
                 out.routes.push(self.routes.get(i).cloned().flatten());
+                out.reached_goal.push(self.reached_goal.get(i).copied().unwrap_or(false));
             }
         }
         out

@@ -1,11 +1,13 @@
-//! Discounted feature expectations `f = E[sum_t gamma^t phi(s_t)]`: of the
+//! Discounted feature expectations `f = E[sum_t gamma^t phi(s_t, a_t)]`: of the
 //! demonstrations (averaged over demonstrations) and of a policy
 //! (Monte-Carlo over rollouts from the start distribution, in parallel).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::features::RbfFeatures;
+use super::demonstrations::Demonstrations;
+use super::features::RewardFeatures;
+use crate::actions::Action;
 use crate::learners::policy::Softmax;
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use crate::learners::{EpisodeStats, Evaluation};
@@ -55,10 +57,26 @@ impl FeatureExpectations {
         Self { mean, std_error, samples: n }
     }
 
-    /// f_demo: the discounted feature sums of each demonstration's states,
-    /// averaged over demonstrations.
-    pub fn of_demonstrations(demos: &[Vec<StateVector>], features: &RbfFeatures, gamma: f64) -> Self {
-        let per: Vec<Vec<f64>> = demos.iter().map(|d| discounted_sum(d.iter(), features, gamma)).collect();
+    /// f_demo: the discounted feature sums of each demonstration's steps
+    /// (its states with the actions that explain them), averaged over
+    /// demonstrations.
+    pub fn of_demonstrations(demos: &Demonstrations, features: &RewardFeatures, gamma: f64) -> Self {
+        let per: Vec<Vec<f64>> = demos
+            .states
+            .iter()
+            .enumerate()
+            .map(|(d, states)| {
+                let actions = demos.actions.get(d).map_or(&[][..], Vec::as_slice);
+                let mut sum = DiscountedSum::new(features, gamma);
+                for (k, state) in states.iter().enumerate() {
+                    sum.push(state, actions.get(k).copied());
+                }
+                if demos.reached_goal.get(d).copied().unwrap_or(false) {
+                    sum.reach_goal();
+                }
+                sum.finish()
+            })
+            .collect();
         Self::from_episodes(&per)
     }
 
@@ -74,11 +92,11 @@ impl FeatureExpectations {
     }
 }
 
-/// `sum_t gamma^t phi(s_t)`, accumulated one state at a time (states
+/// `sum_t gamma^t phi(s_t, a_t)`, accumulated one step at a time (states
 /// whose weight has fallen below [`DISCOUNT_CUTOFF`] add nothing).
 #[derive(Debug, Clone)]
 pub struct DiscountedSum<'a> {
-    features: &'a RbfFeatures,
+    features: &'a RewardFeatures,
     gamma: f64,
     weight: f64,
     phi: Vec<f64>,
@@ -87,19 +105,28 @@ pub struct DiscountedSum<'a> {
 
 impl<'a> DiscountedSum<'a> {
     /// An empty sum of `features` discounted by `gamma` per step.
-    pub fn new(features: &'a RbfFeatures, gamma: f64) -> Self {
+    pub fn new(features: &'a RewardFeatures, gamma: f64) -> Self {
         Self { features, gamma, weight: 1.0, phi: vec![0.0; features.len()], sum: vec![0.0; features.len()] }
     }
 
-    /// Adds the next state.
+    /// Adds the next state with the action taken in it (`None`: not known).
     #[inline]
-    pub fn push(&mut self, state: &StateVector) {
+    pub fn push(&mut self, state: &StateVector, action: Option<Action>) {
         if self.weight >= DISCOUNT_CUTOFF {
-            self.features.phi_into(state, &mut self.phi);
+            self.features.phi_into(state, action, &mut self.phi);
             for (acc, p) in self.sum.iter_mut().zip(&self.phi) {
                 *acc += self.weight * p;
             }
             self.weight *= self.gamma;
+        }
+    }
+
+    /// Marks that the last step pushed reached the goal: the goal feature
+    /// (if any) gets the discounted time spent there afterwards,
+    /// `gamma^(t+1) / (1 - gamma)` for last step `t`.
+    pub fn reach_goal(&mut self) {
+        if let Some(goal) = self.features.goal_index() {
+            self.sum[goal] += self.weight / (1.0 - self.gamma);
         }
     }
 
@@ -109,14 +136,14 @@ impl<'a> DiscountedSum<'a> {
     }
 }
 
-/// `sum_t gamma^t phi(s_t)` over a sequence of states.
+/// `sum_t gamma^t phi(s_t, a_t)` over a sequence of steps.
 pub fn discounted_sum<'a>(
-    states: impl Iterator<Item = &'a StateVector>,
-    features: &RbfFeatures,
+    steps: impl Iterator<Item = (&'a StateVector, Option<Action>)>,
+    features: &RewardFeatures,
     gamma: f64,
 ) -> Vec<f64> {
     let mut sum = DiscountedSum::new(features, gamma);
-    states.for_each(|s| sum.push(s));
+    steps.for_each(|(s, a)| sum.push(s, a));
     sum.finish()
 }
 
@@ -139,7 +166,7 @@ pub fn estimate_policy(
     scenario: &Scenario,
     q: &QFunction,
     temperature: f64,
-    features: &RbfFeatures,
+    features: &RewardFeatures,
     gamma: f64,
     rollouts: u64,
     seed: u64,
@@ -152,10 +179,19 @@ pub fn estimate_policy(
             || (Env::new(&scenario.world()), EpisodeRecorder::path_only()),
             |(env, recorder), i| {
                 let mut sum = DiscountedSum::new(features, gamma);
-                let stats =
-                    run_policy_episode(env, q, &policy, i, episode_seed(seed, i), &routes, recorder, &mut |state| {
-                        sum.push(state)
-                    });
+                let stats = run_policy_episode(
+                    env,
+                    q,
+                    &policy,
+                    i,
+                    episode_seed(seed, i),
+                    &routes,
+                    recorder,
+                    &mut |state, action| sum.push(state, Some(action)),
+                );
+                if stats.reached_goal() {
+                    sum.reach_goal();
+                }
                 (stats, sum.finish())
             },
         )

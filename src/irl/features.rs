@@ -1,12 +1,35 @@
 //! Reward features and the linear reward on them: Gaussian RBFs
 //! `phi_i(s) = exp(-||z(s) - p_i||^2 / sigma^2)` on the prototypes `p_i`
-//! of the normalised state `z(s)`, and `R_theta(s) = theta . phi(s)`.
+//! of the normalised state `z(s)`, optionally a constant bias and
+//! indicators of the action's speed and heading change, and
+//! `R_theta(s, a) = theta . phi(s, a)`.
 
 use serde::{Deserialize, Serialize};
 
 use super::prototypes::Prototypes;
-use crate::learners::StateReward;
+use crate::actions::{Action, HEADING_CHANGES, SPEED_CHANGES};
+use crate::learners::Reward;
 use crate::world::state::{StateVector, MAX_STATE_LEN};
+
+/// Number of action features: one indicator per speed change and one per
+/// heading change other than "no change" (keeping speed and heading is the
+/// reference, at reward 0).
+pub const ACTION_FEATURES: usize = (SPEED_CHANGES - 1) + (HEADING_CHANGES - 1);
+
+/// Which action features `action` switches on: its speed change's
+/// indicator and its heading change's (`None` for "no change").
+fn action_indicators(action: Action) -> [Option<usize>; 2] {
+    let keep = Action::KEEP;
+    let indicator = |index: usize, keep_index: usize| match index.cmp(&keep_index) {
+        std::cmp::Ordering::Less => Some(index),
+        std::cmp::Ordering::Equal => None,
+        std::cmp::Ordering::Greater => Some(index - 1),
+    };
+    [
+        indicator(action.speed_index(), keep.speed_index()),
+        indicator(action.heading_index(), keep.heading_index()).map(|i| SPEED_CHANGES - 1 + i),
+    ]
+}
 
 /// Default RBF width as a multiple of the mean nearest-prototype distance.
 ///
@@ -29,8 +52,8 @@ pub const DEFAULT_SIGMA_PER_SPACING: f64 = 2.0;
 /// prototype layout, so a read model computes the same rewards as the one
 /// written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(from = "RbfFeaturesFile")]
-pub struct RbfFeatures {
+#[serde(from = "RewardFeaturesFile")]
+pub struct RewardFeatures {
     /// Prototypes and the state normalisation.
     pub prototypes: Prototypes,
     /// RBF width sigma (normalised units).
@@ -43,36 +66,89 @@ pub struct RbfFeatures {
     /// would otherwise keep reward 0 whatever the gradient says).
     #[serde(default)]
     pub bias: bool,
+    /// Append a goal feature after the bias: the discounted time spent in
+    /// the absorbing goal (`gamma^(t+1) / (1 - gamma)` for an episode whose
+    /// step `t` reaches it, 0 for one that never does). Its weight is the
+    /// learned reward per step of having arrived, so IRL raises the goal's
+    /// value whenever the pedestrian arrives less often or later than the
+    /// demonstrators, instead of leaving it at the fixed value of the
+    /// absorbing goal that a growing reward near the route can outweigh.
+    #[serde(default)]
+    pub goal: bool,
+    /// Append [`ACTION_FEATURES`] indicators of the action's speed and
+    /// heading change after the bias, so that the reward can price
+    /// accelerating and turning: real walkers keep their speed and heading
+    /// most of the time, which no function of the state alone expresses,
+    /// and a soft-max policy without it spreads its choices over all 81
+    /// actions.
+    #[serde(default)]
+    pub actions: bool,
     #[serde(skip)]
     flat: Vec<f64>,
 }
 
-/// The stored fields of [`RbfFeatures`], from which the cache is rebuilt.
+/// The stored fields of [`RewardFeatures`], from which the cache is rebuilt.
 #[derive(Deserialize)]
-struct RbfFeaturesFile {
+struct RewardFeaturesFile {
     prototypes: Prototypes,
     sigma: f64,
     #[serde(default)]
     bias: bool,
+    #[serde(default)]
+    goal: bool,
+    #[serde(default)]
+    actions: bool,
 }
 
-impl From<RbfFeaturesFile> for RbfFeatures {
-    fn from(file: RbfFeaturesFile) -> Self {
+impl From<RewardFeaturesFile> for RewardFeatures {
+    fn from(file: RewardFeaturesFile) -> Self {
         Self::new(file.prototypes, Some(file.sigma), file.bias)
+            .with_goal_feature(file.goal)
+            .with_action_features(file.actions)
     }
 }
 
-impl RbfFeatures {
+impl RewardFeatures {
     /// Features with width `sigma`, or the default derived from the
     /// prototype spacing when `None`.
     pub fn new(prototypes: Prototypes, sigma: Option<f64>, bias: bool) -> Self {
         let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
         let flat = prototypes.centres.iter().flatten().copied().collect();
-        Self { prototypes, sigma, bias, flat }
+        Self { prototypes, sigma, bias, goal: false, actions: false, flat }
     }
 
-    /// Number of features (prototypes, plus one with the bias feature).
+    /// The same features with (or without) the goal feature.
+    pub fn with_goal_feature(mut self, goal: bool) -> Self {
+        self.goal = goal;
+        self
+    }
+
+    /// The same features with (or without) the action features.
+    pub fn with_action_features(mut self, actions: bool) -> Self {
+        self.actions = actions;
+        self
+    }
+
+    /// Number of features: prototypes, plus one with the bias feature,
+    /// one with the goal feature, and [`ACTION_FEATURES`] with the action
+    /// features.
     pub fn len(&self) -> usize {
+        self.action_offset() + if self.actions { ACTION_FEATURES } else { 0 }
+    }
+
+    /// Index of the goal feature, if there is one.
+    pub fn goal_index(&self) -> Option<usize> {
+        self.goal.then(|| self.state_len())
+    }
+
+    /// Index of the first action feature.
+    fn action_offset(&self) -> usize {
+        self.state_len() + usize::from(self.goal)
+    }
+
+    /// Number of features that depend on the state only (RBFs and bias),
+    /// the first in the feature vector.
+    pub fn state_len(&self) -> usize {
         self.prototypes.len() + usize::from(self.bias)
     }
 
@@ -81,9 +157,12 @@ impl RbfFeatures {
         self.prototypes.is_empty()
     }
 
-    /// Calls `f(i, phi_i(s))` for every feature, in order.
+    /// Calls `f(i, phi_i(s, a))` for every feature, in order; the action
+    /// features are 0 without an action (a demonstration's last state), and
+    /// the goal feature is 0 (it counts time after arriving, see
+    /// [`Self::goal`]).
     #[inline]
-    pub fn visit(&self, state: &StateVector, mut f: impl FnMut(usize, f64)) {
+    pub fn visit(&self, state: &StateVector, action: Option<Action>, mut f: impl FnMut(usize, f64)) {
         let dims = self.prototypes.normaliser.dims();
         let mut z = [0.0f64; MAX_STATE_LEN];
         self.prototypes.normaliser.normalise_into(state, &mut z[..dims]);
@@ -95,18 +174,28 @@ impl RbfFeatures {
         if self.bias {
             f(self.prototypes.len(), 1.0);
         }
+        if let Some(goal) = self.goal_index() {
+            f(goal, 0.0);
+        }
+        if self.actions {
+            let offset = self.action_offset();
+            let on = action.map_or([None, None], action_indicators);
+            for k in 0..ACTION_FEATURES {
+                f(offset + k, if on.contains(&Some(k)) { 1.0 } else { 0.0 });
+            }
+        }
     }
 
-    /// phi(s) into `out` (length = number of features).
+    /// phi(s, a) into `out` (length = number of features).
     #[inline]
-    pub fn phi_into(&self, state: &StateVector, out: &mut [f64]) {
-        self.visit(state, |i, phi| out[i] = phi);
+    pub fn phi_into(&self, state: &StateVector, action: Option<Action>, out: &mut [f64]) {
+        self.visit(state, action, |i, phi| out[i] = phi);
     }
 
-    /// phi(s) as a new vector.
-    pub fn phi(&self, state: &StateVector) -> Vec<f64> {
+    /// phi(s, a) as a new vector.
+    pub fn phi(&self, state: &StateVector, action: Option<Action>) -> Vec<f64> {
         let mut out = vec![0.0; self.len()];
-        self.phi_into(state, &mut out);
+        self.phi_into(state, action, &mut out);
         out
     }
 }
@@ -127,19 +216,97 @@ impl RewardWeights {
     }
 }
 
-/// `R_theta(s) = theta . phi(s)`.
+/// `R_theta(s, a) = theta . phi(s, a)`.
 #[derive(Debug, Clone)]
 pub struct LinearReward<'a> {
     /// Features.
-    pub features: &'a RbfFeatures,
+    pub features: &'a RewardFeatures,
     /// Weights.
     pub weights: &'a RewardWeights,
 }
 
-impl StateReward for LinearReward<'_> {
-    fn reward(&self, state: &StateVector) -> f64 {
+impl Reward for LinearReward<'_> {
+    fn reward(&self, state: &StateVector, action: Action) -> f64 {
         let mut total = 0.0;
-        self.features.visit(state, |i, phi| total += self.weights.0[i] * phi);
+        self.features.visit(state, Some(action), |i, phi| total += self.weights.0[i] * phi);
         total
+    }
+
+    fn goal_reward(&self) -> f64 {
+        self.features.goal_index().map_or(0.0, |i| self.weights.0[i])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::irl::StateNormaliser;
+
+    fn features(actions: bool) -> RewardFeatures {
+        let prototypes =
+            Prototypes { normaliser: StateNormaliser { mean: vec![0.0], scale: vec![1.0] }, centres: vec![vec![0.0]] };
+        // One normalised dimension (the speed), one prototype at it.
+        RewardFeatures::new(prototypes, Some(1.0), true).with_action_features(actions)
+    }
+
+    #[test]
+    fn action_features_mark_the_speed_and_heading_change_and_keep_marks_none() {
+        let f = features(true);
+        assert_eq!(f.len(), 2 + ACTION_FEATURES);
+        let state = StateVector::new(0.0, 0.0, 0.0);
+        let keep = f.phi(&state, Some(Action::KEEP));
+        assert_eq!(&keep[..2], &[1.0, 1.0]);
+        assert!(keep[2..].iter().all(|&v| v == 0.0), "{keep:?}");
+        // Slowest speed change, sharpest right turn: the first indicator of
+        // each group.
+        let brake_right = f.phi(&state, Some(Action::from_parts(0, 0).unwrap()));
+        let on: Vec<usize> = (0..f.len()).filter(|&i| brake_right[i] == 1.0).collect();
+        assert_eq!(on, vec![0, 1, 2, 2 + SPEED_CHANGES - 1]);
+        // Fastest speed change, sharpest left turn: the last of each group.
+        let speed_left = f.phi(&state, Some(Action::from_parts(SPEED_CHANGES - 1, HEADING_CHANGES - 1).unwrap()));
+        let on: Vec<usize> = (0..f.len()).filter(|&i| speed_left[i] == 1.0).collect();
+        assert_eq!(on, vec![0, 1, 2 + SPEED_CHANGES - 2, 2 + ACTION_FEATURES - 1]);
+        // Every action lights at most one indicator per group, and no
+        // action features without an action.
+        for a in Action::all() {
+            let lit = f.phi(&state, Some(a))[2..].iter().filter(|&&v| v == 1.0).count();
+            let expected = usize::from(a.speed_index() != 4) + usize::from(a.heading_index() != 4);
+            assert_eq!(lit, expected, "{a:?}");
+        }
+        assert!(f.phi(&state, None)[2..].iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn the_goal_feature_sits_between_the_bias_and_the_action_features_and_is_its_weight() {
+        let f = features(true).with_goal_feature(true);
+        assert_eq!(f.len(), 3 + ACTION_FEATURES);
+        assert_eq!(f.goal_index(), Some(2));
+        let state = StateVector::new(0.0, 0.0, 0.0);
+        let phi = f.phi(&state, Some(Action::from_parts(0, 4).unwrap()));
+        assert_eq!(&phi[..4], &[1.0, 1.0, 0.0, 1.0], "bias, no goal value on a step, the braking indicator");
+        let mut theta = vec![0.0; f.len()];
+        theta[2] = 7.0;
+        let weights = RewardWeights(theta);
+        let reward = LinearReward { features: &f, weights: &weights };
+        assert_eq!(reward.goal_reward(), 7.0);
+        assert_eq!(reward.reward(&state, Action::KEEP), 0.0);
+        assert_eq!(features(true).goal_index(), None);
+    }
+
+    #[test]
+    fn the_linear_reward_prices_actions_only_with_action_features() {
+        let with = features(true);
+        let mut theta = vec![0.0; with.len()];
+        theta[1] = -1.0;
+        theta[2] = -3.0; // the hardest braking
+        let weights = RewardWeights(theta);
+        let reward = LinearReward { features: &with, weights: &weights };
+        let state = StateVector::new(0.0, 0.0, 0.0);
+        assert_eq!(reward.reward(&state, Action::KEEP), -1.0);
+        assert_eq!(reward.reward(&state, Action::from_parts(0, 4).unwrap()), -4.0);
+        let without = features(false);
+        let weights = RewardWeights(vec![0.0, -1.0]);
+        let reward = LinearReward { features: &without, weights: &weights };
+        assert_eq!(reward.reward(&state, Action::from_parts(0, 4).unwrap()), -1.0);
     }
 }

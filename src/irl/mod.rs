@@ -27,7 +27,7 @@ pub mod step;
 pub use config::{IrlConfig, IrlParams};
 pub use demonstrations::Demonstrations;
 pub use expectations::{estimate_policy, FeatureExpectations, PolicyEstimate};
-pub use features::{LinearReward, RbfFeatures, RewardWeights};
+pub use features::{LinearReward, RewardFeatures, RewardWeights, ACTION_FEATURES};
 pub use likelihood::{best_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};

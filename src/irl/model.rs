@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::config::IrlConfig;
 use super::demonstrations::Demonstrations;
 use super::expectations::FeatureExpectations;
-use super::features::{LinearReward, RbfFeatures, RewardWeights};
+use super::features::{LinearReward, RewardFeatures, RewardWeights};
 use super::prototypes::Prototypes;
 use super::run::{io_at, IrlRunError};
 use super::IrlError;
@@ -20,7 +20,7 @@ use crate::world::StateVector;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IrlModel {
     /// RBF features (prototypes, normalisation, sigma).
-    pub features: RbfFeatures,
+    pub features: RewardFeatures,
     /// f_demo.
     pub f_demo: FeatureExpectations,
     /// Route most demonstrations take; the route test of the run.
@@ -43,8 +43,10 @@ impl IrlModel {
         }
         let all: Vec<StateVector> = demos.states.iter().flatten().copied().collect();
         let prototypes = Prototypes::fit(&all, &config.prototypes)?;
-        let features = RbfFeatures::new(prototypes, config.sigma, config.bias_feature);
-        let f_demo = FeatureExpectations::of_demonstrations(&demos.states, &features, config.soft_q.gamma);
+        let features = RewardFeatures::new(prototypes, config.sigma, config.bias_feature)
+            .with_goal_feature(config.goal_feature)
+            .with_action_features(config.action_features);
+        let f_demo = FeatureExpectations::of_demonstrations(demos, &features, config.soft_q.gamma);
         Ok(Self {
             features,
             f_demo,
@@ -62,7 +64,7 @@ pub struct LearnedReward {
     /// Iteration it comes from.
     pub iteration: u32,
     /// Features.
-    pub features: RbfFeatures,
+    pub features: RewardFeatures,
     /// Weights.
     pub theta: RewardWeights,
     /// Goal bonus used with it.
@@ -84,7 +86,7 @@ impl LearnedReward {
         Ok(reward)
     }
 
-    /// `R_theta(s)`, without the goal bonus.
+    /// `R_theta(s, a)`, without the goal bonus.
     pub fn reward(&self) -> LinearReward<'_> {
         LinearReward { features: &self.features, weights: &self.theta }
     }

@@ -13,7 +13,7 @@ pub use curve::{CurveWindow, LearningCurve};
 pub use policy::{EpsilonGreedy, Greedy, Policy, Softmax};
 pub use rollout::{evaluate, EpisodeRecorder, Evaluation};
 pub use sarsa::{SarsaConfig, SarsaLambda};
-pub use soft_q::{Behaviour, SoftQConfig, SoftQLearning, StateReward};
+pub use soft_q::{Behaviour, Reward, SoftQConfig, SoftQLearning};
 pub use stop::{ConvergenceMonitor, ConvergenceRule};
 
 use serde::Serialize;

@@ -124,7 +124,7 @@ pub fn run_policy_episode(
     seed: u64,
     routes: &[Route],
     recorder: &mut EpisodeRecorder,
-    observe: &mut dyn FnMut(&crate::world::StateVector),
+    observe: &mut dyn FnMut(&crate::world::StateVector, crate::actions::Action),
 ) -> EpisodeStats {
     // Separate streams for the start draw and the policy's choices.
     let mut rng = Pcg64::seed_from_u64(episode_seed(seed, u64::MAX));
@@ -134,9 +134,9 @@ pub fn run_policy_episode(
     let mut tiles = Vec::with_capacity(q.coder().tilings());
     let mut total_reward = 0.0;
     let termination = loop {
-        observe(&state);
         q.tiles_into(&state, &mut tiles);
         let action = policy.choose(&q.table().action_values(&tiles), &mut rng);
+        observe(&state, action);
         let outcome = env.step(action);
         recorder.record(&outcome, action, dt);
         total_reward += outcome.reward;
@@ -233,7 +233,7 @@ pub fn evaluate(
     let mut all = Vec::with_capacity(episodes as usize);
     for episode in 0..episodes {
         let stats =
-            run_policy_episode(env, q, policy, episode, episode_seed(seed, episode), routes, recorder, &mut |_| {});
+            run_policy_episode(env, q, policy, episode, episode_seed(seed, episode), routes, recorder, &mut |_, _| {});
         on_episode(&stats, recorder);
         all.push(stats);
     }

@@ -1,5 +1,5 @@
 //! Soft Q-learning: the soft-max Bellman backup of maximum causal entropy,
-//! `Q(s,a) += alpha [R(s) + gamma V(s') - Q(s,a)]` with the soft value
+//! `Q(s,a) += alpha [R(s,a) + gamma V(s') - Q(s,a)]` with the soft value
 //! `V(s') = T log sum_a' exp(Q(s',a') / T)`, on the tile-coded Q-function.
 //! Its policy is `pi(a|s) ~ exp(Q(s,a) / T)` ([`super::Softmax`]).
 
@@ -11,14 +11,21 @@ use super::policy::{random_action, SoftmaxWeights};
 use super::rollout::EpisodeRecorder;
 use super::traces::Traces;
 use super::{EpisodeStats, Learner};
+use crate::actions::Action;
 use crate::geometry::routes::Route;
 use crate::qfunction::{ActionValues, QFunction};
 use crate::world::{Env, StateVector, Termination};
 
-/// A reward that depends on the state only (IRL's `R_theta(s)`).
-pub trait StateReward: Sync {
-    /// Reward for being in `state` (paid for the step taken from it).
-    fn reward(&self, state: &StateVector) -> f64;
+/// The reward of a step (IRL's `R_theta(s, a)`).
+pub trait Reward: Sync {
+    /// Reward for taking `action` in `state` (paid for that step).
+    fn reward(&self, state: &StateVector, action: Action) -> f64;
+
+    /// Reward per step of staying in the absorbing goal once there, on top
+    /// of [`SoftQConfig::goal_value`] (a learned goal reward; 0 by default).
+    fn goal_reward(&self) -> f64 {
+        0.0
+    }
 }
 
 /// Which policy generates the experience Soft Q-learning learns from (it
@@ -48,7 +55,7 @@ pub struct SoftQConfig {
     pub alpha: f64,
     /// Temperature T of the soft-max (1 = maximum causal entropy).
     pub temperature: f64,
-    /// Reward paid on the step that reaches the goal, on top of R(s).
+    /// Reward paid on the step that reaches the goal, on top of R(s, a).
     pub goal_bonus: f64,
     /// Treat the goal as an absorbing state that keeps the soft value of
     /// acting uniformly forever, `T ln 81 / (1 - gamma)`, instead of 0.
@@ -143,7 +150,7 @@ impl SoftQConfig {
         }
     }
 
-    /// Value of reaching the goal beyond R(s): the bonus plus, for an
+    /// Value of reaching the goal beyond R(s, a): the bonus plus, for an
     /// absorbing goal, the discounted soft value of staying there.
     pub fn goal_value(&self) -> f64 {
         let absorbing = if self.absorbing_goal { self.gamma * self.uniform_value() } else { 0.0 };
@@ -202,7 +209,7 @@ pub fn log_sum_exp(x: &[f32], temperature: f64) -> f64 {
 pub struct SoftQLearning<'r> {
     config: SoftQConfig,
     q: QFunction,
-    reward: &'r dyn StateReward,
+    reward: &'r dyn Reward,
     routes: Vec<Route>,
     tiles: Vec<u32>,
     next_tiles: Vec<u32>,
@@ -212,7 +219,7 @@ pub struct SoftQLearning<'r> {
 
 impl<'r> SoftQLearning<'r> {
     /// A learner starting from `q` (zero, or the previous IRL iteration's).
-    pub fn new(config: SoftQConfig, q: QFunction, reward: &'r dyn StateReward, routes: Vec<Route>) -> Self {
+    pub fn new(config: SoftQConfig, q: QFunction, reward: &'r dyn Reward, routes: Vec<Route>) -> Self {
         let tilings = q.coder().tilings();
         let traces = Traces::new(q.table().rows(), (config.gamma * config.lambda) as f32, config.trace_min as f32);
         Self {
@@ -239,7 +246,7 @@ impl<'r> SoftQLearning<'r> {
 
     /// The behaviour's action, and whether it came from the soft policy
     /// (on-policy) rather than the uniform exploration.
-    fn behave(&self, q: &ActionValues, soft: &SoftmaxWeights, rng: &mut Pcg64) -> (crate::actions::Action, bool) {
+    fn behave(&self, q: &ActionValues, soft: &SoftmaxWeights, rng: &mut Pcg64) -> (Action, bool) {
         match self.config.behaviour {
             Behaviour::Uniform => (random_action(rng), false),
             Behaviour::Soft => (soft.sample(q, rng), true),
@@ -268,8 +275,12 @@ impl Learner for SoftQLearning<'_> {
         let backup = self.config.backup();
         let step_size = self.config.alpha / self.q.coder().tilings() as f64;
         let dt = env.spec().simulation.dt;
-        // The goal's value beyond the bonus (already counted in the reward).
-        let goal_extra = self.config.goal_value() - self.config.goal_bonus;
+        // The goal's value beyond the bonus (already counted in the
+        // reward): the absorbing goal's, plus the learned reward of staying
+        // there from the next step on, gamma r_goal / (1 - gamma).
+        let gamma = self.config.gamma;
+        let goal_extra =
+            self.config.goal_value() - self.config.goal_bonus + gamma * self.reward.goal_reward() / (1.0 - gamma);
 
         let mut state = env.reset(seed);
         self.recorder.start(env.agent().position, env.agent().heading);
@@ -292,7 +303,7 @@ impl Learner for SoftQLearning<'_> {
                 self.q.tiles_into(&outcome.state, &mut self.next_tiles);
                 self.q.table().prefetch(&self.next_tiles);
             }
-            let mut reward = self.reward.reward(&state);
+            let mut reward = self.reward.reward(&state, action);
             let target = if reached_goal {
                 reward += self.config.goal_bonus;
                 backup.target(reward + goal_extra, None)

@@ -1,9 +1,10 @@
 //! The learned reward over the arena: `R_theta` of the state the simulator
 //! senses at each point, for an agent walking towards the goal.
 
+use crate::actions::Action;
 use crate::irl::IrlModel;
 use crate::irl::LearnedReward;
-use crate::learners::StateReward;
+use crate::learners::Reward;
 use crate::plot::Grid;
 use crate::scenario::Scenario;
 use crate::world::sensing::Sensor;
@@ -35,7 +36,8 @@ pub fn map_speed(model: &IrlModel, config: &RewardMapConfig) -> f64 {
 
 /// `R_theta` at the centre of every cell over the walls' bounding box, for
 /// an agent there walking at [`map_speed`] straight towards the goal
-/// centre (goal angle 0), sensed as the simulator senses it. Cells where
+/// centre (goal angle 0) and keeping its speed and heading (the action
+/// features' reference), sensed as the simulator senses it. Cells where
 /// the body would overlap a wall hold NaN.
 pub fn reward_grid(scenario: &Scenario, model: &IrlModel, reward: &LearnedReward, config: &RewardMapConfig) -> Grid {
     let walls = scenario.wall_segments();
@@ -59,14 +61,14 @@ pub fn reward_grid(scenario: &Scenario, model: &IrlModel, reward: &LearnedReward
             return f64::NAN;
         }
         let heading = sensor.goal_direction(position);
-        r.reward(&sensor.observe(&AgentState { position, speed, heading }))
+        r.reward(&sensor.observe(&AgentState { position, speed, heading }), Action::KEEP)
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::irl::{FeatureExpectations, Prototypes, RbfFeatures, RewardWeights, StateNormaliser};
+    use crate::irl::{FeatureExpectations, Prototypes, RewardFeatures, RewardWeights, StateNormaliser};
 
     /// One prototype at the mean state, plus the bias feature.
     fn model_and_reward(scenario: &Scenario, theta: Vec<f64>) -> (IrlModel, LearnedReward) {
@@ -75,7 +77,7 @@ mod tests {
         mean[0] = 1.25;
         let prototypes =
             Prototypes { normaliser: StateNormaliser { mean, scale: vec![1.0; dims] }, centres: vec![vec![0.0; dims]] };
-        let features = RbfFeatures::new(prototypes, Some(1.0), true);
+        let features = RewardFeatures::new(prototypes, Some(1.0), true);
         let model = IrlModel {
             features: features.clone(),
             f_demo: FeatureExpectations { mean: vec![0.0; 2], std_error: vec![0.0; 2], samples: 1 },

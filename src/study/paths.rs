@@ -5,7 +5,7 @@
 use crate::demos::replay::ReplaySet;
 use crate::irl::LearnedReward;
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
-use crate::learners::{Policy, StateReward};
+use crate::learners::{Policy, Reward};
 use crate::qfunction::QFunction;
 use crate::scenario::Scenario;
 use crate::seeds::episode_seed;
@@ -27,12 +27,15 @@ pub fn demonstration_paths(replay: &ReplaySet, scenario: &Scenario, reward: &Lea
             let samples = (0..end)
                 .map(|k| {
                     let agent = demo.agents[k];
-                    // Step k-1 -> k is paid R(s_{k-1}), plus the goal bonus
-                    // when it enters the goal.
-                    let step_reward = k.checked_sub(1).and_then(|j| demo.state_vector(j)).map(|s| {
-                        let bonus = if scenario.goal.contains(agent.position) { reward.goal_bonus } else { 0.0 };
-                        r.reward(&s) + bonus
-                    });
+                    // Step k-1 -> k is paid R(s_{k-1}, a_{k-1}), plus the goal
+                    // bonus when it enters the goal.
+                    let step_reward = k
+                        .checked_sub(1)
+                        .and_then(|j| Some((demo.state_vector(j)?, demo.actions.get(j)?)))
+                        .map(|(s, &a)| {
+                            let bonus = if scenario.goal.contains(agent.position) { reward.goal_bonus } else { 0.0 };
+                            r.reward(&s, a) + bonus
+                        });
                     TrajectorySample {
                         heading: Some(agent.heading),
                         velocity: Some(agent.desired_velocity()),
@@ -74,8 +77,8 @@ impl RewardedEpisodes<'_> {
         for episode in 0..self.episodes {
             let mut rewards = Vec::new();
             let seed = episode_seed(self.seed, episode);
-            let stats = run_policy_episode(&mut env, q, policy, episode, seed, &routes, &mut recorder, &mut |s| {
-                rewards.push(r.reward(s));
+            let stats = run_policy_episode(&mut env, q, policy, episode, seed, &routes, &mut recorder, &mut |s, a| {
+                rewards.push(r.reward(s, a));
             });
             let Some(mut trajectory) = recorder.take_trajectory(episode, origin) else {
                 continue;
@@ -85,7 +88,7 @@ impl RewardedEpisodes<'_> {
                     *last += self.reward.goal_bonus;
                 }
             }
-            // Sample k + 1 ends the step taken from s_k, which pays R(s_k);
+            // Sample k + 1 ends the step taken from s_k, which pays R(s_k, a_k);
             // the environment's own reward is replaced by the learned one.
             if let Some(start) = trajectory.samples.first_mut() {
                 start.reward = None;

@@ -346,7 +346,11 @@ fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
         .success();
     let report: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
     assert_eq!(report["features"]["iteration"], summary["irl"]["best"]["iteration"]);
-    assert_eq!(report["features"]["features"], 17, "16 prototypes and the bias feature");
+    assert_eq!(
+        report["features"]["features"],
+        16 + 1 + 1 + pedirl::irl::ACTION_FEATURES,
+        "16 prototypes, the bias and goal features, the action features"
+    );
     let p = report["features"]["p"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&p), "{p}");
     assert!(report["features"]["p_random"].as_f64().unwrap() > 0.0);

@@ -3,7 +3,10 @@
 
 use crate::common;
 
-use pedirl::irl::{estimate_policy, FeatureExpectations, IrlError, PrototypeConfig, Prototypes, RbfFeatures};
+use pedirl::actions::Action;
+use pedirl::irl::{
+    estimate_policy, FeatureExpectations, IrlError, PrototypeConfig, Prototypes, RewardFeatures, ACTION_FEATURES,
+};
 use pedirl::irl::{run_irl, Demonstrations, IrlConfig, IrlRunError};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
@@ -30,8 +33,12 @@ fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
                 sensor.observe(&AgentState { position: p, speed: 1.2, heading })
             })
             .collect();
+        // Actions that differ from step to step, so every action feature
+        // has something to count; the last one steps into the goal.
+        demos.actions.push((0..states.len()).map(|t| Action::from_index((7 * t + k) % 81).unwrap()).collect());
         demos.states.push(states);
         demos.routes.push(None);
+        demos.reached_goal.push(true);
     }
     demos
 }
@@ -75,9 +82,9 @@ fn prototypes_find_well_separated_clusters() {
         states.push(StateVector::from_slice(&[1.5 - e, 1.0, 8.0]).unwrap());
     }
     let p = Prototypes::fit(&states, &PrototypeConfig { count: 2, ..Default::default() }).unwrap();
-    let features = RbfFeatures::new(p, None, false);
-    let a = features.phi(&states[0]);
-    let b = features.phi(&states[1]);
+    let features = RewardFeatures::new(p, None, false);
+    let a = features.phi(&states[0], None);
+    let b = features.phi(&states[1], None);
     // Each cluster lights up a different feature.
     let top = |v: &[f64]| if v[0] > v[1] { 0 } else { 1 };
     assert_ne!(top(&a), top(&b));
@@ -90,14 +97,34 @@ fn demonstration_expectations_are_discounted_sums() {
     let demos = straight_demos(&scenario, 3);
     let states: Vec<StateVector> = demos.states.concat();
     let p = Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap();
-    let features = RbfFeatures::new(p, None, true);
-    let f = FeatureExpectations::of_demonstrations(&demos.states, &features, 0.9);
+    let features = RewardFeatures::new(p, None, true).with_goal_feature(true).with_action_features(true);
+    let f = FeatureExpectations::of_demonstrations(&demos, &features, 0.9);
     // The bias feature sums gamma^t over each demonstration's length.
     let expected: f64 =
         demos.states.iter().map(|d| (0..d.len()).map(|t| 0.9f64.powi(t as i32)).sum::<f64>()).sum::<f64>() / 3.0;
     assert!((f.mean[4] - expected).abs() < 1e-12, "{} vs {expected}", f.mean[4]);
     assert_eq!(f.samples, 3);
     assert!(f.mean[..4].iter().all(|v| *v > 0.0));
+    // The goal feature is the discounted time after arriving,
+    // gamma^len / (1 - gamma).
+    let expected: f64 = demos.states.iter().map(|d| 0.9f64.powi(d.len() as i32) / 0.1).sum::<f64>() / 3.0;
+    assert!((f.mean[5] - expected).abs() < 1e-12, "{} vs {expected}", f.mean[5]);
+    // Each action feature sums gamma^t over the steps whose action lights
+    // it (the demonstrations' actions, the same way a rollout's count).
+    assert_eq!(f.mean.len(), 6 + ACTION_FEATURES);
+    let mut expected = vec![0.0; ACTION_FEATURES];
+    for (states, actions) in demos.states.iter().zip(&demos.actions) {
+        for (t, (state, &action)) in states.iter().zip(actions).enumerate() {
+            let phi = features.phi(state, Some(action));
+            for (e, p) in expected.iter_mut().zip(&phi[6..]) {
+                *e += 0.9f64.powi(t as i32) * p / 3.0;
+            }
+        }
+    }
+    for (k, (got, want)) in f.mean[6..].iter().zip(&expected).enumerate() {
+        assert!((got - want).abs() < 1e-12, "action feature {k}: {got} vs {want}");
+    }
+    assert!(f.mean[6..].iter().all(|&v| v > 0.0), "every action feature counted: {:?}", &f.mean[6..]);
 }
 
 /// f_pi does not depend on how rayon spreads the rollouts over threads:
@@ -111,7 +138,7 @@ fn policy_estimate_does_not_depend_on_the_thread_count() {
         let demos = straight_demos(&scenario, 3);
         let states: Vec<StateVector> = demos.states.concat();
         let prototypes = Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap();
-        let features = RbfFeatures::new(prototypes, None, true);
+        let features = RewardFeatures::new(prototypes, None, true);
         let q = QFunction::new(&scenario.q_spec());
         let run = |threads| {
             rayon::ThreadPoolBuilder::new()
