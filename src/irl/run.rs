@@ -28,7 +28,7 @@ use super::features::RewardWeights;
 use super::model::{IrlModel, LearnedPolicy, LearnedReward};
 use super::records::{BestIteration, IrlSummary, IterationRecord};
 use super::solver::SoftQSolver;
-use super::step::{IrlProblem, StepControl};
+use super::step::{IrlProblem, Iteration, StepControl};
 use super::IrlError;
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
@@ -271,16 +271,13 @@ pub fn run_irl_locked(
     let solver =
         SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };
     let mut env = Env::new(&scenario.world());
-    // The latest Q-function; moved into each warm-started solve and back
-    // out, never copied.
-    let mut q = Some(q);
+    let fresh = || QFunction::filled(&q_spec, config.soft_q.initial_value());
+    let mut warm = WarmStart::new(q, config.warm_start);
     for i in first..config.iterations {
-        let start_q = match q.take() {
-            Some(previous) if config.warm_start => previous,
-            _ => QFunction::filled(&q_spec, config.soft_q.initial_value()),
-        };
+        let start_q = warm.start(fresh);
         let problem = IrlProblem { scenario, params, model: &state.model, fitted: &fitted, held_out: &held_out };
-        let (record, learned) = problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;
+        let Iteration { record, learned, accepted } =
+            problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;
         if state.best.as_ref().is_none_or(|b| b.better(&record)) {
             save_best(&files, &state.model, params, &record, &learned)?;
             state.best = Some(BestIteration::of(&record));
@@ -288,10 +285,10 @@ pub fn run_irl_locked(
         progress(i + 1, config.iterations, &record);
         state.records.push(record);
         write_iterations(&files, &state.records)?;
+        warm.finish(learned, accepted);
         if i + 1 < config.iterations {
-            checkpoint.save(u64::from(i + 1), fingerprint, &state, &learned)?;
+            checkpoint.save(u64::from(i + 1), fingerprint, &state, warm.accepted())?;
         }
-        q = Some(learned);
     }
     checkpoint.remove()?;
 
@@ -316,6 +313,49 @@ pub fn run_irl_locked(
         seconds_per_iteration: wall_time_s / f64::from(done_now.max(1)),
         config: config.clone(),
     })
+}
+
+/// Where each iteration's forward solve starts: with a warm start, from the
+/// Q-function of the last accepted reward weights (a rejected step goes
+/// back to those weights, and the Q-function trained for the weights it
+/// gives up is no start for them: measured on HERMES bo-360-050-050, going
+/// on from it left the fit's log-likelihood at -6 to -13 per step where the
+/// accepted weights had scored -4.2); without, from a fresh one.
+#[derive(Debug)]
+struct WarmStart {
+    accepted: QFunction,
+    warm: bool,
+}
+
+impl WarmStart {
+    /// Starting from `q` (the first iteration's start, or the checkpoint's).
+    fn new(q: QFunction, warm: bool) -> Self {
+        Self { accepted: q, warm }
+    }
+
+    /// The next solve's start: a copy of the accepted Q-function (a
+    /// rejected step may need it again), or `fresh()` without warm starts.
+    fn start(&self, fresh: impl FnOnce() -> QFunction) -> QFunction {
+        if self.warm {
+            self.accepted.clone()
+        } else {
+            fresh()
+        }
+    }
+
+    /// Records an iteration's learned Q-function and whether its weights
+    /// were accepted.
+    fn finish(&mut self, learned: QFunction, accepted: bool) {
+        if accepted {
+            self.accepted = learned;
+        }
+    }
+
+    /// The Q-function of the last accepted weights (what a checkpoint
+    /// resumes from).
+    fn accepted(&self) -> &QFunction {
+        &self.accepted
+    }
 }
 
 /// Writes the best iteration so far into `best/`: its learned policy (the
@@ -387,4 +427,28 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
     let write = |path: PathBuf, text: &str| write_bytes_atomically(&path, text.as_bytes()).map_err(io_at(&path));
     write(files.iterations_csv(), &csv)?;
     write(files.iterations_jsonl(), &jsonl)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn a_rejected_step_warm_starts_from_the_last_accepted_q_function() {
+        let spec = Scenario::default_maze().unwrap().q_spec();
+        let filled = |v: f32| QFunction::filled(&spec, f64::from(v));
+        let value = |q: &QFunction| q.table().value(&[0], 0);
+        let mut warm = WarmStart::new(filled(1.0), true);
+        assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(1.0)));
+        warm.finish(filled(2.0), true);
+        assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(2.0)), "accepted: the next start is its Q");
+        warm.finish(filled(3.0), false);
+        assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(2.0)), "rejected: back to the accepted Q");
+        assert_eq!(value(warm.accepted()), value(&filled(2.0)), "and the checkpoint resumes from it");
+        warm.finish(filled(4.0), false);
+        assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(2.0)), "rejected twice: still the accepted Q");
+        let cold = WarmStart::new(filled(1.0), false);
+        assert_eq!(value(&cold.start(|| filled(9.0))), value(&filled(9.0)), "no warm start: a fresh Q every time");
+    }
 }

@@ -38,8 +38,9 @@ pub struct IrlProblem<'a> {
 impl IrlProblem<'_> {
     /// Iteration `i` from the reward weights `theta`, whose forward solve
     /// starts from `start` in `env`: returns its record (with the `theta` it
-    /// used) and the learned Q-function, and steps `theta` to the next
-    /// iteration's weights (through `control` with an adaptive step).
+    /// used), the learned Q-function and whether the next step starts from
+    /// these weights, and steps `theta` to the next iteration's weights
+    /// (through `control` with an adaptive step).
     pub fn iterate(
         &self,
         i: u32,
@@ -48,7 +49,7 @@ impl IrlProblem<'_> {
         start: QFunction,
         theta: &mut RewardWeights,
         control: &mut StepControl,
-    ) -> Result<(IterationRecord, QFunction), IrlRunError> {
+    ) -> Result<Iteration, IrlRunError> {
         let started = std::time::Instant::now();
         let params = self.params;
         let reward = LinearReward { features: &self.model.features, weights: theta };
@@ -77,11 +78,12 @@ impl IrlProblem<'_> {
         let fit_log_likelihood = log_likelihood(&learned, params.temperature(), self.fitted).map(|l| l.per_step);
         let gradient: Vec<f64> = f_demo.mean.iter().zip(&f_pi.mean).map(|(d, p)| d - p).collect();
         let base_lr = params.learning_rate_at(i);
-        let (next, lr) = if params.adaptive_step {
+        let step = if params.adaptive_step {
             control.step(theta, &gradient, fit_log_likelihood, base_lr)
         } else {
-            (step_along(theta, &gradient, base_lr), base_lr)
+            NextStep { theta: step_along(theta, &gradient, base_lr), rate: base_lr, accepted: true }
         };
+        let (next, lr, accepted) = (step.theta, step.rate, step.accepted);
         let route = self.model.demonstrated_route.as_deref();
         let record = IterationRecord {
             iteration: i,
@@ -109,8 +111,33 @@ impl IrlProblem<'_> {
                 hint: "try a smaller learning rate (--lr) or a larger sigma",
             });
         }
-        Ok((record, learned))
+        Ok(Iteration { record, learned, accepted })
     }
+}
+
+/// What one IRL iteration produced.
+pub struct Iteration {
+    /// Its record.
+    pub record: IterationRecord,
+    /// The Q-function learned for its weights.
+    pub learned: QFunction,
+    /// Whether its weights were accepted: the next step starts from them,
+    /// so the next forward solve should start from `learned`. A rejected
+    /// step goes back to the last accepted weights, and its Q-function,
+    /// trained for weights that are given up, is no warm start for them.
+    pub accepted: bool,
+}
+
+/// The weights of the next iteration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NextStep {
+    /// The weights.
+    pub theta: RewardWeights,
+    /// The learning rate that led to them.
+    pub rate: f64,
+    /// Whether the step was taken from the current weights (they were
+    /// accepted) rather than from the last accepted ones.
+    pub accepted: bool,
 }
 
 /// `theta + lr * gradient`.
@@ -160,17 +187,10 @@ impl Default for StepControl {
 impl StepControl {
     /// The next weights after `theta` (whose gradient is `gradient` and
     /// whose policy explains the fitted demonstrations with
-    /// `log_likelihood`), at scheduled rate `lr`; returns them with the rate
-    /// used.
-    pub fn step(
-        &mut self,
-        theta: &RewardWeights,
-        gradient: &[f64],
-        log_likelihood: Option<f64>,
-        lr: f64,
-    ) -> (RewardWeights, f64) {
+    /// `log_likelihood`), at scheduled rate `lr`.
+    pub fn step(&mut self, theta: &RewardWeights, gradient: &[f64], log_likelihood: Option<f64>, lr: f64) -> NextStep {
         let Some(ll) = log_likelihood else {
-            return (step_along(theta, gradient, lr), lr);
+            return NextStep { theta: step_along(theta, gradient, lr), rate: lr, accepted: true };
         };
         let improved = self.accepted.as_ref().is_none_or(|a| ll >= a.log_likelihood);
         if improved {
@@ -183,10 +203,11 @@ impl StepControl {
             self.scale *= BACKTRACK;
         }
         let rate = lr * self.scale;
-        match &self.accepted {
-            Some(a) => (step_along(&RewardWeights(a.theta.clone()), &a.gradient, rate), rate),
-            None => (step_along(theta, gradient, rate), rate),
-        }
+        let theta = match &self.accepted {
+            Some(a) => step_along(&RewardWeights(a.theta.clone()), &a.gradient, rate),
+            None => step_along(theta, gradient, rate),
+        };
+        NextStep { theta, rate, accepted: improved }
     }
 }
 
@@ -197,21 +218,20 @@ mod tests {
     #[test]
     fn a_step_that_lowers_the_likelihood_is_taken_back_with_half_the_rate() {
         let mut control = StepControl::default();
-        let (first, rate) = control.step(&RewardWeights(vec![0.0]), &[1.0], Some(-4.0), 1.0);
-        assert_eq!((first.0.clone(), rate), (vec![1.0], 1.0));
+        let first = control.step(&RewardWeights(vec![0.0]), &[1.0], Some(-4.0), 1.0);
+        assert_eq!(first, NextStep { theta: RewardWeights(vec![1.0]), rate: 1.0, accepted: true });
         // Worse at theta = 1: back to theta = 0's gradient, half the step.
-        let (second, rate) = control.step(&first, &[5.0], Some(-6.0), 1.0);
-        assert_eq!((second.0, rate), (vec![0.5], 0.5));
+        let second = control.step(&first.theta, &[5.0], Some(-6.0), 1.0);
+        assert_eq!(second, NextStep { theta: RewardWeights(vec![0.5]), rate: 0.5, accepted: false });
         // Better at 0.5: accepted, the step grows again.
-        let (third, rate) = control.step(&RewardWeights(vec![0.5]), &[2.0], Some(-3.0), 1.0);
-        assert_eq!(rate, 0.625);
-        assert_eq!(third.0, vec![0.5 + 0.625 * 2.0]);
+        let third = control.step(&RewardWeights(vec![0.5]), &[2.0], Some(-3.0), 1.0);
+        assert_eq!(third, NextStep { theta: RewardWeights(vec![0.5 + 0.625 * 2.0]), rate: 0.625, accepted: true });
     }
 
     #[test]
     fn without_a_likelihood_it_is_plain_gradient_ascent() {
         let mut control = StepControl::default();
-        let (next, rate) = control.step(&RewardWeights(vec![1.0, 2.0]), &[1.0, -1.0], None, 0.5);
-        assert_eq!((next.0, rate), (vec![1.5, 1.5], 0.5));
+        let next = control.step(&RewardWeights(vec![1.0, 2.0]), &[1.0, -1.0], None, 0.5);
+        assert_eq!(next, NextStep { theta: RewardWeights(vec![1.5, 1.5]), rate: 0.5, accepted: true });
     }
 }

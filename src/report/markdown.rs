@@ -210,9 +210,10 @@ pub(super) fn render(report: &Report<'_>) -> String {
     let _ = writeln!(s, "## Learned reward\n\n![reward](figures/reward.svg)\n");
     let _ = writeln!(
         s,
-        "R_theta of the best iteration (bias feature included, goal bonus {} not shown) at the centre of every {} m \
-         cell, for an agent there walking at {:.2} m/s (the demonstrations' mean speed unless set) with its heading \
-         straight at the goal centre, sensed as the simulator senses it. Grey cells: the body would overlap a wall.\n",
+        "R_theta of the best iteration (bias feature included, goal bonus {} and learned goal reward not shown) at \
+         the centre of every {} m cell, for an agent there walking at {:.2} m/s (the demonstrations' mean speed \
+         unless set) with its heading straight at the goal centre and keeping both (action features at their \
+         reference 0), sensed as the simulator senses it. Grey cells: the body would overlap a wall.\n",
         r.reward.goal_bonus,
         report.config.reward_map.cell,
         map_speed(r.model, &report.config.reward_map)
