@@ -168,6 +168,140 @@ mod traces {
     }
 }
 
+/// A generated trace whose third data line puts pedestrian 1
+/// at `(x, y)` metres (the first two walk near the origin), as the format
+/// writes it: Juelich in centimetres, CSV and ETH in metres.
+fn trace_with_position(dir: &Path, format: TraceFormat, x: f64, y: f64) -> PathBuf {
+    let (name, text) = match format {
+        TraceFormat::Juelich => {
+            ("trace.txt", format!("1 0 0.0 0.0 175.0\n1 1 5.0 0.0 175.0\n1 2 {:e} {:e} 175.0\n", x * 100.0, y * 100.0))
+        }
+        TraceFormat::Csv => ("trace.csv", format!("id,time,x,y\n1,0.0,0.0,0.0\n1,0.1,0.05,0.0\n1,0.2,{x:e},{y:e}\n")),
+        TraceFormat::Eth => {
+            ("trace.txt", format!("0.0\t1.0\t0.0\t0.0\n10.0\t1.0\t0.1\t0.0\n20.0\t1.0\t{x:e}\t{y:e}\n"))
+        }
+        TraceFormat::Mcap => unreachable!("text formats only"),
+    };
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+mod trace_limits {
+    use super::*;
+    use pedirl::scenario::MAX_COORDINATE;
+
+    /// The class: any position beyond the simulator's coordinate range, in
+    /// x or y, of either sign, just past the limit or absurdly far, in every
+    /// text format, is refused naming the file and line; the CLI writes
+    /// nothing.
+    #[test]
+    fn positions_beyond_the_coordinate_limit_are_refused_in_every_format() {
+        let dir = tempfile::tempdir().unwrap();
+        for format in [TraceFormat::Juelich, TraceFormat::Csv, TraceFormat::Eth] {
+            for far in [MAX_COORDINATE * 1.001, 1e8, 1e39, 1e300] {
+                for (x, y) in [(far, 0.0), (0.0, far), (-far, 0.0), (0.0, -far)] {
+                    let path = trace_with_position(dir.path(), format, x, y);
+                    // The CSV's header is line 1.
+                    let line = if format == TraceFormat::Csv { 4 } else { 3 };
+                    let err = import_file(&path, format, &ImportOptions::default()).unwrap_err();
+                    assert!(
+                        matches!(err, ImportError::CoordinateOutOfRange { line: l, .. } if l == line),
+                        "{format:?} at ({x}, {y}): {err:?}"
+                    );
+                    assert!(err.to_string().contains(&format!("line {line}")), "{err}");
+                }
+            }
+        }
+        let path = trace_with_position(dir.path(), TraceFormat::Csv, 1e300, 0.0);
+        cli_import_fails(&path, "csv", "line 4");
+    }
+
+    /// Positions up to the limit itself are imported (the check is not
+    /// tighter than documented); the walk stays slow enough to pass the
+    /// speed check.
+    #[test]
+    fn positions_at_the_limit_are_accepted() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("far.csv");
+        let edge = MAX_COORDINATE;
+        std::fs::write(&path, format!("id,time,x,y\n1,0.0,{},{edge}\n1,0.1,{edge},{edge}\n", edge - 0.1)).unwrap();
+        let (set, _) = import_file(&path, TraceFormat::Csv, &ImportOptions::default()).unwrap();
+        assert_eq!(set.trajectories.len(), 1);
+    }
+
+    /// The class: a file whose every pedestrian has a single sample (any
+    /// number of them, in every text format) leaves no trajectory, which
+    /// is an error naming the file, not an empty set written with exit 0.
+    #[test]
+    fn files_of_single_sample_pedestrians_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        for pedestrians in [1usize, 2, 17] {
+            let files = [
+                (
+                    TraceFormat::Juelich,
+                    "single.txt",
+                    (0..pedestrians).map(|i| format!("{i} 0 1.0 2.0 175.0\n")).collect(),
+                ),
+                (
+                    TraceFormat::Csv,
+                    "single.csv",
+                    std::iter::once("id,time,x,y\n".to_string())
+                        .chain((0..pedestrians).map(|i| format!("{i},{}.0,1.0,2.0\n", i)))
+                        .collect::<String>(),
+                ),
+                (
+                    TraceFormat::Eth,
+                    "single_eth.txt",
+                    (0..pedestrians).map(|i| format!("{}.0\t{i}.0\t1.0\t2.0\n", 10 * i)).collect(),
+                ),
+            ];
+            for (format, name, text) in files {
+                let path = dir.path().join(name);
+                std::fs::write(&path, text).unwrap();
+                let err = import_file(&path, format, &ImportOptions::default()).unwrap_err();
+                assert!(
+                    matches!(err, ImportError::NoTrajectories { pedestrians: p, .. } if p == pedestrians),
+                    "{format:?}, {pedestrians} pedestrians: {err:?}"
+                );
+            }
+        }
+        let path = dir.path().join("single.csv");
+        cli_import_fails(&path, "csv", "two or more samples");
+    }
+
+    /// The class: a CSV header naming any column twice (the id, a
+    /// coordinate, the time or an ignored extra, in any letter case) is
+    /// refused naming the header line and both positions; empty names (a
+    /// trailing comma) are not repeats.
+    #[test]
+    fn a_csv_header_naming_a_column_twice_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        for (header, first, second) in [
+            ("id,time,x,y,x", 3, 5),
+            ("id,time,x,Y,y", 4, 5),
+            ("ID,time,x,y,id", 1, 5),
+            ("id,time,time,x,y", 2, 3),
+            ("id,time,x,y,note,NOTE", 5, 6),
+        ] {
+            let path = dir.path().join("repeated.csv");
+            let row = vec!["1"; header.split(',').count()].join(",");
+            std::fs::write(&path, format!("{header}\n{row}\n{row}\n")).unwrap();
+            let err = import_file(&path, TraceFormat::Csv, &ImportOptions::default()).unwrap_err();
+            assert!(
+                matches!(err, ImportError::RepeatedColumn { line: 1, first: f, second: s, .. } if f == first && s == second),
+                "{header}: {err:?}"
+            );
+        }
+        let path = dir.path().join("trailing.csv");
+        std::fs::write(&path, "id,time,x,y,,\n1,0.0,1.0,2.0,,\n1,0.1,1.1,2.0,,\n").unwrap();
+        assert!(import_file(&path, TraceFormat::Csv, &ImportOptions::default()).is_ok());
+        let path = dir.path().join("repeated.csv");
+        std::fs::write(&path, "id,time,x,y,x\n1,0.0,1.0,2.0,3.0\n").unwrap();
+        cli_import_fails(&path, "csv", "line 1");
+    }
+}
+
 /// Writes an MCAP by hand: `channels` are (topic, schema name), `messages`
 /// (channel index, JSON text); as in tests/mcap_roundtrip.rs.
 fn write_by_hand(path: &Path, channels: &[(&str, &str)], messages: &[(usize, &str)]) {

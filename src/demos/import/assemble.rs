@@ -9,6 +9,7 @@ use super::error::{ImportError, Stamp};
 use super::options::{DuplicatePolicy, ImportOptions};
 use super::report::{ImportReport, RepairKind, RepairLog};
 use super::TraceFormat;
+use crate::scenario::MAX_COORDINATE;
 use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
 
 /// One data row, already in scenario metres.
@@ -116,6 +117,10 @@ pub(crate) fn assemble(
         trajectories.push(Trajectory { id: track.id, samples, source: source.clone() });
     }
 
+    if trajectories.is_empty() {
+        return Err(ImportError::NoTrajectories { path: path.to_path_buf(), pedestrians: pedestrians_read });
+    }
+
     let (frame_rate, frame_step) = match parsed.timing {
         Timing::Frames { rate, step } => (Some(rate), Some(step)),
         Timing::Seconds => (None, None),
@@ -153,6 +158,16 @@ fn group(
     let mut tracks: Vec<Track> = Vec::new();
     let mut index: HashMap<u64, usize> = HashMap::new();
     for row in rows {
+        let [x, y] = row.position;
+        if !(x.abs() <= MAX_COORDINATE && y.abs() <= MAX_COORDINATE) {
+            return Err(ImportError::CoordinateOutOfRange {
+                path: path.to_path_buf(),
+                line: row.line,
+                x,
+                y,
+                limit: MAX_COORDINATE,
+            });
+        }
         let slot = *index.entry(row.id).or_insert_with(|| {
             tracks.push(Track { id: row.id, rows: Vec::new(), seen: HashMap::new() });
             tracks.len() - 1

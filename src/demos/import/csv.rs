@@ -46,6 +46,22 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
         return Err(ImportError::Empty { path: path.to_path_buf(), detail: "empty file" });
     }
     let header = decode(path, header_line, &headers)?;
+    // A repeated name would make `find` silently pick the first of two
+    // columns that may hold different data.
+    for (second, name) in header.iter().enumerate() {
+        if name.is_empty() {
+            continue;
+        }
+        if let Some(first) = header[..second].iter().position(|h| h.eq_ignore_ascii_case(name)) {
+            return Err(ImportError::RepeatedColumn {
+                path: path.to_path_buf(),
+                line: header_line,
+                column: name.clone(),
+                first: first + 1,
+                second: second + 1,
+            });
+        }
+    }
     let find = |name: &str| header.iter().position(|h| h.eq_ignore_ascii_case(name.trim()));
     let missing = |column: String| ImportError::MissingColumn {
         path: path.to_path_buf(),

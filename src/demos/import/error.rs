@@ -56,6 +56,52 @@ pub enum ImportError {
         /// What the file held instead, e.g. "header only".
         detail: &'static str,
     },
+    /// Every pedestrian has fewer than two samples, so no trajectory is
+    /// left (a walk needs a start and an end).
+    #[error(
+        "{}: none of its {pedestrians} pedestrians has two or more samples, so no trajectory is left \
+         (single-sample pedestrians are dropped)",
+        .path.display()
+    )]
+    NoTrajectories {
+        /// File.
+        path: PathBuf,
+        /// Pedestrians read.
+        pedestrians: usize,
+    },
+    /// A position (after the unit scale and transform) lies beyond the
+    /// coordinates the simulator computes with.
+    #[error(
+        "{}: line {line}: position ({x}, {y}) m lies beyond {limit} m (the simulator computes in f32, whose \
+         spacing there is too coarse; check --unit-scale and the transform)",
+        .path.display()
+    )]
+    CoordinateOutOfRange {
+        /// File.
+        path: PathBuf,
+        /// Line number, 1-based.
+        line: usize,
+        /// x, metres.
+        x: f64,
+        /// y, metres.
+        y: f64,
+        /// The limit, metres.
+        limit: f64,
+    },
+    /// A CSV header names a column twice.
+    #[error("{}: line {line}: header names column {column:?} twice (columns {first} and {second})", .path.display())]
+    RepeatedColumn {
+        /// File.
+        path: PathBuf,
+        /// Line number of the header.
+        line: usize,
+        /// The column name.
+        column: String,
+        /// 1-based position of its first occurrence.
+        first: usize,
+        /// 1-based position of the repeat.
+        second: usize,
+    },
     /// A line is not valid UTF-8.
     #[error("{}: line {line}: not valid UTF-8 text", .path.display())]
     InvalidUtf8 {
