@@ -12,7 +12,7 @@ mod traces;
 pub use curve::{CurveWindow, LearningCurve};
 pub use policy::{EpsilonGreedy, Greedy, Policy, Softmax};
 pub use rollout::{evaluate, EpisodeRecorder, Evaluation};
-pub use sarsa::{SarsaConfig, SarsaLambda};
+pub use sarsa::{SarsaConfig, SarsaLambda, MAX_STEP_SIZE};
 pub use soft_q::{Behaviour, Reward, SoftQConfig, SoftQLearning};
 pub use stop::{ConvergenceMonitor, ConvergenceRule};
 

@@ -13,6 +13,12 @@ use crate::geometry::routes::Route;
 use crate::qfunction::QFunction;
 use crate::world::{Env, Termination};
 
+/// Largest total step size (`alpha`, shared by the tilings) a learner
+/// accepts: a step beyond the whole TD error overshoots the target on every
+/// update, so the values oscillate with growing amplitude (`--alpha 1e30`
+/// trained to NaN).
+pub const MAX_STEP_SIZE: f64 = 1.0;
+
 /// Sarsa(lambda) settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -72,8 +78,8 @@ impl SarsaConfig {
         unit("epsilon_start", self.epsilon_start)?;
         unit("epsilon_end", self.epsilon_end)?;
         unit("epsilon_decay_share", self.epsilon_decay_share)?;
-        if !(self.alpha.is_finite() && self.alpha > 0.0) {
-            return Err(format!("sarsa.alpha must be positive, got {}", self.alpha));
+        if !(self.alpha > 0.0 && self.alpha <= MAX_STEP_SIZE) {
+            return Err(format!("sarsa.alpha must lie in (0, {MAX_STEP_SIZE}], got {}", self.alpha));
         }
         if !(self.trace_min > 0.0 && self.trace_min < 1.0) {
             return Err(format!("sarsa.trace_min must lie in (0, 1), got {}", self.trace_min));

@@ -50,6 +50,15 @@ pub enum SessionError {
     /// Another run holds the output directory.
     #[error(transparent)]
     Lock(#[from] LockError),
+    /// The Q-function became NaN or infinite; nothing of it is written.
+    #[error(
+        "training diverged by episode {episode}: the Q-function holds NaN or infinite values (try a smaller alpha, \
+         or rewards of smaller magnitude)"
+    )]
+    Diverged {
+        /// Episodes done when it was found.
+        episode: u64,
+    },
 }
 
 /// Settings of one training run.
@@ -265,6 +274,10 @@ pub fn train_sarsa(
         let done = stats.episode + 1;
         progress(done, options.episodes, stats);
         if failure.is_none() && checkpoint_every > 0 && done % checkpoint_every == 0 && done < options.episodes {
+            if !learner.q_function().table().all_finite() {
+                failure = Some(SessionError::Diverged { episode: done });
+                return;
+            }
             let state = TrainingState { options: options.clone(), curve: curve.clone(), recent: recent.clone() };
             if let Err(e) = checkpoint.save(done, scenario.fingerprint(), &state, learner.q_function()) {
                 failure = Some(e.into());
@@ -273,6 +286,9 @@ pub fn train_sarsa(
     });
     if let Some(e) = failure {
         return Err(e);
+    }
+    if !learner.q_function().table().all_finite() {
+        return Err(SessionError::Diverged { episode: options.episodes });
     }
     let wall_time_s = started.elapsed().as_secs_f64();
     curve.finish();

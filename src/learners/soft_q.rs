@@ -107,8 +107,8 @@ impl SoftQConfig {
         if !(0.0..1.0).contains(&self.gamma) {
             return Err(format!("soft_q.gamma must lie in [0, 1), got {}", self.gamma));
         }
-        if !(self.alpha.is_finite() && self.alpha > 0.0) {
-            return Err(format!("soft_q.alpha must be positive, got {}", self.alpha));
+        if !(self.alpha > 0.0 && self.alpha <= super::sarsa::MAX_STEP_SIZE) {
+            return Err(format!("soft_q.alpha must lie in (0, {}], got {}", super::sarsa::MAX_STEP_SIZE, self.alpha));
         }
         if !(self.temperature.is_finite() && self.temperature > 0.0) {
             return Err(format!("soft_q.temperature must be positive, got {}", self.temperature));

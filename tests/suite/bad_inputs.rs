@@ -302,6 +302,47 @@ mod trace_limits {
     }
 }
 
+mod step_sizes {
+    use super::*;
+    use pedirl::learners::{SarsaConfig, SoftQConfig, MAX_STEP_SIZE};
+
+    /// The class: a step size past the limit (just past, absurd, infinite,
+    /// NaN, zero, negative) is refused by both learners' settings naming
+    /// the field, and `pedirl train --alpha` exits non-zero writing nothing
+    /// (`--alpha 1e30` used to train to NaN and exit 0).
+    #[test]
+    fn step_sizes_outside_zero_to_one_are_refused_naming_the_field() {
+        for alpha in [MAX_STEP_SIZE * 1.0001, 2.0, 1e30, f64::INFINITY, f64::NAN, 0.0, -0.1] {
+            let sarsa = SarsaConfig { alpha, ..SarsaConfig::default() }.validate().unwrap_err();
+            assert!(sarsa.contains("sarsa.alpha"), "{alpha}: {sarsa}");
+            let soft = SoftQConfig { alpha, ..SoftQConfig::default() }.validate().unwrap_err();
+            assert!(soft.contains("soft_q.alpha"), "{alpha}: {soft}");
+        }
+        for alpha in [1e-6, 0.15, MAX_STEP_SIZE] {
+            assert!(SarsaConfig { alpha, ..SarsaConfig::default() }.validate().is_ok(), "{alpha}");
+            assert!(SoftQConfig { alpha, ..SoftQConfig::default() }.validate().is_ok(), "{alpha}");
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run");
+        let err = fails(
+            pedirl()
+                .args([
+                    "train",
+                    "--scenario",
+                    "tests/fixtures/scenarios/open.toml",
+                    "--episodes",
+                    "10",
+                    "--alpha",
+                    "1e30",
+                ])
+                .arg("--out")
+                .arg(&out),
+        );
+        assert!(err.contains("alpha"), "{err}");
+        assert!(!out.join("q.bin").exists(), "nothing trained is written");
+    }
+}
+
 /// Writes an MCAP by hand: `channels` are (topic, schema name), `messages`
 /// (channel index, JSON text); as in tests/mcap_roundtrip.rs.
 fn write_by_hand(path: &Path, channels: &[(&str, &str)], messages: &[(usize, &str)]) {
