@@ -67,8 +67,13 @@ pub fn print_headline(h: &Headline) -> Result<(), super::StdoutError> {
         } else {
             "IRL did NOT learn (it does not beat uniform choice, the baseline and its first iteration)"
         };
+        let calibrated = match (h.log_likelihood_irl_calibrated, h.calibrated_temperature) {
+            (Some(l), Some(t)) => format!(" ({l:.3} at T = {t} calibrated on the fitted demonstrations)"),
+            _ => String::new(),
+        };
         outln!(
-            "  held-out log-likelihood per step: IRL {irl:.3}, baseline {baseline:.3}, uniform {uniform:.3}: {verdict}"
+            "  held-out log-likelihood per step: IRL {irl:.3}{calibrated}, baseline {baseline:.3}, uniform \
+             {uniform:.3}: {verdict}"
         );
     }
     outln!(

@@ -84,8 +84,8 @@ impl IrlConfig {
             goal_feature: true,
             action_features: true,
             holdout: 0.2,
-            adaptive_step: true,
-            soft_q: SoftQConfig { uniform_start: true, ..SoftQConfig::default() },
+            adaptive_step: false,
+            soft_q: SoftQConfig { uniform_start: true, shared_update: 1.0, ..SoftQConfig::default() },
             // 600 episodes per iteration are below any sensible minimum.
             early_stop: None,
             seed: 0,
@@ -123,7 +123,7 @@ impl IrlConfig {
             adaptive_step: false,
             goal_feature: false,
             action_features: false,
-            soft_q: SoftQConfig { uniform_start: false, ..full.soft_q.clone() },
+            soft_q: SoftQConfig { uniform_start: false, shared_update: 0.0, ..full.soft_q.clone() },
             ..full
         }
     }

@@ -29,6 +29,9 @@ pub struct Demonstrations {
     /// Whether each demonstration reaches the goal (its last action steps
     /// into it).
     pub reached_goal: Vec<bool>,
+    /// Path length of each demonstration up to where it enters the goal,
+    /// metres (empty when not known).
+    pub path_lengths: Vec<f64>,
 }
 
 impl Demonstrations {
@@ -44,12 +47,19 @@ impl Demonstrations {
                 .unwrap_or(demo.len());
             let reached = demo.agents.get(end).is_some_and(|a| scenario.goal.contains(a.position));
             let states: Vec<StateVector> = (0..end).filter_map(|k| demo.state_vector(k)).collect();
+            // Through the first position in the goal, as a simulated path.
+            let walked = &demo.agents[..(end + 1).min(demo.agents.len())];
+            let path_length: f64 = walked
+                .windows(2)
+                .map(|w| (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1]))
+                .sum();
             if !states.is_empty() {
                 let actions = demo.actions.iter().take(states.len()).copied().collect();
                 demos.states.push(states);
                 demos.actions.push(actions);
                 demos.routes.push(demo.stats.route.clone());
                 demos.reached_goal.push(reached);
+                demos.path_lengths.push(path_length);
             }
         }
         demos
@@ -64,6 +74,9 @@ impl Demonstrations {
                 out.actions.push(self.actions.get(i).cloned().unwrap_or_default());
                 out.routes.push(self.routes.get(i).cloned().flatten());
                 out.reached_goal.push(self.reached_goal.get(i).copied().unwrap_or(false));
+                if let Some(&length) = self.path_lengths.get(i) {
+                    out.path_lengths.push(length);
+                }
             }
         }
         out
@@ -89,6 +102,19 @@ impl Demonstrations {
     /// (state, demonstrated action) pairs of every step.
     pub fn steps(&self) -> impl Iterator<Item = (&StateVector, Action)> {
         self.states.iter().zip(&self.actions).flat_map(|(s, a)| s.iter().zip(a.iter().copied()))
+    }
+
+    /// Mean path length of the demonstrations that reach the goal, metres
+    /// (`None` when none does or lengths are not known).
+    pub fn mean_path_length(&self) -> Option<f64> {
+        let lengths: Vec<f64> = self
+            .path_lengths
+            .iter()
+            .zip(&self.reached_goal)
+            .filter(|(_, &reached)| reached)
+            .map(|(&length, _)| length)
+            .collect();
+        (!lengths.is_empty()).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
     }
 
     /// The route most demonstrations take, if any takes one.

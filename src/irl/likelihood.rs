@@ -59,3 +59,25 @@ pub fn best_log_likelihood(q: &QFunction, demos: &Demonstrations) -> Option<LogL
         .filter(|l| l.per_step.is_finite())
         .max_by(|a, b| a.per_step.total_cmp(&b.per_step))
 }
+
+/// The log-likelihood on `evaluated` of `q` at the temperature that
+/// explains `fitted` best, among `acting` and [`TEMPERATURE_GRID`]: how
+/// well the learned values rank the actions of demonstrations the fit did
+/// not see, once the policy's sharpness is calibrated on data it did see
+/// (a policy that prefers the demonstrated actions but more decisively than
+/// real walkers choose them scores far below uniform at its own
+/// temperature).
+pub fn calibrated_log_likelihood(
+    q: &QFunction,
+    acting: f64,
+    fitted: &Demonstrations,
+    evaluated: &Demonstrations,
+) -> Option<LogLikelihood> {
+    let temperature = std::iter::once(acting)
+        .chain(TEMPERATURE_GRID)
+        .filter_map(|t| log_likelihood(q, t, fitted))
+        .filter(|l| l.per_step.is_finite())
+        .max_by(|a, b| a.per_step.total_cmp(&b.per_step))?
+        .temperature;
+    log_likelihood(q, temperature, evaluated)
+}

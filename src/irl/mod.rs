@@ -28,7 +28,7 @@ pub use config::{IrlConfig, IrlParams};
 pub use demonstrations::Demonstrations;
 pub use expectations::{estimate_policy, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RewardFeatures, RewardWeights, ACTION_FEATURES};
-pub use likelihood::{best_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
+pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
 pub use records::{BestIteration, IrlSummary, IterationRecord};

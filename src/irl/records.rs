@@ -42,17 +42,37 @@ pub struct IterationRecord {
     /// this iteration's soft policy (nats; `-ln 81` is uniform).
     #[serde(default)]
     pub fit_log_likelihood: Option<f64>,
-    /// The same for the held-out demonstrations: the criterion of the best
-    /// iteration.
+    /// The same for the held-out demonstrations.
     #[serde(default)]
     pub holdout_log_likelihood: Option<f64>,
+    /// How this iteration's rollouts walk compared with the held-out
+    /// demonstrations ([`walk_score`]): the criterion of the best iteration.
+    #[serde(default)]
+    pub holdout_walk_score: Option<f64>,
+}
+
+/// How a policy's rollouts walk compared with demonstrations, in [0, 1]:
+/// the share that reaches the goal by the demonstrated route (by any route
+/// when the scenario defines none), times the agreement of their mean path
+/// length with the demonstrations', `min(L, L_demo) / max(L, L_demo)`. An
+/// untrained policy scores near 0 (it rarely arrives, and circles when it
+/// does); 1 is every rollout arriving by the route with the demonstrated
+/// length.
+pub fn walk_score(arrival_share: f64, mean_path_length: f64, demonstrated_path_length: f64) -> f64 {
+    let (lo, hi) = if mean_path_length < demonstrated_path_length {
+        (mean_path_length, demonstrated_path_length)
+    } else {
+        (demonstrated_path_length, mean_path_length)
+    };
+    let agreement = if hi > 0.0 && lo > 0.0 { lo / hi } else { 0.0 };
+    arrival_share * agreement
 }
 
 /// The best iteration by the documented criterion: with held-out
-/// demonstrations, the highest log-likelihood per step of their actions
-/// (data the fit did not see); without, the highest share of the loop's
-/// rollouts that take the demonstrated route and reach the goal. Ties go to
-/// the smaller ||f_demo - f_pi||.
+/// demonstrations, the highest [`walk_score`] against them (data the fit
+/// did not see; ties by their log-likelihood); without, the highest share
+/// of the loop's rollouts that take the demonstrated route and reach the
+/// goal. Remaining ties go to the smaller ||f_demo - f_pi||.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BestIteration {
     /// Iteration index.
@@ -66,6 +86,9 @@ pub struct BestIteration {
     /// Its held-out log-likelihood per step.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub holdout_log_likelihood: Option<f64>,
+    /// Its walk score against the held-out demonstrations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holdout_walk_score: Option<f64>,
 }
 
 impl BestIteration {
@@ -87,15 +110,20 @@ impl BestIteration {
             gradient_norm: record.gradient_norm,
             success_rate: record.success_rate,
             holdout_log_likelihood: record.holdout_log_likelihood,
+            holdout_walk_score: record.holdout_walk_score,
         }
     }
 
     pub(crate) fn better(&self, record: &IterationRecord) -> bool {
-        let (score, best) = match (record.holdout_log_likelihood, self.holdout_log_likelihood) {
-            (Some(score), Some(best)) => (score, best),
-            _ => (record.route_share, self.route_share),
+        let key = |walk: Option<f64>, route: f64, ll: Option<f64>| match walk {
+            Some(w) => (w, ll.unwrap_or(f64::NEG_INFINITY)),
+            None => (route, 0.0),
         };
-        score > best || (score == best && record.gradient_norm < self.gradient_norm)
+        let (score, tie) = key(record.holdout_walk_score, record.route_share, record.holdout_log_likelihood);
+        let (best, best_tie) = key(self.holdout_walk_score, self.route_share, self.holdout_log_likelihood);
+        score > best
+            || (score == best && tie > best_tie)
+            || (score == best && tie == best_tie && record.gradient_norm < self.gradient_norm)
     }
 }
 
@@ -131,4 +159,58 @@ pub struct IrlSummary {
     pub seconds_per_iteration: f64,
     /// Settings.
     pub config: IrlConfig,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(iteration: u32, walk: Option<f64>, route_share: f64, ll: Option<f64>) -> IterationRecord {
+        IterationRecord {
+            iteration,
+            learning_rate: 0.1,
+            episodes: 1,
+            train_steps: 1,
+            gradient_norm: 1.0,
+            f_pi_std_error_norm: 0.0,
+            success_rate: route_share,
+            route_share,
+            mean_wall_contacts: 0.0,
+            mean_path_length: 10.0,
+            theta_norm: 0.0,
+            wall_time_s: 0.0,
+            theta: Vec::new(),
+            f_pi: Vec::new(),
+            fit_log_likelihood: None,
+            holdout_log_likelihood: ll,
+            holdout_walk_score: walk,
+        }
+    }
+
+    #[test]
+    fn the_walk_score_is_arrivals_times_length_agreement() {
+        assert_eq!(walk_score(1.0, 10.0, 10.0), 1.0);
+        assert_eq!(walk_score(0.5, 20.0, 10.0), 0.25, "twice the length halves it");
+        assert_eq!(walk_score(1.0, 5.0, 10.0), 0.5, "half the length too");
+        assert_eq!(walk_score(0.0, 10.0, 10.0), 0.0);
+        assert_eq!(walk_score(1.0, 0.0, 10.0), 0.0, "no successful rollout, no length");
+    }
+
+    #[test]
+    fn the_best_iteration_walks_most_like_the_held_out_demonstrations() {
+        // A likely but wandering early iteration against a sharp one that
+        // walks the demonstrated way: the walk score decides.
+        let records = [
+            record(0, Some(0.05), 0.1, Some(-4.3)),
+            record(1, Some(0.95), 0.95, Some(-30.0)),
+            record(2, Some(0.90), 1.0, Some(-3.0)),
+        ];
+        assert_eq!(BestIteration::select(&records).unwrap().iteration, 1);
+        // Equal walk scores: the held-out likelihood breaks the tie.
+        let tied = [record(0, Some(0.9), 1.0, Some(-9.0)), record(1, Some(0.9), 1.0, Some(-5.0))];
+        assert_eq!(BestIteration::select(&tied).unwrap().iteration, 1);
+        // Without a hold-out: the route share, as in the reference study.
+        let plain = [record(0, None, 0.2, None), record(1, None, 0.7, None), record(2, None, 0.6, None)];
+        assert_eq!(BestIteration::select(&plain).unwrap().iteration, 1);
+    }
 }

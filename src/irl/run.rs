@@ -390,7 +390,7 @@ pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
 /// Column names of `iterations.csv`.
 const CSV_HEADER: &str = "iteration,learning_rate,episodes,train_steps,gradient_norm,f_pi_std_error_norm,\
 success_rate,route_share,mean_wall_contacts,mean_path_length,theta_norm,wall_time_s,fit_log_likelihood,\
-holdout_log_likelihood";
+holdout_log_likelihood,holdout_walk_score";
 
 /// An optional number as a CSV field (empty when absent).
 fn optional(value: Option<f64>) -> String {
@@ -405,7 +405,7 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
     let encode_error = |e: serde_json::Error| io_at(&jsonl_path)(std::io::Error::other(e));
     for r in records {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.iteration,
             r.learning_rate,
             r.episodes,
@@ -419,7 +419,8 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
             r.theta_norm,
             r.wall_time_s,
             optional(r.fit_log_likelihood),
-            optional(r.holdout_log_likelihood)
+            optional(r.holdout_log_likelihood),
+            optional(r.holdout_walk_score)
         ));
         jsonl.push_str(&serde_json::to_string(r).map_err(encode_error)?);
         jsonl.push('\n');

@@ -9,7 +9,7 @@ use super::expectations::estimate_policy;
 use super::features::{LinearReward, RewardWeights};
 use super::likelihood::log_likelihood;
 use super::model::IrlModel;
-use super::records::IterationRecord;
+use super::records::{walk_score, IterationRecord};
 use super::run::IrlRunError;
 use super::solver::ForwardSolver;
 use crate::qfunction::QFunction;
@@ -102,6 +102,11 @@ impl IrlProblem<'_> {
             f_pi: f_pi.mean.clone(),
             fit_log_likelihood,
             holdout_log_likelihood: log_likelihood(&learned, params.temperature(), self.held_out).map(|l| l.per_step),
+            holdout_walk_score: self.held_out.mean_path_length().map(|demonstrated| {
+                let evaluation = &estimate.evaluation;
+                let arrival = route.map_or(evaluation.success_rate, |r| evaluation.route_goal_share(r));
+                walk_score(arrival, evaluation.mean_success_path_length, demonstrated)
+            }),
         };
         *theta = next;
         if !theta.all_finite() {

@@ -83,6 +83,19 @@ pub struct SoftQConfig {
     /// fell from -7.3 to -9.3 over six iterations where -4.39 is exact).
     #[serde(default)]
     pub uniform_start: bool,
+    /// Share of each TD update that also moves every other action of the
+    /// state (a shared state-value component; 0 updates only the action
+    /// taken). Tile coding keeps one weight per action, so an action the
+    /// behaviour never tried keeps its initial value while the tried ones
+    /// move towards the reward's level: with rewards above that level the
+    /// tried actions pull ahead, the soft policy samples them more, and it
+    /// grows peaked by chance instead of by value (measured in IRL: the
+    /// demonstrations' log-likelihood kept falling at fixed reward weights).
+    /// Moving the untried actions along leaves the fixed point unchanged
+    /// (every action's TD error is still 0 there) and keeps their advantage
+    /// at 0 until they are tried.
+    #[serde(default)]
+    pub shared_update: f64,
 }
 
 impl Default for SoftQConfig {
@@ -97,6 +110,7 @@ impl Default for SoftQConfig {
             lambda: 0.9,
             trace_min: 0.01,
             uniform_start: false,
+            shared_update: 0.0,
         }
     }
 }
@@ -118,6 +132,9 @@ impl SoftQConfig {
         }
         if !(0.0..1.0).contains(&self.lambda) {
             return Err(format!("soft_q.lambda must lie in [0, 1), got {}", self.lambda));
+        }
+        if !(0.0..=1.0).contains(&self.shared_update) {
+            return Err(format!("soft_q.shared_update must lie in [0, 1], got {}", self.shared_update));
         }
         if !(self.trace_min > 0.0 && self.trace_min < 1.0) {
             return Err(format!("soft_q.trace_min must lie in (0, 1), got {}", self.trace_min));
@@ -315,6 +332,10 @@ impl Learner for SoftQLearning<'_> {
             };
             total_reward += reward;
             let delta = target - f64::from(self.q.table().value(&self.tiles, action.index()));
+            if self.config.shared_update > 0.0 {
+                let shared = (self.config.shared_update * step_size * delta) as f32;
+                self.q.table_mut().add_to_all_actions(&self.tiles, shared);
+            }
             if use_traces {
                 if !on_policy {
                     // An exploratory action is not what the soft policy

@@ -105,6 +105,18 @@ impl QTable {
         }
     }
 
+    /// Adds `delta` to the weights of every action in every given row (a
+    /// change of the state's value level that all its actions share).
+    #[inline]
+    pub fn add_to_all_actions(&mut self, tiles: &[u32], delta: f32) {
+        for &r in tiles {
+            let start = r as usize * NUM_ACTIONS;
+            for w in &mut self.weights[start..start + NUM_ACTIONS] {
+                *w += delta;
+            }
+        }
+    }
+
     /// Adds `delta` to one weight by flat index (row * 81 + action).
     #[inline]
     pub fn add_flat(&mut self, index: u32, delta: f32) {

@@ -86,7 +86,9 @@ pub(super) fn render(report: &Report<'_>) -> String {
     // Writing into a String cannot fail.
     let _ = writeln!(s, "# IRL study report: `{}`\n", r.scenario.name);
     let criterion = if h.log_likelihood_irl.is_some() {
-        "the highest log-likelihood of held-out demonstrations' actions".to_string()
+        "the highest walk score against the held-out demonstrations: the share of rollouts arriving by the \
+         demonstrated route times the agreement of their path length"
+            .to_string()
     } else {
         format!("highest share of rollouts on the demonstrated route `{route}` to the goal")
     };
@@ -105,11 +107,12 @@ pub(super) fn render(report: &Report<'_>) -> String {
     match (h.irl_learned, r.fidelity) {
         (Some(learned), Some(f)) => {
             let reference = f.baseline.map_or(f.uniform, |b| b.per_step.max(f.uniform));
-            let gain = f.irl.map_or(0.0, |l| l.per_step - reference);
+            let gain = f.irl_calibrated.or(f.irl).map_or(0.0, |l| l.per_step - reference);
             let verdict = if learned {
                 format!(
-                    "**Yes, by {gain:.3} nats per step**: the learned policy explains the held-out demonstrations' \
-                     actions better than uniform choice, the goal-rewarded baseline and its own first iteration. \
+                    "**Yes, by {gain:.3} nats per step**: the learned values, at the temperature calibrated on the \
+                     fitted demonstrations, explain the held-out demonstrations' actions better than uniform \
+                     choice, the goal-rewarded baseline and its own first iteration. \
                      It reaches the goal in {} of fresh rollouts (the baseline {}).",
                     percent(h.success_irl),
                     percent(h.success_baseline)
@@ -136,6 +139,12 @@ pub(super) fn render(report: &Report<'_>) -> String {
                 "| IRL, best iteration (T = {}) | {} |",
                 f.irl.map_or(0.0, |l| l.temperature),
                 nats(h.log_likelihood_irl)
+            );
+            let _ = writeln!(
+                s,
+                "| IRL, best iteration at the temperature calibrated on the fitted demonstrations (T = {}) | {} |",
+                f.irl_calibrated.map_or(0.0, |l| l.temperature),
+                nats(h.log_likelihood_irl_calibrated)
             );
             let _ = writeln!(s, "| IRL, iteration 0 (theta = 0) | {} |", nats(f.irl_iteration_0));
             let _ = writeln!(

@@ -68,6 +68,13 @@ pub struct Headline {
     /// Held-out log-likelihood per step of the IRL policy (nats).
     #[serde(default)]
     pub log_likelihood_irl: Option<f64>,
+    /// The same at the temperature calibrated on the fitted
+    /// demonstrations (the verdict's measure), with that temperature.
+    #[serde(default)]
+    pub log_likelihood_irl_calibrated: Option<f64>,
+    /// The calibrated temperature.
+    #[serde(default)]
+    pub calibrated_temperature: Option<f64>,
     /// The same for the baseline at its best temperature.
     #[serde(default)]
     pub log_likelihood_baseline: Option<f64>,
@@ -205,6 +212,8 @@ impl StudyAnalysis {
         let headline = Headline {
             irl_learned: fidelity.map(Fidelity::irl_learned),
             log_likelihood_irl: fidelity.and_then(|f| f.irl).map(|l| l.per_step),
+            log_likelihood_irl_calibrated: fidelity.and_then(|f| f.irl_calibrated).map(|l| l.per_step),
+            calibrated_temperature: fidelity.and_then(|f| f.irl_calibrated).map(|l| l.temperature),
             log_likelihood_baseline: fidelity.and_then(|f| f.baseline).map(|l| l.per_step),
             log_likelihood_uniform: fidelity.map(|f| f.uniform),
             p_iteration_0,

@@ -7,7 +7,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::irl::{best_log_likelihood, log_likelihood, uniform_per_step, Demonstrations, LogLikelihood};
+use crate::irl::{
+    best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, Demonstrations, LogLikelihood,
+};
 use crate::qfunction::QFunction;
 
 /// Held-out log-likelihoods per step of a study's policies.
@@ -21,6 +23,11 @@ pub struct Fidelity {
     pub uniform: f64,
     /// The best IRL iteration's soft policy at its temperature.
     pub irl: Option<LogLikelihood>,
+    /// The same Q-function at the temperature that explains the fitted
+    /// demonstrations best ([`calibrated_log_likelihood`]): the verdict's
+    /// measure.
+    #[serde(default)]
+    pub irl_calibrated: Option<LogLikelihood>,
     /// The soft policy of IRL's first iteration (theta = 0: what the
     /// forward learner alone gives).
     pub irl_iteration_0: Option<f64>,
@@ -29,32 +36,37 @@ pub struct Fidelity {
 }
 
 impl Fidelity {
-    /// The likelihoods of `irl` (at `temperature`) and `baseline` on
-    /// `held_out`; `iteration_0` is the first iteration's recorded value.
+    /// The likelihoods of `irl` (at `temperature`, and calibrated on
+    /// `fitted`) and `baseline` on `held_out`; `iteration_0` is the first
+    /// iteration's recorded value.
     pub fn measure(
+        fitted: &Demonstrations,
         held_out: &Demonstrations,
         irl: &QFunction,
         temperature: f64,
         baseline: &QFunction,
         iteration_0: Option<f64>,
     ) -> Self {
+        let irl_calibrated = calibrated_log_likelihood(irl, temperature, fitted, held_out);
         let irl = log_likelihood(irl, temperature, held_out);
         Self {
             held_out_demonstrations: held_out.states.len(),
             held_out_steps: irl.map_or(0, |l| l.steps),
             uniform: uniform_per_step(),
             irl,
+            irl_calibrated,
             irl_iteration_0: iteration_0,
             baseline: best_log_likelihood(baseline, held_out),
         }
     }
 
-    /// Whether IRL learned: its policy explains the held-out demonstrations
+    /// Whether IRL learned: its policy (calibrated, when measured) explains
+    /// the held-out demonstrations
     /// better than uniform choice, better than the baseline does, and
     /// better than the first iteration's policy (theta = 0: a best iteration
     /// 0 learned nothing from the demonstrations).
     pub fn irl_learned(&self) -> bool {
-        self.irl.is_some_and(|irl| {
+        self.irl_calibrated.or(self.irl).is_some_and(|irl| {
             irl.per_step > self.uniform
                 && self.baseline.is_none_or(|b| irl.per_step > b.per_step)
                 && self.irl_iteration_0.is_none_or(|first| irl.per_step > first)
@@ -76,6 +88,7 @@ mod tests {
             held_out_steps: 10,
             uniform: uniform_per_step(),
             irl: ll(irl),
+            irl_calibrated: None,
             irl_iteration_0: Some(iteration_0),
             baseline: ll(baseline),
         }
@@ -87,5 +100,13 @@ mod tests {
         assert!(!fidelity(-4.5, -4.6, -5.0).irl_learned(), "worse than uniform");
         assert!(!fidelity(-3.0, -4.3, -2.5).irl_learned(), "worse than the baseline");
         assert!(!fidelity(-4.3, -4.3, -4.4).irl_learned(), "the best iteration is iteration 0");
+    }
+
+    #[test]
+    fn the_verdict_takes_the_calibrated_likelihood_when_there_is_one() {
+        let sharp = Fidelity { irl_calibrated: ll(-2.0), ..fidelity(-15.0, -4.3, -4.0) };
+        assert!(sharp.irl_learned(), "ranks the held-out actions well once calibrated");
+        let wrong = Fidelity { irl_calibrated: ll(-4.6), ..fidelity(-2.0, -4.3, -4.0) };
+        assert!(!wrong.irl_learned(), "calibrated, it explains them worse than uniform");
     }
 }

@@ -348,10 +348,10 @@ impl Study {
         )?;
         let learned = LearnedPolicy::load(&files.irl().best_dir(), &scenario.q_spec())?;
         let temperature = learned.settings.temperature;
-        let (_, held_out) = self.demonstrations.split(self.params.holdout, self.params.seed);
+        let (fitted, held_out) = self.demonstrations.split(self.params.holdout, self.params.seed);
         let iteration_0 = files.irl().load_records()?.first().and_then(|r| r.holdout_log_likelihood);
         let fidelity = (!held_out.states.is_empty())
-            .then(|| Fidelity::measure(&held_out, &learned.q, temperature, &baseline_q, iteration_0));
+            .then(|| Fidelity::measure(&fitted, &held_out, &learned.q, temperature, &baseline_q, iteration_0));
         let irl_best = record_rollouts(
             scenario,
             &learned.q,
