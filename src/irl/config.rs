@@ -25,6 +25,12 @@ pub struct IrlConfig {
     pub learning_rate: f64,
     /// Learning-rate decay: `lr_i = learning_rate / (1 + decay * i)`.
     pub learning_rate_decay: f64,
+    /// L2 penalty on the reward weights (a Gaussian prior on theta): the
+    /// step follows `f_demo - f_pi - weight_decay * theta`. Without it the
+    /// weights of features the policy never quite matches grow every
+    /// iteration, until the reward near the route outweighs arriving.
+    #[serde(default)]
+    pub weight_decay: f64,
     /// Monte-Carlo rollouts of the soft policy per iteration for f_pi and
     /// the behaviour statistics.
     pub rollouts: u64,
@@ -77,6 +83,7 @@ impl IrlConfig {
             warm_start: true,
             learning_rate: 0.6,
             learning_rate_decay: 0.05,
+            weight_decay: 0.2,
             rollouts: 200,
             prototypes: PrototypeConfig::default(),
             sigma: None,
@@ -118,6 +125,7 @@ impl IrlConfig {
         Self {
             warm_start: false,
             learning_rate_decay: 0.0,
+            weight_decay: 0.0,
             early_stop: None,
             holdout: 0.0,
             adaptive_step: false,
@@ -145,6 +153,9 @@ impl IrlConfig {
         }
         if !(0.0..0.9).contains(&self.holdout) {
             return bad(format!("holdout must be a share in [0, 0.9), got {}", self.holdout));
+        }
+        if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
+            return bad(format!("weight_decay must be non-negative, got {}", self.weight_decay));
         }
         if self.rollouts < 2 {
             return bad("rollouts must be at least 2 (for a standard error)".into());

@@ -76,7 +76,9 @@ impl IrlProblem<'_> {
         let f_pi = &estimate.expectations;
         let f_demo = &self.model.f_demo;
         let fit_log_likelihood = log_likelihood(&learned, params.temperature(), self.fitted).map(|l| l.per_step);
-        let gradient: Vec<f64> = f_demo.mean.iter().zip(&f_pi.mean).map(|(d, p)| d - p).collect();
+        let decay = params.weight_decay;
+        let gradient: Vec<f64> =
+            f_demo.mean.iter().zip(&f_pi.mean).zip(&theta.0).map(|((d, p), t)| d - p - decay * t).collect();
         let base_lr = params.learning_rate_at(i);
         let step = if params.adaptive_step {
             control.step(theta, &gradient, fit_log_likelihood, base_lr)

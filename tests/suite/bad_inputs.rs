@@ -581,6 +581,22 @@ mod irl_options {
     }
 
     #[test]
+    fn weight_decay_negative_or_not_finite_and_shared_update_outside_zero_to_one() {
+        for weight_decay in [-0.1, f64::NAN, f64::INFINITY] {
+            let err = IrlConfig { weight_decay, ..IrlConfig::fast() }.validate().unwrap_err();
+            assert!(err.to_string().contains("weight_decay"), "{weight_decay}: {err}");
+        }
+        irl_refuses(&["--set", "irl.weight_decay=-1.0"], "weight_decay must be non-negative");
+        for shared_update in [-0.5, 1.5, f64::NAN] {
+            let mut config = IrlConfig::fast();
+            config.soft_q.shared_update = shared_update;
+            let err = config.validate().unwrap_err();
+            assert!(err.to_string().contains("soft_q.shared_update"), "{shared_update}: {err}");
+        }
+        irl_refuses(&["--set", "irl.soft_q.shared_update=2.0"], "soft_q.shared_update must lie in [0, 1]");
+    }
+
+    #[test]
     fn sigma_not_positive() {
         let err = IrlConfig { sigma: Some(0.0), ..IrlConfig::fast() }.validate().unwrap_err();
         assert!(matches!(err, IrlError::Config(_)), "{err:?}");
