@@ -31,7 +31,7 @@ use crate::irl::{
     LearnedReward, Prototypes,
 };
 use crate::learners::rollout::record_episodes;
-use crate::learners::session::{train_sarsa, SessionError};
+use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions};
 use crate::learners::{Evaluation, Greedy, Policy};
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::{Scenario, ScenarioError};
@@ -128,6 +128,18 @@ pub enum StudyError {
         file: String,
         /// Cause.
         source: ReplayError,
+    },
+    /// The output folder holds a baseline trained with other settings (say
+    /// another seed): reusing it would mix two studies in one folder.
+    #[error(
+        "{dir}: holds a baseline trained with other settings ({what}); use a new --out, or --baseline DIR to \
+         reuse it on purpose"
+    )]
+    BaselineMismatch {
+        /// The baseline folder.
+        dir: String,
+        /// What differs, e.g. "seed 0, asked for 1".
+        what: String,
     },
     /// Nothing to learn from.
     #[error("demonstrations {file}: {source}")]
@@ -257,7 +269,8 @@ impl Study {
         }
         if !resume {
             let states: Vec<_> = demonstrations.states.iter().flatten().copied().collect();
-            Prototypes::check_count(&states, params.prototypes.count)?;
+            Prototypes::check_count(&states, params.prototypes.count)
+                .map_err(|source| StudyError::Demonstrations { file: file.clone(), source })?;
         }
         Ok(Self { config, params, scenario, demos, demonstrations })
     }
@@ -305,10 +318,10 @@ impl Study {
             Some(dir) => dir.clone(),
             None => {
                 let dir = files.baseline_dir();
-                if dir.join(files::BASELINE_Q_FILE.name()).exists() {
+                let options = &self.config.baseline.training;
+                if reusable_baseline(&dir, options)? {
                     on_event(StudyEvent::BaselineReused { dir: &dir });
                 } else {
-                    let options = &self.config.baseline.training;
                     on_event(StudyEvent::BaselineStarted { episodes: options.episodes, dir: &dir });
                     train_sarsa(scenario, options, &dir, false, &mut |done, _, _| {
                         if done % 100 == 0 {
@@ -326,6 +339,14 @@ impl Study {
         let irl =
             run_irl_locked(&lock, scenario, &self.demonstrations, &self.params, resume, &mut |done, _, record| {
                 on_event(StudyEvent::Iteration { done, record });
+            })
+            .map_err(|e| match e {
+                // Fitting the model (K-means on the demonstrations' states)
+                // failed: name the demonstrations file.
+                IrlRunError::Irl(
+                    source @ (IrlError::TooManyPrototypes { .. } | IrlError::NoDemonstrations | IrlError::KMeans(_)),
+                ) => StudyError::Demonstrations { file: self.config.demos_path().display().to_string(), source },
+                other => other.into(),
             })?;
         on_event(StudyEvent::IrlFinished);
 
@@ -541,4 +562,33 @@ impl StudyRun {
             reward: &self.reward,
         }
     }
+}
+
+/// Whether the study folder's own baseline in `dir` is finished and was
+/// trained with `options`: `false` when it is absent or unfinished (no
+/// summary yet: train it), an error when it was trained otherwise.
+fn reusable_baseline(dir: &Path, options: &TrainingOptions) -> Result<bool, StudyError> {
+    let files = RunFiles::new(dir);
+    if !files.q().exists() {
+        return Ok(false);
+    }
+    let Ok(text) = std::fs::read_to_string(files.summary()) else {
+        return Ok(false);
+    };
+    let mismatch = |what: String| StudyError::BaselineMismatch { dir: dir.display().to_string(), what };
+    // The options the baseline's summary records (`TrainingSummary::options`).
+    let trained: TrainingOptions = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|summary| serde_json::from_value(summary.get("options")?.clone()).ok())
+        .ok_or_else(|| mismatch(format!("its {} records no training options", files.summary().display())))?;
+    if trained == *options {
+        return Ok(true);
+    }
+    Err(mismatch(if trained.seed != options.seed {
+        format!("seed {}, asked for {}", trained.seed, options.seed)
+    } else if trained.episodes != options.episodes {
+        format!("{} episodes, asked for {}", trained.episodes, options.episodes)
+    } else {
+        "its training options differ from this study's".to_string()
+    }))
 }

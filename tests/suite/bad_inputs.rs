@@ -558,6 +558,7 @@ mod irl_options {
         let err = Prototypes::check_count(&states, 5).unwrap_err();
         assert!(matches!(err, IrlError::TooManyPrototypes { requested: 5, distinct: 2 }), "{err:?}");
         irl_refuses(&["--prototypes", "5000"], "5000 prototypes");
+        irl_refuses(&["--prototypes", "5000"], "demonstrations data/maze-demos.mcap");
     }
 
     #[test]

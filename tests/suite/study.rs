@@ -74,3 +74,34 @@ fn unchecked_settings_do_not_make_a_study() {
     let err = Study::new(config, false).unwrap_err().to_string();
     assert!(err.contains("rollouts must be at least 2"), "{err}");
 }
+
+/// A study into a folder whose baseline was trained with another seed (or
+/// budget) is refused before anything is trained or overwritten, naming
+/// what differs; the same settings reuse it.
+#[test]
+fn a_folder_holding_another_seeds_baseline_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    let config = tiny(None);
+    let (_, lock) = Study::new(config.clone(), false).unwrap().run(&out, false, &mut |_| {}).unwrap();
+    drop(lock);
+    let q_before = std::fs::read(out.join("baseline/q.bin")).unwrap();
+
+    let mut reused = false;
+    let (_, lock) = Study::new(config.clone(), false)
+        .unwrap()
+        .run(&out, false, &mut |e| reused |= matches!(e, pedirl::study::StudyEvent::BaselineReused { .. }))
+        .unwrap();
+    drop(lock);
+    assert!(reused, "the same settings reuse the folder's baseline");
+
+    let mut other_seed = config.clone();
+    other_seed.baseline.training.seed += 1;
+    let err = Study::new(other_seed, false).unwrap().run(&out, false, &mut |_| {}).unwrap_err().to_string();
+    assert!(err.contains("baseline trained with other settings") && err.contains("seed 4, asked for 5"), "{err}");
+    let mut other_budget = config;
+    other_budget.baseline.training.episodes += 10;
+    let err = Study::new(other_budget, false).unwrap().run(&out, false, &mut |_| {}).unwrap_err().to_string();
+    assert!(err.contains("150 episodes, asked for 160"), "{err}");
+    assert_eq!(std::fs::read(out.join("baseline/q.bin")).unwrap(), q_before, "the baseline is untouched");
+}
