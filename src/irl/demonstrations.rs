@@ -117,6 +117,24 @@ impl Demonstrations {
         (!lengths.is_empty()).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
     }
 
+    /// A fingerprint of everything IRL learns from here (states, actions,
+    /// arrivals, path lengths), so that a resumed run can tell that it is
+    /// given the demonstrations it started from.
+    pub fn fingerprint(&self) -> u64 {
+        let mut bytes = Vec::new();
+        for (d, states) in self.states.iter().enumerate() {
+            bytes.extend_from_slice(&(states.len() as u64).to_le_bytes());
+            for state in states {
+                state.as_slice().iter().for_each(|v| bytes.extend_from_slice(&v.to_le_bytes()));
+            }
+            let actions = self.actions.get(d).map_or(&[][..], Vec::as_slice);
+            bytes.extend(actions.iter().map(|a| a.index() as u8));
+            bytes.push(u8::from(self.reached_goal.get(d).copied().unwrap_or(false)));
+            bytes.extend_from_slice(&self.path_lengths.get(d).copied().unwrap_or(0.0).to_le_bytes());
+        }
+        crate::seeds::fingerprint_bytes(&bytes)
+    }
+
     /// The route most demonstrations take, if any takes one.
     pub fn main_route(&self) -> Option<String> {
         let mut counts: Vec<(String, usize)> = Vec::new();

@@ -95,6 +95,10 @@ struct IrlState {
     best: Option<BestIteration>,
     #[serde(default)]
     step: StepControl,
+    /// [`Demonstrations::fingerprint`] of all the run's demonstrations
+    /// (absent in checkpoints written before it was recorded).
+    #[serde(default)]
+    demonstrations: Option<u64>,
 }
 
 impl IrlState {
@@ -247,6 +251,15 @@ pub fn run_irl_locked(
             }
             .into());
         }
+        if state.demonstrations.is_some_and(|recorded| recorded != demos.fingerprint()) {
+            return Err(CheckpointError::Refused {
+                file: checkpoint.state_path().display().to_string(),
+                reason: "the demonstrations differ from the checkpointed run's (another --demos file, or the \
+                         same file changed)"
+                    .into(),
+            }
+            .into());
+        }
         q.check_fits(&q_spec, &checkpoint.q_path(next).display().to_string())?;
         (state, q, next as u32)
     } else {
@@ -262,6 +275,7 @@ pub fn run_irl_locked(
                 records: Vec::new(),
                 best: None,
                 step: StepControl::default(),
+                demonstrations: Some(demos.fingerprint()),
             },
             QFunction::filled(&q_spec, config.soft_q.initial_value()),
             0,

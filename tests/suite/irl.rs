@@ -274,6 +274,34 @@ fn an_inconsistent_checkpoint_state_is_refused() {
     assert!(message.contains("checkpoint.json") && message.contains("one value per feature"), "{message}");
 }
 
+/// Resuming with other demonstrations than the run started from (another
+/// `--demos` file, one demonstration fewer, or a changed one) is refused,
+/// naming the checkpoint; the same demonstrations resume.
+#[test]
+fn resuming_with_other_demonstrations_is_refused() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let params = small_config().check().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let killed = std::panic::catch_unwind(|| {
+        let _ = run_irl(&scenario, &demos, &params, &path, false, &mut |done, _, _| {
+            assert!(done < 2, "simulated kill after iteration 2");
+        });
+    });
+    assert!(killed.is_err());
+    let fewer = demos.subset(&[0, 1, 2]);
+    let mut changed = demos.clone();
+    changed.actions[1][0] = Action::KEEP;
+    changed.actions[1][1] = Action::from_index(0).unwrap();
+    let other = straight_demos(&scenario, 5);
+    for (what, other) in [("fewer", &fewer), ("changed", &changed), ("other", &other)] {
+        let err = run_irl(&scenario, other, &params, dir.path(), true, &mut |_, _, _| {}).unwrap_err().to_string();
+        assert!(err.contains("checkpoint.json") && err.contains("demonstrations differ"), "{what}: {err}");
+    }
+    run_irl(&scenario, &demos, &params, dir.path(), true, &mut |_, _, _| {}).unwrap();
+}
+
 /// The held-out split is drawn from the seed, keeps every demonstration in
 /// exactly one part, and holds out the asked share (at least one, never
 /// all).
