@@ -286,7 +286,8 @@ pub fn run_irl_locked(
         SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };
     let mut env = Env::new(&scenario.world());
     let fresh = || QFunction::filled(&q_spec, config.soft_q.initial_value());
-    let mut warm = WarmStart::new(q, config.warm_start);
+    // Only the step control rejects steps, so only it needs a copy kept.
+    let mut warm = WarmStart::new(q, config.warm_start, config.adaptive_step);
     for i in first..config.iterations {
         let start_q = warm.start(fresh);
         let problem = IrlProblem { scenario, params, model: &state.model, fitted: &fitted, held_out: &held_out };
@@ -301,7 +302,9 @@ pub fn run_irl_locked(
         write_iterations(&files, &state.records)?;
         warm.finish(learned, accepted);
         if i + 1 < config.iterations {
-            checkpoint.save(u64::from(i + 1), fingerprint, &state, warm.accepted())?;
+            if let Some(next_start) = warm.accepted() {
+                checkpoint.save(u64::from(i + 1), fingerprint, &state, next_start)?;
+            }
         }
     }
     checkpoint.remove()?;
@@ -337,38 +340,44 @@ pub fn run_irl_locked(
 /// accepted weights had scored -4.2); without, from a fresh one.
 #[derive(Debug)]
 struct WarmStart {
-    accepted: QFunction,
+    /// The accepted Q-function; `None` only between `start` and `finish`
+    /// when it was moved into the solve.
+    accepted: Option<QFunction>,
     warm: bool,
+    /// Keep a copy for a step that may be rejected (with the step control);
+    /// otherwise every step is accepted and the Q-function is moved.
+    keep: bool,
 }
 
 impl WarmStart {
     /// Starting from `q` (the first iteration's start, or the checkpoint's).
-    fn new(q: QFunction, warm: bool) -> Self {
-        Self { accepted: q, warm }
+    fn new(q: QFunction, warm: bool, keep: bool) -> Self {
+        Self { accepted: Some(q), warm, keep }
     }
 
-    /// The next solve's start: a copy of the accepted Q-function (a
+    /// The next solve's start: the accepted Q-function (a copy when a
     /// rejected step may need it again), or `fresh()` without warm starts.
-    fn start(&self, fresh: impl FnOnce() -> QFunction) -> QFunction {
-        if self.warm {
-            self.accepted.clone()
-        } else {
-            fresh()
+    fn start(&mut self, fresh: impl FnOnce() -> QFunction) -> QFunction {
+        match (self.warm, self.keep) {
+            (true, true) => self.accepted.clone(),
+            (true, false) => self.accepted.take(),
+            (false, _) => None,
         }
+        .unwrap_or_else(fresh)
     }
 
     /// Records an iteration's learned Q-function and whether its weights
     /// were accepted.
     fn finish(&mut self, learned: QFunction, accepted: bool) {
-        if accepted {
-            self.accepted = learned;
+        if accepted || self.accepted.is_none() {
+            self.accepted = Some(learned);
         }
     }
 
     /// The Q-function of the last accepted weights (what a checkpoint
     /// resumes from).
-    fn accepted(&self) -> &QFunction {
-        &self.accepted
+    fn accepted(&self) -> Option<&QFunction> {
+        self.accepted.as_ref()
     }
 }
 
@@ -454,16 +463,23 @@ mod tests {
         let spec = Scenario::default_maze().unwrap().q_spec();
         let filled = |v: f32| QFunction::filled(&spec, f64::from(v));
         let value = |q: &QFunction| q.table().value(&[0], 0);
-        let mut warm = WarmStart::new(filled(1.0), true);
+        let mut warm = WarmStart::new(filled(1.0), true, true);
         assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(1.0)));
         warm.finish(filled(2.0), true);
         assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(2.0)), "accepted: the next start is its Q");
         warm.finish(filled(3.0), false);
         assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(2.0)), "rejected: back to the accepted Q");
-        assert_eq!(value(warm.accepted()), value(&filled(2.0)), "and the checkpoint resumes from it");
+        assert_eq!(value(warm.accepted().unwrap()), value(&filled(2.0)), "and the checkpoint resumes from it");
         warm.finish(filled(4.0), false);
         assert_eq!(value(&warm.start(|| filled(9.0))), value(&filled(2.0)), "rejected twice: still the accepted Q");
-        let cold = WarmStart::new(filled(1.0), false);
+        let mut cold = WarmStart::new(filled(1.0), false, true);
         assert_eq!(value(&cold.start(|| filled(9.0))), value(&filled(9.0)), "no warm start: a fresh Q every time");
+        // Without the step control every step is accepted: the Q-function
+        // moves from one solve to the next, and the checkpoint gets it.
+        let mut moved = WarmStart::new(filled(1.0), true, false);
+        assert_eq!(value(&moved.start(|| filled(9.0))), value(&filled(1.0)));
+        moved.finish(filled(2.0), true);
+        assert_eq!(value(moved.accepted().unwrap()), value(&filled(2.0)));
+        assert_eq!(value(&moved.start(|| filled(9.0))), value(&filled(2.0)));
     }
 }

@@ -97,7 +97,7 @@ impl Default for TrainingOptions {
 }
 
 /// What `summary.json` holds.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrainingSummary {
     /// Algorithm name.
     pub algo: String,

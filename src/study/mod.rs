@@ -31,7 +31,7 @@ use crate::irl::{
     LearnedReward, Prototypes,
 };
 use crate::learners::rollout::record_episodes;
-use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions};
+use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions, TrainingSummary};
 use crate::learners::{Evaluation, Greedy, Policy};
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::{Scenario, ScenarioError};
@@ -576,11 +576,9 @@ fn reusable_baseline(dir: &Path, options: &TrainingOptions) -> Result<bool, Stud
         return Ok(false);
     };
     let mismatch = |what: String| StudyError::BaselineMismatch { dir: dir.display().to_string(), what };
-    // The options the baseline's summary records (`TrainingSummary::options`).
-    let trained: TrainingOptions = serde_json::from_str::<serde_json::Value>(&text)
-        .ok()
-        .and_then(|summary| serde_json::from_value(summary.get("options")?.clone()).ok())
-        .ok_or_else(|| mismatch(format!("its {} records no training options", files.summary().display())))?;
+    let trained = serde_json::from_str::<TrainingSummary>(&text)
+        .map_err(|e| mismatch(format!("its {} does not parse: {e}", files.summary().display())))?
+        .options;
     if trained == *options {
         return Ok(true);
     }
