@@ -324,20 +324,7 @@ mod step_sizes {
         }
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("run");
-        let err = fails(
-            pedirl()
-                .args([
-                    "train",
-                    "--scenario",
-                    "tests/fixtures/scenarios/open.toml",
-                    "--episodes",
-                    "10",
-                    "--alpha",
-                    "1e30",
-                ])
-                .arg("--out")
-                .arg(&out),
-        );
+        let err = fails(pedirl().args(common::TRAIN_OPEN_ROOM).args(["--alpha", "1e30"]).arg("--out").arg(&out));
         assert!(err.contains("alpha"), "{err}");
         assert!(!out.join("q.bin").exists(), "nothing trained is written");
     }
@@ -633,19 +620,7 @@ mod checkpoints {
             let out = dir.path().join(format!("v{version}"));
             fake_checkpoint(&out, "train", version, &open, fingerprint);
             assert!(refusal(&out, "train", open.fingerprint()).contains(why));
-            let err = fails(
-                pedirl()
-                    .args([
-                        "train",
-                        "--scenario",
-                        "tests/fixtures/scenarios/open.toml",
-                        "--episodes",
-                        "10",
-                        "--resume",
-                        "--out",
-                    ])
-                    .arg(&out),
-            );
+            let err = fails(pedirl().args(common::TRAIN_OPEN_ROOM).args(["--resume", "--out"]).arg(&out));
             assert!(err.contains("checkpoint.json") && err.contains(why), "{err}");
             for file in ["q.bin", "curve.csv", "summary.json"] {
                 assert!(!out.join(file).exists(), "{file} written");
@@ -688,11 +663,7 @@ mod lock {
         assert!(matches!(err, SessionError::Lock(LockError::Held { .. })), "{err:?}");
 
         let shown = dir.path().display().to_string();
-        let err = fails(
-            pedirl()
-                .args(["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "10", "--out"])
-                .arg(dir.path()),
-        );
+        let err = fails(pedirl().args(common::TRAIN_OPEN_ROOM).args(["--out"]).arg(dir.path()));
         assert!(err.contains(&shown) && err.contains("another run holds this directory"), "{err}");
         let err = fails(pedirl().arg("irl").args(TINY_IRL).arg("--out").arg(dir.path()));
         assert!(err.contains(&shown) && err.contains("another run holds this directory"), "{err}");
@@ -701,16 +672,8 @@ mod lock {
         // Released on drop: the next run goes ahead.
         drop(held);
         pedirl()
-            .args([
-                "train",
-                "--scenario",
-                "tests/fixtures/scenarios/open.toml",
-                "--episodes",
-                "10",
-                "--eval-episodes",
-                "1",
-                "--out",
-            ])
+            .args(common::TRAIN_OPEN_ROOM)
+            .args(["--eval-episodes", "1", "--out"])
             .arg(dir.path())
             .assert()
             .success();

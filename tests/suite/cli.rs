@@ -85,20 +85,7 @@ fn rollout_records_episodes_that_read_back_from_mcap() {
 #[test]
 fn rollout_refuses_a_policy_from_another_scenario_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    pedirl()
-        .args([
-            "train",
-            "--scenario",
-            "tests/fixtures/scenarios/open.toml",
-            "--episodes",
-            "10",
-            "--eval-episodes",
-            "1",
-            "--out",
-        ])
-        .arg(dir.path())
-        .assert()
-        .success();
+    pedirl().args(common::TRAIN_OPEN_ROOM).args(["--eval-episodes", "1", "--out"]).arg(dir.path()).assert().success();
     let mcap = dir.path().join("rollout.mcap");
     let out = pedirl()
         .args(["rollout", "--episodes", "2", "--policy"])

@@ -249,6 +249,24 @@ fn diverging_reward_weights_and_q_functions_stop_with_iteration_quantity_and_hin
     }
 }
 
+/// A run directory whose IRL run was killed (a panic in its progress
+/// callback) after iteration 2, leaving that iteration's checkpoint.
+fn killed_after_two_iterations(
+    scenario: &Scenario,
+    demos: &Demonstrations,
+    params: &pedirl::irl::IrlParams,
+) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().to_path_buf();
+    let killed = std::panic::catch_unwind(|| {
+        let _ = run_irl(scenario, demos, params, &path, false, &mut |done, _, _| {
+            assert!(done < 2, "simulated kill after iteration 2");
+        });
+    });
+    assert!(killed.is_err());
+    dir
+}
+
 /// A checkpoint whose parts do not fit together (here: one reward weight
 /// missing, as a hand edit or damage would leave it) is refused on resume
 /// with the file and the reason, instead of being run.
@@ -257,14 +275,7 @@ fn an_inconsistent_checkpoint_state_is_refused() {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 4);
     let params = small_config().check().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().to_path_buf();
-    let killed = std::panic::catch_unwind(|| {
-        let _ = run_irl(&scenario, &demos, &params, &path, false, &mut |done, _, _| {
-            assert!(done < 2, "simulated kill after iteration 2");
-        });
-    });
-    assert!(killed.is_err());
+    let dir = killed_after_two_iterations(&scenario, &demos, &params);
     let state_path = dir.path().join("checkpoint.json");
     let mut state: serde_json::Value = serde_json::from_slice(&std::fs::read(&state_path).unwrap()).unwrap();
     state["state"]["theta"].as_array_mut().unwrap().pop();
@@ -282,14 +293,7 @@ fn resuming_with_other_demonstrations_is_refused() {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 4);
     let params = small_config().check().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().to_path_buf();
-    let killed = std::panic::catch_unwind(|| {
-        let _ = run_irl(&scenario, &demos, &params, &path, false, &mut |done, _, _| {
-            assert!(done < 2, "simulated kill after iteration 2");
-        });
-    });
-    assert!(killed.is_err());
+    let dir = killed_after_two_iterations(&scenario, &demos, &params);
     let fewer = demos.subset(&[0, 1, 2]);
     let mut changed = demos.clone();
     changed.actions[1][0] = Action::KEEP;

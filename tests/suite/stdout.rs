@@ -70,6 +70,18 @@ fn every_command(scratch: &Path, tag: &str) -> Vec<Vec<String>> {
     ]
 }
 
+/// `/dev/full` (a device whose writes fail with "no space left"), or
+/// `None` with a note on systems without it.
+fn dev_full() -> Option<&'static Path> {
+    let full = Path::new("/dev/full");
+    if full.exists() {
+        Some(full)
+    } else {
+        println!("skipping: no /dev/full on this system");
+        None
+    }
+}
+
 fn stderr_of(child: std::process::Child) -> (std::process::ExitStatus, String) {
     let out = child.wait_with_output().expect("the command ran");
     (out.status, String::from_utf8_lossy(&out.stderr).into_owned())
@@ -77,11 +89,9 @@ fn stderr_of(child: std::process::Child) -> (std::process::ExitStatus, String) {
 
 #[test]
 fn every_command_printing_to_a_full_disk_fails_with_a_message_and_no_panic() {
-    let full = Path::new("/dev/full");
-    if !full.exists() {
-        println!("skipping: no /dev/full on this system");
+    let Some(full) = dev_full() else {
         return;
-    }
+    };
     let scratch = tempfile::tempdir().unwrap();
     for args in every_command(scratch.path(), "full") {
         let sink = std::fs::OpenOptions::new().write(true).open(full).unwrap();
@@ -114,11 +124,9 @@ fn every_command_printing_into_a_closed_pipe_ends_quietly() {
 
 #[test]
 fn a_closed_stderr_does_not_turn_an_error_into_a_panic() {
-    let full = Path::new("/dev/full");
-    if !full.exists() {
-        println!("skipping: no /dev/full on this system");
+    let Some(full) = dev_full() else {
         return;
-    }
+    };
     for args in [vec!["scenario", "check", "no-such-file.toml"], vec!["no-such-command"]] {
         let sink = std::fs::OpenOptions::new().write(true).open(full).unwrap();
         let status = Command::new(binary()).args(&args).stderr(sink).status().unwrap();
