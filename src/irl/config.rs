@@ -92,7 +92,14 @@ impl IrlConfig {
             action_features: true,
             holdout: 0.2,
             adaptive_step: false,
-            soft_q: SoftQConfig { uniform_start: true, shared_update: 1.0, ..SoftQConfig::default() },
+            // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
+            // (8 s on the HERMES corridors, 17 s in the maze) spans a whole
+            // demonstrated walk, so f_demo and f_pi see how and when a walk
+            // arrives. At the study's 0.9 (2.5 s on HERMES) arriving late
+            // cost almost nothing: the goal feature of a 9 s walk is 0.2,
+            // and on the longer corridors the learned pedestrian wandered
+            // (uo-060-180-180: path length up to 1.34 times the real).
+            soft_q: SoftQConfig { gamma: 0.97, uniform_start: true, shared_update: 1.0, ..SoftQConfig::default() },
             // 600 episodes per iteration are below any sensible minimum.
             early_stop: None,
             seed: 0,
@@ -131,7 +138,12 @@ impl IrlConfig {
             adaptive_step: false,
             goal_feature: false,
             action_features: false,
-            soft_q: SoftQConfig { uniform_start: false, shared_update: 0.0, ..full.soft_q.clone() },
+            soft_q: SoftQConfig {
+                gamma: SoftQConfig::default().gamma,
+                uniform_start: false,
+                shared_update: 0.0,
+                ..full.soft_q.clone()
+            },
             ..full
         }
     }
