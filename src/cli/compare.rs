@@ -16,6 +16,8 @@ use pedirl::irl::IrlFiles;
 use pedirl::report::format_metric as number;
 use pedirl::store::mcap::read_trajectories;
 use pedirl::study::analysis::best_feature_comparison;
+use pedirl::study::files::StudyFiles;
+use pedirl::study::summary::StudySummary;
 use pedirl::study::SelectedTraces;
 
 #[derive(Debug, Args)]
@@ -25,11 +27,15 @@ pub struct CompareArgs {
     /// goal, routes and the [demo_selection] applied to --real.
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Real or demonstration traces (pedirl MCAP, e.g. data/maze-demos.mcap).
-    #[arg(long, requires = "learned")]
+    /// Real or demonstration traces (pedirl MCAP, e.g. data/maze-demos.mcap;
+    /// default with --irl: the demonstrations its summary.json names).
+    #[arg(long)]
     real: Option<PathBuf>,
-    /// Learned rollouts (pedirl MCAP, e.g. runs/irl/best/rollouts.mcap).
-    #[arg(long, requires = "real")]
+    /// Learned rollouts, or any other paths to compare (pedirl MCAP, e.g.
+    /// runs/irl/best/rollouts.mcap, or a JuPedSim run imported with
+    /// `pedirl import --format jupedsim-sqlite`; default with --irl:
+    /// DIR/best/rollouts.mcap).
+    #[arg(long)]
     learned: Option<PathBuf>,
     /// Use every real trace, ignoring the scenario's [demo_selection].
     #[arg(long)]
@@ -78,6 +84,7 @@ struct CompareReport {
 }
 
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    let (paths, scenario_file) = resolve_paths(&args)?;
     if let Some(out) = &args.out {
         let irl_files = args.irl.as_deref().map(IrlFiles::new);
         let (model, records) = match &irl_files {
@@ -87,15 +94,15 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         super::check_output(
             out,
             &[
-                args.scenario.as_deref(),
-                args.real.as_deref(),
-                args.learned.as_deref(),
+                scenario_file.as_deref(),
+                paths.as_ref().map(|(real, _)| real.as_path()),
+                paths.as_ref().map(|(_, learned)| learned.as_path()),
                 model.as_deref(),
                 records.as_deref(),
             ],
         )?;
     }
-    let scenario = super::load_scenario(args.scenario.as_deref())?;
+    let scenario = super::load_scenario(scenario_file.as_deref())?;
     let mut report = CompareReport {
         scenario: scenario.name.clone(),
         real_file: None,
@@ -104,7 +111,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         irl_dir: None,
         features: None,
     };
-    if let (Some(real_path), Some(learned_path)) = (&args.real, &args.learned) {
+    if let Some((real_path, learned_path)) = &paths {
         let real = read_trajectories(real_path)?;
         let real = if args.all_real {
             real
@@ -149,6 +156,39 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The real and learned files to compare, and the scenario file: as given,
+/// or, with --irl DIR of a study, what DIR's summary.json recorded and
+/// DIR/best/rollouts.mcap. `None` for the paths when there is nothing to
+/// compare them with (an IRL run without comparison rollouts: only its
+/// feature expectations are compared).
+fn resolve_paths(args: &CompareArgs) -> anyhow::Result<(Option<(PathBuf, PathBuf)>, Option<PathBuf>)> {
+    let Some(dir) = &args.irl else {
+        return match (&args.real, &args.learned) {
+            (Some(real), Some(learned)) => Ok((Some((real.clone(), learned.clone())), args.scenario.clone())),
+            _ => anyhow::bail!("--learned needs --real (or --irl DIR, whose summary.json names the real traces)"),
+        };
+    };
+    let files = StudyFiles::new(dir);
+    let summary = if files.summary().is_file() { Some(StudySummary::read(&files.summary())?) } else { None };
+    let scenario = args.scenario.clone().or_else(|| summary.as_ref()?.scenario_file.as_ref().map(PathBuf::from));
+    let learned = args.learned.clone().or_else(|| Some(files.irl_rollouts()).filter(|p| p.is_file()));
+    let real = args.real.clone().or_else(|| summary.as_ref().map(|s| PathBuf::from(&s.demos_file)));
+    match (real, learned) {
+        (Some(real), Some(learned)) => Ok((Some((real, learned)), scenario)),
+        (None, Some(_)) if args.learned.is_some() => anyhow::bail!(
+            "--learned with --irl {}: no --real given and no {} to name the real traces",
+            dir.display(),
+            files.summary().display()
+        ),
+        (_, None) if args.real.is_some() => anyhow::bail!(
+            "--real with --irl {}: no --learned given and no {}",
+            dir.display(),
+            files.irl_rollouts().display()
+        ),
+        _ => Ok((None, scenario)),
+    }
 }
 
 /// P and P_random of the best iteration of the IRL run in `dir`.

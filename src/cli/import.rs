@@ -3,7 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use clap::Args;
+use clap::{Args, ValueEnum};
+use serde::Serialize;
 
 use pedirl::demos::import::{import_file, ImportOptions, ImportReport, TraceFormat};
 use pedirl::scenario::Scenario;
@@ -20,11 +21,18 @@ pub struct ImportArgs {
     /// Output MCAP file (written atomically; nothing is written on error).
     #[arg(long)]
     out: PathBuf,
-    /// Scenario whose [demo_transform] maps the recording into its frame
-    /// (not applied to MCAP input, which is pedirl's own metres) and whose
-    /// walls and goal are written into the MCAP file as its scene.
+    /// Scenario whose walls and goal are written into the MCAP file as its
+    /// scene, and whose [demo_transform] maps the recording into its frame
+    /// (see --frame).
     #[arg(long)]
     scenario: Option<PathBuf>,
+    /// The frame the input's coordinates are in: `recording` (the
+    /// scenario's [demo_transform] is applied) or `scenario` (already in
+    /// the scenario's frame, e.g. JuPedSim output run in its WKT geometry:
+    /// no transform). Default with --scenario: recording, but scenario for
+    /// MCAP and JuPedSim SQLite input.
+    #[arg(long, value_enum, requires = "scenario")]
+    frame: Option<Frame>,
     /// Import options (TOML, see docs/import.md); the flags below override it.
     #[arg(long)]
     options: Option<PathBuf>,
@@ -66,10 +74,43 @@ pub struct ImportArgs {
     json: bool,
 }
 
+/// The frame of the input's coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+enum Frame {
+    /// The recording's own: the scenario's [demo_transform] maps it.
+    Recording,
+    /// The scenario's already: no transform beyond the unit.
+    Scenario,
+}
+
+impl Frame {
+    /// The default for `format` when --frame is not given: pedirl's own
+    /// MCAP files and JuPedSim runs in a pedirl geometry are in the
+    /// scenario's frame, recordings are not.
+    fn default_for(format: TraceFormat) -> Self {
+        match format {
+            TraceFormat::Mcap | TraceFormat::JupedsimSqlite => Frame::Scenario,
+            TraceFormat::Juelich | TraceFormat::Csv | TraceFormat::Eth => Frame::Recording,
+        }
+    }
+}
+
+/// `--json` output: the frame and where the transform came from, then the
+/// import report.
+#[derive(Debug, Serialize)]
+struct JsonReport<'a> {
+    frame: Option<Frame>,
+    transform_from: &'a str,
+    #[serde(flatten)]
+    report: &'a ImportReport,
+}
+
 pub fn run(args: ImportArgs) -> anyhow::Result<()> {
     super::check_output(&args.out, &[Some(&args.input), args.scenario.as_deref(), args.options.as_deref()])?;
-    let scenario = args.scenario.as_deref().map(Scenario::load).transpose()?;
-    let options = import_options(&args, scenario.as_ref())?;
+    let scenario = args.scenario.as_deref().map(Scenario::load_file_or_shipped).transpose()?;
+    let frame = scenario.as_ref().map(|_| args.frame.unwrap_or(Frame::default_for(args.format)));
+    let (options, transform_from) = import_options(&args, scenario.as_ref(), frame)?;
     let (mut set, report) = import_file(&args.input, args.format, &options)?;
 
     let walls = scenario.as_ref().map(Scenario::wall_segments).unwrap_or_default();
@@ -82,37 +123,64 @@ pub fn run(args: ImportArgs) -> anyhow::Result<()> {
     write_trajectories(&args.out, &set, scene.as_ref())?;
 
     if args.json {
-        outln!("{}", serde_json::to_string_pretty(&report)?);
+        let json = JsonReport { frame, transform_from: &transform_from, report: &report };
+        outln!("{}", serde_json::to_string_pretty(&json)?);
     } else {
         print_report(&report)?;
-        if let (Some(s), TraceFormat::Mcap) = (&scenario, args.format) {
-            outln!(
-                "  note: MCAP input is not moved by the scenario's demo_transform; only the scene of `{}` was added",
-                s.name
-            );
-        }
+        print_transform(&report, frame, &transform_from)?;
         outln!("wrote {} ({} trajectories)", args.out.display(), set.trajectories.len());
     }
     Ok(())
 }
 
-/// The options file (or defaults), the scenario's transform, then the flags.
-fn import_options(args: &ImportArgs, scenario: Option<&Scenario>) -> anyhow::Result<ImportOptions> {
+/// The options file (or defaults), the scenario's transform when the input
+/// is in the recording's frame, then the flags; and where the transform
+/// came from, in words.
+fn import_options(
+    args: &ImportArgs,
+    scenario: Option<&Scenario>,
+    frame: Option<Frame>,
+) -> anyhow::Result<(ImportOptions, String)> {
     let mut options = match &args.options {
         Some(path) => read_options(path)?,
         None => ImportOptions::default(),
     };
-    if let Some(s) = scenario {
-        // MCAP files are pedirl's own: already metres, usually already in
-        // the scenario frame, so the recording's transform does not apply.
-        if args.format != TraceFormat::Mcap && s.demo_transform != DatasetTransform::default() {
-            if options.transform != DatasetTransform::default() {
-                bail!(
-                    "both the options file's [transform] and scenario `{}`'s [demo_transform] set a transform; keep one",
-                    s.name
-                );
+    let mut from = match &args.options {
+        Some(path) if options.transform != DatasetTransform::default() => {
+            format!("the options file {}'s [transform]", path.display())
+        }
+        _ => "no transform: the format's own unit".to_string(),
+    };
+    if let (Some(s), Some(frame)) = (scenario, frame) {
+        let has_transform = s.demo_transform != DatasetTransform::default();
+        // `--unit-scale 1 --scenario S` once still swapped, flipped and
+        // shifted by S's transform without a word: with a transform to
+        // apply, a unit scale without --frame is ambiguous.
+        if has_transform && args.frame.is_none() && args.unit_scale.is_some() && frame == Frame::Recording {
+            bail!(
+                "--unit-scale with --scenario `{}`, whose [demo_transform] also scales, swaps, mirrors or shifts: \
+                 say --frame recording to apply that transform (with your unit scale) or --frame scenario if \
+                 the traces are already in the scenario's frame",
+                s.name
+            );
+        }
+        match frame {
+            Frame::Recording if has_transform => {
+                if options.transform != DatasetTransform::default() {
+                    bail!(
+                        "both the options file's [transform] and scenario `{}`'s [demo_transform] set a transform; keep one",
+                        s.name
+                    );
+                }
+                options.transform = s.demo_transform;
+                from = format!("scenario `{}`'s [demo_transform] (--frame recording)", s.name);
             }
-            options.transform = s.demo_transform;
+            Frame::Recording => {
+                from = format!("scenario `{}` has no [demo_transform]: {from}", s.name);
+            }
+            Frame::Scenario => {
+                from = format!("input already in scenario `{}`'s frame (--frame scenario): {from}", s.name);
+            }
         }
     }
     if let Some(v) = args.frame_rate {
@@ -123,6 +191,7 @@ fn import_options(args: &ImportArgs, scenario: Option<&Scenario>) -> anyhow::Res
     }
     if let Some(v) = args.unit_scale {
         options.transform.unit_scale = Some(v);
+        from = format!("{from}, unit scale from --unit-scale");
     }
     if let Some(v) = args.max_gap_frames {
         options.repair.max_gap_frames = v;
@@ -144,7 +213,20 @@ fn import_options(args: &ImportArgs, scenario: Option<&Scenario>) -> anyhow::Res
             field.clone_from(name);
         }
     }
-    Ok(options)
+    Ok((options, from))
+}
+
+/// Every transform step applied, and where the transform came from.
+fn print_transform(r: &ImportReport, frame: Option<Frame>, from: &str) -> Result<(), super::StdoutError> {
+    let frame = match frame {
+        Some(Frame::Recording) => "recording",
+        Some(Frame::Scenario) => "scenario",
+        None => "file (no --scenario)",
+    };
+    let steps = if r.transform.is_identity() { "none".to_string() } else { r.transform.steps.join(", then ") };
+    outln!("  frame: {frame}; transform from {from}");
+    outln!("  transform applied: {steps}");
+    Ok(())
 }
 
 fn read_options(path: &Path) -> anyhow::Result<ImportOptions> {

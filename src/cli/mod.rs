@@ -8,6 +8,7 @@ mod progress;
 mod bench;
 mod compare;
 mod demos;
+mod export;
 mod grid;
 mod import;
 mod irl;
@@ -42,8 +43,12 @@ enum Command {
     /// Scenario tools.
     #[command(subcommand)]
     Scenario(scenario::ScenarioCommand),
-    /// Import a recording (Juelich, CSV, ETH, or pedirl MCAP) into pedirl MCAP.
+    /// Import a recording (Juelich, CSV, ETH, JuPedSim SQLite, or pedirl
+    /// MCAP) into pedirl MCAP.
     Import(import::ImportArgs),
+    /// Export trajectories (pedirl MCAP) for PedPy and JuPedSim: PedPy's
+    /// text format or JuPedSim's SQLite trajectory file.
+    Export(export::ExportArgs),
     /// Replay trajectories in a scenario: sensed states, fitted actions,
     /// wall penetration.
     Replay(replay::ReplayArgs),
@@ -80,6 +85,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Scenario(cmd) => scenario::run(cmd),
         Command::Import(args) => import::run(args),
+        Command::Export(args) => export::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Demos(cmd) => demos::run(cmd),
         Command::Train(args) => train::run(args),

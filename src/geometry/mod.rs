@@ -1,7 +1,9 @@
 //! Plain geometric primitives a scenario is made of, in metres, and the
-//! named routes (ordered gates) that classify a walked path.
+//! named routes (ordered gates) that classify a walked path, and walkable
+//! areas as WKT polygons.
 
 pub mod routes;
+pub mod walkable;
 
 pub use routes::{Gate, Route, RouteSpec};
 

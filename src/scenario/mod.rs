@@ -11,6 +11,7 @@
 //! or in a learner's config, never in the code that uses them.
 
 mod validate;
+mod walkable;
 
 use std::path::Path;
 
@@ -22,6 +23,7 @@ use crate::trajectory::select::TrajectoryFilter;
 use crate::trajectory::DatasetTransform;
 use crate::world::spec::{AgentConfig, RewardConfig, SimulationConfig, StartConfig, WallSpec, WorldSpec};
 
+pub use walkable::WalkableArea;
 pub use validate::{ScenarioSummary, MAX_AGENT_SPEED, MAX_COORDINATE, MAX_DT, MAX_REWARD, MIN_DT};
 
 /// The default scenario (`assets/maze.toml`), embedded so the binary runs

@@ -1,9 +1,11 @@
 //! Storage that knows no algorithm: atomic writes, the run-directory lock,
-//! checkpoints of anything that can snapshot itself, and MCAP trajectory
-//! files, and where a user-named output may be written.
+//! checkpoints of anything that can snapshot itself, MCAP trajectory
+//! files, the trajectory files of PedPy and JuPedSim, and where a
+//! user-named output may be written.
 
 pub mod atomic;
 pub mod checkpoint;
+pub mod ecosystem;
 pub mod lock;
 pub mod mcap;
 pub mod output;

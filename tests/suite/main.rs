@@ -6,6 +6,7 @@ mod common;
 mod analysis;
 mod bad_inputs;
 mod cli;
+mod ecosystem;
 mod grid_cli;
 mod grid_papers_cli;
 mod import;

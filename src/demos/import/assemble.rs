@@ -7,7 +7,7 @@ use std::path::Path;
 
 use super::error::{ImportError, Stamp};
 use super::options::{DuplicatePolicy, ImportOptions};
-use super::report::{ImportReport, RepairKind, RepairLog};
+use super::report::{ImportReport, RepairKind, RepairLog, TransformReport};
 use super::TraceFormat;
 use crate::scenario::MAX_COORDINATE;
 use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
@@ -142,6 +142,7 @@ pub(crate) fn assemble(
         frame_rate,
         frame_step,
         unit_scale: parsed.unit_scale,
+        transform: TransformReport::of(&options.transform, format.native_unit_scale()),
         repairs: log.finish(),
     };
     Ok((set, report))

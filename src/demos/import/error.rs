@@ -284,6 +284,10 @@ pub enum ImportError {
     /// Boxed because it is large; it names the file itself.
     #[error(transparent)]
     Mcap(Box<crate::store::mcap::McapError>),
+    /// A JuPedSim SQLite file could not be read (its message names the
+    /// file, table, column and row). Boxed like [`ImportError::Mcap`].
+    #[error(transparent)]
+    Jupedsim(Box<crate::store::ecosystem::JupedsimError>),
     /// The CSV reader failed for another reason.
     #[error("{}: line {line}: {source}", .path.display())]
     Csv {

@@ -11,7 +11,7 @@ use std::path::Path;
 
 use super::error::ImportError;
 use super::options::{ImportOptions, OptionsError};
-use super::report::ImportReport;
+use super::report::{ImportReport, TransformReport};
 use super::TraceFormat;
 use crate::store::mcap::{read_trajectories, read_trajectories_from_bytes, FORMAT_VERSION};
 use crate::trajectory::DatasetTransform;
@@ -75,6 +75,7 @@ fn finish(path: &Path, mut set: TrajectorySet, options: &ImportOptions) -> (Traj
         frame_rate: set.frame_rate,
         frame_step: None,
         unit_scale: transform.scale_for(native),
+        transform: TransformReport::of(transform, native),
         repairs: Vec::new(),
     };
     (set, report)

@@ -19,6 +19,7 @@ mod csv;
 mod error;
 mod eth;
 mod juelich;
+mod jupedsim;
 mod mcap;
 mod options;
 mod report;
@@ -33,7 +34,7 @@ pub use options::{
     CsvOptions, DuplicatePolicy, ImportOptions, OptionsError, RepairPolicy, DEFAULT_MAX_GAP_FRAMES,
     MAX_GAP_FRAMES_LIMIT, MAX_PLAUSIBLE_SPEED,
 };
-pub use report::{ImportReport, Repair, RepairKind};
+pub use report::{ImportReport, Repair, RepairKind, TransformReport};
 pub use text::MAX_LINE_BYTES;
 
 use crate::trajectory::TrajectorySet;
@@ -63,6 +64,11 @@ pub enum TraceFormat {
     /// `rollout` or `demos synth`): metres and seconds, read as written and
     /// then transformed.
     Mcap,
+    /// JuPedSim's SQLite trajectory file (`trajectory_data`, `metadata`
+    /// with `fps`; metres), as JuPedSim 1.x and PedPy write it.
+    #[serde(rename = "jupedsim-sqlite")]
+    #[value(name = "jupedsim-sqlite")]
+    JupedsimSqlite,
 }
 
 impl TraceFormat {
@@ -73,6 +79,7 @@ impl TraceFormat {
             TraceFormat::Csv => "csv",
             TraceFormat::Eth => "eth",
             TraceFormat::Mcap => "mcap",
+            TraceFormat::JupedsimSqlite => "jupedsim-sqlite",
         }
     }
 
@@ -80,17 +87,18 @@ impl TraceFormat {
     pub fn native_unit_scale(self) -> f64 {
         match self {
             TraceFormat::Juelich => CENTIMETRE,
-            TraceFormat::Csv | TraceFormat::Eth | TraceFormat::Mcap => METRE,
+            TraceFormat::Csv | TraceFormat::Eth | TraceFormat::Mcap | TraceFormat::JupedsimSqlite => METRE,
         }
     }
 
     /// Frame rate when the options do not say otherwise (CSV has none: a
-    /// CSV file with frames needs the rate given; MCAP files hold seconds).
+    /// CSV file with frames needs the rate given; MCAP files hold seconds;
+    /// a JuPedSim file gives its own in `metadata`).
     pub fn default_frame_rate(self) -> Option<f64> {
         match self {
             TraceFormat::Juelich => Some(JUELICH_FRAME_RATE),
             TraceFormat::Eth => Some(ETH_FRAME_RATE),
-            TraceFormat::Csv | TraceFormat::Mcap => None,
+            TraceFormat::Csv | TraceFormat::Mcap | TraceFormat::JupedsimSqlite => None,
         }
     }
 }
@@ -129,6 +137,20 @@ fn import_from(
     options: &ImportOptions,
 ) -> Result<(TrajectorySet, ImportReport), ImportError> {
     options.validate().map_err(|source| ImportError::InvalidOptions { path: path.to_path_buf(), source })?;
+    if format == TraceFormat::JupedsimSqlite {
+        // SQLite reads files, so bytes in memory go through a temporary one.
+        let parsed = match bytes {
+            Some(bytes) => {
+                let mut tmp = tempfile::NamedTempFile::new()
+                    .map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
+                std::io::Write::write_all(&mut tmp, bytes)
+                    .map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
+                jupedsim::parse(tmp.path(), path, options)?
+            }
+            None => jupedsim::parse(path, path, options)?,
+        };
+        return assemble::assemble(path, format, parsed, options);
+    }
     let Some(parse) = text_parser(format) else {
         // Already trajectories: no rows to group or repair.
         return match bytes {
@@ -153,12 +175,13 @@ fn import_from(
 /// A text format's parser: bytes of the file to rows.
 type TextParser = fn(&Path, &[u8], &ImportOptions) -> Result<assemble::Parsed, ImportError>;
 
-/// The parser of a text format; `None` for MCAP, which holds trajectories.
+/// The parser of a text format; `None` for MCAP, which holds trajectories,
+/// and JuPedSim's SQLite, which is no text.
 fn text_parser(format: TraceFormat) -> Option<TextParser> {
     match format {
         TraceFormat::Juelich => Some(juelich::parse),
         TraceFormat::Csv => Some(csv::parse),
         TraceFormat::Eth => Some(eth::parse),
-        TraceFormat::Mcap => None,
+        TraceFormat::Mcap | TraceFormat::JupedsimSqlite => None,
     }
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use serde::Serialize;
 
 use super::TraceFormat;
+use crate::trajectory::DatasetTransform;
 
 /// Kind of repair or drop the importer made.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
@@ -73,6 +74,8 @@ pub struct ImportReport {
     pub frame_step: Option<i64>,
     /// Metres per file unit that were applied.
     pub unit_scale: f64,
+    /// The whole coordinate transform applied, step by step.
+    pub transform: TransformReport,
     /// Every repair and drop, one entry per kind that occurred.
     pub repairs: Vec<Repair>,
 }
@@ -123,5 +126,61 @@ impl RepairLog {
     pub(crate) fn finish(mut self) -> Vec<Repair> {
         self.entries.sort_by_key(|r| r.kind);
         self.entries
+    }
+}
+
+/// The coordinate transform an import applied to every position (and, but
+/// for the offset, to every velocity), in the order of
+/// [`DatasetTransform`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransformReport {
+    /// Metres per file unit.
+    pub unit_scale: f64,
+    /// x and y exchanged.
+    pub swap_xy: bool,
+    /// x mirrored.
+    pub flip_x: bool,
+    /// y mirrored.
+    pub flip_y: bool,
+    /// Translation added last, metres.
+    pub offset: [f64; 2],
+    /// The steps in words, in the order applied; empty for the identity.
+    pub steps: Vec<String>,
+}
+
+impl TransformReport {
+    /// The report of `transform` for a format whose native unit is
+    /// `native_unit` metres.
+    pub fn of(transform: &DatasetTransform, native_unit: f64) -> Self {
+        let unit_scale = transform.scale_for(native_unit);
+        let mut steps = Vec::new();
+        if unit_scale != 1.0 {
+            steps.push(format!("scale by {unit_scale} m per file unit"));
+        }
+        if transform.swap_xy {
+            steps.push("swap x and y".to_string());
+        }
+        if transform.flip_x {
+            steps.push("mirror x (x -> -x)".to_string());
+        }
+        if transform.flip_y {
+            steps.push("mirror y (y -> -y)".to_string());
+        }
+        if transform.offset != [0.0, 0.0] {
+            steps.push(format!("add offset ({}, {}) m", transform.offset[0], transform.offset[1]));
+        }
+        Self {
+            unit_scale,
+            swap_xy: transform.swap_xy,
+            flip_x: transform.flip_x,
+            flip_y: transform.flip_y,
+            offset: transform.offset,
+            steps,
+        }
+    }
+
+    /// True when no step changed a coordinate.
+    pub fn is_identity(&self) -> bool {
+        self.steps.is_empty()
     }
 }

@@ -1,0 +1,45 @@
+//! JuPedSim's SQLite trajectory files ([`crate::store::ecosystem`]) as an
+//! import format: the rows of `trajectory_data` (frame, id, pos_x, pos_y;
+//! metres) in frame, id order go through the shared assembler like the
+//! rows of a text file, at the `fps` of `metadata`. Row numbers stand in
+//! for line numbers in errors.
+
+use std::path::Path;
+
+use super::assemble::{Parsed, Row, Timing};
+use super::error::{ImportError, Stamp};
+use super::options::ImportOptions;
+use super::TraceFormat;
+use crate::store::ecosystem::read_jupedsim_sqlite_as;
+
+/// Reads `file` (named `path` in errors) into rows, transformed by the
+/// options.
+pub(crate) fn parse(file: &Path, path: &Path, options: &ImportOptions) -> Result<Parsed, ImportError> {
+    let file = read_jupedsim_sqlite_as(file, path).map_err(|e| ImportError::Jupedsim(Box::new(e)))?;
+    let native = TraceFormat::JupedsimSqlite.native_unit_scale();
+    let transform = &options.transform;
+    let rows = file
+        .rows
+        .iter()
+        .map(|r| Row {
+            // Ids are checked non-negative by the reader.
+            id: r.id as u64,
+            stamp: Stamp::Frame(r.frame),
+            position: transform.apply_point(r.position, native),
+            velocity: None,
+            extra: [0.0, 0.0],
+            line: r.row,
+        })
+        .collect();
+    let version = file.version.map_or("no version".to_string(), |v| format!("version {v}"));
+    Ok(Parsed {
+        rows,
+        layout: format!("JuPedSim SQLite ({version}): trajectory_data(frame, id, pos_x, pos_y)"),
+        lines_ignored: 0,
+        timing: Timing::Frames {
+            rate: options.frame_rate.unwrap_or(file.fps),
+            step: i64::from(options.frame_step.unwrap_or(1)),
+        },
+        unit_scale: transform.scale_for(native),
+    })
+}
