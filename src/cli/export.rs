@@ -77,7 +77,9 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         if args.format == ExportFormat::JupedsimSqlite {
             match &scenario {
                 Some(s) => outln!("  geometry: the walkable area of scenario `{}`", s.name),
-                None => outln!("  geometry: the trajectories' bounding box plus {BOUNDING_BOX_MARGIN} m (no --scenario)"),
+                None => {
+                    outln!("  geometry: the trajectories' bounding box plus {BOUNDING_BOX_MARGIN} m (no --scenario)")
+                }
             }
         }
     }

@@ -72,9 +72,8 @@ pub fn walls_from_wkt(wkt: &str, thickness: f64) -> Result<Vec<Vec<Point>>, Walk
     let area = area.orient(geo::orient::Direction::Default);
     let mut walls = Vec::new();
     for (p, polygon) in area.iter().enumerate() {
-        let rings = std::iter::once(("exterior ring".to_string(), polygon.exterior())).chain(
-            polygon.interiors().iter().enumerate().map(|(h, r)| (format!("hole {}", h + 1), r)),
-        );
+        let rings = std::iter::once(("exterior ring".to_string(), polygon.exterior()))
+            .chain(polygon.interiors().iter().enumerate().map(|(h, r)| (format!("hole {}", h + 1), r)));
         for (name, ring) in rings {
             let name = format!("polygon {}, {name}", p + 1);
             walls.push(offset_ring(ring, thickness / 2.0).ok_or(WalkableError::DegenerateRing { ring: name })?);
@@ -85,7 +84,8 @@ pub fn walls_from_wkt(wkt: &str, thickness: f64) -> Result<Vec<Vec<Point>>, Walk
 
 /// Reads WKT text as a valid (multi)polygon.
 pub fn parse_walkable_area(wkt: &str) -> Result<MultiPolygon<f64>, WalkableError> {
-    let geometry = geo::Geometry::<f64>::try_from_wkt_str(wkt.trim()).map_err(|e| WalkableError::Parse(e.to_string()))?;
+    let geometry =
+        geo::Geometry::<f64>::try_from_wkt_str(wkt.trim()).map_err(|e| WalkableError::Parse(e.to_string()))?;
     let area = match geometry {
         geo::Geometry::Polygon(p) => MultiPolygon::new(vec![p]),
         geo::Geometry::MultiPolygon(m) => m,
@@ -155,7 +155,8 @@ fn capsule(wall: &Wall) -> Polygon<f64> {
     let angle = if dx == 0.0 && dy == 0.0 { 0.0 } else { dy.atan2(dx) };
     let mut coords = Vec::with_capacity(2 * ARC_SEGMENTS + 3);
     // Around b from the right side to the left, then around a back.
-    for (centre, start) in [(wall.b, angle - std::f64::consts::FRAC_PI_2), (wall.a, angle + std::f64::consts::FRAC_PI_2)]
+    for (centre, start) in
+        [(wall.b, angle - std::f64::consts::FRAC_PI_2), (wall.a, angle + std::f64::consts::FRAC_PI_2)]
     {
         for k in 0..=ARC_SEGMENTS {
             let t = start + std::f64::consts::PI * k as f64 / ARC_SEGMENTS as f64;

@@ -23,8 +23,8 @@ use crate::trajectory::select::TrajectoryFilter;
 use crate::trajectory::DatasetTransform;
 use crate::world::spec::{AgentConfig, RewardConfig, SimulationConfig, StartConfig, WallSpec, WorldSpec};
 
-pub use walkable::WalkableArea;
 pub use validate::{ScenarioSummary, MAX_AGENT_SPEED, MAX_COORDINATE, MAX_DT, MAX_REWARD, MIN_DT};
+pub use walkable::WalkableArea;
 
 /// The default scenario (`assets/maze.toml`), embedded so the binary runs
 /// without any file.

@@ -35,8 +35,11 @@ impl Scenario {
     /// rings of the walkable area `wkt` (`thickness` metres thick), checked
     /// like a scenario file; `origin` names the WKT in errors.
     pub fn with_walls_from_wkt(&self, wkt: &str, thickness: f64, origin: &str) -> Result<Scenario, ScenarioError> {
-        let rings = walkable::walls_from_wkt(wkt, thickness)
-            .map_err(|e| ScenarioError::Invalid { file: origin.to_string(), field: "walkable area".into(), reason: e.to_string() })?;
+        let rings = walkable::walls_from_wkt(wkt, thickness).map_err(|e| ScenarioError::Invalid {
+            file: origin.to_string(),
+            field: "walkable area".into(),
+            reason: e.to_string(),
+        })?;
         let mut scenario = self.clone();
         scenario.walls = rings.into_iter().map(|points| WallSpec { points, thickness }).collect();
         scenario.validate(origin)?;

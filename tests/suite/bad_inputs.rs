@@ -180,7 +180,7 @@ fn trace_with_position(dir: &Path, format: TraceFormat, x: f64, y: f64) -> PathB
         TraceFormat::Eth => {
             ("trace.txt", format!("0.0\t1.0\t0.0\t0.0\n10.0\t1.0\t0.1\t0.0\n20.0\t1.0\t{x:e}\t{y:e}\n"))
         }
-        TraceFormat::Mcap => unreachable!("text formats only"),
+        TraceFormat::Mcap | TraceFormat::JupedsimSqlite => unreachable!("text formats only"),
     };
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();

@@ -39,7 +39,7 @@ fn rollouts(dir: &Path) -> PathBuf {
     pedirl().args(TRAIN_OPEN_ROOM).args(["--eval-episodes", "1", "--out"]).arg(dir).assert().success();
     let mcap = dir.join("rollouts.mcap");
     pedirl()
-        .args(["rollout", "--scenario", OPEN, "--episodes", "5", "--kind", "softmax", "--policy"])
+        .args(["rollout", "--scenario", OPEN, "--episodes", "5", "--kind", "soft", "--policy"])
         .arg(dir.join("q.bin"))
         .arg("--out")
         .arg(&mcap)
@@ -49,7 +49,8 @@ fn rollouts(dir: &Path) -> PathBuf {
 }
 
 fn export(format: &str, input: &Path, out: &Path, extra: &[&str]) -> String {
-    let run = pedirl().args(["export", "--format", format]).arg(input).arg("--out").arg(out).args(extra).assert().success();
+    let run =
+        pedirl().args(["export", "--format", format]).arg(input).arg("--out").arg(out).args(extra).assert().success();
     String::from_utf8_lossy(&run.get_output().stdout).into_owned()
 }
 
@@ -129,11 +130,20 @@ fn pedpy_loads_both_exports_of_a_rollout_with_pedirls_individual_speeds() {
             let theirs = loaded["speeds"][n.to_string()].as_array().unwrap();
             let ours = pedirl_speeds(&set, n, fps);
             assert!(!ours.is_empty(), "no speeds to compare at frame step {n}");
-            assert_eq!(theirs.len(), ours.len(), "{kind}, frame step {n}: PedPy has {} speeds, pedirl {}", theirs.len(), ours.len());
+            assert_eq!(
+                theirs.len(),
+                ours.len(),
+                "{kind}, frame step {n}: PedPy has {} speeds, pedirl {}",
+                theirs.len(),
+                ours.len()
+            );
             for (t, &(id, frame, v)) in theirs.iter().zip(&ours) {
                 let (tid, tframe, tv) = (t[0].as_i64().unwrap(), t[1].as_i64().unwrap(), t[2].as_f64().unwrap());
                 assert_eq!((tid, tframe), (id, frame), "{kind}, frame step {n}");
-                assert!((tv - v).abs() <= SPEED_TOLERANCE, "{kind}, n {n}, id {id}, frame {frame}: PedPy {tv}, pedirl {v}");
+                assert!(
+                    (tv - v).abs() <= SPEED_TOLERANCE,
+                    "{kind}, n {n}, id {id}, frame {frame}: PedPy {tv}, pedirl {v}"
+                );
             }
         }
         println!("PedPy {} read {kind} with pedirl's speeds ({} rows)", loaded["pedpy"], set.sample_count());
@@ -199,7 +209,8 @@ const GOOD_TABLES: &str = "CREATE TABLE trajectory_data (frame INTEGER NOT NULL,
      INSERT INTO trajectory_data VALUES (0, 1, 1.0, 1.0, 1.0, 0.0), (1, 1, 1.1, 1.0, 1.0, 0.0), (2, 1, 1.2, 1.0, 1.0, 0.0);";
 
 fn import_error(file: &Path, out: &Path) -> String {
-    let run = pedirl().args(["import", "--format", "jupedsim-sqlite"]).arg(file).arg("--out").arg(out).assert().failure();
+    let run =
+        pedirl().args(["import", "--format", "jupedsim-sqlite"]).arg(file).arg("--out").arg(out).assert().failure();
     assert!(!out.exists(), "nothing is written on error");
     String::from_utf8_lossy(&run.get_output().stderr).into_owned()
 }
@@ -216,7 +227,11 @@ fn malformed_jupedsim_files_are_refused_naming_file_table_and_column() {
     assert!((set.trajectories[0].samples[2].time - 0.2).abs() < 1e-12);
 
     let cases: [(&str, &str, &[&str]); 6] = [
-        ("no_trajectories.sqlite", "CREATE TABLE metadata(key TEXT, value TEXT);", &["no table `trajectory_data`", "tables: metadata"]),
+        (
+            "no_trajectories.sqlite",
+            "CREATE TABLE metadata(key TEXT, value TEXT);",
+            &["no table `trajectory_data`", "tables: metadata"],
+        ),
         (
             "no_metadata.sqlite",
             "CREATE TABLE trajectory_data (frame INTEGER, id INTEGER, pos_x REAL, pos_y REAL);",
@@ -367,7 +382,13 @@ fn walkable_areas_that_are_no_polygons_are_refused() {
     ] {
         let wkt = dir.path().join("area.wkt");
         std::fs::write(&wkt, text).unwrap();
-        let run = pedirl().args(["scenario", "from-wkt"]).arg(&wkt).args(["--base", OPEN, "--out"]).arg(&out).assert().failure();
+        let run = pedirl()
+            .args(["scenario", "from-wkt"])
+            .arg(&wkt)
+            .args(["--base", OPEN, "--out"])
+            .arg(&out)
+            .assert()
+            .failure();
         let err = String::from_utf8_lossy(&run.get_output().stderr).into_owned();
         assert!(err.contains(wanted) && err.contains("area.wkt"), "{text}: {err}");
         assert!(!out.exists());
@@ -380,7 +401,12 @@ fn the_import_frame_is_explicit_and_every_transform_is_reported() {
     let input = "tests/fixtures/import/juelich_good.txt";
     let out = dir.path().join("o.mcap");
     let import = |extra: &[&str]| {
-        pedirl().args(["import", "--format", "juelich", input, "--scenario", "assets/hermes-bo.toml"]).args(extra).arg("--out").arg(&out)
+        let mut cmd = pedirl();
+        cmd.args(["import", "--format", "juelich", input, "--scenario", "assets/hermes-bo.toml"])
+            .args(extra)
+            .arg("--out")
+            .arg(&out);
+        cmd
     };
     // The old trap: a unit scale with a scenario whose transform also
     // swaps, mirrors and shifts is refused until the frame is said.
@@ -395,8 +421,12 @@ fn the_import_frame_is_explicit_and_every_transform_is_reported() {
     };
     let recording = json(&[]);
     assert_eq!(recording["frame"], "recording");
-    let steps: Vec<&str> = recording["transform"]["steps"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
-    assert_eq!(steps, ["scale by 0.01 m per file unit", "swap x and y", "mirror y (y -> -y)", "add offset (8.6, 5.5) m"]);
+    let steps: Vec<&str> =
+        recording["transform"]["steps"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(
+        steps,
+        ["scale by 0.01 m per file unit", "swap x and y", "mirror y (y -> -y)", "add offset (8.6, 5.5) m"]
+    );
     assert!(recording["transform_from"].as_str().unwrap().contains("[demo_transform]"));
     let moved = read_trajectories(&out).unwrap();
 

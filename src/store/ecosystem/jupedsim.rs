@@ -77,19 +77,13 @@ pub fn write_jupedsim_sqlite(
         }
         tx.execute("INSERT INTO geometry VALUES(?1, ?2)", params![GEOMETRY_HASH, walkable_area_wkt]).map_err(sqlite)?;
         {
-            let mut insert = tx.prepare("INSERT INTO trajectory_data VALUES(?1, ?2, ?3, ?4, ?5, ?6)").map_err(sqlite)?;
+            let mut insert =
+                tx.prepare("INSERT INTO trajectory_data VALUES(?1, ?2, ?3, ?4, ?5, ?6)").map_err(sqlite)?;
             let mut frame = tx.prepare("INSERT INTO frame_data VALUES(?1, ?2)").map_err(sqlite)?;
             let mut last = None;
             for r in &rows {
                 insert
-                    .execute(params![
-                        r.frame,
-                        r.id,
-                        r.position[0],
-                        r.position[1],
-                        r.orientation[0],
-                        r.orientation[1]
-                    ])
+                    .execute(params![r.frame, r.id, r.position[0], r.position[1], r.orientation[0], r.orientation[1]])
                     .map_err(sqlite)?;
                 if last != Some(r.frame) {
                     frame.execute(params![r.frame, GEOMETRY_HASH]).map_err(sqlite)?;
@@ -236,9 +230,8 @@ pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile,
             return Err(JupedsimError::MissingTable { path: path.to_path_buf(), table, found: list(&tables) });
         }
     }
-    let columns = |table: &'static str| {
-        names(&con, "SELECT name FROM pragma_table_info(?1)", [table]).map_err(read(table))
-    };
+    let columns =
+        |table: &'static str| names(&con, "SELECT name FROM pragma_table_info(?1)", [table]).map_err(read(table));
     let found = columns("trajectory_data")?;
     for column in TRAJECTORY_COLUMNS {
         if !found.iter().any(|c| c == column) {
@@ -285,7 +278,8 @@ pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile,
         at: format!("key `{key}`"),
         detail,
     };
-    let fps_text = metadata("fps")?.ok_or_else(|| JupedsimError::MissingKey { path: path.to_path_buf(), key: "fps" })?;
+    let fps_text =
+        metadata("fps")?.ok_or_else(|| JupedsimError::MissingKey { path: path.to_path_buf(), key: "fps" })?;
     let fps: f64 = fps_text
         .trim()
         .parse()

@@ -17,7 +17,8 @@ use thiserror::Error;
 
 pub use frames::{FrameGrid, FrameRow, GRID_TOLERANCE};
 pub use jupedsim::{
-    read_jupedsim_sqlite, read_jupedsim_sqlite_as, write_jupedsim_sqlite, JupedsimError, JupedsimFile, JupedsimRow, JUPEDSIM_DB_VERSION,
+    read_jupedsim_sqlite, read_jupedsim_sqlite_as, write_jupedsim_sqlite, JupedsimError, JupedsimFile, JupedsimRow,
+    JUPEDSIM_DB_VERSION,
 };
 pub use pedpy_txt::write_pedpy_txt;
 
@@ -56,7 +57,10 @@ impl Geometry {
             b = [0.0; 4];
         }
         let [x0, y0, x1, y1] = [b[0] - margin, b[1] - margin, b[2] + margin, b[3] + margin];
-        Self { wkt: format!("POLYGON (({x0} {y0}, {x1} {y0}, {x1} {y1}, {x0} {y1}, {x0} {y0}))"), bounds: [x0, y0, x1, y1] }
+        Self {
+            wkt: format!("POLYGON (({x0} {y0}, {x1} {y0}, {x1} {y1}, {x0} {y1}, {x0} {y0}))"),
+            bounds: [x0, y0, x1, y1],
+        }
     }
 }
 
