@@ -158,12 +158,15 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The real traces' file and the learned paths' file.
+type RealAndLearned = (PathBuf, PathBuf);
+
 /// The real and learned files to compare, and the scenario file: as given,
 /// or, with --irl DIR of a study, what DIR's summary.json recorded and
 /// DIR/best/rollouts.mcap. `None` for the paths when there is nothing to
 /// compare them with (an IRL run without comparison rollouts: only its
 /// feature expectations are compared).
-fn resolve_paths(args: &CompareArgs) -> anyhow::Result<(Option<(PathBuf, PathBuf)>, Option<PathBuf>)> {
+fn resolve_paths(args: &CompareArgs) -> anyhow::Result<(Option<RealAndLearned>, Option<PathBuf>)> {
     let Some(dir) = &args.irl else {
         return match (&args.real, &args.learned) {
             (Some(real), Some(learned)) => Ok((Some((real.clone(), learned.clone())), args.scenario.clone())),

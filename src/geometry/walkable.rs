@@ -125,12 +125,12 @@ fn offset_ring(ring: &LineString<f64>, half: f64) -> Option<Vec<Point>> {
         [dy / len, -dx / len]
     };
     let mut out: Vec<Point> = Vec::with_capacity(n + 1);
-    for i in 0..n {
+    for (i, corner) in corners.iter().enumerate() {
         let (n1, n2) = (normal((i + n - 1) % n), normal(i));
         // The mitre: the point `half` from both offset edges. A valid
         // polygon never turns straight back (1 + n1.n2 = 0).
         let k = half / (1.0 + n1[0] * n2[0] + n1[1] * n2[1]);
-        let p = [corners[i][0] + k * (n1[0] + n2[0]), corners[i][1] + k * (n1[1] + n2[1])];
+        let p = [corner[0] + k * (n1[0] + n2[0]), corner[1] + k * (n1[1] + n2[1])];
         if out.last().is_none_or(|&q| !same(p, q)) {
             out.push(p);
         }

@@ -463,3 +463,67 @@ fn compare_with_irl_dir_alone_compares_its_rollouts_with_its_real_traces() {
     let err = String::from_utf8_lossy(&run.get_output().stderr).into_owned();
     assert!(err.contains("--learned needs --real"), "{err}");
 }
+
+/// The Python with JuPedSim: `PEDIRL_JUPEDSIM_PYTHON`; `None` (after
+/// printing why) without it. JuPedSim is not installed by .ci/run.
+fn jupedsim_python() -> Option<PathBuf> {
+    let Some(python) = std::env::var_os("PEDIRL_JUPEDSIM_PYTHON").map(PathBuf::from) else {
+        println!("skipping the JuPedSim round trip: set PEDIRL_JUPEDSIM_PYTHON to a Python with jupedsim and pedpy");
+        return None;
+    };
+    let ok = Process::new(&python).args(["-c", "import jupedsim, pedpy"]).output().is_ok_and(|o| o.status.success());
+    assert!(ok, "PEDIRL_JUPEDSIM_PYTHON={} does not import jupedsim and pedpy", python.display());
+    Some(python)
+}
+
+/// docs/ecosystem.md's round trip: JuPedSim's CollisionFreeSpeedModel in
+/// hermes-bo's WKT geometry, imported and compared with the real traces.
+#[test]
+fn a_jupedsim_run_in_the_exported_geometry_imports_and_compares() {
+    let Some(recording) = crate::common::hermes_file("bo-360-050-050.txt") else { return };
+    let Some(python) = jupedsim_python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let f = |name: &str| dir.path().join(name);
+    pedirl()
+        .args(["import", "--format", "juelich"])
+        .arg(&recording)
+        .args(["--scenario", "assets/hermes-bo.toml", "--out"])
+        .arg(f("real.mcap"))
+        .assert()
+        .success();
+    pedirl().args(["scenario", "wkt", "hermes-bo", "--out"]).arg(f("area.wkt")).assert().success();
+    export("pedpy-txt", &f("real.mcap"), &f("starts.txt"), &["--scenario", "hermes-bo", "--selected"]);
+    let run = Process::new(&python)
+        .arg("tests/peer/jupedsim_hermes_bo.py")
+        .arg("--wkt")
+        .arg(f("area.wkt"))
+        .arg("--starts")
+        .arg(f("starts.txt"))
+        .args(["--goal", "14.95", "1.2", "0.8", "--model", "cfsm", "--out"])
+        .arg(f("cfsm.sqlite"))
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    pedirl()
+        .args(["import", "--format", "jupedsim-sqlite"])
+        .arg(f("cfsm.sqlite"))
+        .args(["--scenario", "hermes-bo", "--out"])
+        .arg(f("cfsm.mcap"))
+        .assert()
+        .success();
+    let out = pedirl()
+        .args(["compare", "--json", "--scenario", "assets/hermes-bo.toml", "--real"])
+        .arg(f("real.mcap"))
+        .arg("--learned")
+        .arg(f("cfsm.mcap"))
+        .assert()
+        .success();
+    let json: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    let paths = &json["paths"];
+    assert_eq!((paths["learned_paths"].as_u64(), paths["real_traces"].as_u64()), (Some(61), Some(61)));
+    let learned = &paths["learned"];
+    assert!(learned["goal_share"].as_f64().unwrap() > 0.9, "{learned}");
+    let procrustes = learned["procrustes_nearest_real"]["median"].as_f64().unwrap();
+    assert!(procrustes < 1e-3, "JuPedSim's paths follow the corridor: Procrustes {procrustes}");
+    println!("JuPedSim CollisionFreeSpeedModel on bo-360-050-050: Procrustes to nearest real, median {procrustes:.2e}");
+}
