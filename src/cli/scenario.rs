@@ -66,11 +66,13 @@ pub fn run(cmd: ScenarioCommand) -> anyhow::Result<()> {
             Ok(())
         }
         ScenarioCommand::Wkt { file, out } => {
+            if let Some(out) = &out {
+                super::check_output(out, &[Some(&file)])?;
+            }
             let scenario = Scenario::load_file_or_shipped(&file)?;
             let area = scenario.walkable_area()?;
             match out {
                 Some(out) => {
-                    super::check_output(&out, &[Some(&file)])?;
                     pedirl::store::atomic::write_bytes_atomically(&out, format!("{}\n", area.wkt).as_bytes())
                         .with_context(|| format!("writing {}", out.display()))?;
                     outln!("wrote {} (walkable area of `{}`, {:.2} m^2)", out.display(), scenario.name, area.area);

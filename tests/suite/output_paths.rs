@@ -15,6 +15,7 @@ use pedirl::store::output::{check_not_input, OutputPathError};
 
 const OPEN: &str = "tests/fixtures/scenarios/open.toml";
 const JUELICH: &str = "tests/fixtures/import/juelich_good.txt";
+const WKT: &str = "docs/examples/hermes-bo-walkable.wkt";
 
 fn pedirl() -> Command {
     let mut cmd = Command::cargo_bin("pedirl").expect("binary is built");
@@ -119,6 +120,13 @@ fn file_writers(scratch: &Path) -> Vec<(Vec<String>, Vec<PathBuf>)> {
             words(&["compare", "--real", &s(&demos), "--learned", &s(&demos), "--points", "10", "--out"]),
             vec![demos.clone()],
         ),
+        (
+            words(&["export", "--format", "jupedsim-sqlite", &s(&demos), "--scenario", OPEN, "--out"]),
+            vec![demos.clone(), repo(OPEN)],
+        ),
+        (words(&["export", "--format", "pedpy-txt", &s(&demos), "--out"]), vec![demos.clone()]),
+        (words(&["scenario", "wkt", OPEN, "--out"]), vec![repo(OPEN)]),
+        (words(&["scenario", "from-wkt", WKT, "--base", OPEN, "--out"]), vec![repo(WKT), repo(OPEN)]),
     ]
 }
 

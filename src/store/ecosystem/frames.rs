@@ -11,6 +11,10 @@ use crate::trajectory::TrajectorySet;
 /// below any real offset.
 pub const GRID_TOLERANCE: f64 = 1e-6;
 
+/// Largest frame number written: f64 holds every whole number up to 2^53,
+/// so frames up to here are exact (at 1,000 fps, 285,000 years).
+pub const MAX_FRAME: f64 = 9.0e15;
+
 /// The frame grid of an export: frame `k` is at `k / fps` seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameGrid {
@@ -65,7 +69,7 @@ impl FrameGrid {
             for (i, s) in t.samples.iter().enumerate() {
                 let frames = s.time * self.fps;
                 let frame = frames.round();
-                if !((frames - frame).abs() <= GRID_TOLERANCE && frame.abs() < 9.0e15) {
+                if !((frames - frame).abs() <= GRID_TOLERANCE && frame.abs() <= MAX_FRAME) {
                     return Err(ExportError::OffGrid {
                         path: path.to_path_buf(),
                         id: t.id,

@@ -19,7 +19,7 @@ use rusqlite::types::ValueRef;
 use rusqlite::{params, Connection, OpenFlags};
 use thiserror::Error;
 
-use super::{grid_rows, ExportError, ExportSummary};
+use super::{grid_rows, ExportError, ExportSummary, MAX_FRAME};
 use crate::store::atomic::temp_file_beside;
 use crate::trajectory::TrajectorySet;
 
@@ -97,7 +97,7 @@ pub fn write_jupedsim_sqlite(
     }
     tmp.as_file().sync_all().map_err(io)?;
     tmp.persist(&target).map_err(|e| io(e.error))?;
-    Ok(super::pedpy_txt::summary(path, grid.fps, set, &rows))
+    Ok(ExportSummary::of(path, grid.fps, set, &rows))
 }
 
 /// One row of `trajectory_data`.
@@ -318,7 +318,7 @@ pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile,
                 ValueRef::Integer(v) => Ok(v),
                 // JuPedSim's Python writer stores `iteration / n`, a float,
                 // which SQLite keeps as REAL when the column is untyped.
-                ValueRef::Real(v) if v.fract() == 0.0 && v.abs() < 9.0e15 => Ok(v as i64),
+                ValueRef::Real(v) if v.fract() == 0.0 && v.abs() <= MAX_FRAME => Ok(v as i64),
                 other => Err(bad(column, format!("expected a whole number, found {}", describe(other)))),
             }
         };

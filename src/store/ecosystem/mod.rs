@@ -15,7 +15,7 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-pub use frames::{FrameGrid, FrameRow, GRID_TOLERANCE};
+pub use frames::{FrameGrid, FrameRow, GRID_TOLERANCE, MAX_FRAME};
 pub use jupedsim::{
     read_jupedsim_sqlite, read_jupedsim_sqlite_as, write_jupedsim_sqlite, JupedsimError, JupedsimFile, JupedsimRow,
     JUPEDSIM_DB_VERSION,
@@ -93,6 +93,21 @@ pub struct ExportSummary {
     pub rows: usize,
     /// First and last frame written.
     pub frames: [i64; 2],
+}
+
+impl ExportSummary {
+    /// The summary of `rows` of `set` written to `path` at `fps`.
+    fn of(path: &std::path::Path, fps: f64, set: &TrajectorySet, rows: &[FrameRow]) -> Self {
+        let first = rows.iter().map(|r| r.frame).min().unwrap_or(0);
+        let last = rows.iter().map(|r| r.frame).max().unwrap_or(0);
+        Self {
+            file: path.to_path_buf(),
+            fps,
+            trajectories: set.trajectories.len(),
+            rows: rows.len(),
+            frames: [first, last],
+        }
+    }
 }
 
 /// Why trajectories could not be exported.

@@ -32,17 +32,5 @@ pub fn write_pedpy_txt(path: &Path, set: &TrajectorySet, fps: Option<f64>) -> Re
         out.flush()
     })
     .map_err(|source| ExportError::Io { path: path.to_path_buf(), source })?;
-    Ok(summary(path, grid.fps, set, &rows))
-}
-
-pub(super) fn summary(path: &Path, fps: f64, set: &TrajectorySet, rows: &[super::FrameRow]) -> ExportSummary {
-    let first = rows.iter().map(|r| r.frame).min().unwrap_or(0);
-    let last = rows.iter().map(|r| r.frame).max().unwrap_or(0);
-    ExportSummary {
-        file: path.to_path_buf(),
-        fps,
-        trajectories: set.trajectories.len(),
-        rows: rows.len(),
-        frames: [first, last],
-    }
+    Ok(ExportSummary::of(path, grid.fps, set, &rows))
 }
