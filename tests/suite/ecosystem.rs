@@ -527,3 +527,42 @@ fn a_jupedsim_run_in_the_exported_geometry_imports_and_compares() {
     assert!(procrustes < 1e-3, "JuPedSim's paths follow the corridor: Procrustes {procrustes}");
     println!("JuPedSim CollisionFreeSpeedModel on bo-360-050-050: Procrustes to nearest real, median {procrustes:.2e}");
 }
+
+#[test]
+fn every_ring_of_a_walkable_area_becomes_a_wall_whose_face_is_the_ring() {
+    use pedirl::geometry::walkable::walls_from_wkt;
+    // A room with a pillar, drawn either way round: the exterior's wall
+    // lies outside it, the hole's inside the hole.
+    for wkt in [
+        "POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0), (4 4, 6 4, 6 6, 4 6, 4 4))",
+        "POLYGON ((0 0, 0 10, 10 10, 10 0, 0 0), (4 4, 4 6, 6 6, 6 4, 4 4))",
+    ] {
+        let walls = walls_from_wkt(wkt, 0.2).unwrap();
+        assert_eq!(walls.len(), 2, "{wkt}");
+        let corners = |ring: &[[f64; 2]]| {
+            let mut c: Vec<[i64; 2]> = ring[..ring.len() - 1]
+                .iter()
+                .map(|p| [(p[0] * 1e6).round() as i64, (p[1] * 1e6).round() as i64])
+                .collect();
+            c.sort();
+            c
+        };
+        assert_eq!(walls[0].first(), walls[0].last(), "closed");
+        let m = 1_000_000;
+        assert_eq!(
+            corners(&walls[0]),
+            vec![
+                [-m / 10, -m / 10],
+                [-m / 10, 10 * m + m / 10],
+                [10 * m + m / 10, -m / 10],
+                [10 * m + m / 10, 10 * m + m / 10]
+            ]
+        );
+        let (a, b) = (4 * m + m / 10, 6 * m - m / 10);
+        assert_eq!(corners(&walls[1]), vec![[a, a], [a, b], [b, a], [b, b]]);
+    }
+    // Every part of a MULTIPOLYGON; a wall of no thickness is refused.
+    let two = "MULTIPOLYGON (((0 0, 1 0, 1 1, 0 1, 0 0)), ((5 5, 6 5, 6 6, 5 6, 5 5)))";
+    assert_eq!(walls_from_wkt(two, 0.1).unwrap().len(), 2);
+    assert!(walls_from_wkt(two, 0.0).unwrap_err().to_string().contains("thickness"));
+}
