@@ -68,7 +68,7 @@ pub struct ImportArgs {
 
 pub fn run(args: ImportArgs) -> anyhow::Result<()> {
     super::check_output(&args.out, &[Some(&args.input), args.scenario.as_deref(), args.options.as_deref()])?;
-    let scenario = args.scenario.as_deref().map(Scenario::load).transpose()?;
+    let scenario = args.scenario.as_deref().map(Scenario::load_file_or_shipped).transpose()?;
     let options = import_options(&args, scenario.as_ref())?;
     let (mut set, report) = import_file(&args.input, args.format, &options)?;
 

@@ -1,9 +1,10 @@
 //! `pedirl run`: the whole study in one command: the Sarsa(lambda)
 //! baseline and IRL on a scenario and its demonstrations (the default maze
-//! and data/maze-demos.mcap without flags), the report, the rollouts as
+//! and the shipped data/maze-demos.mcap, both embedded, without flags), the report, the rollouts as
 //! MCAP and the .rrd replay, with the headline numbers in summary.json.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use clap::Args;
 
@@ -20,12 +21,17 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long, default_value = "runs/study")]
     out: PathBuf,
+    /// Print the summary (summary.json, with the headline) as JSON on
+    /// stdout instead of the text summary.
+    #[arg(long)]
+    json: bool,
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
     if args.study.printed_config()? {
         return Ok(());
     }
+    let started = Instant::now();
     let study = args.study.study()?;
     let mut progress = StudyProgress::new();
     let (mut summary, lock) = study.run(&args.out, args.study.resume, &mut |e| progress.show(e))?;
@@ -40,13 +46,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     summary.headline = Some(headline);
     summary.write(&finished.files.summary())?;
     drop(lock);
+    let total_s = started.elapsed().as_secs_f64();
 
+    if args.json {
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(());
+    }
     let out = args.out.display();
     outln!(
-        "study on `{}`: {} IRL iterations, best iteration {}, {:.1} s",
+        "study on `{}`: {} IRL iterations, best iteration {}; {:.1} s in all, of which IRL {:.1} s (the rest: \
+         demonstrations, baseline, comparison rollouts, report, replay)",
         summary.irl.scenario,
         summary.irl.iterations,
         summary.irl.best.iteration,
+        total_s,
         summary.irl.wall_time_s
     );
     if let Some(h) = &summary.headline {

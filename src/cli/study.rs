@@ -31,7 +31,8 @@ pub struct StudyArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Demonstrations (pedirl MCAP, e.g. from `pedirl import` or
-    /// `pedirl demos synth`); default data/maze-demos.mcap.
+    /// `pedirl demos synth`); default data/maze-demos.mcap, the shipped
+    /// walks embedded in the binary.
     #[arg(long)]
     pub demos: Option<PathBuf>,
     /// Run the reference study's budget (100 iterations x up to 20,000

@@ -165,20 +165,31 @@ impl Scenario {
     /// Loads `spec`: a scenario file, or, when no such file exists and it is
     /// a bare name, the shipped scenario of that name. An unknown name is
     /// refused with the list of shipped ones.
+    /// A missing file that is not a bare name is refused naming the
+    /// directory it was looked for in and the shipped names.
     pub fn load_file_or_shipped(spec: &Path) -> Result<Self, ScenarioError> {
         let bare = spec.components().count() == 1 && spec.extension().is_none();
-        if bare && !spec.exists() {
+        let missing = matches!(spec.try_exists(), Ok(false));
+        let names = || SHIPPED_SCENARIOS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+        let not_found = |message: String| ScenarioError::Read {
+            file: spec.display().to_string(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, message),
+        };
+        if bare && missing {
             let name = spec.to_string_lossy();
             return Self::shipped(&name).unwrap_or_else(|| {
-                let names: Vec<&str> = SHIPPED_SCENARIOS.iter().map(|(n, _)| *n).collect();
-                Err(ScenarioError::Read {
-                    file: name.to_string(),
-                    source: std::io::Error::new(
-                        std::io::ErrorKind::NotFound,
-                        format!("no such file, and no shipped scenario of that name (shipped: {})", names.join(", ")),
-                    ),
-                })
+                Err(not_found(format!("no such file, and no shipped scenario of that name (shipped: {})", names())))
             });
+        }
+        if missing {
+            let place = match std::env::current_dir() {
+                Ok(cwd) if spec.is_relative() => format!(" in {}", cwd.display()),
+                _ => String::new(),
+            };
+            return Err(not_found(format!(
+                "no such file{place}; the shipped scenarios load by name from any directory: {}",
+                names()
+            )));
         }
         Self::load(spec)
     }

@@ -11,8 +11,9 @@ use super::StudyError;
 use crate::irl::{IrlConfig, IrlParams};
 use crate::learners::session::TrainingOptions;
 
-/// Demonstrations shipped for the default maze, relative to the working
-/// directory.
+/// Demonstrations shipped for the default maze: read from the working
+/// directory when it has the file, else from the copy embedded in the
+/// binary ([`read_demonstrations`](super::read_demonstrations)).
 pub const DEFAULT_DEMOS: &str = "data/maze-demos.mcap";
 
 /// Largest config file read: configs are a few hundred bytes.

@@ -5,12 +5,40 @@
 
 use std::path::{Path, PathBuf};
 
-use super::StudyError;
+use super::{StudyError, DEFAULT_DEMOS};
 use crate::demos::replay::{replay_trajectories, ReplayOptions, ReplaySet};
 use crate::irl::Demonstrations;
 use crate::scenario::Scenario;
-use crate::store::mcap::read_trajectories;
+use crate::store::mcap::{read_trajectories, read_trajectories_from_bytes};
 use crate::trajectory::TrajectorySet;
+
+/// The shipped demonstrations of the default maze ([`DEFAULT_DEMOS`]),
+/// embedded as the default scenario is, so that `run`, `irl`, `report` and
+/// `view` work from any directory.
+pub const EMBEDDED_DEMOS_MCAP: &[u8] = include_bytes!("../../data/maze-demos.mcap");
+
+/// Reads a study's demonstrations file. [`DEFAULT_DEMOS`] names the shipped
+/// file: when the working directory has no file of that name, the embedded
+/// copy is read (as `--scenario NAME` reads a shipped scenario). Any other
+/// missing file is an error naming it and the directory it was looked for
+/// in.
+pub fn read_demonstrations(path: &Path) -> Result<TrajectorySet, StudyError> {
+    match std::fs::metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            if path == Path::new(DEFAULT_DEMOS) {
+                return Ok(read_trajectories_from_bytes(path, EMBEDDED_DEMOS_MCAP)?);
+            }
+            let place = match std::env::current_dir() {
+                Ok(cwd) if path.is_relative() => format!(" (in {})", cwd.display()),
+                _ => String::new(),
+            };
+            Err(StudyError::MissingDemonstrations { file: path.display().to_string(), place, source: e })
+        }
+        // Anything else (a directory, no permission) is read and reported
+        // by the reader.
+        _ => Ok(read_trajectories(path)?),
+    }
+}
 
 /// The traces of a file that pass the scenario's `[demo_selection]`.
 #[derive(Debug, Clone)]
@@ -37,7 +65,7 @@ impl SelectedTraces {
     /// [`Self::read`] that keeps an empty selection (the replay refuses it
     /// later, as no demonstrations).
     fn read_allowing_none(scenario: &Scenario, path: &Path) -> Result<Self, StudyError> {
-        Self::select(scenario, read_trajectories(path)?, path)
+        Self::select(scenario, read_demonstrations(path)?, path)
     }
 
     /// Applies the scenario's `[demo_selection]` to `set`, read from `path`.

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 pub use analysis::{AnalysisConfig, Headline, StudyAnalysis, StudyAnalysisError, StudyResults};
 pub use config::{BaselineConfig, Protocol, StudyConfig, DEFAULT_DEMOS};
-pub use demonstrations::{ReplayedDemonstrations, SelectedTraces};
+pub use demonstrations::{read_demonstrations, ReplayedDemonstrations, SelectedTraces, EMBEDDED_DEMOS_MCAP};
 pub use fidelity::Fidelity;
 pub use files::StudyFiles;
 pub use summary::StudySummary;
@@ -105,6 +105,19 @@ pub enum StudyError {
     /// A trajectory file (boxed: the error is large).
     #[error(transparent)]
     Mcap(Box<McapError>),
+    /// The demonstrations file does not exist.
+    #[error(
+        "demonstrations {file}{place}: {source}; leave --demos out for the shipped maze demonstrations, or give \
+         a pedirl MCAP file (`pedirl import`, `pedirl demos synth`)"
+    )]
+    MissingDemonstrations {
+        /// The file asked for.
+        file: String,
+        /// For a relative path, " (in DIR)" naming the working directory.
+        place: String,
+        /// Cause (not found).
+        source: std::io::Error,
+    },
     /// The scenario's `[demo_selection]` cannot be applied.
     #[error("invalid [demo_selection] in the scenario (selecting from {file}): {source}")]
     Selection {

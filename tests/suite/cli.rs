@@ -474,3 +474,112 @@ fn progress_shows_as_plain_lines_when_stderr_is_not_a_terminal() {
     let stderr = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
     assert!(stderr.lines().any(|l| l.starts_with("progress: 300/300 episodes after ")), "{stderr}");
 }
+
+/// `pedirl` outside the repository: `run` learns from the shipped
+/// demonstrations embedded in the binary, prints its summary as JSON with
+/// `--json`, and `report` and `view` open the run again from there; a rerun
+/// into the folder with another seed is refused, naming what differs.
+#[test]
+fn run_report_and_view_work_outside_the_repository() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| {
+        pedirl().current_dir(dir.path()).arg("run").args(common::TINY_STUDY).args(extra).args(["--out", "study"]).ok()
+    };
+    let out = run(&["--json"]).unwrap_or_else(|e| panic!("{e}"));
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {stderr}"));
+    assert_eq!(summary["demos_file"], "data/maze-demos.mcap", "{summary}");
+    assert_eq!(summary["demonstrations"], 30, "the 30 shipped walks: {summary}");
+    assert!(summary["headline"].is_object(), "the JSON carries the headline: {summary}");
+    assert!(dir.path().join("study/report/report.md").is_file());
+    assert!(!dir.path().join("data").exists(), "nothing is read from or written to data/");
+
+    pedirl().current_dir(dir.path()).args(["report", "study"]).assert().success();
+    #[cfg(feature = "rerun")]
+    pedirl().current_dir(dir.path()).args(["view", "--episodes", "1", "study", "--out", "v.rrd"]).assert().success();
+
+    let refused = run(&["--seed", "1"]).unwrap_err();
+    let err = refused.to_string();
+    assert!(err.contains("baseline trained with other settings") && err.contains("asked for 1"), "{err}");
+    assert!(err.contains("use a new --out"), "{err}");
+}
+
+/// The text summary says what its times cover: the whole command, and the
+/// IRL loop within it.
+#[test]
+fn run_prints_its_total_time_and_the_irl_loops() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = pedirl().arg("run").args(common::TINY_STUDY).arg("--out").arg(dir.path()).assert().success();
+    let stdout = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    let first = stdout.lines().next().unwrap_or_default();
+    assert!(first.contains(" s in all, of which IRL ") && first.contains(" s (the rest: "), "{stdout}");
+}
+
+/// Missing input files are named with the directory they were looked for
+/// in and what to do instead.
+#[test]
+fn missing_demonstrations_and_scenarios_are_named_with_a_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    let failed =
+        pedirl().current_dir(dir.path()).args(["irl", "--demos", "walks.mcap", "--out", "x"]).assert().failure();
+    let err = String::from_utf8_lossy(&failed.get_output().stderr).into_owned();
+    let cwd = dir.path().canonicalize().unwrap();
+    assert!(err.contains(&format!("walks.mcap (in {}): No such file", cwd.display())), "{err}");
+    assert!(err.contains("leave --demos out for the shipped maze demonstrations"), "{err}");
+
+    let failed =
+        pedirl().current_dir(dir.path()).args(["run", "--scenario", "corridor.toml", "--out", "x"]).assert().failure();
+    let err = String::from_utf8_lossy(&failed.get_output().stderr).into_owned();
+    assert!(err.contains(&format!("corridor.toml: no such file in {};", cwd.display())), "{err}");
+    assert!(err.contains("shipped scenarios load by name") && err.contains("hermes-bo"), "{err}");
+    assert!(!dir.path().join("x").exists(), "nothing is written");
+}
+
+/// `import --scenario NAME` takes a shipped scenario by name, from any
+/// directory, as the other commands do.
+#[test]
+fn import_takes_a_shipped_scenario_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = common::fixture("import/juelich_good.txt");
+    pedirl()
+        .current_dir(dir.path())
+        .args(["import", "--format", "juelich"])
+        .arg(&input)
+        .args(["--scenario", "hermes-bo", "--out", "t.mcap"])
+        .assert()
+        .success();
+    let set = pedirl::store::mcap::read_trajectories(&dir.path().join("t.mcap")).unwrap();
+    assert!(set.description.ends_with("in the frame of scenario `hermes-bo`"), "{}", set.description);
+}
+
+/// What reading the demonstrations has to say (the selection, walks into a
+/// wall) is printed once per command, not once per stage.
+#[test]
+fn demonstration_notes_print_once() {
+    let Some(recording) = common::hermes_file("boa-300-050-070.txt") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("boa.mcap");
+    pedirl()
+        .args(["import", "--format", "juelich"])
+        .arg(&recording)
+        .args(["--scenario", "hermes-boa", "--out"])
+        .arg(&demos)
+        .assert()
+        .success();
+    let out = pedirl()
+        .args(["run", "--scenario", "hermes-boa", "--demos"])
+        .arg(&demos)
+        .args(common::TINY_STUDY)
+        .arg("--out")
+        .arg(dir.path().join("study"))
+        .assert()
+        .success();
+    let stderr = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    let notes: Vec<&str> =
+        stderr.lines().filter(|l| l.starts_with("selected ") || l.starts_with("warning: ")).collect();
+    assert!(notes.iter().any(|l| l.starts_with("selected ")), "boa's selection drops traces: {stderr}");
+    let unique: std::collections::BTreeSet<&&str> = notes.iter().collect();
+    assert_eq!(unique.len(), notes.len(), "a note printed twice:\n{stderr}");
+}

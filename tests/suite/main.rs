@@ -5,6 +5,7 @@ mod common;
 
 mod analysis;
 mod bad_inputs;
+mod build;
 mod cli;
 mod grid_cli;
 mod grid_papers_cli;

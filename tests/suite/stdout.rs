@@ -58,6 +58,11 @@ fn every_command(scratch: &Path, tag: &str) -> Vec<Vec<String>> {
             v
         },
         {
+            let mut v = with("run --json --out", &[p("study-json")]);
+            v.extend(tiny.iter().cloned());
+            v
+        },
+        {
             let mut v = with("irl --json --out", &[p("irl")]);
             v.extend(tiny.iter().cloned());
             v

@@ -29,19 +29,26 @@ pub const HERMES_UO: &str = "uo-050-180-180.txt";
 /// Name of the HERMES bi-directional recording.
 pub const HERMES_BO: &str = "bo-360-050-050.txt";
 
+/// Set to 1, a missing recording fails the test that needs it instead of
+/// skipping it (CI sets it: libtest hides a passing test's "skipping" line,
+/// so a skip would otherwise go unseen).
+pub const REQUIRE_DATA_VAR: &str = "PEDIRL_REQUIRE_DATA";
+
 /// A file of a recording folder: `$var` if set, else `default` relative to
-/// the package; `None` after printing why the calling test skips.
+/// the package; `None` after printing why the calling test skips (a panic
+/// under [`REQUIRE_DATA_VAR`]).
 fn data_file(var: &str, default: &str, what: &str, name: &str) -> Option<PathBuf> {
     let dir = std::env::var_os(var)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(default));
     let path = dir.join(name);
     if path.is_file() {
-        Some(path)
-    } else {
-        println!("skipping: {what} file {} not found (set {var})", path.display());
-        None
+        return Some(path);
     }
+    let why = format!("{what} file {} not found (set {var})", path.display());
+    assert!(std::env::var(REQUIRE_DATA_VAR).as_deref() != Ok("1"), "{why}, and {REQUIRE_DATA_VAR}=1 requires it");
+    println!("skipping: {why}");
+    None
 }
 
 /// A HERMES recording from `PEDIRL_HERMES_DIR` (default
