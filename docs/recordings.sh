@@ -6,27 +6,30 @@
 #   docs/recordings.sh list
 #
 # NAME is one of the seven recordings below; the flags after it go to
-# `pedirl run` (e.g. --full, --seed 1). Run from the repository root. The
-# data is read from $PEDIRL_HERMES_DIR (default ../shared/data/hermes) and
-# $PEDIRL_ETH_DIR (default ../shared/data/eth-univ); $PEDIRL (default
-# target/release/pedirl) is the binary. Writes runs/NAME.mcap (the imported
-# traces), runs/replay-NAME/ (the replay check) and runs/study-NAME/.
+# `pedirl run` (e.g. --full, --seed 1). Runs from any directory: the
+# scenarios are the shipped ones, by name. The data is read from
+# $PEDIRL_HERMES_DIR (default ../shared/data/hermes beside the repository)
+# and $PEDIRL_ETH_DIR (default ../shared/data/eth-univ); $PEDIRL (default
+# the repository's target/release/pedirl) is the binary. Writes, in the
+# working directory, runs/NAME.mcap (the imported traces),
+# runs/replay-NAME/ (the replay check) and runs/study-NAME/.
 set -eu
 
-PEDIRL=${PEDIRL:-target/release/pedirl}
-HERMES=${PEDIRL_HERMES_DIR:-../shared/data/hermes}
-ETH=${PEDIRL_ETH_DIR:-../shared/data/eth-univ}
+REPO=$(cd "$(dirname "$0")/.." && pwd)
+PEDIRL=${PEDIRL:-$REPO/target/release/pedirl}
+HERMES=${PEDIRL_HERMES_DIR:-$REPO/../shared/data/hermes}
+ETH=${PEDIRL_ETH_DIR:-$REPO/../shared/data/eth-univ}
 
 # NAME  format  recording  scenario
 table() {
 	cat <<EOF
-uo-050 juelich $HERMES/uo-050-180-180.txt assets/hermes-uo.toml
-uo-060 juelich $HERMES/uo-060-180-180.txt assets/hermes-uo-060.toml
-uo-100 juelich $HERMES/uo-100-300-300.txt assets/hermes-uo-100.toml
-bo-050 juelich $HERMES/bo-360-050-050.txt assets/hermes-bo.toml
-bo-075 juelich $HERMES/bo-360-075-075.txt assets/hermes-bo-075.toml
-boa juelich $HERMES/boa-300-050-070.txt assets/hermes-boa.toml
-eth-univ eth $ETH/obsmat.txt assets/eth-univ.toml
+uo-050 juelich $HERMES/uo-050-180-180.txt hermes-uo
+uo-060 juelich $HERMES/uo-060-180-180.txt hermes-uo-060
+uo-100 juelich $HERMES/uo-100-300-300.txt hermes-uo-100
+bo-050 juelich $HERMES/bo-360-050-050.txt hermes-bo
+bo-075 juelich $HERMES/bo-360-075-075.txt hermes-bo-075
+boa juelich $HERMES/boa-300-050-070.txt hermes-boa
+eth-univ eth $ETH/obsmat.txt eth-univ
 EOF
 }
 
