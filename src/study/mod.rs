@@ -107,8 +107,9 @@ pub enum StudyError {
     Mcap(Box<McapError>),
     /// The demonstrations file does not exist.
     #[error(
-        "demonstrations {file}{place}: {source}; leave --demos out for the shipped maze demonstrations, or give \
-         a pedirl MCAP file (`pedirl import`, `pedirl demos synth`)"
+        "demonstrations {file}{place}: {source}; `data/maze-demos.mcap` names the shipped maze demonstrations \
+         from any directory (the default of `run` and `irl`), other demonstrations are a pedirl MCAP file from \
+         `pedirl import` or `pedirl demos synth`"
     )]
     MissingDemonstrations {
         /// The file asked for.

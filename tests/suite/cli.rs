@@ -525,7 +525,7 @@ fn missing_demonstrations_and_scenarios_are_named_with_a_hint() {
     let err = String::from_utf8_lossy(&failed.get_output().stderr).into_owned();
     let cwd = dir.path().canonicalize().unwrap();
     assert!(err.contains(&format!("walks.mcap (in {}): No such file", cwd.display())), "{err}");
-    assert!(err.contains("leave --demos out for the shipped maze demonstrations"), "{err}");
+    assert!(err.contains("`data/maze-demos.mcap` names the shipped maze demonstrations from any directory"), "{err}");
 
     let failed =
         pedirl().current_dir(dir.path()).args(["run", "--scenario", "corridor.toml", "--out", "x"]).assert().failure();
