@@ -71,6 +71,12 @@ pub mod report;
 #[cfg(feature = "rerun")]
 pub mod view;
 
+// Many studies.
+
+/// Sweeps of studies over recordings, settings and seeds, run locally or
+/// as a Slurm job array, and their aggregate tables and figures.
+pub mod sweep;
+
 /// Inverse RL on finite MDPs with known answers: grid worlds, exact
 /// planners, classic IRL algorithms, their experiments and metrics.
 pub mod tabular;

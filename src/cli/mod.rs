@@ -17,6 +17,7 @@ mod rollout;
 mod run;
 mod scenario;
 mod study;
+mod sweep;
 mod train;
 mod view;
 
@@ -68,6 +69,10 @@ enum Command {
     /// demonstrations and learned paths, reward and speed plots (needs the
     /// `rerun` feature).
     View(view::ViewArgs),
+    /// Sweeps of studies over recordings, settings and seeds, locally or
+    /// as a Slurm job array, and their aggregate (docs/sweeps.md).
+    #[command(subcommand)]
+    Sweep(sweep::SweepCommand),
     /// IRL experiments on finite grid worlds with known rewards.
     #[command(subcommand)]
     Grid(grid::GridCommand),
@@ -89,6 +94,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Report(args) => report::run(args),
         Command::View(args) => view::run(args),
+        Command::Sweep(cmd) => sweep::run(cmd),
         Command::Grid(cmd) => grid::run(cmd),
         Command::Bench(args) => bench::run(args),
     }

@@ -16,10 +16,10 @@ use super::study::{StudyArgs, StudyProgress};
 #[derive(Debug, Args)]
 pub struct RunArgs {
     #[command(flatten)]
-    study: StudyArgs,
+    pub(super) study: StudyArgs,
     /// Output directory.
     #[arg(long, default_value = "runs/study")]
-    out: PathBuf,
+    pub(super) out: PathBuf,
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<()> {

@@ -1,5 +1,6 @@
 //! SVG figures drawn with plotters: line charts, overlaid histograms, heat
-//! maps with a colour bar, and arena drawings (walls, regions, paths).
+//! maps with a colour bar, arena drawings (walls, regions, paths) and box
+//! plots.
 //!
 //! Every figure is plain data (no pedirl types), so any command can draw
 //! one. Text is written as SVG `<text>` elements: plotters is built without
@@ -7,6 +8,7 @@
 //! the font; no system font library is needed.
 
 mod arena;
+mod boxplot;
 mod error;
 mod heatmap;
 mod histogram;
@@ -20,6 +22,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub use arena::{Arena, ArenaPlot, PathGroup, Region, Segment};
+pub use boxplot::{BoxGroup, BoxPanel, BoxPlot};
 pub use error::PlotError;
 pub use heatmap::{Grid, HeatMap};
 pub use histogram::{Histogram, Sample};

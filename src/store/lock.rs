@@ -81,6 +81,13 @@ impl DirLock {
         }
     }
 
+    /// Whether another process holds the lock on `dir` now (no lock file:
+    /// no); takes nothing and creates nothing.
+    pub fn is_held(dir: &Path) -> bool {
+        let Ok(file) = File::open(dir.join(LOCK_FILE)) else { return false };
+        matches!(file.try_lock(), Err(TryLockError::WouldBlock))
+    }
+
     /// Removes temporary files ([`super::atomic::is_temp_name`], and the
     /// MCAP writer's older names, [`super::atomic::is_legacy_temp_name`])
     /// left by a killed run in `dir` (the locked directory or one inside it)

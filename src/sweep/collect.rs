@@ -1,0 +1,295 @@
+//! Aggregating a sweep's finished tasks: per task (recording) and setting,
+//! min / median / max over the seeds of each measure, as `sweep.csv`
+//! (one row per recording and setting), `tasks.csv` (one row per task),
+//! `sweep.md` and a box-plot figure per recording in `figures/`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::measures::{Measures, TaskResult};
+use super::plan::Plan;
+use super::SweepError;
+use crate::plot::{BoxGroup, BoxPanel, BoxPlot, Figure, FigureStyle, Labels};
+use crate::store::atomic::write_bytes_atomically;
+
+/// How a measure is written in `sweep.md`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Format {
+    /// A share, as a percentage.
+    Percent,
+    /// Fixed decimals.
+    Fixed(usize),
+    /// Scientific notation (Procrustes disparities are small).
+    Scientific,
+}
+
+/// One column of the tables.
+struct Column {
+    /// CSV name.
+    key: &'static str,
+    /// Markdown header.
+    header: &'static str,
+    /// Its value in a task's result.
+    value: fn(&TaskResult) -> Option<f64>,
+    format: Format,
+    /// Drawn in the recording's box plot.
+    plotted: bool,
+}
+
+const fn column(
+    key: &'static str,
+    header: &'static str,
+    value: fn(&TaskResult) -> Option<f64>,
+    format: Format,
+    plotted: bool,
+) -> Column {
+    Column { key, header, value, format, plotted }
+}
+
+fn m(r: &TaskResult) -> &Measures {
+    &r.measures
+}
+
+/// The measures of the tables, in order.
+const COLUMNS: [Column; 14] = [
+    column("success", "success", |r| Some(m(r).success_irl), Format::Percent, true),
+    column("route", "route", |r| Some(m(r).route_irl), Format::Percent, true),
+    column("length_ratio", "length ratio", |r| m(r).length_ratio, Format::Fixed(2), true),
+    column("speed_ratio", "speed ratio", |r| m(r).speed_ratio, Format::Fixed(2), true),
+    column("time_ratio", "time ratio", |r| m(r).time_ratio, Format::Fixed(2), true),
+    column("speed_ks", "speed KS", |r| m(r).speed_ks, Format::Fixed(2), false),
+    column("min_clearance_m", "min clearance, m", |r| m(r).min_clearance, Format::Fixed(3), false),
+    column("procrustes_irl", "Procrustes IRL", |r| m(r).procrustes_irl, Format::Scientific, true),
+    column("procrustes_baseline", "Procrustes baseline", |r| m(r).procrustes_baseline, Format::Scientific, false),
+    column("procrustes_real", "Procrustes real vs real", |r| m(r).procrustes_real, Format::Scientific, false),
+    column("p", "P(f_demo, f_pi)", |r| Some(m(r).p), Format::Scientific, false),
+    column("log_likelihood_calibrated", "held-out LL, calibrated", |r| m(r).log_likelihood_calibrated, Format::Fixed(2), false),
+    column("best_iteration", "best iteration", |r| Some(f64::from(m(r).best_iteration)), Format::Fixed(0), false),
+    column("wall_time_s", "wall time, s", |r| Some(r.wall_time_s), Format::Fixed(0), true),
+];
+
+/// Min, median and max of `values` (not empty).
+fn spread(values: &[f64]) -> Option<(f64, f64, f64)> {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    if n == 0 {
+        return None;
+    }
+    let median = if n % 2 == 1 { sorted[n / 2] } else { (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0 };
+    Some((sorted[0], median, sorted[n - 1]))
+}
+
+fn formatted(v: f64, format: Format) -> String {
+    match format {
+        Format::Percent => format!("{:.0}%", 100.0 * v),
+        Format::Fixed(d) => format!("{v:.d$}"),
+        Format::Scientific => format!("{v:.1e}"),
+    }
+}
+
+/// The finished tasks of one recording and setting.
+struct Group<'a> {
+    task: &'a str,
+    setting: &'a str,
+    planned: usize,
+    results: Vec<&'a TaskResult>,
+}
+
+impl Group<'_> {
+    fn values(&self, column: &Column) -> Vec<f64> {
+        self.results.iter().filter_map(|r| (column.value)(r)).filter(|v| v.is_finite()).collect()
+    }
+}
+
+/// What `collect` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collected {
+    /// Tasks with a result.
+    pub finished: usize,
+    /// Tasks in the plan.
+    pub planned: usize,
+    /// Names of the tasks without a result.
+    pub missing: Vec<String>,
+    /// `sweep.csv`.
+    pub csv: PathBuf,
+    /// `tasks.csv`.
+    pub tasks_csv: PathBuf,
+    /// `sweep.md`.
+    pub markdown: PathBuf,
+    /// The figures.
+    pub figures: Vec<PathBuf>,
+}
+
+/// Aggregates the finished tasks of `plan` into `out` (the sweep folder by
+/// convention).
+pub fn collect(plan: &Plan, out: &Path) -> Result<Collected, SweepError> {
+    let mut results = Vec::new();
+    let mut missing = Vec::new();
+    for task in &plan.tasks {
+        let files = plan.files(task);
+        if files.is_done() {
+            results.push(TaskResult::read(&files)?);
+        } else {
+            missing.push(task.name.clone());
+        }
+    }
+    if results.is_empty() {
+        return Err(SweepError::NothingFinished { dir: plan.root.clone(), total: plan.tasks.len() });
+    }
+    let mut groups = Vec::new();
+    for task in plan.task_names() {
+        for setting in plan.setting_names() {
+            let planned = plan.tasks.iter().filter(|t| t.task == task && t.setting == setting).count();
+            if planned == 0 {
+                continue;
+            }
+            let results = results.iter().filter(|r| r.task == task && r.setting == setting).collect();
+            groups.push(Group { task, setting, planned, results });
+        }
+    }
+    let figures_dir = out.join("figures");
+    std::fs::create_dir_all(&figures_dir).map_err(|source| SweepError::Write { path: figures_dir.clone(), source })?;
+    let mut figures = Vec::new();
+    for task in plan.task_names() {
+        let path = figures_dir.join(format!("{}.svg", task.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '.', "_")));
+        if box_plot(task, &groups).write_svg(&path, &FigureStyle::default()).is_ok() {
+            figures.push(path);
+        }
+    }
+    let write = |path: PathBuf, bytes: Vec<u8>| -> Result<PathBuf, SweepError> {
+        write_bytes_atomically(&path, &bytes).map_err(|source| SweepError::Write { path: path.clone(), source })?;
+        Ok(path)
+    };
+    let csv = write(out.join("sweep.csv"), groups_csv(&groups).map_err(|message| SweepError::Parse { path: out.join("sweep.csv"), message })?)?;
+    let tasks_csv = write(out.join("tasks.csv"), tasks_csv(&results).map_err(|message| SweepError::Parse { path: out.join("tasks.csv"), message })?)?;
+    let markdown = write(out.join("sweep.md"), markdown(plan, &groups, &results, &missing, &figures, out).into_bytes())?;
+    Ok(Collected { finished: results.len(), planned: plan.tasks.len(), missing, csv, tasks_csv, markdown, figures })
+}
+
+fn box_plot(task: &str, groups: &[Group<'_>]) -> BoxPlot {
+    let mine: Vec<&Group<'_>> = groups.iter().filter(|g| g.task == task).collect();
+    let panels = COLUMNS
+        .iter()
+        .filter(|c| c.plotted)
+        .map(|c| BoxPanel {
+            labels: Labels::new(c.header, "setting", c.header),
+            groups: mine.iter().map(|g| BoxGroup::new(g.setting, g.values(c))).collect(),
+        })
+        .collect();
+    BoxPlot { title: format!("{task}: over seeds, per setting"), panels, columns: 3 }
+}
+
+fn groups_csv(groups: &[Group<'_>]) -> Result<Vec<u8>, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["task".to_string(), "setting".into(), "seeds_done".into(), "seeds_planned".into(), "learned".into()];
+    for c in &COLUMNS {
+        for s in ["min", "median", "max"] {
+            header.push(format!("{}_{s}", c.key));
+        }
+    }
+    w.write_record(&header).map_err(|e| e.to_string())?;
+    for g in groups {
+        let learned = g.results.iter().filter(|r| r.measures.irl_learned == Some(true)).count();
+        let mut row = vec![g.task.to_string(), g.setting.to_string(), g.results.len().to_string(), g.planned.to_string(), learned.to_string()];
+        for c in &COLUMNS {
+            match spread(&g.values(c)) {
+                Some((lo, med, hi)) => row.extend([lo, med, hi].map(|v| v.to_string())),
+                None => row.extend(["", "", ""].map(String::from)),
+            }
+        }
+        w.write_record(&row).map_err(|e| e.to_string())?;
+    }
+    w.into_inner().map_err(|e| e.to_string())
+}
+
+fn tasks_csv(results: &[TaskResult]) -> Result<Vec<u8>, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = ["index", "name", "task", "setting", "seed", "learned"].map(String::from).to_vec();
+    header.extend(COLUMNS.iter().map(|c| c.key.to_string()));
+    header.extend(["resumed_from", "host"].map(String::from));
+    w.write_record(&header).map_err(|e| e.to_string())?;
+    for r in results {
+        let learned = r.measures.irl_learned.map_or(String::new(), |l| l.to_string());
+        let mut row = vec![r.index.to_string(), r.name.clone(), r.task.clone(), r.setting.clone(), r.seed.to_string(), learned];
+        row.extend(COLUMNS.iter().map(|c| (c.value)(r).map_or(String::new(), |v| v.to_string())));
+        row.extend([r.resumed_from.to_string(), r.host.clone()]);
+        w.write_record(&row).map_err(|e| e.to_string())?;
+    }
+    w.into_inner().map_err(|e| e.to_string())
+}
+
+fn markdown(
+    plan: &Plan,
+    groups: &[Group<'_>],
+    results: &[TaskResult],
+    missing: &[String],
+    figures: &[PathBuf],
+    out: &Path,
+) -> String {
+    let mut s = String::new();
+    let total: f64 = results.iter().map(|r| r.wall_time_s).sum();
+    let longest = results.iter().map(|r| r.wall_time_s).fold(0.0, f64::max);
+    let _ = writeln!(s, "# Sweep {}\n", plan.sweep_file.display());
+    let _ = writeln!(
+        s,
+        "{} of {} tasks finished ({} recordings x {} settings x seeds); task wall time {:.0} s in total, {:.0} s the \
+         longest. Each cell is min / median / max over the seeds; ratios are IRL over real, measured on the best \
+         iteration's fresh rollouts against all real traces (docs/sweeps.md).\n",
+        results.len(),
+        plan.tasks.len(),
+        plan.task_names().len(),
+        plan.setting_names().len(),
+        total,
+        longest
+    );
+    let _ = write!(s, "| recording | setting | seeds |");
+    for c in &COLUMNS {
+        let _ = write!(s, " {} |", c.header);
+    }
+    let _ = writeln!(s, " verdict |");
+    let _ = writeln!(s, "|{}", "---|".repeat(COLUMNS.len() + 4));
+    for g in groups {
+        let _ = write!(s, "| {} | {} | {}/{} |", g.task, g.setting, g.results.len(), g.planned);
+        for c in &COLUMNS {
+            let cell = spread(&g.values(c)).map_or("-".to_string(), |(lo, med, hi)| {
+                format!("{} / {} / {}", formatted(lo, c.format), formatted(med, c.format), formatted(hi, c.format))
+            });
+            let _ = write!(s, " {cell} |");
+        }
+        let with_verdict = g.results.iter().filter(|r| r.measures.irl_learned.is_some()).count();
+        let learned = g.results.iter().filter(|r| r.measures.irl_learned == Some(true)).count();
+        let _ = writeln!(s, " {learned}/{with_verdict} learned |");
+    }
+    if !missing.is_empty() {
+        let _ = writeln!(s, "\nNot finished ({}): {}.", missing.len(), missing.join(", "));
+    }
+    if !figures.is_empty() {
+        let _ = writeln!(s, "\n## Figures\n");
+        for f in figures {
+            let rel = f.strip_prefix(out).unwrap_or(f);
+            let name = rel.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let _ = writeln!(s, "![{name}: the main measures over seeds, per setting]({})\n", rel.display());
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_is_min_median_max() {
+        assert_eq!(spread(&[3.0, 1.0, 2.0]), Some((1.0, 2.0, 3.0)));
+        assert_eq!(spread(&[4.0, 1.0]), Some((1.0, 2.5, 4.0)));
+        assert_eq!(spread(&[]), None);
+    }
+
+    #[test]
+    fn cells_are_formatted_by_kind() {
+        assert_eq!(formatted(0.92, Format::Percent), "92%");
+        assert_eq!(formatted(1.2345, Format::Fixed(2)), "1.23");
+        assert_eq!(formatted(0.00234, Format::Scientific), "2.3e-3");
+    }
+}
