@@ -132,11 +132,11 @@ fn plan(args: PlanArgs) -> anyhow::Result<()> {
     let plan = Plan::expand(&sweep, &root)?;
     plan.write()?;
     outln!(
-        "planned {} tasks ({} tasks x {} settings x {} seeds) from {} into {}",
+        "planned {} tasks ({} x {} x {}) from {} into {}",
         plan.tasks.len(),
-        plan.task_names().len(),
-        plan.setting_names().len(),
-        sweep.file.seeds.len(),
+        counted(plan.task_names().len(), "task"),
+        counted(plan.setting_names().len(), "setting"),
+        counted(sweep.file.seeds.len(), "seed"),
         args.file.display(),
         root.join(pedirl::sweep::plan::PLAN_FILE).display()
     );
@@ -343,4 +343,13 @@ fn host() -> String {
         .ok()
         .or_else(|| std::env::var("HOSTNAME").ok())
         .unwrap_or_else(|| "unknown".to_string())
+}
+
+/// `n` and `noun`, plural unless `n` is 1.
+fn counted(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
 }

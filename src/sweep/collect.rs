@@ -233,13 +233,14 @@ fn markdown(
     let _ = writeln!(s, "# Sweep {}\n", plan.sweep_file.display());
     let _ = writeln!(
         s,
-        "{} of {} tasks finished ({} recordings x {} settings x seeds); task wall time {:.0} s in total, {:.0} s the \
+        "{} of {} tasks finished ({} recordings x {} settings x {} seeds); task wall time {:.0} s in total, {:.0} s the \
          longest. Each cell is min / median / max over the seeds; ratios are IRL over real, measured on the best \
          iteration's fresh rollouts against all real traces (docs/sweeps.md).\n",
         results.len(),
         plan.tasks.len(),
         plan.task_names().len(),
         plan.setting_names().len(),
+        plan.tasks.iter().map(|t| t.seed).collect::<std::collections::BTreeSet<_>>().len(),
         total,
         longest
     );

@@ -25,6 +25,7 @@ mod report;
 mod scenario_validation;
 mod stdout;
 mod study;
+mod sweep;
 mod tabular;
 #[cfg(feature = "test-hooks")]
 mod temp_files;

@@ -1,0 +1,327 @@
+//! `pedirl sweep` (issue 16): bad sweep files refused before anything
+//! runs; a sweep run locally, skipping what is done and collected; and the
+//! same small sweep (the maze and a HERMES set, 2 seeds, a short protocol)
+//! on a real Slurm cluster as a job array with one task requeued mid-run,
+//! which must resume from its checkpoint and give, like every other task,
+//! the very numbers of the same task run locally.
+
+use std::path::{Path, PathBuf};
+use std::process::Command as Std;
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+
+use crate::common;
+
+fn pedirl() -> Command {
+    Command::cargo_bin("pedirl").unwrap()
+}
+
+fn repo(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// A protocol short enough for a test (seconds per task), as sweep
+/// settings.
+const SHORT: &str = "[settings]\ncompare_rollouts = 20\nirl.iterations = 6\nirl.first_episodes = 200\n\
+                     irl.episodes = 80\nirl.rollouts = 20\nirl.prototypes.count = 16\n\
+                     baseline.training.episodes = 200\n";
+
+/// The maze task, its demonstrations named relative to the sweep file in
+/// `dir`.
+fn maze_task(dir: &Path) -> String {
+    let demos = repo("data/maze-demos.mcap");
+    let rel = pathdiff(&demos, dir);
+    format!("[[task]]\nname = \"maze\"\ndemos = \"{}\"\n", rel.display())
+}
+
+/// `path` relative to `base` (both absolute): `../` up to their common
+/// prefix.
+fn pathdiff(path: &Path, base: &Path) -> PathBuf {
+    let (p, b): (Vec<_>, Vec<_>) = (path.components().collect(), base.components().collect());
+    let common = p.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &p[common..] {
+        out.push(c);
+    }
+    out
+}
+
+/// Plans `text` as `dir/NAME.toml`; the output of `sweep plan`.
+fn plan(dir: &Path, name: &str, text: &str, out: &Path) -> assert_cmd::assert::Assert {
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    pedirl().current_dir(dir).args(["sweep", "plan"]).arg(&file).arg("--out").arg(out).assert()
+}
+
+/// A bad sweep file is refused with its name and the key, and nothing is
+/// written.
+fn refused(text: &str, key: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let assert = plan(dir.path(), "bad", text, &out).failure();
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(stderr.contains("bad.toml") && stderr.contains(key), "`{key}` and the file named in: {stderr}");
+    assert!(!out.exists(), "nothing may be written for a refused sweep file");
+}
+
+#[test]
+fn bad_sweep_files_are_refused_naming_the_file_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let maze = maze_task(dir.path());
+    // These resolve against the temporary folder of `refused`, not this
+    // one: an absolute path keeps the maze task valid there.
+    let maze_abs = format!("[[task]]\nname = \"maze\"\ndemos = \"{}\"\n", repo("data/maze-demos.mcap").display());
+    assert!(maze.contains("maze-demos.mcap"));
+    // An unknown study option, in the settings and in the grid.
+    refused(&format!("seeds = [0]\n[settings]\nirl.learning_rat = 0.5\n{maze_abs}"), "irl.learning_rat");
+    refused(&format!("seeds = [0]\n[grid]\nirl.soft_q.gama = [0.9, 0.95]\n{maze_abs}"), "irl.soft_q.gama");
+    // An unknown key of the sweep file itself.
+    refused(&format!("seeds = [0]\nsede = 3\n{maze_abs}"), "sede");
+    // An empty grid, and a grid key without values.
+    refused(&format!("seeds = [0]\n[grid]\n{maze_abs}"), "grid");
+    refused(&format!("seeds = [0]\n[grid]\nirl.learning_rate = []\n{maze_abs}"), "irl.learning_rate");
+    // No seeds.
+    refused(&format!("seeds = []\n{maze_abs}"), "seeds");
+    // Missing files: demonstrations, a recording to import, a scenario.
+    refused("seeds = [0]\n[[task]]\nname = \"gone\"\ndemos = \"no-such.mcap\"\n", "demos");
+    refused(
+        "seeds = [0]\n[[task]]\nname = \"gone\"\nscenario = \"hermes-bo\"\n\
+         import = { format = \"juelich\", file = \"missing/bo.txt\" }\n",
+        "import.file",
+    );
+    refused(&format!("seeds = [0]\n[[task]]\nname = \"x\"\nscenario = \"nowhere.toml\"\ndemos = \"{}\"\n", repo("data/maze-demos.mcap").display()), "scenario");
+    // An environment variable that is not set and has no default.
+    refused(
+        "seeds = [0]\n[[task]]\nname = \"x\"\ndemos = \"${PEDIRL_SURELY_UNSET_VAR}/a.mcap\"\n",
+        "PEDIRL_SURELY_UNSET_VAR",
+    );
+    // A duplicate task name, and a duplicate variant name.
+    refused(&format!("seeds = [0]\n{maze_abs}{maze_abs}"), "duplicate task name");
+    refused(
+        &format!("seeds = [0]\n[[variant]]\nname = \"a\"\n[[variant]]\nname = \"a\"\n{maze_abs}"),
+        "duplicate variant name",
+    );
+    // A key the sweep sets itself.
+    refused(&format!("seeds = [0]\n[settings]\nseed = 3\n{maze_abs}"), "settings.seed");
+}
+
+#[test]
+fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    // Two grid values x two seeds of the maze, the tiniest protocol.
+    let text = format!(
+        "seeds = [3, 4]\n[settings]\ncompare_rollouts = 5\nirl.iterations = 2\nirl.first_episodes = 120\n\
+         irl.episodes = 40\nirl.rollouts = 4\nirl.prototypes.count = 10\nbaseline.training.episodes = 150\n\
+         [grid]\nirl.learning_rate = [0.3, 0.6]\n{}",
+        maze_task(dir.path())
+    );
+    let planned = plan(dir.path(), "tiny", &text, &out).success();
+    let stdout = String::from_utf8_lossy(&planned.get_output().stdout).into_owned();
+    assert!(stdout.contains("planned 4 tasks (1 task x 2 settings x 2 seeds)"), "{stdout}");
+    // Planning the same file again is a no-op; a different file is refused.
+    plan(dir.path(), "tiny", &text, &out).success();
+    plan(dir.path(), "other", &text.replace("[3, 4]", "[5]"), &out).failure();
+
+    let run = pedirl().arg("sweep").arg("run").arg(&out).args(["--jobs", "2"]).assert().success();
+    let stderr = String::from_utf8_lossy(&run.get_output().stderr).into_owned();
+    assert_eq!(stderr.matches(": done in").count(), 4, "a progress line per task: {stderr}");
+    let again = pedirl().arg("sweep").arg("run").arg(&out).assert().success();
+    let stderr = String::from_utf8_lossy(&again.get_output().stderr).into_owned();
+    assert_eq!(stderr.matches("done before, skipped").count(), 4, "{stderr}");
+
+    let status = pedirl().arg("sweep").arg("status").arg(&out).assert().success();
+    assert!(String::from_utf8_lossy(&status.get_output().stdout).contains("4 tasks: 4 done"));
+    pedirl().arg("sweep").arg("collect").arg(&out).assert().success();
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    for setting in ["irl.learning_rate=0.3", "irl.learning_rate=0.6"] {
+        assert!(md.contains(&format!("| maze | {setting} | 2/2 |")), "{setting} row in {md}");
+    }
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "a header and a row per setting: {csv}");
+    let svg = std::fs::read_to_string(out.join("figures/maze.svg")).unwrap();
+    assert!(svg.contains("irl.learning_rate=0.3") && svg.contains("length ratio"), "box plot labels");
+    // The medians in sweep.csv are those of the tasks' own results.
+    let seeds: Vec<f64> = (0..2)
+        .map(|i| {
+            let name = format!("00{i}-maze-irl.learning_rate=0.3-s{}", 3 + i);
+            let result: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("tasks").join(name).join("result.json")).unwrap())
+                    .unwrap();
+            result["measures"]["success_irl"].as_f64().unwrap()
+        })
+        .collect();
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let headers = reader.headers().unwrap().clone();
+    let row = reader.records().next().unwrap().unwrap();
+    let median: f64 = row[headers.iter().position(|h| h == "success_median").unwrap()].parse().unwrap();
+    assert_eq!(median, (seeds[0] + seeds[1]) / 2.0);
+}
+
+#[test]
+fn the_recordings_sweep_of_the_docs_plans() {
+    for (var, probe) in [("PEDIRL_HERMES_DIR", common::hermes_file(common::HERMES_BO)), ("PEDIRL_ETH_DIR", common::eth_file("obsmat.txt"))] {
+        if probe.is_none() {
+            println!("skipping: {var} data missing");
+            return;
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan");
+    let hermes = common::hermes_file(common::HERMES_BO).unwrap();
+    let eth = common::eth_file("obsmat.txt").unwrap();
+    let assert = pedirl()
+        .current_dir(repo(""))
+        .env("PEDIRL_HERMES_DIR", hermes.parent().unwrap())
+        .env("PEDIRL_ETH_DIR", eth.parent().unwrap())
+        .args(["sweep", "plan", "docs/sweeps/recordings.toml", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    assert!(stdout.contains("planned 40 tasks (8 tasks x 1 setting x 5 seeds)"), "{stdout}");
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("tasks.json")).unwrap()).unwrap();
+    assert_eq!(plan["tasks"].as_array().unwrap().len(), 40);
+}
+
+/// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
+/// one the test skips, unless `PEDIRL_REQUIRE_SLURM=1` (CI) makes that a
+/// failure.
+fn slurm_available() -> bool {
+    let nodes = Std::new("sinfo").args(["-h", "-N", "-o", "%T"]).output();
+    let usable = match &nodes {
+        Ok(out) if out.status.success() => String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .any(|s| ["idle", "mixed", "allocated"].contains(&s.trim().trim_end_matches('*'))),
+        _ => false,
+    };
+    if !usable {
+        let why = format!("no Slurm cluster answers `sinfo` ({nodes:?})");
+        assert!(
+            std::env::var("PEDIRL_REQUIRE_SLURM").as_deref() != Ok("1"),
+            "{why}, and PEDIRL_REQUIRE_SLURM=1 requires one (.ci/slurm.sh starts one)"
+        );
+        println!("skipping the Slurm sweep: {why}");
+    }
+    usable
+}
+
+fn slurm(args: &[&str]) -> String {
+    let out = Std::new(args[0]).args(&args[1..]).output().unwrap();
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The state of array task `job` (`JOBID_INDEX`) in squeue, if queued.
+fn queue_state(job: &str) -> Option<String> {
+    let out = Std::new("squeue").args(["-h", "-j", job, "-o", "%T"]).output().ok()?;
+    let state = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    (!state.is_empty()).then_some(state)
+}
+
+fn wait_for(what: &str, timeout: Duration, mut done: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !done() {
+        assert!(start.elapsed() < timeout, "timed out after {timeout:?} waiting for {what}");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+#[test]
+fn a_sweep_on_slurm_resumes_a_requeued_task_and_matches_the_local_run() {
+    if !slurm_available() {
+        return;
+    }
+    let Some(hermes) = common::hermes_file(common::HERMES_BO) else { return };
+    let started = Instant::now();
+    let dir = tempfile::tempdir().unwrap();
+    // The recording through the environment variable the docs describe.
+    let text = format!(
+        "seeds = [0, 1]\n{SHORT}{}[[task]]\nname = \"bo-050\"\nscenario = \"hermes-bo\"\n\
+         import = {{ format = \"juelich\", file = \"${{PEDIRL_HERMES_DIR}}/{}\" }}\n",
+        maze_task(dir.path()),
+        common::HERMES_BO
+    );
+    let file = dir.path().join("small.toml");
+    std::fs::write(&file, &text).unwrap();
+    let hermes_dir = hermes.parent().unwrap();
+    let on_slurm = dir.path().join("slurm");
+    let here = dir.path().join("local");
+    for out in [&on_slurm, &here] {
+        pedirl().env("PEDIRL_HERMES_DIR", hermes_dir).args(["sweep", "plan"]).arg(&file).arg("--out").arg(out).assert().success();
+    }
+
+    pedirl().arg("sweep").arg("slurm").arg(&on_slurm).args(["--cpus-per-task", "1", "--mem", "1G"]).assert().success();
+    let jobs = json(&on_slurm.join("slurm/jobs.json"));
+    let job_id = jobs[0]["job_id"].as_str().unwrap().to_string();
+    let victim = format!("{job_id}_0");
+    let task0 = on_slurm.join("tasks/000-maze-default-s0");
+    // Requeue task 0 once its IRL has checkpointed an iteration, while it
+    // still runs.
+    wait_for("task 0 to checkpoint an IRL iteration", Duration::from_secs(240), || {
+        task0.join("run/checkpoint.json").is_file()
+    });
+    assert!(!task0.join("result.json").exists(), "task 0 finished before it could be requeued; lengthen SHORT");
+    slurm(&["scontrol", "requeue", &victim]);
+    let killed_at = std::fs::read_to_string(task0.join("run/iterations.csv")).map(|t| t.lines().count() - 1).unwrap_or(0);
+    println!("requeued {victim} after {killed_at} IRL iterations");
+    wait_for("the requeued task to be pending", Duration::from_secs(60), || {
+        queue_state(&victim).is_some_and(|s| s == "PENDING")
+    });
+    let status = pedirl().arg("sweep").arg("status").arg(&on_slurm).assert().success();
+    let status = String::from_utf8_lossy(&status.get_output().stdout).into_owned();
+    assert!(status.contains("000-maze-default-s0 pending"), "{status}");
+    // Slurm holds a requeued job for about two minutes; release it now.
+    slurm(&["scontrol", "update", &format!("JobId={victim}"), "StartTime=now"]);
+    let results = |root: &Path| (0..4).all(|i| {
+        let plan = json(&root.join("tasks.json"));
+        root.join("tasks").join(plan["tasks"][i]["name"].as_str().unwrap()).join("result.json").is_file()
+    });
+    wait_for("the job array", Duration::from_secs(400), || results(&on_slurm) && queue_state(&job_id).is_none());
+    let resumed = json(&task0.join("result.json"));
+    assert!(resumed["resumed_from"].as_u64().unwrap() >= 1, "task 0 resumed from its checkpoint: {resumed}");
+    let log = std::fs::read_to_string(on_slurm.join(format!("slurm/{job_id}_0.out"))).unwrap();
+    assert!(log.contains("restart 1") && log.contains("--resume"), "the rerun resumed: {log}");
+    pedirl().arg("sweep").arg("collect").arg(&on_slurm).assert().success();
+    println!("Slurm part: {:.0} s", started.elapsed().as_secs_f64());
+
+    pedirl().env("PEDIRL_HERMES_DIR", hermes_dir).arg("sweep").arg("run").arg(&here).args(["--jobs", "2"]).assert().success();
+    pedirl().arg("sweep").arg("collect").arg(&here).assert().success();
+
+    // Every task gave the same numbers on Slurm (one of them killed and
+    // resumed) as here; only wall times, hosts and resume counts differ.
+    let plan = json(&here.join("tasks.json"));
+    for task in plan["tasks"].as_array().unwrap() {
+        let name = task["name"].as_str().unwrap();
+        let (a, b) = (json(&on_slurm.join("tasks").join(name).join("result.json")), json(&here.join("tasks").join(name).join("result.json")));
+        assert_eq!(a["measures"], b["measures"], "{name}: measures");
+        let (a, b) = (json(&on_slurm.join("tasks").join(name).join("run/summary.json")), json(&here.join("tasks").join(name).join("run/summary.json")));
+        assert_eq!(a["headline"], b["headline"], "{name}: headline of summary.json");
+        assert!(!a["headline"].is_null());
+        for part in ["baseline", "irl_best"] {
+            assert_eq!(a[part], b[part], "{name}: {part} of summary.json");
+        }
+    }
+    let table = |root: &Path| {
+        let csv = std::fs::read_to_string(root.join("sweep.csv")).unwrap();
+        let mut reader = csv::Reader::from_reader(csv.as_bytes());
+        let headers = reader.headers().unwrap().clone();
+        reader
+            .records()
+            .map(|r| {
+                let r = r.unwrap();
+                headers.iter().zip(r.iter()).filter(|(h, _)| !h.starts_with("wall_time")).map(|(_, v)| v.to_string()).collect::<Vec<_>>()
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(table(&on_slurm), table(&here), "sweep.csv without wall times");
+    println!("whole test: {:.0} s", started.elapsed().as_secs_f64());
+}
