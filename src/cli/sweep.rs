@@ -144,7 +144,11 @@ fn plan(args: PlanArgs) -> anyhow::Result<()> {
         let import = t.import.as_ref().map_or(String::new(), |i| format!(", imports {}", i.file.display()));
         outln!("  {:>3} {} (seed {}{import})", t.index, t.name, t.seed);
     }
-    outln!("run them here with `pedirl sweep run {} --jobs N`, or on Slurm with `pedirl sweep slurm {}`", root.display(), root.display());
+    outln!(
+        "run them here with `pedirl sweep run {} --jobs N`, or on Slurm with `pedirl sweep slurm {}`",
+        root.display(),
+        root.display()
+    );
     Ok(())
 }
 
@@ -254,7 +258,11 @@ fn collect_results(args: CollectArgs) -> anyhow::Result<()> {
         noteln!("not finished ({}): {}", collected.missing.len(), collected.missing.join(", "));
     }
     outln!("  table:   {}", collected.markdown.display());
-    outln!("  csv:     {} (per recording and setting), {} (per task)", collected.csv.display(), collected.tasks_csv.display());
+    outln!(
+        "  csv:     {} (per recording and setting), {} (per task)",
+        collected.csv.display(),
+        collected.tasks_csv.display()
+    );
     for f in &collected.figures {
         outln!("  figure:  {}", f.display());
     }
@@ -294,7 +302,13 @@ fn task(args: TaskArgs) -> anyhow::Result<()> {
         let config = files.config();
         let run_dir = files.run_dir();
         let resume = files.has_checkpoint();
-        let mut argv = vec!["run".into(), "--config".into(), config.into_os_string(), "--out".into(), run_dir.clone().into_os_string()];
+        let mut argv = vec![
+            "run".into(),
+            "--config".into(),
+            config.into_os_string(),
+            "--out".into(),
+            run_dir.clone().into_os_string(),
+        ];
         if resume {
             argv.push("--resume".into());
         }
@@ -321,7 +335,11 @@ fn task(args: TaskArgs) -> anyhow::Result<()> {
                 "task {} done in {:.1} s{}: success {:.0}%, route {:.0}%",
                 task.name,
                 result.wall_time_s,
-                if result.resumed_from > 0 { format!(" (resumed from iteration {})", result.resumed_from) } else { String::new() },
+                if result.resumed_from > 0 {
+                    format!(" (resumed from iteration {})", result.resumed_from)
+                } else {
+                    String::new()
+                },
                 100.0 * result.measures.success_irl,
                 100.0 * result.measures.route_irl
             );

@@ -153,7 +153,9 @@ fn draw_panel(
             vec![(x - half / 2.0, max), (x + half / 2.0, max)],
             vec![(x - half / 2.0, min), (x + half / 2.0, min)],
         ];
-        chart.draw_series(segments.into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(style.line_width)))).map_err(&err)?;
+        chart
+            .draw_series(segments.into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(style.line_width))))
+            .map_err(&err)?;
         let dot = BLACK.filled();
         chart
             .draw_series(sorted.iter().map(|&v| Circle::new((x, v), style.line_width * DOT_SCALE, dot)))
@@ -198,9 +200,14 @@ mod tests {
 
     #[test]
     fn rejects_nan_and_empty_input() {
-        let nan = BoxPlot { title: "t".into(), panels: vec![panel("p", vec![BoxGroup::new("g", vec![f64::NAN])])], columns: 1 };
+        let nan = BoxPlot {
+            title: "t".into(),
+            panels: vec![panel("p", vec![BoxGroup::new("g", vec![f64::NAN])])],
+            columns: 1,
+        };
         assert!(matches!(nan.to_svg(&FigureStyle::default()), Err(PlotError::NonFinite { .. })));
-        let empty = BoxPlot { title: "t".into(), panels: vec![panel("p", vec![BoxGroup::new("g", vec![])])], columns: 1 };
+        let empty =
+            BoxPlot { title: "t".into(), panels: vec![panel("p", vec![BoxGroup::new("g", vec![])])], columns: 1 };
         assert!(matches!(empty.to_svg(&FigureStyle::default()), Err(PlotError::Empty { .. })));
     }
 }

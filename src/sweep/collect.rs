@@ -63,7 +63,13 @@ const COLUMNS: [Column; 14] = [
     column("procrustes_baseline", "Procrustes baseline", |r| m(r).procrustes_baseline, Format::Scientific, false),
     column("procrustes_real", "Procrustes real vs real", |r| m(r).procrustes_real, Format::Scientific, false),
     column("p", "P(f_demo, f_pi)", |r| Some(m(r).p), Format::Scientific, false),
-    column("log_likelihood_calibrated", "held-out LL, calibrated", |r| m(r).log_likelihood_calibrated, Format::Fixed(2), false),
+    column(
+        "log_likelihood_calibrated",
+        "held-out LL, calibrated",
+        |r| m(r).log_likelihood_calibrated,
+        Format::Fixed(2),
+        false,
+    ),
     column("best_iteration", "best iteration", |r| Some(f64::from(m(r).best_iteration)), Format::Fixed(0), false),
     column("wall_time_s", "wall time, s", |r| Some(r.wall_time_s), Format::Fixed(0), true),
 ];
@@ -152,7 +158,8 @@ pub fn collect(plan: &Plan, out: &Path) -> Result<Collected, SweepError> {
     std::fs::create_dir_all(&figures_dir).map_err(|source| SweepError::Write { path: figures_dir.clone(), source })?;
     let mut figures = Vec::new();
     for task in plan.task_names() {
-        let path = figures_dir.join(format!("{}.svg", task.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '.', "_")));
+        let path = figures_dir
+            .join(format!("{}.svg", task.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '.', "_")));
         if box_plot(task, &groups).write_svg(&path, &FigureStyle::default()).is_ok() {
             figures.push(path);
         }
@@ -161,9 +168,16 @@ pub fn collect(plan: &Plan, out: &Path) -> Result<Collected, SweepError> {
         write_bytes_atomically(&path, &bytes).map_err(|source| SweepError::Write { path: path.clone(), source })?;
         Ok(path)
     };
-    let csv = write(out.join("sweep.csv"), groups_csv(&groups).map_err(|message| SweepError::Parse { path: out.join("sweep.csv"), message })?)?;
-    let tasks_csv = write(out.join("tasks.csv"), tasks_csv(&results).map_err(|message| SweepError::Parse { path: out.join("tasks.csv"), message })?)?;
-    let markdown = write(out.join("sweep.md"), markdown(plan, &groups, &results, &missing, &figures, out).into_bytes())?;
+    let csv = write(
+        out.join("sweep.csv"),
+        groups_csv(&groups).map_err(|message| SweepError::Parse { path: out.join("sweep.csv"), message })?,
+    )?;
+    let tasks_csv = write(
+        out.join("tasks.csv"),
+        tasks_csv(&results).map_err(|message| SweepError::Parse { path: out.join("tasks.csv"), message })?,
+    )?;
+    let markdown =
+        write(out.join("sweep.md"), markdown(plan, &groups, &results, &missing, &figures, out).into_bytes())?;
     Ok(Collected { finished: results.len(), planned: plan.tasks.len(), missing, csv, tasks_csv, markdown, figures })
 }
 
@@ -182,7 +196,8 @@ fn box_plot(task: &str, groups: &[Group<'_>]) -> BoxPlot {
 
 fn groups_csv(groups: &[Group<'_>]) -> Result<Vec<u8>, String> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header = vec!["task".to_string(), "setting".into(), "seeds_done".into(), "seeds_planned".into(), "learned".into()];
+    let mut header =
+        vec!["task".to_string(), "setting".into(), "seeds_done".into(), "seeds_planned".into(), "learned".into()];
     for c in &COLUMNS {
         for s in ["min", "median", "max"] {
             header.push(format!("{}_{s}", c.key));
@@ -191,7 +206,13 @@ fn groups_csv(groups: &[Group<'_>]) -> Result<Vec<u8>, String> {
     w.write_record(&header).map_err(|e| e.to_string())?;
     for g in groups {
         let learned = g.results.iter().filter(|r| r.measures.irl_learned == Some(true)).count();
-        let mut row = vec![g.task.to_string(), g.setting.to_string(), g.results.len().to_string(), g.planned.to_string(), learned.to_string()];
+        let mut row = vec![
+            g.task.to_string(),
+            g.setting.to_string(),
+            g.results.len().to_string(),
+            g.planned.to_string(),
+            learned.to_string(),
+        ];
         for c in &COLUMNS {
             match spread(&g.values(c)) {
                 Some((lo, med, hi)) => row.extend([lo, med, hi].map(|v| v.to_string())),
@@ -211,7 +232,8 @@ fn tasks_csv(results: &[TaskResult]) -> Result<Vec<u8>, String> {
     w.write_record(&header).map_err(|e| e.to_string())?;
     for r in results {
         let learned = r.measures.irl_learned.map_or(String::new(), |l| l.to_string());
-        let mut row = vec![r.index.to_string(), r.name.clone(), r.task.clone(), r.setting.clone(), r.seed.to_string(), learned];
+        let mut row =
+            vec![r.index.to_string(), r.name.clone(), r.task.clone(), r.setting.clone(), r.seed.to_string(), learned];
         row.extend(COLUMNS.iter().map(|c| (c.value)(r).map_or(String::new(), |v| v.to_string())));
         row.extend([r.resumed_from.to_string(), r.host.clone()]);
         w.write_record(&row).map_err(|e| e.to_string())?;

@@ -155,7 +155,9 @@ pub fn expand_env(text: &str, lookup: &dyn Fn(&str) -> Option<String>) -> Result
             (Some(value), _) => out.push_str(&value),
             (None, Some(default)) => out.push_str(default),
             (None, None) => {
-                return Err(format!("environment variable {name} is not set (write ${{{name}:-DEFAULT}} for a default)"))
+                return Err(format!(
+                    "environment variable {name} is not set (write ${{{name}:-DEFAULT}} for a default)"
+                ))
             }
         }
         rest = &after[end + 1..];

@@ -142,8 +142,8 @@ impl TaskResult {
     /// Writes `result.json` atomically: from then on the task is done.
     pub fn write(&self, files: &TaskFiles) -> Result<(), SweepError> {
         let path = files.result();
-        let json =
-            serde_json::to_vec_pretty(self).map_err(|e| SweepError::Parse { path: path.clone(), message: e.to_string() })?;
+        let json = serde_json::to_vec_pretty(self)
+            .map_err(|e| SweepError::Parse { path: path.clone(), message: e.to_string() })?;
         write_bytes_atomically(&path, &json).map_err(|source| SweepError::Write { path, source })
     }
 

@@ -11,9 +11,9 @@ use super::file::LoadedSweep;
 use super::task::TaskFiles;
 use super::SweepError;
 use crate::demos::import::TraceFormat;
+use crate::store::atomic::write_bytes_atomically;
 use crate::study::config::set_key;
 use crate::study::{StudyConfig, DEFAULT_DEMOS};
-use crate::store::atomic::write_bytes_atomically;
 
 /// The plan file in a sweep folder.
 pub const PLAN_FILE: &str = "tasks.json";
@@ -201,8 +201,8 @@ impl Plan {
                 }
             }
         }
-        let sweep_file = std::path::absolute(&sweep.path)
-            .map_err(|source| SweepError::Read { path: sweep.path.clone(), source })?;
+        let sweep_file =
+            std::path::absolute(&sweep.path).map_err(|source| SweepError::Read { path: sweep.path.clone(), source })?;
         Ok(Self { version: PLAN_VERSION, sweep_file, root: root.to_path_buf(), tasks })
     }
 
@@ -219,7 +219,10 @@ impl Plan {
             let files = self.files(task);
             let dir = files.dir();
             std::fs::create_dir_all(dir).map_err(|source| SweepError::Write { path: dir.to_path_buf(), source })?;
-            let text = task.config.to_toml().map_err(|e| SweepError::Study { task: task.name.clone(), source: Box::new(e) })?;
+            let text = task
+                .config
+                .to_toml()
+                .map_err(|e| SweepError::Study { task: task.name.clone(), source: Box::new(e) })?;
             write_bytes_atomically(&files.config(), text.as_bytes())
                 .map_err(|source| SweepError::Write { path: files.config(), source })?;
         }
@@ -286,7 +289,8 @@ fn scenario_path(sweep: &LoadedSweep, raw: &str, key: &str) -> Result<PathBuf, S
         return Ok(path);
     }
     let bare = Path::new(raw);
-    if bare.components().count() == 1 && bare.extension().is_none() && crate::scenario::Scenario::shipped(raw).is_some() {
+    if bare.components().count() == 1 && bare.extension().is_none() && crate::scenario::Scenario::shipped(raw).is_some()
+    {
         return Ok(bare.to_path_buf());
     }
     Err(sweep.error(key, format!("{} does not exist and `{raw}` is no shipped scenario", path.display())))
@@ -303,7 +307,7 @@ fn check_keys(sweep: &LoadedSweep, section: &str, keys: &[(String, toml::Value)]
         set_key(&mut table, key, value.clone());
         let text = toml::to_string(&table).map_err(|e| sweep.error(&named, e))?;
         StudyConfig::layered(None, Some((&text, "")), toml::Table::new())
-            .map_err(|e| sweep.error(&named, e.to_string().trim_start_matches(": ")))?;
+            .map_err(|e| sweep.error(&named, study_message(&e)))?;
     }
     Ok(())
 }
@@ -394,7 +398,58 @@ fn setting_config(
     let named = format!("task {task}, setting {setting}");
     let text = toml::to_string(&table).map_err(|e| sweep.error(&named, e))?;
     let config = StudyConfig::layered(None, Some((&text, "")), toml::Table::new())
-        .map_err(|e| sweep.error(&named, e.to_string().trim_start_matches(": ")))?;
+        .map_err(|e| sweep.error(&named, study_message(&e)))?;
     config.irl_params().map_err(|e| sweep.error(&named, e))?;
     Ok(config)
+}
+
+/// What the study says about settings it was given as a nameless file:
+/// the last line of a TOML error (its first lines quote that file, which
+/// the user never wrote).
+fn study_message(e: &crate::study::StudyError) -> String {
+    let text = e.to_string();
+    let text = text.trim_start_matches(": ");
+    text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or(text).trim().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::file::SweepFile;
+
+    fn sweep(text: &str) -> LoadedSweep {
+        let demos = concat!(env!("CARGO_MANIFEST_DIR"), "/data/maze-demos.mcap");
+        let text = format!("{text}\n[[task]]\nname = \"maze\"\ndemos = \"{demos}\"\n");
+        let file: SweepFile = toml::from_str(&text).unwrap();
+        LoadedSweep { path: "s.toml".into(), base: env!("CARGO_MANIFEST_DIR").into(), file }
+    }
+
+    #[test]
+    fn variants_times_grid_times_seeds_in_order() {
+        let s = sweep(
+            "seeds = [0, 1]\n[settings]\nirl.iterations = 3\n[grid]\nirl.learning_rate = [0.3, 0.6]\n\
+             [[variant]]\nname = \"cold\"\nset = { irl.warm_start = false }\n[[variant]]\nname = \"warm\"\n",
+        );
+        let plan = Plan::expand(&s, Path::new("/sweep")).unwrap();
+        let names: Vec<&str> = plan.tasks.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names.len(), 8);
+        assert_eq!(names[0], "000-maze-cold,irl.learning_rate=0.3-s0");
+        assert_eq!(names[7], "007-maze-warm,irl.learning_rate=0.6-s1");
+        let first = &plan.tasks[0].config;
+        assert_eq!((first.irl.iterations, first.irl.learning_rate, first.irl.warm_start, first.seed), (3, 0.3, false, 0));
+        assert!(plan.tasks[7].config.irl.warm_start && plan.tasks[7].config.irl.seed == 1);
+    }
+
+    #[test]
+    fn nothing_varied_is_the_default_setting() {
+        let plan = Plan::expand(&sweep("seeds = [5]"), Path::new("/sweep")).unwrap();
+        assert_eq!(plan.tasks.len(), 1);
+        assert_eq!(plan.tasks[0].setting, DEFAULT_SETTING);
+        assert_eq!(plan.tasks[0].config, {
+            let mut c = StudyConfig::for_protocol(crate::study::Protocol::Fast);
+            c.set_seed(5);
+            c.demos = plan.tasks[0].config.demos.clone();
+            c
+        });
+    }
 }

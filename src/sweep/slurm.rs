@@ -146,13 +146,17 @@ pub fn submit(plan: &Plan, script: &Path, indices: &[usize]) -> Result<Submitted
     // `--parsable` prints `JOBID` or `JOBID;CLUSTER`.
     let job_id = out.trim().split(';').next().unwrap_or_default().to_string();
     if job_id.is_empty() || !job_id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(SweepError::Slurm { command: "sbatch".into(), message: format!("unexpected output `{}`", out.trim()) });
+        return Err(SweepError::Slurm {
+            command: "sbatch".into(),
+            message: format!("unexpected output `{}`", out.trim()),
+        });
     }
     let job = SubmittedJob { job_id, indices: indices.to_vec() };
     let mut jobs = submitted_jobs(plan)?;
     jobs.push(job.clone());
     let path = plan.root.join(SLURM_DIR).join(JOBS_FILE);
-    let json = serde_json::to_vec_pretty(&jobs).map_err(|e| SweepError::Parse { path: path.clone(), message: e.to_string() })?;
+    let json = serde_json::to_vec_pretty(&jobs)
+        .map_err(|e| SweepError::Parse { path: path.clone(), message: e.to_string() })?;
     write_bytes_atomically(&path, &json).map_err(|source| SweepError::Write { path, source })?;
     Ok(job)
 }

@@ -76,7 +76,9 @@ impl TaskFiles {
     /// Forgets an earlier attempt's error.
     pub fn clear_error(&self) -> Result<(), SweepError> {
         match std::fs::remove_file(self.error()) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(SweepError::Write { path: self.error(), source: e }),
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(SweepError::Write { path: self.error(), source: e })
+            }
             _ => Ok(()),
         }
     }

@@ -93,7 +93,13 @@ fn bad_sweep_files_are_refused_naming_the_file_and_key() {
          import = { format = \"juelich\", file = \"missing/bo.txt\" }\n",
         "import.file",
     );
-    refused(&format!("seeds = [0]\n[[task]]\nname = \"x\"\nscenario = \"nowhere.toml\"\ndemos = \"{}\"\n", repo("data/maze-demos.mcap").display()), "scenario");
+    refused(
+        &format!(
+            "seeds = [0]\n[[task]]\nname = \"x\"\nscenario = \"nowhere.toml\"\ndemos = \"{}\"\n",
+            repo("data/maze-demos.mcap").display()
+        ),
+        "scenario",
+    );
     // An environment variable that is not set and has no default.
     refused(
         "seeds = [0]\n[[task]]\nname = \"x\"\ndemos = \"${PEDIRL_SURELY_UNSET_VAR}/a.mcap\"\n",
@@ -149,9 +155,10 @@ fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
     let seeds: Vec<f64> = (0..2)
         .map(|i| {
             let name = format!("00{i}-maze-irl.learning_rate=0.3-s{}", 3 + i);
-            let result: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(out.join("tasks").join(name).join("result.json")).unwrap())
-                    .unwrap();
+            let result: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(out.join("tasks").join(name).join("result.json")).unwrap(),
+            )
+            .unwrap();
             result["measures"]["success_irl"].as_f64().unwrap()
         })
         .collect();
@@ -164,7 +171,10 @@ fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
 
 #[test]
 fn the_recordings_sweep_of_the_docs_plans() {
-    for (var, probe) in [("PEDIRL_HERMES_DIR", common::hermes_file(common::HERMES_BO)), ("PEDIRL_ETH_DIR", common::eth_file("obsmat.txt"))] {
+    for (var, probe) in [
+        ("PEDIRL_HERMES_DIR", common::hermes_file(common::HERMES_BO)),
+        ("PEDIRL_ETH_DIR", common::eth_file("obsmat.txt")),
+    ] {
         if probe.is_none() {
             println!("skipping: {var} data missing");
             return;
@@ -184,7 +194,8 @@ fn the_recordings_sweep_of_the_docs_plans() {
         .success();
     let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
     assert!(stdout.contains("planned 40 tasks (8 tasks x 1 setting x 5 seeds)"), "{stdout}");
-    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("tasks.json")).unwrap()).unwrap();
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("tasks.json")).unwrap()).unwrap();
     assert_eq!(plan["tasks"].as_array().unwrap().len(), 40);
 }
 
@@ -256,7 +267,14 @@ fn a_sweep_on_slurm_resumes_a_requeued_task_and_matches_the_local_run() {
     let on_slurm = dir.path().join("slurm");
     let here = dir.path().join("local");
     for out in [&on_slurm, &here] {
-        pedirl().env("PEDIRL_HERMES_DIR", hermes_dir).args(["sweep", "plan"]).arg(&file).arg("--out").arg(out).assert().success();
+        pedirl()
+            .env("PEDIRL_HERMES_DIR", hermes_dir)
+            .args(["sweep", "plan"])
+            .arg(&file)
+            .arg("--out")
+            .arg(out)
+            .assert()
+            .success();
     }
 
     pedirl().arg("sweep").arg("slurm").arg(&on_slurm).args(["--cpus-per-task", "1", "--mem", "1G"]).assert().success();
@@ -271,7 +289,8 @@ fn a_sweep_on_slurm_resumes_a_requeued_task_and_matches_the_local_run() {
     });
     assert!(!task0.join("result.json").exists(), "task 0 finished before it could be requeued; lengthen SHORT");
     slurm(&["scontrol", "requeue", &victim]);
-    let killed_at = std::fs::read_to_string(task0.join("run/iterations.csv")).map(|t| t.lines().count() - 1).unwrap_or(0);
+    let killed_at =
+        std::fs::read_to_string(task0.join("run/iterations.csv")).map(|t| t.lines().count() - 1).unwrap_or(0);
     println!("requeued {victim} after {killed_at} IRL iterations");
     wait_for("the requeued task to be pending", Duration::from_secs(60), || {
         queue_state(&victim).is_some_and(|s| s == "PENDING")
@@ -281,10 +300,12 @@ fn a_sweep_on_slurm_resumes_a_requeued_task_and_matches_the_local_run() {
     assert!(status.contains("000-maze-default-s0 pending"), "{status}");
     // Slurm holds a requeued job for about two minutes; release it now.
     slurm(&["scontrol", "update", &format!("JobId={victim}"), "StartTime=now"]);
-    let results = |root: &Path| (0..4).all(|i| {
-        let plan = json(&root.join("tasks.json"));
-        root.join("tasks").join(plan["tasks"][i]["name"].as_str().unwrap()).join("result.json").is_file()
-    });
+    let results = |root: &Path| {
+        (0..4).all(|i| {
+            let plan = json(&root.join("tasks.json"));
+            root.join("tasks").join(plan["tasks"][i]["name"].as_str().unwrap()).join("result.json").is_file()
+        })
+    };
     wait_for("the job array", Duration::from_secs(400), || results(&on_slurm) && queue_state(&job_id).is_none());
     let resumed = json(&task0.join("result.json"));
     assert!(resumed["resumed_from"].as_u64().unwrap() >= 1, "task 0 resumed from its checkpoint: {resumed}");
@@ -293,7 +314,14 @@ fn a_sweep_on_slurm_resumes_a_requeued_task_and_matches_the_local_run() {
     pedirl().arg("sweep").arg("collect").arg(&on_slurm).assert().success();
     println!("Slurm part: {:.0} s", started.elapsed().as_secs_f64());
 
-    pedirl().env("PEDIRL_HERMES_DIR", hermes_dir).arg("sweep").arg("run").arg(&here).args(["--jobs", "2"]).assert().success();
+    pedirl()
+        .env("PEDIRL_HERMES_DIR", hermes_dir)
+        .arg("sweep")
+        .arg("run")
+        .arg(&here)
+        .args(["--jobs", "2"])
+        .assert()
+        .success();
     pedirl().arg("sweep").arg("collect").arg(&here).assert().success();
 
     // Every task gave the same numbers on Slurm (one of them killed and
@@ -301,9 +329,15 @@ fn a_sweep_on_slurm_resumes_a_requeued_task_and_matches_the_local_run() {
     let plan = json(&here.join("tasks.json"));
     for task in plan["tasks"].as_array().unwrap() {
         let name = task["name"].as_str().unwrap();
-        let (a, b) = (json(&on_slurm.join("tasks").join(name).join("result.json")), json(&here.join("tasks").join(name).join("result.json")));
+        let (a, b) = (
+            json(&on_slurm.join("tasks").join(name).join("result.json")),
+            json(&here.join("tasks").join(name).join("result.json")),
+        );
         assert_eq!(a["measures"], b["measures"], "{name}: measures");
-        let (a, b) = (json(&on_slurm.join("tasks").join(name).join("run/summary.json")), json(&here.join("tasks").join(name).join("run/summary.json")));
+        let (a, b) = (
+            json(&on_slurm.join("tasks").join(name).join("run/summary.json")),
+            json(&here.join("tasks").join(name).join("run/summary.json")),
+        );
         assert_eq!(a["headline"], b["headline"], "{name}: headline of summary.json");
         assert!(!a["headline"].is_null());
         for part in ["baseline", "irl_best"] {
@@ -318,7 +352,12 @@ fn a_sweep_on_slurm_resumes_a_requeued_task_and_matches_the_local_run() {
             .records()
             .map(|r| {
                 let r = r.unwrap();
-                headers.iter().zip(r.iter()).filter(|(h, _)| !h.starts_with("wall_time")).map(|(_, v)| v.to_string()).collect::<Vec<_>>()
+                headers
+                    .iter()
+                    .zip(r.iter())
+                    .filter(|(h, _)| !h.starts_with("wall_time"))
+                    .map(|(_, v)| v.to_string())
+                    .collect::<Vec<_>>()
             })
             .collect::<Vec<_>>()
     };
