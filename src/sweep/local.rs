@@ -94,23 +94,29 @@ impl LocalRunner {
         }
         let queue = Mutex::new(queue);
         let shared = Mutex::new((on_event, summary));
+        let shared_ref = &shared;
         std::thread::scope(|scope| {
             for _ in 0..self.jobs {
-                scope.spawn(|| loop {
-                    let Some(task) = queue.lock().ok().and_then(|mut q| q.pop_front()) else { break };
-                    let files = plan.files(task);
-                    if let Ok(mut s) = shared.lock() {
-                        (s.0)(LocalEvent::Started { task, resume: files.has_checkpoint() });
-                    }
-                    let begun = Instant::now();
-                    let error = self.run_one(plan, task).err();
-                    let seconds = begun.elapsed().as_secs_f64();
-                    if let Ok(mut s) = shared.lock() {
-                        let (on_event, summary) = &mut *s;
-                        on_event(LocalEvent::Finished { task, seconds, error: error.as_deref() });
-                        match error {
-                            None => summary.finished += 1,
-                            Some(_) => summary.failed.push(task.name.clone()),
+                // The guard is consumed by `and_then`: the queue is not held
+                // while the task runs.
+                let next = || queue.lock().ok().and_then(|mut q| q.pop_front());
+                let shared = shared_ref;
+                scope.spawn(move || {
+                    while let Some(task) = next() {
+                        let files = plan.files(task);
+                        if let Ok(mut s) = shared.lock() {
+                            (s.0)(LocalEvent::Started { task, resume: files.has_checkpoint() });
+                        }
+                        let begun = Instant::now();
+                        let error = self.run_one(plan, task).err();
+                        let seconds = begun.elapsed().as_secs_f64();
+                        if let Ok(mut s) = shared.lock() {
+                            let (on_event, summary) = &mut *s;
+                            on_event(LocalEvent::Finished { task, seconds, error: error.as_deref() });
+                            match error {
+                                None => summary.finished += 1,
+                                Some(_) => summary.failed.push(task.name.clone()),
+                            }
                         }
                     }
                 });

@@ -436,7 +436,10 @@ mod tests {
         assert_eq!(names[0], "000-maze-cold,irl.learning_rate=0.3-s0");
         assert_eq!(names[7], "007-maze-warm,irl.learning_rate=0.6-s1");
         let first = &plan.tasks[0].config;
-        assert_eq!((first.irl.iterations, first.irl.learning_rate, first.irl.warm_start, first.seed), (3, 0.3, false, 0));
+        assert_eq!(
+            (first.irl.iterations, first.irl.learning_rate, first.irl.warm_start, first.seed),
+            (3, 0.3, false, 0)
+        );
         assert!(plan.tasks[7].config.irl.warm_start && plan.tasks[7].config.irl.seed == 1);
     }
 
