@@ -170,6 +170,28 @@ fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
 }
 
 #[test]
+fn a_failed_task_is_reported_with_its_error_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("demos.mcap");
+    std::fs::copy(repo("data/maze-demos.mcap"), &demos).unwrap();
+    let out = dir.path().join("sweep");
+    plan(dir.path(), "one", "seeds = [0]\n[[task]]\nname = \"maze\"\ndemos = \"demos.mcap\"\n", &out).success();
+    // The demonstrations vanish between planning and running.
+    std::fs::remove_file(&demos).unwrap();
+    let run = pedirl().arg("sweep").arg("run").arg(&out).assert().failure();
+    let stderr = String::from_utf8_lossy(&run.get_output().stderr).into_owned();
+    assert!(stderr.contains("FAILED") && stderr.contains("demos.mcap"), "{stderr}");
+    let status = pedirl().arg("sweep").arg("status").arg(&out).assert().success();
+    let stdout = String::from_utf8_lossy(&status.get_output().stdout).into_owned();
+    assert!(
+        stdout.contains("1 failed") && stdout.contains("000-maze-default-s0 failed: ") && stdout.contains("demos.mcap"),
+        "{stdout}"
+    );
+    let collect = pedirl().arg("sweep").arg("collect").arg(&out).assert().failure();
+    assert!(String::from_utf8_lossy(&collect.get_output().stderr).contains("nothing to collect"));
+}
+
+#[test]
 fn the_recordings_sweep_of_the_docs_plans() {
     for (var, probe) in [
         ("PEDIRL_HERMES_DIR", common::hermes_file(common::HERMES_BO)),
