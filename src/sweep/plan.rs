@@ -408,8 +408,15 @@ fn setting_config(
 /// the user never wrote).
 fn study_message(e: &crate::study::StudyError) -> String {
     let text = e.to_string();
-    let text = text.trim_start_matches(": ");
-    text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or(text).trim().to_string()
+    let quoted = |l: &str| {
+        let l = l.trim();
+        l.is_empty()
+            || l.starts_with("TOML parse error")
+            || l.starts_with('|')
+            || l.split_once(" |").is_some_and(|(n, _)| n.chars().all(|c| c.is_ascii_digit()))
+    };
+    let kept: Vec<&str> = text.trim_start_matches(": ").lines().filter(|l| !quoted(l)).map(str::trim).collect();
+    kept.join(" ")
 }
 
 #[cfg(test)]
