@@ -114,8 +114,33 @@ pub fn script(plan: &Plan, indices: &[usize], options: &SlurmOptions) -> String 
     s
 }
 
+impl SlurmOptions {
+    /// Refuses a value that would not stay one `#SBATCH` option (empty,
+    /// or with white space or control characters), naming its flag.
+    pub fn check(&self) -> Result<(), SweepError> {
+        let values = [
+            ("--partition", self.partition.as_deref()),
+            ("--time", self.time.as_deref()),
+            ("--mem", self.mem.as_deref()),
+            ("--job-name", Some(self.job_name.as_str())),
+        ];
+        for (flag, value) in values {
+            if let Some(v) = value {
+                if v.is_empty() || v.chars().any(|c| c.is_whitespace() || c.is_control()) {
+                    return Err(SweepError::Slurm {
+                        command: format!("pedirl sweep slurm {flag}"),
+                        message: format!("{v:?} is not one sbatch value (empty, or with spaces or control characters)"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Writes `DIR/slurm/sweep.sbatch` for `indices`; returns its path.
 pub fn write_script(plan: &Plan, indices: &[usize], options: &SlurmOptions) -> Result<PathBuf, SweepError> {
+    options.check()?;
     let dir = plan.root.join(SLURM_DIR);
     std::fs::create_dir_all(&dir).map_err(|source| SweepError::Write { path: dir.clone(), source })?;
     let path = dir.join(SCRIPT_FILE);
@@ -226,6 +251,15 @@ mod tests {
         assert_eq!(array_ranges(&[0, 1, 2, 3]), "0-3");
         assert_eq!(array_ranges(&[0, 2, 3, 5]), "0,2-3,5");
         assert_eq!(array_ranges(&[7]), "7");
+    }
+
+    #[test]
+    fn an_option_cannot_add_script_lines() {
+        let options =
+            SlurmOptions { time: Some("1:00:00\n#SBATCH --x".into()), job_name: "j".into(), ..Default::default() };
+        assert!(options.check().unwrap_err().to_string().contains("--time"));
+        let fine = SlurmOptions { mem: Some("2G".into()), job_name: "j".into(), ..Default::default() };
+        assert!(fine.check().is_ok());
     }
 
     #[test]
