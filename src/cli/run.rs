@@ -17,10 +17,10 @@ use super::study::{StudyArgs, StudyProgress};
 #[derive(Debug, Args)]
 pub struct RunArgs {
     #[command(flatten)]
-    study: StudyArgs,
+    pub(super) study: StudyArgs,
     /// Output directory.
     #[arg(long, default_value = "runs/study")]
-    out: PathBuf,
+    pub(super) out: PathBuf,
     /// Print the summary (summary.json, with the headline) as JSON on
     /// stdout instead of the text summary.
     #[arg(long)]
