@@ -1,27 +1,50 @@
-//! Arena drawings: walls as thick segments, regions as discs, and many
-//! paths coloured by group.
+//! Arena drawings: walls as the capsules the physics uses, regions as
+//! discs, and many paths coloured by group.
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use plotters::prelude::*;
 
-use super::line::LEGEND_SAMPLE;
-use super::{axes, bounds, legend, padded, render, Chart, Figure, FigureStyle, Labels, PlotError, Span};
+use super::legend::{self, Entry, Swatch};
+use super::{axes, bounds, padded, render, Chart, Figure, FigureStyle, Labels, PlotError, Span, Ticks};
 
 /// Fraction of the arena's extent left blank around it.
 const ARENA_PAD: f64 = 0.03;
 /// Vertices of the polygon that stands for a disc.
 const DISC_VERTICES: usize = 48;
+/// Vertices of the polygon that stands for a wall's round end.
+const CAP_VERTICES: usize = 12;
 /// Opacity of a region's fill.
 const REGION_OPACITY: f64 = 0.35;
 
-/// A wall: the segment from `a` to `b`, `width` metres thick.
+/// A wall: the segment from `a` to `b` swept by a disc of diameter
+/// `width` (a capsule, as the physics and the sensor treat walls).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
     /// First end point.
     pub a: [f64; 2],
     /// Second end point.
     pub b: [f64; 2],
-    /// Thickness, metres (drawn at least one pixel wide).
+    /// Thickness, metres (the centre line is drawn one pixel wide as well,
+    /// so a wall of no thickness stays visible).
     pub width: f64,
+}
+
+impl Segment {
+    /// The outline of the capsule: a half circle around `b`, then one
+    /// around `a`, joined by the two sides.
+    fn capsule(&self) -> Vec<(f64, f64)> {
+        let r = self.width / 2.0;
+        let (dx, dy) = (self.b[0] - self.a[0], self.b[1] - self.a[1]);
+        let along = if dx == 0.0 && dy == 0.0 { 0.0 } else { dy.atan2(dx) };
+        let cap = |centre: [f64; 2], from: f64| {
+            (0..=CAP_VERTICES).map(move |k| {
+                let t = from + PI * k as f64 / CAP_VERTICES as f64;
+                (centre[0] + r * t.cos(), centre[1] + r * t.sin())
+            })
+        };
+        cap(self.b, along - FRAC_PI_2).chain(cap(self.a, along + FRAC_PI_2)).collect()
+    }
 }
 
 /// A named disc on the floor (start region, goal region, ...).
@@ -76,16 +99,27 @@ pub struct PathGroup {
     pub name: String,
     /// Polylines, one per walk.
     pub paths: Vec<Vec<[f64; 2]>>,
+    /// Line width, pixels (`None`: the style's line width).
+    pub line_width: Option<u32>,
 }
 
 impl PathGroup {
-    /// A group from a name and its paths.
+    /// A group from a name and its paths, drawn at the style's line width.
     pub fn new(name: impl Into<String>, paths: Vec<Vec<[f64; 2]>>) -> Self {
-        PathGroup { name: name.into(), paths }
+        PathGroup { name: name.into(), paths, line_width: None }
+    }
+
+    /// The same group drawn `pixels` wide.
+    pub fn with_line_width(mut self, pixels: u32) -> Self {
+        self.line_width = Some(pixels);
+        self
     }
 }
 
-/// An arena with path groups drawn on top, later groups over earlier ones.
+/// An arena with path groups drawn on it. Groups are listed in legend
+/// order and drawn in reverse, so the **first group is on top** (the
+/// reference the others are compared with stays visible). The legend sits
+/// below the plot, never over the arena.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArenaPlot {
     /// Title and axis descriptions.
@@ -106,7 +140,17 @@ pub(super) fn metre_ranges(figure: &str, points: &[[f64; 2]]) -> Result<(Span, S
     }
 }
 
-/// Draws walls and regions (with legend entries for the regions).
+/// The legend entries of the arena's regions.
+pub(super) fn region_entries(arena: &Arena, style: &FigureStyle) -> Vec<Entry> {
+    (arena.regions.iter().enumerate())
+        .map(|(i, r)| {
+            let colour = style.region_colour(i);
+            Entry::new(r.name.as_str(), Swatch::Disc(colour.mix(REGION_OPACITY), colour))
+        })
+        .collect()
+}
+
+/// Draws walls (capsules) and regions (discs).
 pub(super) fn draw_arena(
     chart: &mut Chart<'_, '_>,
     arena: &Arena,
@@ -114,18 +158,11 @@ pub(super) fn draw_arena(
     figure: &str,
 ) -> Result<(), PlotError> {
     let err = PlotError::draw(figure);
-    let (x_pixels, _) = chart.plotting_area().get_pixel_range();
-    let x_range = chart.x_range();
-    let pixels_per_metre = f64::from(x_pixels.end - x_pixels.start) / (x_range.end - x_range.start);
     for wall in &arena.walls {
-        // Rounded to whole pixels: SVG stroke widths are integers here.
-        let width = (wall.width * pixels_per_metre).round().max(1.0) as u32;
-        let stroke = style.wall_colour.stroke_width(width);
+        chart.draw_series(std::iter::once(Polygon::new(wall.capsule(), style.wall_colour.filled()))).map_err(&err)?;
+        let centre = vec![(wall.a[0], wall.a[1]), (wall.b[0], wall.b[1])];
         chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(wall.a[0], wall.a[1]), (wall.b[0], wall.b[1])],
-                stroke,
-            )))
+            .draw_series(std::iter::once(PathElement::new(centre, style.wall_colour.stroke_width(1))))
             .map_err(&err)?;
     }
     for (i, region) in arena.regions.iter().enumerate() {
@@ -133,17 +170,13 @@ pub(super) fn draw_arena(
         let outline = style.region_colour(i).stroke_width(1);
         let ring: Vec<(f64, f64)> = (0..DISC_VERTICES)
             .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / DISC_VERTICES as f64;
+                let a = TAU * k as f64 / DISC_VERTICES as f64;
                 (region.center[0] + region.radius * a.cos(), region.center[1] + region.radius * a.sin())
             })
             .collect();
         let mut closed = ring.clone();
         closed.push(ring[0]);
-        chart
-            .draw_series(std::iter::once(Polygon::new(ring, fill)))
-            .map_err(&err)?
-            .label(region.name.as_str())
-            .legend(move |(x, y)| Circle::new((x + LEGEND_SAMPLE / 2, y), 5, fill));
+        chart.draw_series(std::iter::once(Polygon::new(ring, fill))).map_err(&err)?;
         chart.draw_series(std::iter::once(PathElement::new(closed, outline))).map_err(&err)?;
     }
     Ok(())
@@ -161,26 +194,24 @@ impl Figure for ArenaPlot {
         let path_points = self.groups.iter().flat_map(|g| g.paths.iter().flatten().copied());
         let points: Vec<[f64; 2]> = self.arena.extent_points().chain(path_points).collect();
         let (xs, ys) = metre_ranges(title, &points)?;
-        let height = style.aspect_height(xs.1 - xs.0, ys.1 - ys.0, 0);
+        let width = |g: &PathGroup| g.line_width.unwrap_or(style.line_width);
+        let mut entries: Vec<Entry> = (self.groups.iter().enumerate())
+            .map(|(i, g)| Entry::new(g.name.as_str(), Swatch::Line(style.colour(i).to_rgba(), width(g).max(2))))
+            .collect();
+        entries.extend(region_entries(&self.arena, style));
+        let height = style.aspect_height(xs.1 - xs.0, ys.1 - ys.0, 0) + legend::height(&entries, style, style.width);
         let err = PlotError::draw(title);
         render(title, style.width, height, |root| {
-            let mut chart = axes(root, &self.labels, style, (xs, ys), false)?;
+            let plot = legend::below(root, &entries, style, title)?;
+            let mut chart = axes(&plot, &self.labels, style, (xs, ys), false, Ticks::Decimal)?;
             draw_arena(&mut chart, &self.arena, style, title)?;
-            for (i, group) in self.groups.iter().enumerate() {
-                let line = style.colour(i).mix(style.path_opacity).stroke_width(style.line_width);
-                let legend_line = style.colour(i).stroke_width(style.line_width);
-                for (k, path) in group.paths.iter().enumerate() {
-                    let drawn =
-                        chart.draw_series(LineSeries::new(path.iter().map(|p| (p[0], p[1])), line)).map_err(&err)?;
-                    // One legend entry per group, however many paths it has.
-                    if k == 0 {
-                        drawn
-                            .label(group.name.as_str())
-                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], legend_line));
-                    }
+            for (i, group) in self.groups.iter().enumerate().rev() {
+                let line = style.colour(i).mix(style.path_opacity).stroke_width(width(group));
+                for path in &group.paths {
+                    chart.draw_series(LineSeries::new(path.iter().map(|p| (p[0], p[1])), line)).map_err(&err)?;
                 }
             }
-            legend(&mut chart, style, title)
+            Ok(())
         })
     }
 }
@@ -218,7 +249,51 @@ mod tests {
         for name in ["start", "goal", "real", "learned", "paths"] {
             assert_eq!(texts.iter().filter(|t| *t == name).count(), 1, "{name} in {texts:?}");
         }
-        assert_eq!(svg_count(&svg, "polygon"), 2);
+        // Two walls (capsules) and two regions.
+        assert_eq!(svg_count(&svg, "polygon"), 4);
+    }
+
+    #[test]
+    fn a_wall_is_a_capsule_as_wide_as_the_wall_with_round_ends() {
+        let wall = Segment { a: [0.0, 0.0], b: [2.0, 0.0], width: 0.4 };
+        let outline = wall.capsule();
+        // Every outline point is half the width from the segment.
+        for &(x, y) in &outline {
+            let nearest = x.clamp(0.0, 2.0);
+            assert!(((x - nearest).hypot(y) - 0.2).abs() < 1e-12, "({x}, {y})");
+        }
+        let xs = outline.iter().map(|p| p.0);
+        assert!((xs.clone().fold(f64::INFINITY, f64::min) + 0.2).abs() < 1e-12, "round end beyond a");
+        assert!((xs.fold(f64::NEG_INFINITY, f64::max) - 2.2).abs() < 1e-12, "round end beyond b");
+    }
+
+    #[test]
+    fn the_first_group_is_drawn_last_and_the_legend_is_below_the_plot() {
+        let plot = ArenaPlot {
+            labels: Labels::new("paths", "x (m)", "y (m)"),
+            arena: arena(),
+            groups: vec![
+                PathGroup::new("reference", vec![vec![[1.0, 2.5], [9.0, 2.5]]]),
+                PathGroup::new("learned", vec![vec![[1.0, 3.0], [9.0, 2.0]]]).with_line_width(1),
+            ],
+        };
+        let style = FigureStyle::default();
+        let svg = plot.to_svg(&style).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let lines: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("polyline")).collect();
+        let reference = format!("#{:02X}{:02X}{:02X}", style.palette[0].0, style.palette[0].1, style.palette[0].2);
+        let last = lines.last().unwrap();
+        assert_eq!(last.attribute("stroke"), Some(reference.as_str()), "the reference is on top");
+        assert_eq!(lines[lines.len() - 2].attribute("stroke-width"), Some("1"));
+        let y_of = |text: &str| {
+            doc.descendants()
+                .find(|n| n.has_tag_name("text") && n.text().map(str::trim) == Some(text))
+                .and_then(|n| n.attribute("y")?.parse::<f64>().ok())
+                .unwrap()
+        };
+        for entry in ["reference", "learned", "start", "goal"] {
+            assert!(y_of(entry) > y_of("x (m)"), "{entry} below the x axis description");
+        }
     }
 
     #[test]

@@ -3,8 +3,9 @@
 
 use plotters::prelude::*;
 
-use super::arena::{draw_arena, metre_ranges, Arena};
-use super::{axes, bounds, legend, render, Figure, FigureStyle, Labels, PlotError};
+use super::arena::{draw_arena, metre_ranges, region_entries, Arena};
+use super::legend;
+use super::{axes, bounds, render, Figure, FigureStyle, Labels, PlotError, Ticks};
 
 /// Values on a regular grid of cells covering a rectangle.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,12 +88,15 @@ impl Figure for HeatMap {
         };
         let corners = [[g.x_range.0, g.y_range.0], [g.x_range.1, g.y_range.1]];
         let (xs, ys) = metre_ranges(title, &corners)?;
-        let height = style.aspect_height(xs.1 - xs.0, ys.1 - ys.0, style.colour_bar_width);
+        let entries = region_entries(&self.arena, style);
+        let height = style.aspect_height(xs.1 - xs.0, ys.1 - ys.0, style.colour_bar_width)
+            + legend::height(&entries, style, style.width);
         let err = PlotError::draw(title);
         render(title, style.width, height, |root| {
+            let plot = legend::below(root, &entries, style, title)?;
             let split = style.width.saturating_sub(style.colour_bar_width);
-            let (main, bar) = root.split_horizontally(split);
-            let mut chart = axes(&main, &self.labels, style, (xs, ys), false)?;
+            let (main, bar) = plot.split_horizontally(split);
+            let mut chart = axes(&main, &self.labels, style, (xs, ys), false, Ticks::Decimal)?;
             let cells = (0..g.rows).flat_map(|r| (0..g.columns).map(move |c| (c, r)));
             chart
                 .draw_series(cells.map(|(c, r)| {
@@ -107,9 +111,6 @@ impl Figure for HeatMap {
                 }))
                 .map_err(&err)?;
             draw_arena(&mut chart, &self.arena, style, title)?;
-            if !self.arena.regions.is_empty() {
-                legend(&mut chart, style, title)?;
-            }
 
             let mut scale = ChartBuilder::on(&bar)
                 .caption(self.colour_bar.as_str(), style.label_font())

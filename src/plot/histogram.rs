@@ -2,8 +2,8 @@
 
 use plotters::prelude::*;
 
-use super::line::LEGEND_SAMPLE;
-use super::{axes, bounds, legend, padded, render, Figure, FigureStyle, Labels, PlotError};
+use super::legend::{self, Entry, Swatch};
+use super::{axes, bounds, padded, render, Figure, FigureStyle, Labels, PlotError, Ticks};
 
 /// Fraction of the tallest bar left blank above it.
 const BAR_HEADROOM: f64 = 0.1;
@@ -88,10 +88,20 @@ impl Figure for Histogram {
         let top = heights.iter().flatten().fold(0.0_f64, |a, &b| a.max(b));
         let top = if top > 0.0 { top * (1.0 + BAR_HEADROOM) } else { 1.0 };
         let xs = padded((lo, lo + width * self.bins as f64), BAR_HEADROOM / 2.0);
+        let entries: Vec<Entry> = self
+            .samples
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                Entry::new(s.name.as_str(), Swatch::Bar(style.colour(i).mix(style.bar_opacity), style.colour(i)))
+            })
+            .collect();
+        let height = style.height + legend::height(&entries, style, style.width);
         let err = PlotError::draw(title);
-        render(title, style.width, style.height, |root| {
-            let mut chart = axes(root, &self.labels, style, (xs, (0.0, top)), true)?;
-            for (i, (sample, bars)) in self.samples.iter().zip(&heights).enumerate() {
+        render(title, style.width, height, |root| {
+            let plot = legend::below(root, &entries, style, title)?;
+            let mut chart = axes(&plot, &self.labels, style, (xs, (0.0, top)), true, Ticks::Decimal)?;
+            for (i, bars) in heights.iter().enumerate() {
                 let colour = style.colour(i);
                 let fill = colour.mix(style.bar_opacity).filled();
                 let edge = colour.stroke_width(1);
@@ -99,14 +109,10 @@ impl Figure for Histogram {
                     let x0 = lo + b as f64 * width;
                     [(x0, 0.0), (x0 + width, h)]
                 };
-                chart
-                    .draw_series(bars.iter().enumerate().map(|bar| Rectangle::new(rect(bar), fill)))
-                    .map_err(&err)?
-                    .label(sample.name.as_str())
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + LEGEND_SAMPLE, y + 5)], fill));
+                chart.draw_series(bars.iter().enumerate().map(|bar| Rectangle::new(rect(bar), fill))).map_err(&err)?;
                 chart.draw_series(bars.iter().enumerate().map(|bar| Rectangle::new(rect(bar), edge))).map_err(&err)?;
             }
-            legend(&mut chart, style, title)
+            Ok(())
         })
     }
 }

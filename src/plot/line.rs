@@ -1,13 +1,15 @@
 //! Line charts with several named series.
 
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use super::{axes, bounds, legend, padded, render, Figure, FigureStyle, Labels, PlotError};
+use super::legend::{self, Entry, Swatch};
+use super::{axes, bounds, padded, render, Figure, FigureStyle, Labels, PlotError, Ticks};
 
 /// Fraction of the data range left blank around a line chart's data.
 const LINE_PAD: f64 = 0.05;
-/// Length of a legend's line sample, pixels.
-pub(super) const LEGEND_SAMPLE: i32 = 20;
+/// Length of a vertical marker's dashes and the gaps between them, pixels.
+const DASH: u32 = 6;
 
 /// One named line: `(x, y)` points drawn in order.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,7 +27,17 @@ impl Series {
     }
 }
 
-/// Several series on shared axes, with a legend.
+/// A dashed vertical line across the chart at `x` (the best iteration,
+/// say), with a legend entry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerticalMarker {
+    /// Where, in x units.
+    pub x: f64,
+    /// Legend entry.
+    pub name: String,
+}
+
+/// Several series on shared axes, with a legend below the plot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineChart {
     /// Title and axis descriptions.
@@ -34,12 +46,16 @@ pub struct LineChart {
     pub series: Vec<Series>,
     /// Draw a dot at every point as well as the line.
     pub markers: bool,
+    /// Whole-number ticks on the x axis (iterations, indices, episodes).
+    pub integer_x: bool,
+    /// Dashed vertical lines, drawn in the wall colour.
+    pub vertical_markers: Vec<VerticalMarker>,
 }
 
 impl LineChart {
-    /// A chart without point markers.
+    /// A chart without point markers, vertical markers or integer ticks.
     pub fn new(labels: Labels, series: Vec<Series>) -> Self {
-        LineChart { labels, series, markers: false }
+        LineChart { labels, series, markers: false, integer_x: false, vertical_markers: Vec::new() }
     }
 }
 
@@ -51,28 +67,54 @@ impl Figure for LineChart {
                 return Err(PlotError::non_finite(title, &s.name));
             }
         }
+        if let Some(m) = self.vertical_markers.iter().find(|m| !m.x.is_finite()) {
+            return Err(PlotError::non_finite(title, &m.name));
+        }
         let points = || self.series.iter().flat_map(|s| s.points.iter());
-        let (Some(xs), Some(ys)) = (bounds(points().map(|p| p[0])), bounds(points().map(|p| p[1]))) else {
+        let marker_xs = self.vertical_markers.iter().map(|m| m.x);
+        let (Some(xs), Some(ys)) = (bounds(points().map(|p| p[0]).chain(marker_xs)), bounds(points().map(|p| p[1])))
+        else {
             return Err(PlotError::empty(title, "no points in any series"));
         };
         let (xs, ys) = (padded(xs, LINE_PAD), padded(ys, LINE_PAD));
+        let mut entries: Vec<Entry> = self
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Entry::new(s.name.as_str(), Swatch::Line(style.colour(i).to_rgba(), style.line_width)))
+            .collect();
+        entries.extend(
+            self.vertical_markers
+                .iter()
+                .map(|m| Entry::new(m.name.as_str(), Swatch::Dashed(style.wall_colour.to_rgba()))),
+        );
+        let height = style.height + legend::height(&entries, style, style.width);
         let err = PlotError::draw(title);
-        render(title, style.width, style.height, |root| {
-            let mut chart = axes(root, &self.labels, style, (xs, ys), true)?;
+        let x_ticks = if self.integer_x { Ticks::Integer } else { Ticks::Decimal };
+        render(title, style.width, height, |root| {
+            let plot = legend::below(root, &entries, style, title)?;
+            let mut chart = axes(&plot, &self.labels, style, (xs, ys), true, x_ticks)?;
+            for m in &self.vertical_markers {
+                let line = style.wall_colour.stroke_width(style.line_width);
+                chart
+                    .draw_series(std::iter::once(DashedPathElement::new(
+                        vec![(m.x, ys.0), (m.x, ys.1)],
+                        DASH,
+                        DASH,
+                        line,
+                    )))
+                    .map_err(&err)?;
+            }
             for (i, s) in self.series.iter().enumerate() {
                 let line = style.colour(i).stroke_width(style.line_width);
-                chart
-                    .draw_series(LineSeries::new(s.points.iter().map(|p| (p[0], p[1])), line))
-                    .map_err(&err)?
-                    .label(s.name.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], line));
+                chart.draw_series(LineSeries::new(s.points.iter().map(|p| (p[0], p[1])), line)).map_err(&err)?;
                 if self.markers {
                     let dot = style.colour(i).filled();
                     let radius = style.line_width * 2;
                     chart.draw_series(s.points.iter().map(|p| Circle::new((p[0], p[1]), radius, dot))).map_err(&err)?;
                 }
             }
-            legend(&mut chart, style, title)
+            Ok(())
         })
     }
 }
@@ -97,6 +139,26 @@ mod tests {
             assert!(texts.iter().any(|t| t == label), "{label} in {texts:?}");
         }
         assert!(svg_count(&svg, "polyline") >= 2);
+    }
+
+    #[test]
+    fn integer_ticks_and_a_vertical_marker() {
+        let mut chart = LineChart::new(
+            Labels::new("iterations", "iteration", "value"),
+            // y far from x, so that every small number is an x tick.
+            vec![Series::new("s", vec![[0.0, 100.0], [1.0, 200.0], [2.0, 150.0]])],
+        );
+        chart.integer_x = true;
+        chart.vertical_markers.push(VerticalMarker { x: 1.0, name: "best iteration 1".into() });
+        let svg = chart.to_svg(&FigureStyle::default()).unwrap();
+        let texts = svg_texts(&svg);
+        assert!(texts.iter().any(|t| t == "best iteration 1"), "{texts:?}");
+        // The tick labels of the x axis: 0, 1, 2 and nothing in between.
+        for tick in ["0", "1", "2"] {
+            assert!(texts.iter().any(|t| t == tick), "{tick} in {texts:?}");
+        }
+        let x_ticks: Vec<&String> = texts.iter().filter(|t| t.parse::<f64>().is_ok_and(|v| v < 50.0)).collect();
+        assert!(x_ticks.iter().all(|t| t.parse::<i64>().is_ok()), "{x_ticks:?}");
     }
 
     #[test]

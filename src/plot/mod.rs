@@ -7,9 +7,11 @@
 //! the font; no system font library is needed.
 
 mod arena;
+mod boxplot;
 mod error;
 mod heatmap;
 mod histogram;
+mod legend;
 mod line;
 mod style;
 
@@ -20,10 +22,11 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub use arena::{Arena, ArenaPlot, PathGroup, Region, Segment};
+pub use boxplot::{BoxPanel, BoxPlot};
 pub use error::PlotError;
 pub use heatmap::{Grid, HeatMap};
 pub use histogram::{Histogram, Sample};
-pub use line::{LineChart, Series};
+pub use line::{LineChart, Series, VerticalMarker};
 pub use style::{FigureStyle, Labels};
 
 use crate::store::atomic::write_bytes_atomically;
@@ -62,14 +65,34 @@ where
     Ok(svg)
 }
 
+/// Which ticks an axis gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum Ticks {
+    /// plotters' choice (round decimal numbers).
+    #[default]
+    Decimal,
+    /// Whole numbers only (iterations, indices, episodes).
+    Integer,
+}
+
+/// Most tick labels on an axis.
+const MAX_TICKS: usize = 10;
+
+/// A whole number as a tick label.
+fn integer_label(v: &f64) -> String {
+    format!("{v:.0}")
+}
+
 /// A chart over `xs` x `ys` in `area`, captioned with the labels' title,
-/// its axes described (and a grid drawn when `grid`).
+/// its axes described (and a grid drawn when `grid`), with `x_ticks` on
+/// the x axis.
 fn axes<'a, 'b>(
     area: &'a DrawingArea<SVGBackend<'b>, Shift>,
     labels: &Labels,
     style: &FigureStyle,
     (xs, ys): (Span, Span),
     grid: bool,
+    x_ticks: Ticks,
 ) -> Result<Chart<'a, 'b>, PlotError> {
     let err = PlotError::draw(&labels.title);
     let mut chart = ChartBuilder::on(area)
@@ -84,6 +107,13 @@ fn axes<'a, 'b>(
         if !grid {
             mesh.disable_mesh();
         }
+        if x_ticks == Ticks::Integer {
+            // plotters steps by 1, 2 or 5 times a power of ten; asking for
+            // no more labels than there are whole numbers in the range
+            // makes the step at least 1, so every tick is a whole number.
+            let whole = (xs.1.floor() - xs.0.ceil() + 1.0).max(1.0) as usize;
+            mesh.x_labels(whole.min(MAX_TICKS)).x_label_formatter(&integer_label);
+        }
         mesh.x_desc(labels.x.as_str())
             .y_desc(labels.y.as_str())
             .label_style(style.label_font())
@@ -91,18 +121,6 @@ fn axes<'a, 'b>(
             .map_err(&err)?;
     }
     Ok(chart)
-}
-
-/// Draws the legend box of the labelled series of `chart`.
-fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, style: &FigureStyle, figure: &str) -> Result<(), PlotError> {
-    chart
-        .configure_series_labels()
-        .label_font(style.label_font())
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(PlotError::draw(figure))
 }
 
 /// An interval `(low, high)` on one axis.

@@ -94,7 +94,8 @@ impl Default for FigureStyle {
                 RGBColor(188, 189, 34),
                 RGBColor(23, 190, 207),
             ],
-            region_palette: vec![RGBColor(44, 160, 44), RGBColor(214, 39, 40)],
+            // Start and goal in colours no path group has.
+            region_palette: vec![RGBColor(148, 103, 189), RGBColor(214, 39, 40)],
             wall_colour: RGBColor(40, 40, 40),
             missing_colour: RGBColor(200, 200, 200),
             colour_bar_steps: 64,
