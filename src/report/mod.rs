@@ -265,3 +265,36 @@ pub fn write_study_report(run: &StudyRun, real: &TrajectorySet, out: &Path) -> R
     report.write(out)?;
     Ok(report.headline)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::{Trajectory, TrajectorySource};
+
+    fn set(kinds: &[&str]) -> TrajectorySet {
+        let walk = |(id, kind): (usize, &&str)| {
+            let source = TrajectorySource { origin: "test".into(), kind: kind.to_string() };
+            Trajectory::straight(id as u64, [0.0, 0.0], [1.0, 0.0], 1.0, 10.0, source)
+        };
+        TrajectorySet {
+            trajectories: kinds.iter().enumerate().map(walk).collect(),
+            frame_rate: None,
+            description: String::new(),
+        }
+    }
+
+    #[test]
+    fn the_traces_are_named_by_their_recorded_source() {
+        assert_eq!(TraceKind::of(&set(&["juelich", "juelich"])), TraceKind::Real);
+        assert_eq!(TraceKind::of(&set(&[SYNTH_KIND, SYNTH_KIND])), TraceKind::Synthetic);
+        assert_eq!(TraceKind::of(&set(&[SYNTH_KIND, "eth"])), TraceKind::Mixed);
+        assert_eq!(TraceKind::Synthetic.label(), "synthetic");
+        assert_eq!(TraceKind::Real.traces(), "real traces");
+    }
+
+    #[test]
+    fn the_default_demonstrations_are_synthetic() {
+        let demos = crate::store::mcap::read_trajectories(std::path::Path::new("data/maze-demos.mcap")).unwrap();
+        assert_eq!(TraceKind::of(&demos), TraceKind::Synthetic);
+    }
+}

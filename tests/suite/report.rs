@@ -59,6 +59,70 @@ fn has(texts: &[String], wanted: &str) -> bool {
     texts.iter().any(|t| t.starts_with(wanted))
 }
 
+/// The points of every `tag` element (`points="x,y x,y ..."`) of an SVG.
+fn shape_points(svg: &str, tag: &str) -> Vec<Vec<[f64; 2]>> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name(tag))
+        .map(|n| {
+            let points = n.attribute("points").unwrap_or_default().split_whitespace();
+            points
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    [x.parse().unwrap(), y.parse().unwrap()]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The `y` of the `<text>` whose content starts with `wanted`.
+fn text_y(svg: &str, wanted: &str) -> f64 {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let node =
+        doc.descendants().find(|n| n.has_tag_name("text") && n.text().is_some_and(|t| t.trim().starts_with(wanted)));
+    node.and_then(|n| n.attribute("y")?.parse().ok()).unwrap_or_else(|| panic!("no text {wanted}"))
+}
+
+/// The tick labels of the x axis (plotters centres them; the y axis's are
+/// right-aligned).
+fn x_ticks(svg: &str) -> Vec<String> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("text-anchor") == Some("middle"))
+        .filter_map(|n| Some(n.text()?.trim().to_string()))
+        .filter(|t| t.parse::<f64>().is_ok())
+        .collect()
+}
+
+/// The points of the data lines of a chart: coloured polylines above the
+/// x axis's description `axis` (axes and ticks are black, legend samples
+/// below the plot).
+fn data_lines(svg: &str, axis: &str) -> Vec<Vec<[f64; 2]>> {
+    let below = text_y(svg, axis);
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let coloured: Vec<bool> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .map(|n| n.attribute("stroke") != Some("#000000"))
+        .collect();
+    shape_points(svg, "polyline")
+        .into_iter()
+        .zip(coloured)
+        .filter(|(line, coloured)| *coloured && line.iter().all(|p| p[1] < below))
+        .map(|(line, _)| line)
+        .collect()
+}
+
+/// Colours of the `attribute` of every `tag` element.
+fn colours(svg: &str, tag: &str, attribute: &str) -> std::collections::BTreeSet<String> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name(tag))
+        .filter_map(|n| Some(n.attribute(attribute)?.to_string()))
+        .collect()
+}
+
 #[test]
 fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them() {
     let dir = tempfile::tempdir().unwrap();
@@ -71,33 +135,106 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
     for figure in FIGURES {
         assert!(report.contains(&format!("(figures/{figure})")), "report.md links {figure}");
     }
-    assert!(report.contains("## Metrics") && report.contains("| Procrustes to nearest real"), "{report}");
+    assert!(report.contains("## Metrics") && report.contains("| Procrustes to nearest synthetic"), "{report}");
+
+    // The default maze's demonstrations are `demos synth` walks: the
+    // report says so and never calls them real.
+    assert!(report.contains("synthetic walks") && report.contains("**The demonstrations are synthetic**"), "{report}");
+    assert!(report.contains("| metric | Sarsa baseline | IRL | synthetic |"), "{report}");
+    assert!(!report.contains("real trace") && !report.contains("| real |"), "{report}");
+    // Figure 7 lists the features after the RBFs.
+    assert!(report.contains("| bias | 12 |") && report.contains("| goal | 13 |"), "{report}");
 
     let figures = out.join("report/figures");
     let (texts, svg) = svg_texts(&figures.join("paths.svg"));
-    for label in ["start", "goal", "real (", "Sarsa baseline (greedy) (6)", "IRL (soft policy) (6)"] {
+    for label in ["start", "goal", "synthetic (", "Sarsa baseline (greedy) (6)", "IRL (soft policy) (6)"] {
         assert!(has(&texts, label), "paths.svg: {label} in {texts:?}");
     }
-    // Every drawn path is a polyline: 6 + 6 rollouts plus the real traces.
-    assert!(count(&svg, "polyline") > 2 * COMPARE_ROLLOUTS, "paths.svg polylines");
-    let (texts, _) = svg_texts(&figures.join("convergence-gradient.svg"));
+    // Every drawn path is a translucent polyline: 6 + 6 rollouts plus the
+    // demonstrations (wall centre lines, region outlines and legend samples
+    // are opaque).
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let paths: Vec<_> =
+        doc.descendants().filter(|n| n.has_tag_name("polyline") && n.attribute("opacity") != Some("1")).collect();
+    assert!(paths.len() > 2 * COMPARE_ROLLOUTS, "paths.svg paths");
+    // Walls are capsules (round ends: many points), regions discs.
+    let shapes = shape_points(&svg, "polygon");
+    assert!(shapes.len() >= 6 + 2 && shapes.iter().all(|p| p.len() > 4), "walls and discs as outlines");
+    // The legend lies below the plot: below the x axis's description,
+    // which is below the arena.
+    let axis = text_y(&svg, "x (m)");
+    assert!(shapes.iter().flatten().all(|p| p[1] < axis), "the arena above the x axis description");
+    for entry in ["start", "goal", "synthetic (", "Sarsa baseline", "IRL (soft policy)"] {
+        assert!(text_y(&svg, entry) > axis, "paths.svg: legend entry {entry} over the plot");
+    }
+    // The demonstrations are drawn last (on top), the learned paths thinner.
+    let last = paths.last().unwrap();
+    assert_eq!(last.attribute("stroke-width"), Some("2"), "the demonstrations at full width");
+    let demo_colour = last.attribute("stroke").unwrap();
+    let learned = &paths[..2 * COMPARE_ROLLOUTS];
+    assert!(learned
+        .iter()
+        .all(|n| n.attribute("stroke") != Some(demo_colour) && n.attribute("stroke-width") == Some("1")));
+    // No region is filled in a path group's colour.
+    let path_colours: std::collections::BTreeSet<&str> = paths.iter().filter_map(|n| n.attribute("stroke")).collect();
+    let fills = colours(&svg, "polygon", "fill");
+    assert!(path_colours.iter().all(|c| !fills.contains(*c)), "{path_colours:?} vs {fills:?}");
+
+    let best = {
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        summary["headline"]["best_iteration"].as_u64().unwrap()
+    };
+    let (texts, svg) = svg_texts(&figures.join("convergence-gradient.svg"));
     assert!(has(&texts, "||f_demo - f_pi||") && has(&texts, "standard error of f_pi"), "{texts:?}");
+    assert!(texts.contains(&format!("best iteration {best}")), "{texts:?}");
+    assert_eq!(x_ticks(&svg), ["0", "1"], "iteration ticks");
     let (texts, svg) = svg_texts(&figures.join("convergence-behaviour.svg"));
     assert!(has(&texts, "success rate") && has(&texts, "route `corridor` to the goal"), "{texts:?}");
+    assert!(texts.contains(&format!("best iteration {best}")), "{texts:?}");
     assert!(count(&svg, "circle") >= 4, "one marker per iteration and series");
-    let (texts, _) = svg_texts(&figures.join("feature-curves.svg"));
+    assert_eq!(x_ticks(&svg), ["0", "1"], "iteration ticks");
+
+    // The baseline's learning curve: one point per row of its curve.csv.
+    let curve = std::fs::read_to_string(out.join("baseline/curve.csv")).unwrap();
+    let windows = curve.lines().count() - 1;
+    let (texts, svg) = svg_texts(&figures.join("baseline-curve.svg"));
+    assert!(has(&texts, "Sarsa(lambda) baseline: learning curve") && has(&texts, "success rate"), "{texts:?}");
+    let curves = data_lines(&svg, "episodes trained");
+    assert!(windows >= 2 && curves.len() == 2 && curves.iter().all(|c| c.len() == windows), "{windows} windows");
+    assert!(x_ticks(&svg).iter().all(|t| t.parse::<u64>().is_ok()), "{:?}", x_ticks(&svg));
+
+    // Distributions: three quantities, three groups, counts under the boxes.
+    let (texts, _) = svg_texts(&figures.join("distributions.svg"));
+    for label in ["path length", "time to goal", "smallest wall clearance", "synthetic", "Sarsa baseline", "IRL"] {
+        assert!(has(&texts, label), "distributions.svg: {label} in {texts:?}");
+    }
+    let per_path = format!("n = {COMPARE_ROLLOUTS}");
+    assert!(texts.iter().filter(|t| **t == per_path).count() >= 4, "{texts:?}");
+
+    // Figure 7: the 12 RBF features on whole-number indices.
+    let (texts, svg) = svg_texts(&figures.join("feature-curves.svg"));
     assert!(
-        has(&texts, "f_demo") && has(&texts, "f_pi (fitted)") && texts.iter().any(|t| t.contains("P_random")),
+        has(&texts, "f_demo") && has(&texts, "f_pi (fitted") && texts.iter().any(|t| t.contains("P_random")),
         "{texts:?}"
     );
+    assert!(has(&texts, "RBF feature index (0..11)"), "{texts:?}");
+    let curves = data_lines(&svg, "RBF feature index");
+    assert!(curves.len() == 2 && curves.iter().all(|c| c.len() == 12), "12 RBF points per curve");
+    assert!(x_ticks(&svg).iter().all(|t| t.parse::<u64>().is_ok()), "{:?}", x_ticks(&svg));
+
     let (texts, svg) = svg_texts(&figures.join("reward.svg"));
-    assert!(has(&texts, "R_theta") && has(&texts, "Learned reward"), "{texts:?}");
+    assert!(
+        has(&texts, "R_theta")
+            && has(&texts, "Learned reward")
+            && texts.iter().any(|t| t.contains("walking the demonstrations' way"))
+    );
     // 0.1 m cells over the 14 x 8 m maze, and grey cells inside its walls.
     assert!(count(&svg, "rect") > 140 * 80, "reward.svg cells");
     assert!(svg.contains("#C8C8C8"), "reward.svg marks cells inside walls");
     let (texts, svg) = svg_texts(&figures.join("speeds.svg"));
-    assert!(has(&texts, "real") && has(&texts, "IRL (soft policy)"), "{texts:?}");
-    assert!(count(&svg, "rect") >= 2 * 30, "speeds.svg bars");
+    assert!(has(&texts, "synthetic") && has(&texts, "Sarsa baseline (greedy)") && has(&texts, "IRL (soft policy)"));
+    assert!(count(&svg, "rect") >= 3 * 30, "speeds.svg bars");
 
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let h = &summary["headline"];
