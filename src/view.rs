@@ -9,6 +9,16 @@
 //! per-step speed and reward of every path. Each walker (demonstrations,
 //! baseline, IRL) has its own colour.
 //!
+//! It also carries its layout ([`blueprint`], sent with rerun's blueprint
+//! API and activated when the file is opened): one large 2-D map of
+//! `/world` (all paths, the agents on the time line), and the speed and
+//! reward plots as two time-series views of all paths each. rerun's 2-D
+//! views draw y downwards whatever the data's convention, so `/world` is
+//! logged with a static transform (a half turn about the x axis, which maps
+//! (x, y) to (x, -y)) into the map view's space: the map appears the right
+//! way up (y up, as in the scenario sketches) while every entity keeps the
+//! scenario's coordinates.
+//!
 //! The recording is built in memory, encoded with rerun's own encoder and
 //! written atomically, so a failed run leaves no half-written `.rrd`;
 //! [`read_summary`] decodes a file again with rerun's decoder.
@@ -18,11 +28,12 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
+use ::rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, TimeSeriesView, Vertical};
 use ::rerun::log::{Chunk, ChunkError, LogMsg};
 use ::rerun::sink::SinkFlushError;
 use ::rerun::{
     Boxes2D, Color, Ellipses2D, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder, RecordingStreamError,
-    Scalars, SeriesLines,
+    RotationAxisAngle, Scalars, SeriesLines, Transform3D,
 };
 use re_log_encoding::{DecoderApp, EncodeError, Encoder};
 
@@ -70,6 +81,8 @@ impl Walker {
 pub mod entity {
     use super::Walker;
 
+    /// The scene and every path; carries the transform that shows it y up.
+    pub const WORLD: &str = "/world";
     /// The walls (line strips).
     pub const WALLS: &str = "/world/walls";
     /// The goal disc (outline).
@@ -87,14 +100,19 @@ pub mod entity {
         format!("/world/{}/{id}/agent", walker.name())
     }
 
+    /// Every speed plot.
+    pub const SPEEDS: &str = "/plots/speed";
+    /// Every reward plot.
+    pub const REWARDS: &str = "/plots/reward";
+
     /// The speed plot of trajectory `id`.
     pub fn speed(walker: Walker, id: u64) -> String {
-        format!("/plots/speed/{}/{id}", walker.name())
+        format!("{SPEEDS}/{}/{id}", walker.name())
     }
 
     /// The reward plot of trajectory `id`.
     pub fn reward(walker: Walker, id: u64) -> String {
-        format!("/plots/reward/{}/{id}", walker.name())
+        format!("{REWARDS}/{}/{id}", walker.name())
     }
 }
 
@@ -125,6 +143,8 @@ pub struct RecordingConfig {
     pub path_radius: f32,
     /// Half width of the goal and start outlines, metres.
     pub outline_radius: f32,
+    /// Width of the map view against the plots' column.
+    pub map_share: f32,
 }
 
 impl Default for RecordingConfig {
@@ -141,6 +161,7 @@ impl Default for RecordingConfig {
             start_colour: [120, 120, 120, 255],
             path_radius: 0.02,
             outline_radius: 0.02,
+            map_share: 2.0,
         }
     }
 }
@@ -220,11 +241,17 @@ impl From<crate::study::StudyError> for RerunError {
     }
 }
 
-/// What a recording holds: rows per entity path, static and on a timeline.
+/// What a recording holds: rows per entity path, static and on a timeline,
+/// and the entities of its layout.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct RecordingSummary {
     /// Rows logged per entity path (e.g. `/world/walls`).
     pub entities: BTreeMap<String, EntityRows>,
+    /// Rows per entity path of the blueprint store (the layout: `/viewport`,
+    /// `/container/<id>`, `/view/<id>`, ...).
+    pub blueprint_entities: BTreeMap<String, usize>,
+    /// The file tells the viewer to activate the blueprint when it opens.
+    pub blueprint_activated: bool,
 }
 
 /// Rows logged to one entity.
@@ -242,10 +269,20 @@ impl RecordingSummary {
         self.entities.get(entity).copied().unwrap_or_default()
     }
 
+    /// The rows of the recording's own data and, apart, of its blueprint
+    /// (a store of its own).
     fn of_messages<'m>(messages: impl IntoIterator<Item = &'m LogMsg>) -> Result<Self, ChunkError> {
         let mut summary = Self::default();
         for message in messages {
-            if let LogMsg::ArrowMsg(_, arrow) = message {
+            if let LogMsg::BlueprintActivationCommand(command) = message {
+                summary.blueprint_activated |= command.make_active;
+            }
+            if let LogMsg::ArrowMsg(store, arrow) = message {
+                if store.is_blueprint() {
+                    let chunk = Chunk::from_arrow_msg(arrow)?;
+                    *summary.blueprint_entities.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
+                    continue;
+                }
                 let chunk = Chunk::from_arrow_msg(arrow)?;
                 let rows = summary.entities.entry(chunk.entity_path().to_string()).or_default();
                 if chunk.is_static() {
@@ -265,6 +302,24 @@ pub struct Recording {
     messages: Vec<LogMsg>,
 }
 
+/// The viewer layout of a recording: the map of `/world` on the left (all
+/// paths, walls, start and goal, the agents on the time line), on the right
+/// the speed plot above the reward plot, each with every path's series.
+/// No views are added automatically, so no other panel appears.
+pub fn blueprint(config: &RecordingConfig) -> Blueprint {
+    // The map's space is the root, so that the transform of `/world` (the
+    // y flip) applies.
+    let map = Spatial2DView::new("map (x right, y up; metres)")
+        .with_origin("/")
+        .with_contents([format!("{}/**", entity::WORLD)]);
+    let speed = TimeSeriesView::new("walking speed (m/s)").with_origin(entity::SPEEDS);
+    let reward = TimeSeriesView::new("learned reward per step").with_origin(entity::REWARDS);
+    let plots = Vertical::new([speed.into(), reward.into()]);
+    Blueprint::new(Horizontal::new([map.into(), plots.into()]).with_column_shares([config.map_share, 1.0]))
+        .with_auto_views(false)
+        .with_auto_layout(false)
+}
+
 impl Recording {
     /// Logs the scenario and every path group.
     pub fn build(
@@ -278,6 +333,8 @@ impl Recording {
             // for the file.
             .enabled(true)
             .recording_name(name)
+            // Sent first, and activated when the viewer opens the file.
+            .with_blueprint(blueprint(config))
             .memory()?;
         log_scenario(&rec, scenario, config)?;
         for group in groups {
@@ -337,6 +394,13 @@ fn point(p: [f64; 2]) -> [f32; 2] {
 }
 
 fn log_scenario(rec: &RecordingStream, scenario: &Scenario, config: &RecordingConfig) -> Result<(), RerunError> {
+    // A half turn about x maps (x, y, 0) to (x, -y, 0): the 2-D view, which
+    // draws y downwards, then shows the scenario y up. A rotation, not a
+    // mirror, so nothing is drawn inside out.
+    rec.log_static(
+        entity::WORLD,
+        &Transform3D::from_rotation(RotationAxisAngle::new([1.0, 0.0, 0.0], ::rerun::Angle::from_degrees(180.0))),
+    )?;
     let walls = scenario.wall_segments();
     let strips: Vec<Vec<[f32; 2]>> = walls.iter().map(|w| vec![point(w.a), point(w.b)]).collect();
     let radii: Vec<f32> = walls.iter().map(|w| (w.thickness / 2.0) as f32).collect();
@@ -389,6 +453,8 @@ fn log_path(
 ) -> Result<(), RerunError> {
     let id = trajectory.id;
     let c = colour(config.colour(walker));
+    // The series' name in the plots' legends; the paths on the map carry no
+    // label (dozens of them would pile up in the middle of the map).
     let label = format!("{} {id}", walker.name());
     let bad =
         |sample: usize, problem: &'static str| RerunError::BadSample { walker: walker.name(), id, sample, problem };
@@ -407,7 +473,7 @@ fn log_path(
     let positions: Vec<[f32; 2]> = trajectory.samples.iter().map(|s| point(s.position)).collect();
     rec.log_static(
         entity::path(walker, id),
-        &LineStrips2D::new([positions]).with_colors([c]).with_radii([config.path_radius]).with_labels([label.as_str()]),
+        &LineStrips2D::new([positions]).with_colors([c]).with_radii([config.path_radius]),
     )?;
     let style = SeriesLines::new().with_colors([c]).with_names([label.as_str()]);
     rec.log_static(entity::speed(walker, id), &style)?;
@@ -546,8 +612,24 @@ mod tests {
         assert_eq!(summary.rows(&entity::reward(demo, 2)), rows(1, 0));
         let drawn: Vec<&String> =
             summary.entities.keys().filter(|e| e.starts_with("/world") || e.starts_with("/plots")).collect();
-        assert_eq!(drawn.len(), 3 + 2 * 4, "{drawn:?}");
+        // The world's transform, the scene, and 4 entities per path.
+        assert_eq!(summary.rows(entity::WORLD), rows(1, 0));
+        assert_eq!(drawn.len(), 1 + 3 + 2 * 4, "{drawn:?}");
         assert!(summary.rows(&entity::agent(Walker::Baseline, 7)) == EntityRows::default());
+    }
+
+    #[test]
+    fn carries_an_active_layout_of_one_map_and_two_plots() {
+        let summary = recording().summary().unwrap();
+        assert!(summary.blueprint_activated);
+        let layout = &summary.blueprint_entities;
+        assert!(layout.contains_key("/viewport"), "{layout:?}");
+        let under =
+            |prefix: &str| layout.keys().filter(|e| e.strip_prefix(prefix).is_some_and(|id| !id.contains('/'))).count();
+        assert_eq!(under("/view/"), 3, "map, speed and reward views: {layout:?}");
+        assert_eq!(under("/container/"), 2, "the map beside a column of the two plots: {layout:?}");
+        // None of the layout is counted as the recording's data.
+        assert!(summary.entities.keys().all(|e| !layout.contains_key(e)), "{:?}", summary.entities.keys());
     }
 
     #[test]

@@ -105,8 +105,14 @@ mod with_rerun {
         let file = run.join("replay.rrd");
         assert!(stdout.contains(&format!("wrote {}", file.display())), "{stdout}");
 
-        // rerun's own decoder reads it, with the scene and every path.
+        // rerun's own decoder reads it, with the scene, every path and the
+        // layout (one map view, two plot views), activated on opening.
         let summary = read_summary(&file).unwrap();
+        assert!(summary.blueprint_activated && summary.blueprint_entities.contains_key("/viewport"), "{summary:?}");
+        let views =
+            summary.blueprint_entities.keys().filter(|e| e.matches('/').count() == 2 && e.starts_with("/view/"));
+        assert_eq!(views.count(), 3, "{:?}", summary.blueprint_entities);
+        assert_eq!(summary.rows(entity::WORLD).static_rows, 1, "the transform that shows the map y up");
         for scene in [entity::WALLS, entity::GOAL, entity::START] {
             assert_eq!(summary.rows(scene).static_rows, 1, "{scene}");
         }
@@ -141,7 +147,11 @@ mod with_rerun {
         for (entity, rows) in &summary.entities {
             assert_eq!(printed.get(entity), Some(&(rows.static_rows + rows.temporal_rows)), "{entity}");
         }
-        assert_eq!(printed.len(), summary.entities.len(), "{printed:?}");
+        // rerun prints the blueprint's chunks with the recording's.
+        for (entity, rows) in &summary.blueprint_entities {
+            assert_eq!(printed.get(entity), Some(rows), "blueprint {entity}");
+        }
+        assert_eq!(printed.len(), summary.entities.len() + summary.blueprint_entities.len(), "{printed:?}");
     }
 
     #[test]
