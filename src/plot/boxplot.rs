@@ -142,6 +142,8 @@ fn draw_panel(
     chart
         .configure_mesh()
         .disable_x_mesh()
+        // Only the major lines: the boxes are the data.
+        .light_line_style(TRANSPARENT)
         .x_labels(groups)
         .x_label_formatter(&count_label)
         .y_desc(panel.y.as_str())
