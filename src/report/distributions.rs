@@ -27,7 +27,7 @@ impl PathMeasures {
             let cut = cut_at_goal(t, &scenario.goal);
             let path = positions(&cut);
             let length = polyline_length(&path);
-            if !(length > 0.0) {
+            if length.is_nan() || length <= 0.0 {
                 continue;
             }
             m.path_length.push(length);
