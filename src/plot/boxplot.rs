@@ -1,89 +1,118 @@
-//! Box plots: per named group of values, the box from the first to the
-//! third quartile, the median, whiskers to the smallest and largest value
-//! and every value as a dot (sweeps have a handful of seeds per group, so
-//! the dots say more than outlier rules would). Several panels, each with
-//! its own y axis, share one figure.
+//! Box plots: the distributions of a few samples side by side, in one or
+//! more panels (one per measured quantity), used by the study report and
+//! the sweep aggregate alike.
 
 use plotters::prelude::*;
 
-use super::{bounds, padded, render, Figure, FigureStyle, Labels, PlotError};
+use super::legend::{self, Entry, Swatch};
+use super::{bounds, padded, render, Figure, FigureStyle, PlotError, Sample};
 
-/// Fraction of the value range left blank above and below the data.
+/// Whiskers reach the most extreme value within this many interquartile
+/// ranges of the box (Tukey's rule); values beyond are drawn as dots.
+const WHISKER_IQR: f64 = 1.5;
+/// Half the width of a box, in category units (categories are 1 apart).
+const BOX_HALF_WIDTH: f64 = 0.3;
+/// Fraction of the values' range left blank above and below.
 const BOX_PAD: f64 = 0.08;
-/// Width of a box in units of the group spacing.
-const BOX_WIDTH: f64 = 0.6;
-/// Dot radius as a multiple of the line width.
-const DOT_SCALE: u32 = 2;
+/// Radius of an outlier dot, pixels.
+const OUTLIER_RADIUS: u32 = 3;
 
-/// One named group of values (one box).
-#[derive(Debug, Clone, PartialEq)]
-pub struct BoxGroup {
-    /// Label under the box.
-    pub name: String,
-    /// The values.
-    pub values: Vec<f64>,
-}
-
-impl BoxGroup {
-    /// A group from its label and values.
-    pub fn new(name: impl Into<String>, values: Vec<f64>) -> Self {
-        BoxGroup { name: name.into(), values }
-    }
-}
-
-/// One panel: a box per group on a shared y axis.
+/// One panel: the samples of one quantity.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoxPanel {
-    /// Title and axis descriptions.
-    pub labels: Labels,
-    /// The boxes, left to right.
-    pub groups: Vec<BoxGroup>,
+    /// Caption of the panel (the quantity).
+    pub title: String,
+    /// y-axis description (the unit).
+    pub y: String,
+    /// One sample per group; sample `i` of every panel belongs to group
+    /// `i` (its colour and legend entry come from the first panel).
+    pub samples: Vec<Sample>,
 }
 
-/// Panels of box plots in a grid of `columns` columns, under one title.
+/// Panels of box plots in rows of `columns` under one title, with a legend of the
+/// groups below them. Each box spans the quartiles (linear interpolation),
+/// the bar inside is the median, the whiskers reach the most extreme
+/// values within 1.5 interquartile ranges of the box, and the values
+/// beyond are drawn as dots. Under each box: the number of values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoxPlot {
-    /// Caption of the whole figure.
+    /// Caption above all panels.
     pub title: String,
-    /// The panels, row by row.
+    /// The panels, left to right, row by row.
     pub panels: Vec<BoxPanel>,
-    /// Panels per row.
+    /// Panels per row (at least 1; more than there are panels is one row).
     pub columns: usize,
 }
 
-/// The `q`-quantile of sorted `values` (linear between order statistics).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let at = q * (sorted.len() - 1) as f64;
+/// Quartiles, whiskers and outliers of one sample.
+#[derive(Debug, Clone, PartialEq)]
+struct BoxStats {
+    q1: f64,
+    median: f64,
+    q3: f64,
+    low_whisker: f64,
+    high_whisker: f64,
+    outliers: Vec<f64>,
+}
+
+/// The `q` quantile of sorted `v` (not empty), interpolating linearly
+/// between order statistics (NumPy's default).
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let at = q * (v.len() - 1) as f64;
     let (lo, hi) = (at.floor() as usize, at.ceil() as usize);
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (at - lo as f64)
+    v[lo] + (v[hi] - v[lo]) * (at - lo as f64)
+}
+
+impl BoxStats {
+    /// `None` for an empty sample.
+    fn of(values: &[f64]) -> Option<Self> {
+        let mut v = values.to_vec();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let (q1, median, q3) = (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75));
+        let reach = WHISKER_IQR * (q3 - q1);
+        let inside = || v.iter().copied().filter(|&x| x >= q1 - reach && x <= q3 + reach);
+        Some(BoxStats {
+            q1,
+            median,
+            q3,
+            low_whisker: inside().fold(q1, f64::min),
+            high_whisker: inside().fold(q3, f64::max),
+            outliers: v.iter().copied().filter(|&x| x < q1 - reach || x > q3 + reach).collect(),
+        })
+    }
 }
 
 impl Figure for BoxPlot {
     fn to_svg(&self, style: &FigureStyle) -> Result<String, PlotError> {
         let title = self.title.as_str();
-        for panel in &self.panels {
-            for g in &panel.groups {
-                if g.values.iter().any(|v| !v.is_finite()) {
-                    return Err(PlotError::non_finite(&panel.labels.title, &g.name));
-                }
+        for s in self.panels.iter().flat_map(|p| &p.samples) {
+            if s.values.iter().any(|v| !v.is_finite()) {
+                return Err(PlotError::non_finite(title, &s.name));
             }
         }
-        let drawn: Vec<&BoxPanel> =
-            self.panels.iter().filter(|p| p.groups.iter().any(|g| !g.values.is_empty())).collect();
-        if drawn.is_empty() {
-            return Err(PlotError::empty(title, "no values in any panel"));
-        }
-        let columns = self.columns.clamp(1, drawn.len());
-        let rows = drawn.len().div_ceil(columns);
-        let panel_height = style.height * 3 / 5;
-        let height = style.title_size * 2 + panel_height * rows as u32;
-        let width = style.width.max(style.width / 2 * columns as u32);
+        let Some(first) = self.panels.first() else {
+            return Err(PlotError::empty(title, "no panels"));
+        };
+        let entries: Vec<Entry> = (first.samples.iter().enumerate())
+            .map(|(i, s)| {
+                Entry::new(s.name.as_str(), Swatch::Bar(style.colour(i).mix(style.bar_opacity), style.colour(i)))
+            })
+            .collect();
+        let columns = self.columns.clamp(1, self.panels.len());
+        let rows = self.panels.len().div_ceil(columns);
+        // Rows after the first get 3/5 of a figure's height each.
+        let rows_height = style.height + style.height * 3 / 5 * (rows as u32 - 1);
+        let height = rows_height + legend::height(&entries, style, style.width);
         let err = PlotError::draw(title);
-        render(title, width, height, |root| {
-            let body = root.titled(title, style.title_font()).map_err(&err)?;
-            let areas = body.split_evenly((rows, columns));
-            for (panel, area) in drawn.iter().zip(areas.iter()) {
-                draw_panel(panel, area, style)?;
+        render(title, style.width, height, |root| {
+            let plot = legend::below(root, &entries, style, title)?;
+            let plot = plot.titled(title, style.title_font()).map_err(&err)?;
+            let areas = plot.split_evenly((rows, columns));
+            for (panel, area) in self.panels.iter().zip(&areas) {
+                draw_panel(panel, area, style, title)?;
             }
             Ok(())
         })
@@ -94,71 +123,64 @@ fn draw_panel(
     panel: &BoxPanel,
     area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
     style: &FigureStyle,
+    figure: &str,
 ) -> Result<(), PlotError> {
-    let err = PlotError::draw(&panel.labels.title);
-    let values = || panel.groups.iter().flat_map(|g| g.values.iter().copied());
-    let ys = padded(bounds(values()).unwrap_or((0.0, 1.0)), BOX_PAD);
-    let n = panel.groups.len();
-    let names: Vec<&str> = panel.groups.iter().map(|g| g.name.as_str()).collect();
-    let label_of = |x: &f64| {
+    let err = PlotError::draw(figure);
+    let groups = panel.samples.len().max(1);
+    let ys = bounds(panel.samples.iter().flat_map(|s| s.values.iter().copied())).unwrap_or((0.0, 1.0));
+    let ys = padded(ys, BOX_PAD);
+    let counts: Vec<usize> = panel.samples.iter().map(|s| s.values.len()).collect();
+    let count_label = |x: &f64| {
+        // Ticks sit on whole numbers, one per group.
         let i = x.round();
-        if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < n {
-            names[i as usize].to_string()
+        if i >= 0.0 {
+            counts.get(i as usize).map_or(String::new(), |n| format!("n = {n}"))
         } else {
             String::new()
         }
     };
     let mut chart = ChartBuilder::on(area)
-        .caption(panel.labels.title.as_str(), style.label_font())
+        .caption(panel.title.as_str(), style.label_font())
         .margin(style.margin)
         .x_label_area_size(style.x_label_area)
         .y_label_area_size(style.y_label_area)
-        .build_cartesian_2d(-0.5..(n as f64 - 0.5), ys.0..ys.1)
+        .build_cartesian_2d(-0.5..(groups as f64 - 0.5), ys.0..ys.1)
         .map_err(&err)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(n)
-        .x_label_formatter(&label_of)
-        .x_desc(panel.labels.x.as_str())
-        .y_desc(panel.labels.y.as_str())
+        // Only the major lines: the boxes are the data.
+        .light_line_style(TRANSPARENT)
+        .x_labels(groups)
+        .x_label_formatter(&count_label)
+        .y_desc(panel.y.as_str())
         .label_style(style.label_font())
         .draw()
         .map_err(&err)?;
-    for (i, g) in panel.groups.iter().enumerate() {
-        if g.values.is_empty() {
-            continue;
-        }
-        let mut sorted = g.values.clone();
-        sorted.sort_by(f64::total_cmp);
-        let (min, q1, median, q3, max) = (
-            sorted[0],
-            quantile(&sorted, 0.25),
-            quantile(&sorted, 0.5),
-            quantile(&sorted, 0.75),
-            sorted[sorted.len() - 1],
-        );
-        let x = i as f64;
-        let half = BOX_WIDTH / 2.0;
+    for (i, sample) in panel.samples.iter().enumerate() {
+        let Some(b) = BoxStats::of(&sample.values) else { continue };
         let colour = style.colour(i);
-        let line = colour.stroke_width(style.line_width);
+        let edge = colour.stroke_width(style.line_width);
+        let x = i as f64;
+        let (left, right) = (x - BOX_HALF_WIDTH, x + BOX_HALF_WIDTH);
+        let corners = [(left, b.q1), (right, b.q3)];
         chart
-            .draw_series([Rectangle::new([(x - half, q1), (x + half, q3)], colour.mix(style.bar_opacity).filled())])
+            .draw_series([
+                Rectangle::new(corners, colour.mix(style.bar_opacity).filled()),
+                Rectangle::new(corners, edge),
+            ])
             .map_err(&err)?;
-        chart.draw_series([Rectangle::new([(x - half, q1), (x + half, q3)], line)]).map_err(&err)?;
-        let segments = [
-            vec![(x - half, median), (x + half, median)],
-            vec![(x, q3), (x, max)],
-            vec![(x, min), (x, q1)],
-            vec![(x - half / 2.0, max), (x + half / 2.0, max)],
-            vec![(x - half / 2.0, min), (x + half / 2.0, min)],
+        let cap = BOX_HALF_WIDTH / 2.0;
+        let lines = [
+            vec![(left, b.median), (right, b.median)],
+            vec![(x, b.q3), (x, b.high_whisker)],
+            vec![(x, b.q1), (x, b.low_whisker)],
+            vec![(x - cap, b.high_whisker), (x + cap, b.high_whisker)],
+            vec![(x - cap, b.low_whisker), (x + cap, b.low_whisker)],
         ];
+        chart.draw_series(lines.into_iter().map(|l| PathElement::new(l, edge))).map_err(&err)?;
         chart
-            .draw_series(segments.into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(style.line_width))))
-            .map_err(&err)?;
-        let dot = BLACK.filled();
-        chart
-            .draw_series(sorted.iter().map(|&v| Circle::new((x, v), style.line_width * DOT_SCALE, dot)))
+            .draw_series(b.outliers.iter().map(|&v| Circle::new((x, v), OUTLIER_RADIUS, colour.stroke_width(1))))
             .map_err(&err)?;
     }
     Ok(())
@@ -166,48 +188,44 @@ fn draw_panel(
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_svg::{svg_count, svg_texts};
+    use super::super::test_svg::svg_texts;
     use super::*;
 
-    fn panel(title: &str, groups: Vec<BoxGroup>) -> BoxPanel {
-        BoxPanel { labels: Labels::new(title, "setting", "value"), groups }
+    #[test]
+    fn quartiles_whiskers_and_outliers() {
+        let b = BoxStats::of(&[5.0, 1.0, 2.0, 3.0, 4.0, 100.0]).unwrap();
+        assert_eq!((b.q1, b.median, b.q3), (2.25, 3.5, 4.75));
+        assert_eq!((b.low_whisker, b.high_whisker), (1.0, 5.0));
+        assert_eq!(b.outliers, vec![100.0]);
+        assert_eq!(BoxStats::of(&[]), None);
+        let one = BoxStats::of(&[2.0]).unwrap();
+        assert_eq!((one.q1, one.median, one.q3, one.low_whisker, one.high_whisker), (2.0, 2.0, 2.0, 2.0, 2.0));
     }
 
     #[test]
-    fn draws_a_box_and_a_dot_per_value_with_the_group_labels() {
-        let plot = BoxPlot {
-            title: "bo-050".into(),
-            panels: vec![
-                panel("success", vec![BoxGroup::new("default", vec![1.0, 0.5, 0.75])]),
-                panel("length ratio", vec![BoxGroup::new("a", vec![1.0, 1.1]), BoxGroup::new("b", vec![0.9])]),
-            ],
-            columns: 2,
+    fn one_box_per_sample_and_panel_with_counts_and_a_legend() {
+        let panel = |title: &str| BoxPanel {
+            title: title.into(),
+            y: "m".into(),
+            samples: vec![Sample::new("a", vec![1.0, 2.0, 3.0]), Sample::new("b", vec![])],
         };
+        let plot = BoxPlot { title: "distributions".into(), panels: vec![panel("length"), panel("time")], columns: 2 };
         let svg = plot.to_svg(&FigureStyle::default()).unwrap();
         let texts = svg_texts(&svg);
-        for label in ["bo-050", "success", "length ratio", "default", "a", "b"] {
-            assert!(texts.iter().any(|t| t == label), "{label} in {texts:?}");
+        for t in ["distributions", "length", "time", "a", "b"] {
+            assert_eq!(texts.iter().filter(|x| *x == t).count(), 1, "{t} in {texts:?}");
         }
-        assert_eq!(svg_count(&svg, "circle"), 6, "one dot per value");
-    }
-
-    #[test]
-    fn quartiles_interpolate() {
-        assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.25), 2.0);
-        assert_eq!(quantile(&[1.0, 2.0], 0.5), 1.5);
-        assert_eq!(quantile(&[7.0], 0.75), 7.0);
-    }
-
-    #[test]
-    fn rejects_nan_and_empty_input() {
-        let nan = BoxPlot {
-            title: "t".into(),
-            panels: vec![panel("p", vec![BoxGroup::new("g", vec![f64::NAN])])],
+        assert_eq!(texts.iter().filter(|t| *t == "n = 3").count(), 2, "{texts:?}");
+        assert_eq!(texts.iter().filter(|t| *t == "n = 0").count(), 2, "{texts:?}");
+        let bad = BoxPlot {
+            title: "bad".into(),
+            panels: vec![BoxPanel {
+                title: "x".into(),
+                y: String::new(),
+                samples: vec![Sample::new("s", vec![f64::NAN])],
+            }],
             columns: 1,
         };
-        assert!(matches!(nan.to_svg(&FigureStyle::default()), Err(PlotError::NonFinite { .. })));
-        let empty =
-            BoxPlot { title: "t".into(), panels: vec![panel("p", vec![BoxGroup::new("g", vec![])])], columns: 1 };
-        assert!(matches!(empty.to_svg(&FigureStyle::default()), Err(PlotError::Empty { .. })));
+        assert!(matches!(bad.to_svg(&FigureStyle::default()), Err(PlotError::NonFinite { .. })));
     }
 }

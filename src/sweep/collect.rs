@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use super::measures::{Measures, TaskResult};
 use super::plan::Plan;
 use super::SweepError;
-use crate::plot::{BoxGroup, BoxPanel, BoxPlot, Figure, FigureStyle, Labels};
+use crate::plot::{BoxPanel, BoxPlot, Figure, FigureStyle, Sample};
 use crate::store::atomic::write_bytes_atomically;
 
 /// How a measure is written in `sweep.md`.
@@ -187,8 +187,9 @@ fn box_plot(task: &str, groups: &[Group<'_>]) -> BoxPlot {
         .iter()
         .filter(|c| c.plotted)
         .map(|c| BoxPanel {
-            labels: Labels::new(c.header, "setting", c.header),
-            groups: mine.iter().map(|g| BoxGroup::new(g.setting, g.values(c))).collect(),
+            title: c.header.into(),
+            y: c.header.into(),
+            samples: mine.iter().map(|g| Sample::new(g.setting, g.values(c))).collect(),
         })
         .collect();
     BoxPlot { title: format!("{task}: over seeds, per setting"), panels, columns: 3 }
