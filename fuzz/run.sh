@@ -18,7 +18,7 @@ set -euo pipefail
 SECS="${1:-60}"
 FUZZ_DIR="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(dirname "$FUZZ_DIR")"
-TARGETS="${FUZZ_TARGETS:-import_juelich import_csv import_eth import_mcap scenario qfunction checkpoint}"
+TARGETS="${FUZZ_TARGETS:-import_juelich import_csv import_eth import_mcap scenario scenario_time resample replay qfunction checkpoint}"
 # Memory and time limits per input: a slow or hungry input is a finding.
 RSS_LIMIT_MB=2048
 TIMEOUT_S=10
@@ -97,8 +97,11 @@ for t in $TARGETS; do
     log="artifacts/$t.log"
     find "artifacts/$t" -type f | sort > "$log.before"
     # One process (no -jobs/-fork): one core of the shared machine.
+    # scenario_time grows scenarios of thousands of segments: longer inputs.
+    extra=()
+    [ "$t" = scenario_time ] && extra=(-max_len=65536)
     cargo +nightly fuzz run --sanitizer none "$t" "corpus/$t" -- \
-        -max_total_time="$SECS" -rss_limit_mb="$RSS_LIMIT_MB" -timeout="$TIMEOUT_S" \
+        -max_total_time="$SECS" "${extra[@]}" -rss_limit_mb="$RSS_LIMIT_MB" -timeout="$TIMEOUT_S" \
         -print_final_stats=1 > "$log" 2>&1 || true
     execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{s += $2} END {print s + 0}')
     new=$(find "artifacts/$t" -type f | sort | comm -13 "$log.before" -)

@@ -208,11 +208,15 @@ impl StudyProgress {
             StudyEvent::BaselineReused { dir } => {
                 noteln!("using the Sarsa(lambda) baseline already trained in {}", dir.display());
             }
-            StudyEvent::BaselineStarted { episodes, dir } => {
-                noteln!("training the Sarsa(lambda) baseline ({episodes} episodes) into {}", dir.display());
+            StudyEvent::BaselineStarted { episodes, dir, resumed } => {
+                let what = if resumed { "resuming" } else { "training" };
+                noteln!("{what} the Sarsa(lambda) baseline ({episodes} episodes) in {}", dir.display());
                 self.bar = Some(super::progress_bar(episodes, "baseline episodes"));
             }
             StudyEvent::BaselineProgress { done } => self.with_bar(|b| b.set_position(done)),
+            StudyEvent::IrlReused { dir } => {
+                noteln!("IRL had finished in {}; redoing the comparison, summary and report", dir.display());
+            }
             StudyEvent::IrlStarted { iterations } => {
                 self.bar = Some(super::progress_bar(u64::from(iterations), "iterations"));
             }

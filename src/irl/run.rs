@@ -163,6 +163,34 @@ pub const ITERATIONS_JSONL_FILE: RunFile = RunFile::new("iterations.jsonl");
 pub const BEST_DIR: RunFile = RunFile::new("best");
 /// `best/reward.json`: the best iteration's [`LearnedReward`].
 pub const REWARD_FILE: RunFile = RunFile::new("reward.json");
+/// `irl-finished.json`: the [`IrlSummary`] of a finished loop, so that a
+/// study killed after it (in its comparison, summary or report) resumes
+/// without running IRL again.
+pub const FINISHED_FILE: RunFile = RunFile::new("irl-finished.json");
+
+/// What `irl-finished.json` holds: the summary of the finished loop and
+/// what it was run on, checked before a resume reuses it.
+#[derive(Debug, Serialize, Deserialize)]
+struct FinishedIrl {
+    /// [`Scenario::fingerprint`] of the scenario it ran in.
+    scenario_fingerprint: u64,
+    /// [`Demonstrations::fingerprint`] of all its demonstrations.
+    demonstrations: u64,
+    /// Its summary, as the uninterrupted run returned it.
+    summary: IrlSummary,
+}
+
+/// How far the IRL run in a directory got, as `--resume` finds it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IrlProgressOnDisk {
+    /// No checkpoint and no finished loop: nothing to resume (a run killed
+    /// before its first checkpoint starts again).
+    NotStarted,
+    /// A checkpoint: the loop resumes from it.
+    Checkpointed,
+    /// The loop finished (`irl-finished.json`): resuming reads its summary.
+    Finished,
+}
 
 /// Files of an IRL run directory.
 #[derive(Debug, Clone)]
@@ -195,6 +223,20 @@ impl IrlFiles {
     /// Checkpoint files.
     pub fn checkpoint(&self) -> Checkpoint {
         Checkpoint::new(self.dir.path(), "irl", CHECKPOINT_VERSION)
+    }
+    /// `irl-finished.json`.
+    pub fn finished(&self) -> PathBuf {
+        self.dir.file(FINISHED_FILE)
+    }
+    /// How far the run in this directory got.
+    pub fn progress_on_disk(&self) -> IrlProgressOnDisk {
+        if self.finished().is_file() {
+            IrlProgressOnDisk::Finished
+        } else if self.checkpoint().state_path().is_file() {
+            IrlProgressOnDisk::Checkpointed
+        } else {
+            IrlProgressOnDisk::NotStarted
+        }
     }
 }
 
@@ -234,6 +276,17 @@ pub fn run_irl_locked(
     let checkpoint = files.checkpoint();
     let q_spec = scenario.q_spec();
     let fingerprint = q_spec.scenario_fingerprint;
+
+    if resume && files.progress_on_disk() == IrlProgressOnDisk::Finished {
+        let summary = read_finished(&files, config, fingerprint, demos.fingerprint())?;
+        // A kill between writing the summary and removing the checkpoint
+        // leaves both.
+        checkpoint.remove()?;
+        return Ok(summary);
+    }
+    // A new run: a finished loop of an earlier run in this directory is
+    // not this one's.
+    remove_if_present(&files.finished())?;
 
     // The split is drawn from the seed, so a resumed run holds out the same
     // demonstrations.
@@ -307,14 +360,12 @@ pub fn run_irl_locked(
             }
         }
     }
-    checkpoint.remove()?;
-
     let wall_time_s = started.elapsed().as_secs_f64();
     let tail = &state.records[state.records.len().saturating_sub(10)..];
     let mean = |f: &dyn Fn(&IterationRecord) -> f64| tail.iter().map(f).sum::<f64>() / tail.len().max(1) as f64;
     let best = state.best.clone().ok_or_else(|| IrlError::Config("no iteration completed".into()))?;
     let done_now = config.iterations - first;
-    Ok(IrlSummary {
+    let summary = IrlSummary {
         scenario: scenario.name.clone(),
         iterations: config.iterations,
         resumed_from: first,
@@ -329,7 +380,56 @@ pub fn run_irl_locked(
         wall_time_s,
         seconds_per_iteration: wall_time_s / f64::from(done_now.max(1)),
         config: config.clone(),
-    })
+    };
+    // The summary first, then the checkpoint goes: a kill between the two
+    // leaves both, and resume takes the finished loop.
+    let finished = FinishedIrl {
+        scenario_fingerprint: fingerprint,
+        demonstrations: demos.fingerprint(),
+        summary: summary.clone(),
+    };
+    let path = files.finished();
+    let json = serde_json::to_vec_pretty(&finished).map_err(|e| io_at(&path)(std::io::Error::other(e)))?;
+    write_bytes_atomically(&path, &json).map_err(io_at(&path))?;
+    checkpoint.remove()?;
+    Ok(summary)
+}
+
+/// Reads `irl-finished.json` and checks that it is the loop asked for:
+/// the same scenario, settings and demonstrations.
+fn read_finished(
+    files: &IrlFiles,
+    config: &IrlConfig,
+    scenario_fingerprint: u64,
+    demonstrations: u64,
+) -> Result<IrlSummary, IrlRunError> {
+    let path = files.finished();
+    let refuse = |reason: String| CheckpointError::Refused { file: path.display().to_string(), reason };
+    let bytes = std::fs::read(&path).map_err(io_at(&path))?;
+    let finished: FinishedIrl =
+        serde_json::from_slice(&bytes).map_err(|e| refuse(format!("not a finished IRL run: {e}")))?;
+    if finished.scenario_fingerprint != scenario_fingerprint {
+        return Err(refuse("it belongs to another scenario".into()).into());
+    }
+    if finished.summary.config != *config {
+        return Err(refuse("the IRL settings differ from the finished run's".into()).into());
+    }
+    if finished.demonstrations != demonstrations {
+        return Err(refuse(
+            "the demonstrations differ from the finished run's (another --demos file, or the same file changed)"
+                .into(),
+        )
+        .into());
+    }
+    Ok(finished.summary)
+}
+
+/// Removes `path` unless it is absent.
+fn remove_if_present(path: &Path) -> Result<(), IrlRunError> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io_at(path)(e)),
+        _ => Ok(()),
+    }
 }
 
 /// Where each iteration's forward solve starts: with a warm start, from the

@@ -113,7 +113,9 @@ pub struct TrainingSummary {
     pub resumed_from: u64,
     /// Wall time of this invocation's training, seconds.
     pub wall_time_s: f64,
-    /// Environment steps of this invocation's training.
+    /// Environment steps of all the episodes trained (those before a
+    /// resume included, so that a resumed run reports what an uninterrupted
+    /// one does).
     pub env_steps: u64,
     /// Training steps per second (this invocation).
     pub steps_per_second: f64,
@@ -133,6 +135,11 @@ struct TrainingState {
     options: TrainingOptions,
     curve: LearningCurve,
     recent: Vec<EpisodeRecord>,
+    /// Environment steps of the episodes before the checkpoint, so that a
+    /// resumed run's summary counts them as an uninterrupted one does
+    /// (absent in older checkpoints: counted from the resume on).
+    #[serde(default)]
+    env_steps: u64,
 }
 
 /// The per-episode facts the summary needs, kept for the last episodes.
@@ -241,7 +248,7 @@ pub fn train_sarsa(
     let _lock = DirLock::acquire(dir)?;
 
     let checkpoint = files.checkpoint();
-    let (q, mut curve, first, mut recent) = if resume {
+    let (q, mut curve, first, mut recent, mut env_steps) = if resume {
         let (next_episode, state, q): (u64, TrainingState, QFunction) = checkpoint.load(scenario.fingerprint())?;
         if state.options != *options {
             return Err(SessionError::Checkpoint(CheckpointError::Refused {
@@ -252,16 +259,16 @@ pub fn train_sarsa(
             }));
         }
         q.check_fits(&scenario.q_spec(), &checkpoint.q_path(next_episode).display().to_string())?;
-        (q, state.curve, next_episode, state.recent)
+        (q, state.curve, next_episode, state.recent, state.env_steps)
     } else {
-        (QFunction::new(&scenario.q_spec()), LearningCurve::new(options.window), 0, Vec::new())
+        (QFunction::new(&scenario.q_spec()), LearningCurve::new(options.window), 0, Vec::new(), 0)
     };
     let mut learner = SarsaLambda::new(options.sarsa.clone(), q, scenario.routes());
     let mut env = Env::new(&scenario.world());
     let checkpoint_every = round_up(options.checkpoint_every, options.window);
 
     let started = Instant::now();
-    let mut env_steps = 0u64;
+    let steps_before = env_steps;
     let mut failure: Option<SessionError> = None;
     let keep = options.last_episodes.max(1) as usize;
     train(&mut learner, &mut env, first, options.episodes, options.seed, |learner, stats| {
@@ -278,7 +285,8 @@ pub fn train_sarsa(
                 failure = Some(SessionError::Diverged { episode: done });
                 return;
             }
-            let state = TrainingState { options: options.clone(), curve: curve.clone(), recent: recent.clone() };
+            let state =
+                TrainingState { options: options.clone(), curve: curve.clone(), recent: recent.clone(), env_steps };
             if let Err(e) = checkpoint.save(done, scenario.fingerprint(), &state, learner.q_function()) {
                 failure = Some(e.into());
             }
@@ -319,7 +327,7 @@ pub fn train_sarsa(
         resumed_from: first,
         wall_time_s,
         env_steps,
-        steps_per_second: env_steps as f64 / wall_time_s.max(f64::MIN_POSITIVE),
+        steps_per_second: (env_steps - steps_before) as f64 / wall_time_s.max(f64::MIN_POSITIVE),
         mean_path_length: last_window.mean_success_path_length,
         last_window,
         greedy_evaluation,

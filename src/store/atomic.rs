@@ -21,7 +21,8 @@ pub const TEMP_SUFFIX: &str = ".tmp";
 /// Test hook (only in builds with the `test-hooks` feature, which test
 /// builds turn on), inert unless set: `PEDIRL_TEST_PAUSE_IN_WRITE=<file name>`
 /// or `<file name>:<n>` stops the first (or n-th) atomic write of a file of
-/// that name halfway: the temporary file is cut to half its length and
+/// that name halfway (the name `*` stands for any file, so `*:<n>` stops the
+/// n-th atomic write of the run, whatever it writes): the temporary file is cut to half its length and
 /// synced, `pedirl: paused in the write of <path>` goes to stderr, and the
 /// process sleeps until it is killed. `tests/interruption.rs` uses it to
 /// SIGKILL a run in the middle of a checkpoint write.
@@ -101,7 +102,8 @@ pub(crate) fn pause_if_requested(path: &Path, tmp: &File) -> io::Result<()> {
         Some((name, n)) => (name, n.parse().unwrap_or(1)),
         None => (&*spec, 1),
     };
-    if path.file_name().and_then(|n| n.to_str()) != Some(name)
+    let named = name == "*" || path.file_name().and_then(|n| n.to_str()) == Some(name);
+    if !named
         || WRITES_OF_NAME.fetch_add(1, Ordering::SeqCst) + 1 != nth
     {
         return Ok(());

@@ -151,10 +151,12 @@ impl Checkpoint {
         Ok((head.step, state))
     }
 
-    /// Removes the checkpoint files (a finished run needs none).
+    /// Removes the checkpoint files (a finished run needs none): the state
+    /// first, so that a kill in between never leaves a state naming a
+    /// removed Q file.
     pub fn remove(&self) -> Result<(), CheckpointError> {
-        let mut files = self.q_files();
-        files.push(self.state_path());
+        let mut files = vec![self.state_path()];
+        files.extend(self.q_files());
         for f in files {
             if f.exists() {
                 std::fs::remove_file(&f).map_err(|e| self.io(&f, e))?;

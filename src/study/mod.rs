@@ -27,7 +27,7 @@ pub use summary::StudySummary;
 
 use crate::demos::replay::ReplayError;
 use crate::irl::{
-    run_irl_locked, Demonstrations, IrlError, IrlModel, IrlParams, IrlRunError, IterationRecord, LearnedPolicy,
+    run_irl_locked, Demonstrations, IrlError, IrlProgressOnDisk, IrlModel, IrlParams, IrlRunError, IterationRecord, LearnedPolicy,
     LearnedReward, Prototypes,
 };
 use crate::learners::rollout::record_episodes;
@@ -164,6 +164,12 @@ pub enum StudyError {
     /// Another run holds the directory.
     #[error(transparent)]
     Lock(#[from] LockError),
+    /// `--resume` into a directory that does not exist.
+    #[error("{dir}: nothing to resume (no such directory); start the study without --resume")]
+    NothingToResume {
+        /// The output directory.
+        dir: String,
+    },
     /// No baseline Q-function where the study says it is.
     #[error("no baseline Q-function: neither {recorded} (the run's baseline_dir) nor {local} exists")]
     NoBaseline {
@@ -202,12 +208,14 @@ pub enum StudyEvent<'a> {
         /// Its directory.
         dir: &'a Path,
     },
-    /// The baseline's training starts.
+    /// The baseline's training starts (or goes on from its checkpoint).
     BaselineStarted {
         /// Episodes to train.
         episodes: u64,
         /// Where.
         dir: &'a Path,
+        /// True when it resumes from the checkpoint of an interrupted run.
+        resumed: bool,
     },
     /// Baseline episodes done (every 100 episodes).
     BaselineProgress {
@@ -216,6 +224,12 @@ pub enum StudyEvent<'a> {
     },
     /// The baseline's training ended.
     BaselineFinished,
+    /// The IRL loop of an interrupted study had finished: its results in
+    /// `dir` are used, and the study goes on with the comparison.
+    IrlReused {
+        /// The run directory.
+        dir: &'a Path,
+    },
     /// The IRL loop starts.
     IrlStarted {
         /// Iterations.
@@ -302,9 +316,17 @@ impl Study {
     ) -> Result<(StudySummary, DirLock), StudyError> {
         let scenario = &self.scenario;
         let files = StudyFiles::new(out);
+        if resume && !out.is_dir() {
+            return Err(StudyError::NothingToResume { dir: out.display().to_string() });
+        }
         std::fs::create_dir_all(out).map_err(|source| StudyError::Write { file: out.display().to_string(), source })?;
         let lock = DirLock::acquire(out)?;
-        if resume {
+        // Where an interrupted study stopped: in the baseline (its own
+        // checkpoint, in `baseline/`), in the IRL loop (`checkpoint.json`),
+        // or after it (`irl-finished.json`: the comparison, summary and
+        // report are redone, IRL is not).
+        let irl_progress = if resume { files.irl().progress_on_disk() } else { IrlProgressOnDisk::NotStarted };
+        if irl_progress == IrlProgressOnDisk::Checkpointed {
             // Refuse a checkpoint of another scenario or version before the
             // baseline is trained (the state itself is checked by the run).
             files
@@ -322,8 +344,11 @@ impl Study {
                 if reusable_baseline(&dir, options)? {
                     on_event(StudyEvent::BaselineReused { dir: &dir });
                 } else {
-                    on_event(StudyEvent::BaselineStarted { episodes: options.episodes, dir: &dir });
-                    train_sarsa(scenario, options, &dir, false, &mut |done, _, _| {
+                    // A baseline killed after its first checkpoint goes on
+                    // from it; one killed before starts again.
+                    let resumed = resume && RunFiles::new(&dir).checkpoint().state_path().is_file();
+                    on_event(StudyEvent::BaselineStarted { episodes: options.episodes, dir: &dir, resumed });
+                    train_sarsa(scenario, options, &dir, resumed, &mut |done, _, _| {
                         if done % 100 == 0 {
                             on_event(StudyEvent::BaselineProgress { done });
                         }
@@ -335,9 +360,14 @@ impl Study {
         };
         let baseline_q = load_q(scenario, &baseline_dir.join(files::BASELINE_Q_FILE.name()))?;
 
-        on_event(StudyEvent::IrlStarted { iterations: self.params.iterations });
+        if irl_progress == IrlProgressOnDisk::Finished {
+            on_event(StudyEvent::IrlReused { dir: out });
+        } else {
+            on_event(StudyEvent::IrlStarted { iterations: self.params.iterations });
+        }
+        let resume_irl = irl_progress != IrlProgressOnDisk::NotStarted;
         let irl =
-            run_irl_locked(&lock, scenario, &self.demonstrations, &self.params, resume, &mut |done, _, record| {
+            run_irl_locked(&lock, scenario, &self.demonstrations, &self.params, resume_irl, &mut |done, _, record| {
                 on_event(StudyEvent::Iteration { done, record });
             })
             .map_err(|e| match e {

@@ -10,6 +10,7 @@ use crate::common;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command as Process, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
@@ -311,4 +312,195 @@ fn a_damaged_checkpoint_is_refused_and_a_failed_write_keeps_the_previous_one() {
         let (a, b) = (std::fs::read(whole.join(file)).unwrap(), std::fs::read(dir.join(file)).unwrap());
         assert!(a == b, "{file} differs after the failed write and resume");
     }
+}
+
+/// `pedirl run` of a study small enough to be killed at each of its writes:
+/// a baseline that checkpoints every 10 of its 40 episodes, three IRL
+/// iterations (checkpoints after the first and second), the comparison
+/// rollouts, the summary, the report and the .rrd.
+fn study_args(out: &Path) -> Vec<std::ffi::OsString> {
+    let args = [
+        "run",
+        "--iterations",
+        "3",
+        "--first-episodes",
+        "30",
+        "--episodes",
+        "15",
+        "--rollouts",
+        "4",
+        "--baseline-episodes",
+        "40",
+        "--compare-rollouts",
+        "2",
+        "--prototypes",
+        "16",
+        "--seed",
+        "5",
+        "--set",
+        "baseline.training.window=10",
+        "--set",
+        "baseline.training.checkpoint_every=10",
+        "--set",
+        "baseline.training.eval_episodes=2",
+    ];
+    let mut args: Vec<std::ffi::OsString> = args.iter().map(Into::into).collect();
+    args.extend(["--out".into(), out.into()]);
+    args
+}
+
+/// Fields that hold wall-clock time (or where the run was resumed from):
+/// the only ones a resumed study may differ in.
+const CLOCK_FIELDS: [&str; 4] = ["wall_time_s", "seconds_per_iteration", "steps_per_second", "resumed_from"];
+
+/// `value` without [`CLOCK_FIELDS`], at any depth.
+fn without_clock(mut value: serde_json::Value) -> serde_json::Value {
+    match &mut value {
+        serde_json::Value::Object(map) => {
+            for field in CLOCK_FIELDS {
+                map.remove(field);
+            }
+            for v in map.values_mut() {
+                *v = without_clock(v.take());
+            }
+        }
+        serde_json::Value::Array(items) => {
+            for v in items.iter_mut() {
+                *v = without_clock(v.take());
+            }
+        }
+        _ => {}
+    }
+    value
+}
+
+/// What a study's file must equal between two runs: its bytes, except for
+/// the clock fields of the JSON files and of `iterations.csv`, and for the
+/// .rrd, which carries a random recording id and log times: there, what it
+/// records (rows per entity).
+fn comparable(path: &Path) -> String {
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+    let bytes = std::fs::read(path).unwrap();
+    let text = || String::from_utf8(bytes.clone()).unwrap();
+    if name.ends_with(".json") {
+        without_clock(serde_json::from_slice(&bytes).unwrap()).to_string()
+    } else if name.ends_with(".jsonl") {
+        text().lines().map(|l| without_clock(serde_json::from_str(l).unwrap()).to_string() + "\n").collect()
+    } else if name == "iterations.csv" {
+        let text = text();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let clock = header.iter().position(|c| *c == "wall_time_s").unwrap();
+        text.lines()
+            .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != clock).map(|(_, f)| f).collect::<Vec<_>>().join(","))
+            .collect::<Vec<_>>()
+            .join("\n")
+    } else if name.ends_with(".rrd") {
+        format!("{:?}", pedirl::view::read_summary(path).unwrap())
+    } else {
+        format!("{} bytes, fnv {:016x}", bytes.len(), pedirl::seeds::fingerprint_bytes(&bytes))
+    }
+}
+
+/// Every file of the study in `dir` (relative path, comparable content),
+/// without the lock.
+fn study_files(dir: &Path) -> std::collections::BTreeMap<String, String> {
+    files_matching(dir, &|name| name != ".lock")
+        .into_iter()
+        .map(|p| (p.strip_prefix(dir).unwrap().display().to_string(), comparable(&p)))
+        .collect()
+}
+
+/// Starts the study into `out` paused in its `n`-th atomic write (`None`:
+/// not paused; it is killed as soon as its directory exists, before any
+/// write). Returns false when the run finished without reaching that write.
+fn start_study_and_kill(out: &Path, n: Option<usize>) -> bool {
+    let mut command = Process::new(env!("CARGO_BIN_EXE_pedirl"));
+    command.args(study_args(out)).stdout(Stdio::null()).stderr(Stdio::piped());
+    if let Some(n) = n {
+        command.env(PAUSE_IN_WRITE_ENV, format!("*:{n}"));
+    }
+    let mut child = command.spawn().unwrap();
+    match n {
+        Some(_) => {
+            let stderr = BufReader::new(child.stderr.take().unwrap());
+            if !stderr.lines().map_while(Result::ok).any(|line| line.starts_with(PAUSED_MARKER)) {
+                assert!(child.wait().unwrap().success(), "the run failed");
+                return false;
+            }
+        }
+        None => {
+            let started = Instant::now();
+            while !out.join(".lock").exists() {
+                assert!(started.elapsed() < KILL_DEADLINE, "no run directory after {KILL_DEADLINE:?}");
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        }
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    true
+}
+
+/// A study SIGKILLed at every one of its atomic writes (the `*:n` form of
+/// the write-pause hook: checkpoints of the baseline and of IRL, the
+/// baseline's q.bin, curve and summary, model.json, every iteration's
+/// records and best/ files, irl-finished.json, both rollouts' MCAP, the
+/// summary, every figure, report.md and replay.rrd), and once before its
+/// first write, then resumed with `--resume`: every file equals the
+/// uninterrupted run's (wall-clock fields excepted), and no temporary or
+/// checkpoint file is left. Killed inside write n, the disk holds what a
+/// kill anywhere between writes n - 1 and n leaves (plus a half-written
+/// temporary file), so this covers every point of the run.
+#[test]
+fn a_study_killed_at_every_write_resumes_to_the_uninterrupted_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    let reference = tmp.path().join("reference");
+    Command::new(env!("CARGO_BIN_EXE_pedirl")).args(study_args(&reference)).assert().success();
+    let expected = study_files(&reference);
+    assert!(expected.contains_key("replay.rrd") || !cfg!(feature = "rerun"), "{:?}", expected.keys());
+
+    // Two kills at a time; write n = 0 stands for the kill before any
+    // write. A run that finishes without reaching write n has fewer.
+    let next = AtomicUsize::new(0);
+    let writes = AtomicUsize::new(usize::MAX);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| loop {
+                let n = next.fetch_add(1, Ordering::SeqCst);
+                if n > writes.load(Ordering::SeqCst) {
+                    return;
+                }
+                let out = tmp.path().join(format!("killed-{n}"));
+                if !start_study_and_kill(&out, (n > 0).then_some(n)) {
+                    writes.fetch_min(n - 1, Ordering::SeqCst);
+                    std::fs::remove_dir_all(&out).unwrap();
+                    return;
+                }
+                let resumed =
+                    Command::new(env!("CARGO_BIN_EXE_pedirl")).args(study_args(&out)).arg("--resume").assert();
+                let stderr = String::from_utf8_lossy(&resumed.get_output().stderr).into_owned();
+                assert!(resumed.get_output().status.success(), "resume after a kill in write {n} failed: {stderr}");
+                let got = study_files(&out);
+                for (file, content) in &expected {
+                    assert_eq!(got.get(file), Some(content), "{file} after a kill in write {n}");
+                }
+                let extra: Vec<&String> = got.keys().filter(|f| !expected.contains_key(*f)).collect();
+                assert!(extra.is_empty(), "left after a kill in write {n}: {extra:?}");
+                std::fs::remove_dir_all(&out).unwrap();
+            });
+        }
+    });
+    let writes = writes.into_inner();
+    assert!((30..usize::MAX).contains(&writes), "the study made {writes} writes");
+}
+
+/// `--resume` into a directory that holds no study refuses at once.
+#[test]
+fn resuming_a_study_that_never_started_names_the_directory() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("nothing");
+    let failed = Command::new(env!("CARGO_BIN_EXE_pedirl")).args(study_args(&out)).arg("--resume").assert().failure();
+    let err = String::from_utf8_lossy(&failed.get_output().stderr).into_owned();
+    assert!(err.contains("nothing") && err.contains("nothing to resume"), "{err}");
+    assert!(!out.exists());
 }

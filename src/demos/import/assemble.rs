@@ -30,6 +30,9 @@ pub(crate) struct Row {
     pub line: usize,
 }
 
+/// Where a parser hands each row, in file order (the [`Grouper`]).
+pub(crate) type RowSink<'a> = dyn FnMut(Row) -> Result<(), ImportError> + 'a;
+
 /// How stamps become seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Timing {
@@ -40,11 +43,10 @@ pub(crate) enum Timing {
     Seconds,
 }
 
-/// What a format parser hands to [`assemble`].
+/// What a format parser hands to [`assemble`] besides the rows it fed to
+/// the [`Grouper`].
 #[derive(Debug)]
 pub(crate) struct Parsed {
-    /// Data rows in file order.
-    pub rows: Vec<Row>,
     /// Column layout found, for the report.
     pub layout: String,
     /// Blank and comment lines skipped.
@@ -55,21 +57,23 @@ pub(crate) struct Parsed {
     pub unit_scale: f64,
 }
 
-/// Rows of one pedestrian, in file order, without duplicates.
+/// Rows of one pedestrian, in file order, without duplicates: their
+/// stamps strictly increase (a backward step is an error), so a repeat is
+/// found by binary search, without an index beside the rows.
 struct Track {
     id: u64,
     rows: Vec<Row>,
-    /// Stamp key -> index in `rows`, to find repeats anywhere in the track.
-    seen: HashMap<u64, usize>,
 }
 
-/// Hashable identity of a stamp (all stamps of a file are of one kind).
-fn stamp_key(stamp: Stamp) -> u64 {
-    match stamp {
-        // Bit pattern, not value: only equality matters here.
-        Stamp::Frame(frame) => frame as u64,
-        // Adding 0.0 turns -0.0 into 0.0 so both are the same time.
-        Stamp::Time(time) => (time + 0.0).to_bits(),
+/// Order of two stamps (all stamps of a file are of one kind, and finite;
+/// -0.0 and 0.0 are the same time).
+fn stamp_order(a: Stamp, b: Stamp) -> std::cmp::Ordering {
+    if is_before(a, b) {
+        std::cmp::Ordering::Less
+    } else if is_before(b, a) {
+        std::cmp::Ordering::Greater
+    } else {
+        std::cmp::Ordering::Equal
     }
 }
 
@@ -94,16 +98,17 @@ fn lerp(a: [f64; 2], b: [f64; 2], s: f64) -> [f64; 2] {
     [a[0] + (b[0] - a[0]) * s, a[1] + (b[1] - a[1]) * s]
 }
 
-/// Groups, checks and repairs `parsed` and builds the set and report.
+/// Checks and repairs the rows `grouper` collected and builds the set and
+/// report. Each pedestrian's rows are freed as its samples are built, so
+/// the rows and the samples are never both held whole.
 pub(crate) fn assemble(
     path: &Path,
     format: TraceFormat,
     parsed: Parsed,
+    grouper: Grouper<'_>,
     options: &ImportOptions,
 ) -> Result<(TrajectorySet, ImportReport), ImportError> {
-    let samples_read = parsed.rows.len();
-    let mut log = RepairLog::default();
-    let tracks = group(path, parsed.rows, options.repair.duplicates, &mut log)?;
+    let Grouper { tracks, rows: samples_read, mut log, .. } = grouper;
     let pedestrians_read = tracks.len();
 
     let source = TrajectorySource { origin: path.display().to_string(), kind: format.name().to_string() };
@@ -147,17 +152,29 @@ pub(crate) fn assemble(
     Ok((set, report))
 }
 
-/// Groups rows by id (first appearance order), removing exact repeats and
-/// rejecting conflicting repeats and backward steps within a pedestrian.
-fn group(
-    path: &Path,
-    rows: Vec<Row>,
+/// Groups rows by id (first appearance order) as the parser reads them,
+/// removing exact repeats and rejecting conflicting repeats, backward steps
+/// within a pedestrian and positions out of range.
+pub(crate) struct Grouper<'p> {
+    path: &'p Path,
     duplicates: DuplicatePolicy,
-    log: &mut RepairLog,
-) -> Result<Vec<Track>, ImportError> {
-    let mut tracks: Vec<Track> = Vec::new();
-    let mut index: HashMap<u64, usize> = HashMap::new();
-    for row in rows {
+    tracks: Vec<Track>,
+    index: HashMap<u64, usize>,
+    log: RepairLog,
+    /// Rows pushed.
+    rows: usize,
+}
+
+impl<'p> Grouper<'p> {
+    /// An empty grouping for the rows of `path`.
+    pub(crate) fn new(path: &'p Path, duplicates: DuplicatePolicy) -> Self {
+        Self { path, duplicates, tracks: Vec::new(), index: HashMap::new(), log: RepairLog::default(), rows: 0 }
+    }
+
+    /// Adds the next row of the file.
+    pub(crate) fn push(&mut self, row: Row) -> Result<(), ImportError> {
+        let path = self.path;
+        self.rows += 1;
         let [x, y] = row.position;
         if !(x.abs() <= MAX_COORDINATE && y.abs() <= MAX_COORDINATE) {
             return Err(ImportError::CoordinateOutOfRange {
@@ -168,13 +185,13 @@ fn group(
                 limit: MAX_COORDINATE,
             });
         }
-        let slot = *index.entry(row.id).or_insert_with(|| {
-            tracks.push(Track { id: row.id, rows: Vec::new(), seen: HashMap::new() });
+        let tracks = &mut self.tracks;
+        let slot = *self.index.entry(row.id).or_insert_with(|| {
+            tracks.push(Track { id: row.id, rows: Vec::new() });
             tracks.len() - 1
         });
         let track = &mut tracks[slot];
-        let key = stamp_key(row.stamp);
-        if let Some(&first) = track.seen.get(&key) {
+        if let Ok(first) = track.rows.binary_search_by(|r| stamp_order(r.stamp, row.stamp)) {
             let first = track.rows[first];
             let same = first.position == row.position && first.velocity == row.velocity && first.extra == row.extra;
             if !same {
@@ -186,21 +203,19 @@ fn group(
                     stamp: row.stamp,
                 });
             }
-            match duplicates {
+            return match self.duplicates {
                 DuplicatePolicy::RemoveExact => {
-                    log.record(RepairKind::DuplicateRemoved, row.id, 1);
-                    continue;
+                    self.log.record(RepairKind::DuplicateRemoved, row.id, 1);
+                    Ok(())
                 }
-                DuplicatePolicy::Error => {
-                    return Err(ImportError::DuplicateSample {
-                        path: path.to_path_buf(),
-                        line: row.line,
-                        first_line: first.line,
-                        pedestrian: row.id,
-                        stamp: row.stamp,
-                    });
-                }
-            }
+                DuplicatePolicy::Error => Err(ImportError::DuplicateSample {
+                    path: path.to_path_buf(),
+                    line: row.line,
+                    first_line: first.line,
+                    pedestrian: row.id,
+                    stamp: row.stamp,
+                }),
+            };
         }
         if let Some(last) = track.rows.last() {
             if is_before(row.stamp, last.stamp) {
@@ -214,10 +229,9 @@ fn group(
                 });
             }
         }
-        track.seen.insert(key, track.rows.len());
         track.rows.push(row);
+        Ok(())
     }
-    Ok(tracks)
 }
 
 /// The samples of one track (at least two rows): gaps filled, stamps in

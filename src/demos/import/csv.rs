@@ -8,18 +8,14 @@ use std::path::Path;
 
 use ::csv::{ByteRecord, ErrorKind, ReaderBuilder, Trim};
 
-use super::assemble::{Parsed, Row, Timing};
+use super::assemble::{Parsed, Row, RowSink, Timing};
 use super::error::{ImportError, Stamp};
 use super::options::{ImportOptions, OptionsError};
-use super::text::Fields;
+use super::text::{Fields, TextSource};
 use super::TraceFormat;
 
 /// Comment marker at the start of a line.
 const COMMENT: u8 = b'#';
-
-/// UTF-8 byte order mark, which the CSV reader would take as part of the
-/// first column name.
-const BOM: &[u8] = b"\xef\xbb\xbf";
 
 /// Which column holds the stamp.
 #[derive(Debug, Clone, Copy)]
@@ -28,9 +24,16 @@ enum StampColumn {
     Frame(usize),
 }
 
-/// Parses a CSV file already read into `bytes`.
-pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Parsed, ImportError> {
-    let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
+/// Parses a CSV file from `text`, handing each row to `sink`.
+pub(crate) fn parse(
+    path: &Path,
+    text: &mut TextSource<'_>,
+    options: &ImportOptions,
+    sink: &mut RowSink<'_>,
+) -> Result<Parsed, ImportError> {
+    // The CSV reader would take a byte order mark as part of the first
+    // column name.
+    text.skip_bom()?;
     let invalid = |source: OptionsError| ImportError::InvalidOptions { path: path.to_path_buf(), source };
     let names = &options.csv;
     let mut reader = ReaderBuilder::new()
@@ -38,9 +41,12 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
         .has_headers(true)
         .comment(Some(COMMENT))
         .trim(Trim::All)
-        .from_reader(bytes);
+        .from_reader(&mut *text);
 
-    let headers = reader.byte_headers().map_err(|e| csv_error(path, e))?.clone();
+    let headers = match reader.byte_headers() {
+        Ok(headers) => headers.clone(),
+        Err(e) => return Err(csv_error(path, reader.get_mut(), e)),
+    };
     let header_line = headers.position().map_or(1, |p| p.line() as usize);
     if headers.is_empty() {
         return Err(ImportError::Empty { path: path.to_path_buf(), detail: "empty file" });
@@ -89,13 +95,13 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
 
     let native = TraceFormat::Csv.native_unit_scale();
     let transform = &options.transform;
-    let mut rows = Vec::new();
+    let mut rows = 0usize;
     let mut record = ByteRecord::new();
     loop {
         match reader.read_byte_record(&mut record) {
             Ok(true) => {}
             Ok(false) => break,
-            Err(e) => return Err(csv_error(path, e)),
+            Err(e) => return Err(csv_error(path, reader.get_mut(), e)),
         }
         let line = record.position().map_or(0, |p| p.line() as usize);
         let fields = decode(path, line, &record)?;
@@ -107,16 +113,18 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
         };
         let x = f.real(&header[x_col], &fields[x_col])?;
         let y = f.real(&header[y_col], &fields[y_col])?;
-        rows.push(Row {
+        rows += 1;
+        sink(Row {
             id,
             stamp,
             position: transform.apply_point([x, y], native),
             velocity: None,
             extra: [0.0, 0.0],
             line,
-        });
+        })?;
     }
-    if rows.is_empty() {
+    drop(reader);
+    if rows == 0 {
         return Err(ImportError::Empty { path: path.to_path_buf(), detail: "header only" });
     }
 
@@ -126,9 +134,10 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
         }
     };
     Ok(Parsed {
-        rows,
         layout,
-        lines_ignored: count_ignored_lines(bytes),
+        // The CSV reader skips blank and comment lines without telling;
+        // the source counted them as they passed.
+        lines_ignored: text.blank_or_comment_lines(),
         timing,
         unit_scale: transform.scale_for(native),
     })
@@ -146,8 +155,12 @@ fn decode(path: &Path, line: usize, record: &ByteRecord) -> Result<Vec<String>, 
         .collect()
 }
 
-/// Maps a CSV reader error to the importer's error classes.
-fn csv_error(path: &Path, error: ::csv::Error) -> ImportError {
+/// Maps a CSV reader error to the importer's error classes (an I/O error
+/// of `text`: its own error, e.g. a line over the limit).
+fn csv_error(path: &Path, text: &mut TextSource<'_>, error: ::csv::Error) -> ImportError {
+    if let ErrorKind::Io(source) = error.kind() {
+        return text.error(std::io::Error::new(source.kind(), source.to_string()));
+    }
     let line = error.position().map_or(0, |p| p.line() as usize);
     if let ErrorKind::UnequalLengths { expected_len, len, .. } = error.kind() {
         return ImportError::WrongColumnCount {
@@ -157,17 +170,6 @@ fn csv_error(path: &Path, error: ::csv::Error) -> ImportError {
             found: usize::try_from(*len).unwrap_or(usize::MAX),
         };
     }
-    // The reader reads from memory, so it has no I/O errors to report.
     ImportError::Csv { path: path.to_path_buf(), line, source: error }
 }
 
-/// Blank and comment lines, which the CSV reader skips without telling.
-fn count_ignored_lines(bytes: &[u8]) -> usize {
-    let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
-    body.split(|&b| b == b'\n')
-        .filter(|line| {
-            let trimmed = line.trim_ascii();
-            trimmed.is_empty() || trimmed.first() == Some(&COMMENT)
-        })
-        .count()
-}

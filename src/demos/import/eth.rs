@@ -15,10 +15,10 @@
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 
-use super::assemble::{Parsed, Row, Timing};
+use super::assemble::{Parsed, Row, RowSink, Timing};
 use super::error::{ImportError, Stamp};
 use super::options::ImportOptions;
-use super::text::{data_lines, Fields};
+use super::text::{Fields, TextSource};
 use super::TraceFormat;
 
 /// Column names of the 8-column obsmat layout.
@@ -26,30 +26,40 @@ const OBSMAT: [&str; 8] = ["frame", "id", "x", "z", "y", "vx", "vz", "vy"];
 /// Column names of the 4-column layout.
 const PLAIN: [&str; 4] = ["frame", "id", "x", "y"];
 
-/// Parses an ETH/UCY file already read into `bytes`.
-pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Parsed, ImportError> {
-    let text = data_lines(path, bytes)?;
-    let Some(&(first_line, first)) = text.lines.first() else {
-        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "only blank or comment lines" });
-    };
-    let names: &[&str] = match first.split_ascii_whitespace().count() {
-        8 => &OBSMAT,
-        4 => &PLAIN,
-        found => {
-            return Err(ImportError::WrongColumnCount {
-                path: path.to_path_buf(),
-                line: first_line,
-                expected: "8 (frame id x z y vx vz vy) or 4 (frame id x y)".into(),
-                found,
-            })
-        }
-    };
-
+/// Parses an ETH/UCY file from `text`, handing each row to `sink`.
+pub(crate) fn parse(
+    path: &Path,
+    text: &mut TextSource<'_>,
+    options: &ImportOptions,
+    sink: &mut RowSink<'_>,
+) -> Result<Parsed, ImportError> {
     let native = TraceFormat::Eth.native_unit_scale();
     let transform = &options.transform;
-    let mut rows = Vec::with_capacity(text.lines.len());
-    for &(line, content) in &text.lines {
+    // The layout of the first data line (and that line): a file uses one.
+    let mut layout: Option<(&[&str], usize)> = None;
+    // Distinct frame numbers, for the frame step (one entry per frame of
+    // the recording, not per row).
+    let mut frames = BTreeSet::new();
+    let ignored = text.for_each_data_line(|line, content| {
         let fields: Vec<&str> = content.split_ascii_whitespace().collect();
+        let (names, first_line) = match layout {
+            Some(known) => known,
+            None => {
+                let names: &[&str] = match fields.len() {
+                    8 => &OBSMAT,
+                    4 => &PLAIN,
+                    found => {
+                        return Err(ImportError::WrongColumnCount {
+                            path: path.to_path_buf(),
+                            line,
+                            expected: "8 (frame id x z y vx vz vy) or 4 (frame id x y)".into(),
+                            found,
+                        })
+                    }
+                };
+                *layout.insert((names, line))
+            }
+        };
         if fields.len() != names.len() {
             return Err(ImportError::WrongColumnCount {
                 path: path.to_path_buf(),
@@ -84,19 +94,22 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
                 line,
             }
         };
-        rows.push(row);
-    }
+        frames.insert(frame);
+        sink(row)
+    })?;
+    let Some((names, _)) = layout else {
+        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "only blank or comment lines" });
+    };
 
     let rate = options.frame_rate_for(TraceFormat::Eth).unwrap_or(super::ETH_FRAME_RATE);
     let step = match options.frame_step {
         Some(step) => i64::from(step),
-        None => detect_frame_step(&rows),
+        None => detect_frame_step(&frames),
     };
     let layout = if names.len() == OBSMAT.len() { format!("obsmat: {}", names.join(" ")) } else { names.join(" ") };
     Ok(Parsed {
-        rows,
         layout,
-        lines_ignored: text.ignored,
+        lines_ignored: ignored,
         timing: Timing::Frames { rate, step },
         unit_scale: transform.scale_for(native),
     })
@@ -104,16 +117,9 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
 
 /// The most common difference between consecutive distinct frame numbers
 /// (the smaller one on a tie; 1 when there is a single frame).
-fn detect_frame_step(rows: &[Row]) -> i64 {
-    let frames: BTreeSet<i64> = rows
-        .iter()
-        .filter_map(|row| match row.stamp {
-            Stamp::Frame(frame) => Some(frame),
-            Stamp::Time(_) => None,
-        })
-        .collect();
+fn detect_frame_step(frames: &BTreeSet<i64>) -> i64 {
     let mut counts: HashMap<i64, usize> = HashMap::new();
-    let sorted: Vec<i64> = frames.into_iter().collect();
+    let sorted: Vec<i64> = frames.iter().copied().collect();
     for pair in sorted.windows(2) {
         *counts.entry(pair[1] - pair[0]).or_default() += 1;
     }
@@ -124,17 +130,15 @@ fn detect_frame_step(rows: &[Row]) -> i64 {
 mod tests {
     use super::*;
 
-    fn row(frame: i64) -> Row {
-        Row { id: 1, stamp: Stamp::Frame(frame), position: [0.0, 0.0], velocity: None, extra: [0.0, 0.0], line: 1 }
+    fn frames(list: &[i64]) -> BTreeSet<i64> {
+        list.iter().copied().collect()
     }
 
     #[test]
     fn frame_step_is_the_most_common_difference() {
-        let rows: Vec<Row> = [0, 10, 20, 30, 50, 56].into_iter().map(row).collect();
-        assert_eq!(detect_frame_step(&rows), 10);
-        assert_eq!(detect_frame_step(&[row(7)]), 1);
+        assert_eq!(detect_frame_step(&frames(&[0, 10, 20, 30, 50, 56])), 10);
+        assert_eq!(detect_frame_step(&frames(&[7])), 1);
         // Tie between 4 and 6: the smaller wins.
-        let rows: Vec<Row> = [0, 4, 10].into_iter().map(row).collect();
-        assert_eq!(detect_frame_step(&rows), 4);
+        assert_eq!(detect_frame_step(&frames(&[0, 4, 10])), 4);
     }
 }

@@ -6,42 +6,50 @@
 
 use std::path::Path;
 
-use super::assemble::{Parsed, Row, Timing};
+use super::assemble::{Parsed, Row, RowSink, Timing};
 use super::error::{ImportError, Stamp};
 use super::options::ImportOptions;
-use super::text::{data_lines, Fields};
+use super::text::{Fields, TextSource};
 use super::TraceFormat;
 
 /// Column names, as in the archive's file headers.
 const NAMES: [&str; 5] = ["ID", "FRAME", "X", "Y", "Z"];
 
-/// Parses a Juelich file already read into `bytes`.
-pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Result<Parsed, ImportError> {
-    let text = data_lines(path, bytes)?;
-    let Some(&(first_line, first)) = text.lines.first() else {
-        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "only blank or comment lines" });
-    };
-    let columns = first.split_ascii_whitespace().count();
-    if !(4..=5).contains(&columns) {
-        return Err(ImportError::WrongColumnCount {
-            path: path.to_path_buf(),
-            line: first_line,
-            expected: "4 (ID FRAME X Y) or 5 (ID FRAME X Y Z)".into(),
-            found: columns,
-        });
-    }
-
+/// Parses a Juelich file from `text`, handing each row to `sink`.
+pub(crate) fn parse(
+    path: &Path,
+    text: &mut TextSource<'_>,
+    options: &ImportOptions,
+    sink: &mut RowSink<'_>,
+) -> Result<Parsed, ImportError> {
     let native = TraceFormat::Juelich.native_unit_scale();
     let transform = &options.transform;
-    let mut rows = Vec::with_capacity(text.lines.len());
-    for &(line, content) in &text.lines {
-        let fields: Vec<&str> = content.split_ascii_whitespace().collect();
-        if fields.len() != columns {
+    // Column count and line of the first data line: a file uses one layout.
+    let mut layout: Option<(usize, usize)> = None;
+    let ignored = text.for_each_data_line(|line, content| {
+        let mut fields = [""; 5];
+        let mut count = 0;
+        for field in content.split_ascii_whitespace() {
+            if count < fields.len() {
+                fields[count] = field;
+            }
+            count += 1;
+        }
+        let (columns, first_line) = *layout.get_or_insert((count, line));
+        if !(4..=5).contains(&columns) {
+            return Err(ImportError::WrongColumnCount {
+                path: path.to_path_buf(),
+                line: first_line,
+                expected: "4 (ID FRAME X Y) or 5 (ID FRAME X Y Z)".into(),
+                found: columns,
+            });
+        }
+        if count != columns {
             return Err(ImportError::WrongColumnCount {
                 path: path.to_path_buf(),
                 line,
                 expected: format!("{columns} (as on line {first_line})"),
-                found: fields.len(),
+                found: count,
             });
         }
         let f = Fields::new(path, line);
@@ -50,26 +58,25 @@ pub(crate) fn parse(path: &Path, bytes: &[u8], options: &ImportOptions) -> Resul
         let x = f.real(NAMES[2], fields[2])?;
         let y = f.real(NAMES[3], fields[3])?;
         // Height is not used, but a non-number there means a broken row.
-        let z = match fields.get(4) {
-            Some(text) => f.real(NAMES[4], text)?,
-            None => 0.0,
-        };
-        rows.push(Row {
+        let z = if columns == 5 { f.real(NAMES[4], fields[4])? } else { 0.0 };
+        sink(Row {
             id,
             stamp: Stamp::Frame(frame),
             position: transform.apply_point([x, y], native),
             velocity: None,
             extra: [z, 0.0],
             line,
-        });
-    }
+        })
+    })?;
+    let Some((columns, _)) = layout else {
+        return Err(ImportError::Empty { path: path.to_path_buf(), detail: "only blank or comment lines" });
+    };
 
     let rate = options.frame_rate_for(TraceFormat::Juelich).unwrap_or(super::JUELICH_FRAME_RATE);
     let step = i64::from(options.frame_step.unwrap_or(1));
     Ok(Parsed {
-        rows,
         layout: NAMES[..columns].join(" "),
-        lines_ignored: text.ignored,
+        lines_ignored: ignored,
         timing: Timing::Frames { rate, step },
         unit_scale: transform.scale_for(native),
     })

@@ -136,22 +136,20 @@ fn import_from(
             None => mcap::import(path, options),
         };
     };
-    let read;
-    let bytes = match bytes {
-        Some(bytes) => {
-            text::check_line_lengths(path, bytes)?;
-            bytes
-        }
-        None => {
-            read = text::read_bytes(path)?;
-            &read
-        }
+    // Streamed: only the current line and the grouped rows are held, never
+    // the whole text (a 353 MB trace took 4.4 GB when it was).
+    let mut text = match bytes {
+        Some(bytes) => text::TextSource::new(path, bytes),
+        None => text::TextSource::open(path)?,
     };
-    assemble::assemble(path, format, parse(path, bytes, options)?, options)
+    let mut grouper = assemble::Grouper::new(path, options.repair.duplicates);
+    let parsed = parse(path, &mut text, options, &mut |row| grouper.push(row))?;
+    assemble::assemble(path, format, parsed, grouper, options)
 }
 
-/// A text format's parser: bytes of the file to rows.
-type TextParser = fn(&Path, &[u8], &ImportOptions) -> Result<assemble::Parsed, ImportError>;
+/// A text format's parser: the file's lines to rows, handed to the sink.
+type TextParser =
+    fn(&Path, &mut text::TextSource<'_>, &ImportOptions, &mut assemble::RowSink<'_>) -> Result<assemble::Parsed, ImportError>;
 
 /// The parser of a text format; `None` for MCAP, which holds trajectories.
 fn text_parser(format: TraceFormat) -> Option<TextParser> {

@@ -2,7 +2,7 @@
 //! the file, line and column.
 
 use std::fs::File;
-use std::io::{BufRead, BufReader};
+use std::io::{self, BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use super::error::ImportError;
@@ -22,59 +22,156 @@ const MAX_EXACT_INTEGER: f64 = 9_007_199_254_740_992.0; // 2^53
 /// stopping there keeps a runaway line (say 2 GB) from being read whole.
 pub const MAX_LINE_BYTES: usize = 1 << 20;
 
-/// Reads the whole file as bytes; decoding happens per line so a stray
-/// byte is reported with its line instead of failing the whole file.
-/// Stops with [`ImportError::LineTooLong`] as soon as a line exceeds
-/// [`MAX_LINE_BYTES`].
-pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ImportError> {
-    read_bytes_limited(path, MAX_LINE_BYTES)
+/// Text read a line at a time from a file or from memory, held to
+/// [`MAX_LINE_BYTES`] per line as the bytes pass (so a runaway line is
+/// never read whole), counting blank and comment lines on the way. Only
+/// the current line is held, never the whole text.
+pub(crate) struct TextSource<'a> {
+    inner: Box<dyn BufRead + 'a>,
+    path: PathBuf,
+    lines: LineLimit,
+    /// Bytes at the front of the inner buffer already checked.
+    checked: usize,
+    /// The limit's error, when a line exceeded it (the reader then
+    /// reports an I/O error, which [`Self::error`] turns back into it).
+    failure: Option<ImportError>,
 }
 
-/// [`read_bytes`] with a line limit of `limit` bytes (excluding the LF).
-fn read_bytes_limited(path: &Path, limit: usize) -> Result<Vec<u8>, ImportError> {
-    let io = |source| ImportError::Io { path: path.to_path_buf(), source };
-    let mut reader = BufReader::new(File::open(path).map_err(io)?);
-    let mut bytes = Vec::new();
-    let mut lines = LineLimit::new(limit);
-    loop {
-        let chunk = reader.fill_buf().map_err(io)?;
-        if chunk.is_empty() {
-            return Ok(bytes);
+impl<'a> TextSource<'a> {
+    /// Text from `reader`, named `path` in errors.
+    pub(crate) fn new(path: &Path, reader: impl BufRead + 'a) -> Self {
+        Self::with_limit(path, reader, MAX_LINE_BYTES)
+    }
+
+    /// The file at `path`.
+    pub(crate) fn open(path: &Path) -> Result<Self, ImportError> {
+        let file = File::open(path).map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
+        Ok(Self::new(path, BufReader::new(file)))
+    }
+
+    fn with_limit(path: &Path, reader: impl BufRead + 'a, limit: usize) -> Self {
+        Self { inner: Box::new(reader), path: path.to_path_buf(), lines: LineLimit::new(limit), checked: 0, failure: None }
+    }
+
+    /// The importer's error for an I/O error of this source: the line
+    /// limit's, when that is what stopped it.
+    pub(crate) fn error(&mut self, source: io::Error) -> ImportError {
+        self.failure.take().unwrap_or_else(|| ImportError::Io { path: self.path.clone(), source })
+    }
+
+    /// Blank and `#` comment lines passed so far (all of them once the
+    /// source is read to its end).
+    pub(crate) fn blank_or_comment_lines(&self) -> usize {
+        self.lines.ignored + usize::from(self.lines.line_len > 0 && self.lines.blank_or_comment)
+    }
+
+    /// Skips a UTF-8 byte order mark at the start.
+    pub(crate) fn skip_bom(&mut self) -> Result<(), ImportError> {
+        const BOM_BYTES: &[u8] = b"\xef\xbb\xbf";
+        let starts = match self.fill_buf() {
+            Ok(chunk) => chunk.starts_with(BOM_BYTES),
+            Err(e) => return Err(self.error(e)),
+        };
+        if starts {
+            self.consume(BOM_BYTES.len());
         }
-        lines.check(path, chunk)?;
-        bytes.extend_from_slice(chunk);
-        let used = chunk.len();
-        reader.consume(used);
+        Ok(())
+    }
+
+    /// Calls `f` with (1-based line number, trimmed text) of every data
+    /// line: lines split at LF (or CRLF), decoded as UTF-8, blank and `#`
+    /// comment lines skipped. Returns how many were skipped.
+    pub(crate) fn for_each_data_line(
+        &mut self,
+        mut f: impl FnMut(usize, &str) -> Result<(), ImportError>,
+    ) -> Result<usize, ImportError> {
+        let mut raw = Vec::new();
+        let mut ignored = 0;
+        for number in 1.. {
+            raw.clear();
+            if self.read_until(b'\n', &mut raw).map_err(|e| self.error(e))? == 0 {
+                break;
+            }
+            let line = raw.strip_suffix(b"\n").unwrap_or(&raw);
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            let text = std::str::from_utf8(line)
+                .map_err(|_| ImportError::InvalidUtf8 { path: self.path.clone(), line: number })?;
+            let text = if number == 1 { text.trim_start_matches(BOM) } else { text };
+            let text = text.trim();
+            if text.is_empty() || text.starts_with(COMMENT) {
+                ignored += 1;
+            } else {
+                f(number, text)?;
+            }
+        }
+        Ok(ignored)
     }
 }
 
-/// Checks bytes already in memory against [`MAX_LINE_BYTES`], so that text
-/// handed over as bytes is held to the same limit as text read from a file.
-pub(crate) fn check_line_lengths(path: &Path, bytes: &[u8]) -> Result<(), ImportError> {
-    LineLimit::new(MAX_LINE_BYTES).check(path, bytes)
+impl io::Read for TextSource<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let available = self.fill_buf()?;
+        let n = available.len().min(buf.len());
+        buf[..n].copy_from_slice(&available[..n]);
+        self.consume(n);
+        Ok(n)
+    }
+}
+
+impl BufRead for TextSource<'_> {
+    fn fill_buf(&mut self) -> io::Result<&[u8]> {
+        let chunk = self.inner.fill_buf()?;
+        if chunk.len() > self.checked {
+            if let Err(e) = self.lines.check(&self.path, &chunk[self.checked..]) {
+                self.failure = Some(e);
+                return Err(io::Error::new(io::ErrorKind::InvalidData, "line too long"));
+            }
+            self.checked = chunk.len();
+        }
+        Ok(chunk)
+    }
+
+    fn consume(&mut self, amount: usize) {
+        self.inner.consume(amount);
+        self.checked = self.checked.saturating_sub(amount);
+    }
 }
 
 /// Counts line lengths across chunks and stops at the first line over the
-/// limit.
+/// limit; counts blank and comment lines on the way.
 struct LineLimit {
     limit: usize,
     line: usize,
     line_len: usize,
+    /// The current line is blank so far, or its first non-blank byte is
+    /// the comment mark.
+    blank_or_comment: bool,
+    /// Only blanks so far on the current line.
+    blank: bool,
+    /// Finished blank or comment lines.
+    ignored: usize,
 }
 
 impl LineLimit {
     fn new(limit: usize) -> Self {
-        Self { limit, line: 1, line_len: 0 }
+        Self { limit, line: 1, line_len: 0, blank_or_comment: true, blank: true, ignored: 0 }
     }
 
-    /// Feeds the next chunk of the file.
+    /// Feeds the next chunk of the text.
     fn check(&mut self, path: &Path, chunk: &[u8]) -> Result<(), ImportError> {
         for &b in chunk {
             if b == b'\n' {
+                self.ignored += usize::from(self.blank_or_comment);
                 self.line += 1;
                 self.line_len = 0;
+                self.blank_or_comment = true;
+                self.blank = true;
             } else {
                 self.line_len += 1;
+                if self.blank && !b.is_ascii_whitespace() {
+                    self.blank = false;
+                    self.blank_or_comment = b == COMMENT as u8;
+                }
                 if self.line_len > self.limit {
                     return Err(ImportError::LineTooLong {
                         path: path.to_path_buf(),
@@ -86,40 +183,6 @@ impl LineLimit {
         }
         Ok(())
     }
-}
-
-/// The data lines of a whitespace-separated text file.
-#[derive(Debug)]
-pub(crate) struct DataLines<'a> {
-    /// (1-based line number, trimmed text) of every data line.
-    pub lines: Vec<(usize, &'a str)>,
-    /// Blank and comment lines skipped.
-    pub ignored: usize,
-}
-
-/// Splits `bytes` into lines (LF or CRLF), decodes each as UTF-8 and skips
-/// blank and `#` comment lines.
-pub(crate) fn data_lines<'a>(path: &Path, bytes: &'a [u8]) -> Result<DataLines<'a>, ImportError> {
-    // A final newline ends the last line rather than starting an empty one.
-    let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
-    let mut out = DataLines { lines: Vec::new(), ignored: 0 };
-    if body.is_empty() {
-        return Ok(out);
-    }
-    for (index, raw) in body.split(|&b| b == b'\n').enumerate() {
-        let number = index + 1;
-        let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
-        let text = std::str::from_utf8(raw)
-            .map_err(|_| ImportError::InvalidUtf8 { path: path.to_path_buf(), line: number })?;
-        let text = if number == 1 { text.trim_start_matches(BOM) } else { text };
-        let text = text.trim();
-        if text.is_empty() || text.starts_with(COMMENT) {
-            out.ignored += 1;
-        } else {
-            out.lines.push((number, text));
-        }
-    }
-    Ok(out)
 }
 
 /// Parses the fields of one line, naming file, line and column in errors.
@@ -193,12 +256,24 @@ impl<'a> Fields<'a> {
 mod tests {
     use super::*;
 
+    fn data_lines(bytes: &[u8]) -> Result<(Vec<(usize, String)>, usize), ImportError> {
+        let mut lines = Vec::new();
+        let ignored = TextSource::new(Path::new("f"), bytes).for_each_data_line(|n, text| {
+            lines.push((n, text.to_string()));
+            Ok(())
+        })?;
+        Ok((lines, ignored))
+    }
+
     #[test]
     fn splits_crlf_and_skips_comments_and_blanks() {
         let bytes = b"\xef\xbb\xbf# header\r\n1 2 3 4\r\n\r\n  \n2 3 4 5";
-        let lines = data_lines(Path::new("f"), bytes).unwrap();
-        assert_eq!(lines.lines, vec![(2, "1 2 3 4"), (5, "2 3 4 5")]);
-        assert_eq!(lines.ignored, 3);
+        let (lines, ignored) = data_lines(bytes).unwrap();
+        assert_eq!(lines, vec![(2, "1 2 3 4".to_string()), (5, "2 3 4 5".to_string())]);
+        assert_eq!(ignored, 3);
+        let mut source = TextSource::new(Path::new("f"), &bytes[..]);
+        std::io::copy(&mut source, &mut std::io::sink()).unwrap();
+        assert_eq!(source.blank_or_comment_lines(), 3, "counted as the bytes pass");
     }
 
     #[test]
@@ -209,14 +284,20 @@ mod tests {
         text.extend(std::iter::repeat_n(b'9', 17));
         text.push(b'\n');
         std::fs::write(&path, &text).unwrap();
-        let err = read_bytes_limited(&path, 16).unwrap_err();
+        let read = |limit| {
+            let file = BufReader::new(File::open(&path).unwrap());
+            let mut source = TextSource::with_limit(&path, file, limit);
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut source, &mut bytes).map(|_| bytes).map_err(|e| source.error(e))
+        };
+        let err = read(16).unwrap_err();
         assert!(matches!(err, ImportError::LineTooLong { line: 2, limit: 16, .. }), "{err:?}");
-        assert_eq!(read_bytes_limited(&path, 17).unwrap(), text);
+        assert_eq!(read(17).unwrap(), text);
     }
 
     #[test]
     fn reports_the_line_of_invalid_utf8() {
-        let err = data_lines(Path::new("f"), b"ok\nbad \xff\n").unwrap_err();
+        let err = data_lines(b"ok\nbad \xff\n").unwrap_err();
         assert!(matches!(err, ImportError::InvalidUtf8 { line: 2, .. }));
     }
 
