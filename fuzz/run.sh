@@ -26,7 +26,6 @@ PEDIRL="$ROOT/target/release/pedirl"
 GEN="$FUZZ_DIR/corpus/.generated"
 
 cd "$ROOT"
-cargo build --release --quiet
 
 seed() { # seed TARGET FILE...
     local dir="$FUZZ_DIR/corpus/$1"
@@ -39,6 +38,8 @@ seed() { # seed TARGET FILE...
 }
 
 generate_seeds() {
+    # The release binary generates the MCAP, Q and checkpoint seeds.
+    cargo build --release --quiet
     rm -rf "$GEN" && mkdir -p "$GEN"
     local fx="$ROOT/tests/fixtures"
     seed import_juelich "$fx"/import/*.txt

@@ -375,12 +375,17 @@ fn without_clock(mut value: serde_json::Value) -> serde_json::Value {
 }
 
 /// What a study's file must equal between two runs: its bytes, except for
-/// the clock fields of the JSON files and of `iterations.csv`, and for the
-/// .rrd, which carries a random recording id and log times: there, what it
+/// the clock fields of the JSON files and of `iterations.csv`, the run
+/// directory's own path (recorded as the baseline's), and for the .rrd,
+/// which carries a random recording id and log times: there, what it
 /// records (rows per entity).
-fn comparable(path: &Path) -> String {
+fn comparable(path: &Path, dir: &Path) -> String {
     let name = path.file_name().unwrap().to_string_lossy().into_owned();
-    let bytes = std::fs::read(path).unwrap();
+    let mut bytes = std::fs::read(path).unwrap();
+    let textual = [".json", ".jsonl", ".csv", ".md", ".svg"].iter().any(|ext| name.ends_with(ext));
+    if textual {
+        bytes = String::from_utf8(bytes).unwrap().replace(&dir.display().to_string(), "<run>").into_bytes();
+    }
     let text = || String::from_utf8(bytes.clone()).unwrap();
     if name.ends_with(".json") {
         without_clock(serde_json::from_slice(&bytes).unwrap()).to_string()
@@ -406,7 +411,7 @@ fn comparable(path: &Path) -> String {
 fn study_files(dir: &Path) -> std::collections::BTreeMap<String, String> {
     files_matching(dir, &|name| name != ".lock")
         .into_iter()
-        .map(|p| (p.strip_prefix(dir).unwrap().display().to_string(), comparable(&p)))
+        .map(|p| (p.strip_prefix(dir).unwrap().display().to_string(), comparable(&p, dir)))
         .collect()
 }
 
