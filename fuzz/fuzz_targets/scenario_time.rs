@@ -14,9 +14,14 @@ use libfuzzer_sys::fuzz_target;
 use pedirl::scenario::Scenario;
 use pedirl_fuzz::Bytes;
 
-/// Longest validation of one input. `scenario check` takes 0.06 s for
-/// 20,000 segments; the margin absorbs a shared, busy machine.
-const BUDGET: Duration = Duration::from_secs(2);
+/// Longest validation of one input. Validation is linear in the wall
+/// segments and in the reachability grid's cells, which are at most 4
+/// million: the release build takes 0.13 s for 20,000 segments and 0.5 s
+/// for a 2.6-million-cell arena on the busy 2-core machine; this
+/// instrumented build about four times that (a first budget of 2 s was hit
+/// by a 367 m x 137 m arena at 2.2 s). Super-linear growth would exceed it
+/// by far.
+const BUDGET: Duration = Duration::from_secs(5);
 
 fuzz_target!(|data: &[u8]| {
     let mut bytes = Bytes::new(data);

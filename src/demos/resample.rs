@@ -56,6 +56,14 @@ const GRID_TOLERANCE: f64 = 1e-6;
 /// (a 1e9 s jump asked for 8e18 bytes).
 pub const MAX_RESAMPLED_SAMPLES: usize = 1_000_000;
 
+/// Longest smoothing window, in samples at the recording's native step:
+/// the filter costs a window's worth of work per sample, so a window as
+/// long as the data (say `window = 1e300`, which used to shrink to the data)
+/// made a long trajectory quadratic (hours at the 1,000,000-sample limit).
+/// 501 samples are 5 s at 100 fps, 31 s at 16 fps, far beyond the tenths of
+/// a second over which tracking jitter is averaged.
+pub const MAX_SMOOTHING_SAMPLES: usize = 501;
+
 /// How positions are smoothed before resampling.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
@@ -109,6 +117,23 @@ pub enum ResampleError {
     /// The smoothing window is negative or not finite.
     #[error("smoothing window must be finite and >= 0 seconds, got {0}")]
     Window(f64),
+    /// The smoothing window spans more than [`MAX_SMOOTHING_SAMPLES`].
+    #[error(
+        "trajectory {id}: a smoothing window of {window} s is {samples:.0} samples at its step of {step} s, \
+         more than {limit}; use a shorter window"
+    )]
+    WindowTooLong {
+        /// Trajectory id.
+        id: u64,
+        /// The window, seconds.
+        window: f64,
+        /// The window in native samples.
+        samples: f64,
+        /// The native step, seconds.
+        step: f64,
+        /// [`MAX_SMOOTHING_SAMPLES`].
+        limit: usize,
+    },
     /// Fewer than two samples.
     #[error("trajectory {id} has {count} samples; resampling needs at least 2")]
     TooFewSamples {
@@ -180,6 +205,10 @@ pub fn resample(trajectory: &Trajectory, options: &ResampleOptions) -> Result<Tr
                 return Err(ResampleError::Window(window));
             }
             let step = native_step(&times);
+            let samples = window / step;
+            if samples.is_nan() || samples > MAX_SMOOTHING_SAMPLES as f64 {
+                return Err(ResampleError::WindowTooLong { id, window, samples, step, limit: MAX_SMOOTHING_SAMPLES });
+            }
             let grid = uniform_grid(id, t0, times[times.len() - 1], step)?;
             let native: Vec<[f64; 2]> = grid.iter().map(|&t| interpolate(&times, &positions, t)).collect();
             // Nearest odd window: half-width in samples, rounded.
@@ -322,6 +351,31 @@ fn interpolate(times: &[f64], positions: &[[f64; 2]], t: f64) -> [f64; 2] {
 mod tests {
     use super::*;
     use crate::trajectory::TrajectorySource;
+
+    /// The fuzz target `resample` timed out on a window of 1e300 s over a
+    /// long native grid (tests/fixtures/fuzz/resample/): such windows are
+    /// refused before any work, at every length, and the longest accepted
+    /// one over the longest accepted grid stays linear.
+    #[test]
+    fn smoothing_windows_beyond_the_limit_are_refused_before_any_work() {
+        // Three samples 0.01 s apart, then a jump: a native grid of
+        // 999,999 steps of 0.01 s.
+        let mut samples: Vec<_> = (0..3).map(|k| TrajectorySample::at(k as f64 * 0.01, [0.0, 0.0])).collect();
+        samples.push(TrajectorySample::at(9_999.99, [1.0, 0.0]));
+        let t = Trajectory { id: 7, samples, source: TrajectorySource::default() };
+        for window in [1e300, f64::MAX, 5.02, 1e6] {
+            let options = ResampleOptions::new(0.5).with_smoothing(Smoothing::SavitzkyGolay { window });
+            let err = resample(&t, &options).unwrap_err();
+            assert!(
+                matches!(err, ResampleError::WindowTooLong { id: 7, limit: MAX_SMOOTHING_SAMPLES, .. }),
+                "{window}: {err:?}"
+            );
+        }
+        let longest = (MAX_SMOOTHING_SAMPLES - 1) as f64 * 0.01;
+        let options = ResampleOptions::new(0.5).with_smoothing(Smoothing::SavitzkyGolay { window: longest });
+        let out = resample(&t, &options).unwrap();
+        assert_eq!(out.samples.len(), 20_000);
+    }
 
     #[test]
     fn classic_five_point_coefficients() {
