@@ -98,9 +98,10 @@ for t in $TARGETS; do
     log="artifacts/$t.log"
     find "artifacts/$t" -type f | sort > "$log.before"
     # One process (no -jobs/-fork): one core of the shared machine.
-    # scenario_time grows scenarios of thousands of segments: longer inputs.
+    # scenario_time grows scenarios of thousands of segments: longer inputs
+    # from the start (libFuzzer would otherwise raise the length slowly).
     extra=()
-    [ "$t" = scenario_time ] && extra=(-max_len=65536)
+    [ "$t" = scenario_time ] && extra=(-max_len=65536 -len_control=0)
     cargo +nightly fuzz run --sanitizer none "$t" "corpus/$t" -- \
         -max_total_time="$SECS" "${extra[@]}" -rss_limit_mb="$RSS_LIMIT_MB" -timeout="$TIMEOUT_S" \
         -print_final_stats=1 > "$log" 2>&1 || true

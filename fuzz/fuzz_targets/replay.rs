@@ -18,11 +18,7 @@ fuzz_target!(|data: &[u8]| {
         0 => Smoothing::None,
         _ => Smoothing::SavitzkyGolay { window: bytes.number() },
     };
-    let options = ReplayOptions {
-        smoothing,
-        penetration_tolerance: bytes.number(),
-        still_speed: bytes.number(),
-    };
+    let options = ReplayOptions { smoothing, penetration_tolerance: bytes.number(), still_speed: bytes.number() };
     let set = bytes.trajectories();
     if let Ok(replay) = replay_trajectories(&scenario, &set, &options) {
         for demo in &replay.demos {

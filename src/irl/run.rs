@@ -416,8 +416,7 @@ fn read_finished(
     }
     if finished.demonstrations != demonstrations {
         return Err(refuse(
-            "the demonstrations differ from the finished run's (another --demos file, or the same file changed)"
-                .into(),
+            "the demonstrations differ from the finished run's (another --demos file, or the same file changed)".into(),
         )
         .into());
     }

@@ -29,6 +29,10 @@ const HEADER_LEN: usize = 8 + 4 * 5 + 8;
 const CHECKSUM_LEN: usize = 8;
 /// Weights converted to bytes per write call.
 const WRITE_CHUNK: usize = 16 * 1024;
+/// Largest Q file read, bytes: the 4 GiB table a scenario may ask for at
+/// most (`tile_coding.table_rows`), its header and checksum. A larger file
+/// is no pedirl Q-function and is refused before it is read into memory.
+pub const MAX_Q_FILE_BYTES: u64 = (4 << 30) + (HEADER_LEN + CHECKSUM_LEN) as u64;
 
 /// Feeds every byte written through a CRC-32 on its way to the file.
 struct ChecksummedWriter<W: Write> {
@@ -108,7 +112,15 @@ impl QFunction {
     /// Reads a Q-function written by [`QFunction::save`].
     pub fn load(path: &Path) -> Result<Self, QFunctionError> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| QFunctionError::Io { file: file.clone(), source })?;
+        let io = |source| QFunctionError::Io { file: file.clone(), source };
+        let size = std::fs::metadata(path).map_err(io)?.len();
+        if size > MAX_Q_FILE_BYTES {
+            return Err(QFunctionError::Format {
+                file: file.clone(),
+                reason: format!("{size} bytes, more than the largest Q-function ({MAX_Q_FILE_BYTES} bytes)"),
+            });
+        }
+        let bytes = std::fs::read(path).map_err(io)?;
         Self::from_bytes(&bytes, &file)
     }
 

@@ -7,7 +7,7 @@ mod io;
 pub mod table;
 pub mod tiles;
 
-pub use io::QFunctionError;
+pub use io::{QFunctionError, MAX_Q_FILE_BYTES};
 pub use table::{ActionValues, QTable};
 pub use tiles::{TileCoder, MAX_TILINGS};
 

@@ -103,9 +103,7 @@ pub(crate) fn pause_if_requested(path: &Path, tmp: &File) -> io::Result<()> {
         None => (&*spec, 1),
     };
     let named = name == "*" || path.file_name().and_then(|n| n.to_str()) == Some(name);
-    if !named
-        || WRITES_OF_NAME.fetch_add(1, Ordering::SeqCst) + 1 != nth
-    {
+    if !named || WRITES_OF_NAME.fetch_add(1, Ordering::SeqCst) + 1 != nth {
         return Ok(());
     }
     tmp.set_len(tmp.metadata()?.len() / 2)?;

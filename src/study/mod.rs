@@ -27,8 +27,8 @@ pub use summary::StudySummary;
 
 use crate::demos::replay::ReplayError;
 use crate::irl::{
-    run_irl_locked, Demonstrations, IrlError, IrlProgressOnDisk, IrlModel, IrlParams, IrlRunError, IterationRecord, LearnedPolicy,
-    LearnedReward, Prototypes,
+    run_irl_locked, Demonstrations, IrlError, IrlModel, IrlParams, IrlProgressOnDisk, IrlRunError, IterationRecord,
+    LearnedPolicy, LearnedReward, Prototypes,
 };
 use crate::learners::rollout::record_episodes;
 use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions, TrainingSummary};

@@ -396,7 +396,9 @@ fn comparable(path: &Path, dir: &Path) -> String {
         let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
         let clock = header.iter().position(|c| *c == "wall_time_s").unwrap();
         text.lines()
-            .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != clock).map(|(_, f)| f).collect::<Vec<_>>().join(","))
+            .map(|l| {
+                l.split(',').enumerate().filter(|(i, _)| *i != clock).map(|(_, f)| f).collect::<Vec<_>>().join(",")
+            })
             .collect::<Vec<_>>()
             .join("\n")
     } else if name.ends_with(".rrd") {

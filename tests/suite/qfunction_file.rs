@@ -64,3 +64,14 @@ fn q_function_of_another_scenario_is_refused() {
     assert!(matches!(err, QFunctionError::Mismatch { .. }), "{err:?}");
     assert!(err.to_string().contains("another scenario"), "{err}");
 }
+
+/// A file larger than any Q-function (a sparse one, so the test writes
+/// nothing) is refused from its size, before it is read into memory.
+#[test]
+fn a_q_file_larger_than_any_table_is_refused_before_it_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("huge.bin");
+    std::fs::File::create(&path).unwrap().set_len(pedirl::qfunction::MAX_Q_FILE_BYTES + 1).unwrap();
+    let err = pedirl::qfunction::QFunction::load(&path).unwrap_err().to_string();
+    assert!(err.contains("huge.bin") && err.contains("more than the largest Q-function"), "{err}");
+}

@@ -172,4 +172,3 @@ fn csv_error(path: &Path, text: &mut TextSource<'_>, error: ::csv::Error) -> Imp
     }
     ImportError::Csv { path: path.to_path_buf(), line, source: error }
 }
-

@@ -148,8 +148,12 @@ fn import_from(
 }
 
 /// A text format's parser: the file's lines to rows, handed to the sink.
-type TextParser =
-    fn(&Path, &mut text::TextSource<'_>, &ImportOptions, &mut assemble::RowSink<'_>) -> Result<assemble::Parsed, ImportError>;
+type TextParser = fn(
+    &Path,
+    &mut text::TextSource<'_>,
+    &ImportOptions,
+    &mut assemble::RowSink<'_>,
+) -> Result<assemble::Parsed, ImportError>;
 
 /// The parser of a text format; `None` for MCAP, which holds trajectories.
 fn text_parser(format: TraceFormat) -> Option<TextParser> {

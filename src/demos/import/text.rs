@@ -50,7 +50,13 @@ impl<'a> TextSource<'a> {
     }
 
     fn with_limit(path: &Path, reader: impl BufRead + 'a, limit: usize) -> Self {
-        Self { inner: Box::new(reader), path: path.to_path_buf(), lines: LineLimit::new(limit), checked: 0, failure: None }
+        Self {
+            inner: Box::new(reader),
+            path: path.to_path_buf(),
+            lines: LineLimit::new(limit),
+            checked: 0,
+            failure: None,
+        }
     }
 
     /// The importer's error for an I/O error of this source: the line
