@@ -134,6 +134,20 @@ pub enum ResampleError {
         /// [`MAX_SMOOTHING_SAMPLES`].
         limit: usize,
     },
+    /// The step is below the resolution of f64 at the trajectory's times
+    /// (say 0.01 s steps at t = 1e17 s): grid times would repeat.
+    #[error(
+        "trajectory {id}: a step of {step} s is below the resolution of its times (about {time} s); \
+         shift the recording's clock or use a larger step"
+    )]
+    BelowTimeResolution {
+        /// Trajectory id.
+        id: u64,
+        /// The grid's step, seconds.
+        step: f64,
+        /// The largest time magnitude, seconds.
+        time: f64,
+    },
     /// Fewer than two samples.
     #[error("trajectory {id} has {count} samples; resampling needs at least 2")]
     TooFewSamples {
@@ -329,6 +343,13 @@ fn uniform_grid(id: u64, t0: f64, end: f64, step: f64) -> Result<Vec<f64>, Resam
     if steps.is_nan() || steps >= MAX_RESAMPLED_SAMPLES as f64 {
         return Err(ResampleError::TooManySamples { id, duration: end - t0, step, limit: MAX_RESAMPLED_SAMPLES });
     }
+    // Consecutive grid times differ by more than two units in the last
+    // place only if the step exceeds that much at the largest time (the
+    // fuzz target `resample` found repeated times at t = 1e17 s).
+    let time = t0.abs().max(end.abs());
+    if step <= 2.0 * time * f64::EPSILON {
+        return Err(ResampleError::BelowTimeResolution { id, step, time });
+    }
     Ok((0..=steps as usize).map(|k| t0 + k as f64 * step).collect())
 }
 
@@ -356,6 +377,25 @@ mod tests {
     /// long native grid (tests/fixtures/fuzz/resample/): such windows are
     /// refused before any work, at every length, and the longest accepted
     /// one over the longest accepted grid stays linear.
+    /// The fuzz target `resample` found a trajectory at t = 1e17 s whose
+    /// 0.01 s grid repeated times (tests/fixtures/fuzz/resample/crash-*):
+    /// refused, and a step just above the resolution still increases.
+    #[test]
+    fn steps_below_the_time_resolution_are_refused() {
+        for t0 in [1e17, -1e17, 4.5e15] {
+            let samples = vec![TrajectorySample::at(t0, [0.0, 0.0]), TrajectorySample::at(t0 + 64.0, [0.0, 0.0])];
+            let t = Trajectory { id: 3, samples, source: TrajectorySource::default() };
+            let options = ResampleOptions::new(0.01).with_smoothing(Smoothing::None);
+            let err = resample(&t, &options).unwrap_err();
+            assert!(matches!(err, ResampleError::BelowTimeResolution { id: 3, .. }), "{t0}: {err:?}");
+        }
+        let t0 = 1e12;
+        let samples = vec![TrajectorySample::at(t0, [0.0, 0.0]), TrajectorySample::at(t0 + 1.0, [0.1, 0.0])];
+        let t = Trajectory { id: 3, samples, source: TrajectorySource::default() };
+        let out = resample(&t, &ResampleOptions::new(0.01).with_smoothing(Smoothing::None)).unwrap();
+        assert!(out.samples.windows(2).all(|w| w[1].time > w[0].time));
+    }
+
     #[test]
     fn smoothing_windows_beyond_the_limit_are_refused_before_any_work() {
         // Three samples 0.01 s apart, then a jump: a native grid of

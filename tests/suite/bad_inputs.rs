@@ -160,9 +160,19 @@ mod traces {
         text.resize(text.len() - 5 + MAX_LINE_BYTES + 1, b'9');
         text.push(b'\n');
         std::fs::write(&path, &text).unwrap();
-        for format in [TraceFormat::Juelich, TraceFormat::Csv, TraceFormat::Eth] {
-            let err = import_file(&path, format, &ImportOptions::default()).unwrap_err();
-            assert!(matches!(err, ImportError::LineTooLong { line: 2, limit: MAX_LINE_BYTES, .. }), "{err:?}");
+        // The CSV reader needs its header first (a header line is line 1).
+        let csv = dir.path().join("long.csv");
+        let mut csv_text = b"id,frame,x,y\n".to_vec();
+        csv_text.extend_from_slice(&text);
+        std::fs::write(&csv, &csv_text).unwrap();
+        for (file, format, line) in
+            [(&path, TraceFormat::Juelich, 2), (&csv, TraceFormat::Csv, 3), (&path, TraceFormat::Eth, 2)]
+        {
+            let err = import_file(file, format, &ImportOptions::default()).unwrap_err();
+            assert!(
+                matches!(err, ImportError::LineTooLong { line: l, limit: MAX_LINE_BYTES, .. } if l == line),
+                "{err:?}"
+            );
         }
         cli_import_fails(&path, "juelich", "line 2");
     }

@@ -343,10 +343,11 @@ fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
     assert!(report["features"]["p_random"].as_f64().unwrap() > 0.0);
     assert_eq!(report["paths"]["learned_paths"], 5);
 
-    // A finished run leaves no checkpoint, so --resume says why it cannot.
-    let out = pedirl().arg("irl").args(small).arg("--resume").arg("--out").arg(dir.path()).assert().failure();
-    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
-    assert!(err.contains("checkpoint.json"), "{err}");
+    // A finished run resumes to itself: its loop is not run again
+    // (irl-finished.json holds its summary, wall time included).
+    let again = pedirl().arg("irl").args(small).arg("--resume").arg("--out").arg(dir.path()).assert().success();
+    let resumed: serde_json::Value = serde_json::from_slice(&again.get_output().stdout).unwrap();
+    assert_eq!(resumed["irl"], summary["irl"]);
 }
 
 #[test]

@@ -12,6 +12,8 @@ const COMMENT: char = '#';
 
 /// Byte order mark some editors put at the start of UTF-8 files.
 const BOM: char = '\u{feff}';
+/// [`BOM`] in UTF-8.
+const BOM_BYTES: &[u8] = b"\xef\xbb\xbf";
 
 /// Whole numbers above this lose precision as f64, so a frame or id
 /// written as a float beyond it cannot be trusted.
@@ -73,7 +75,6 @@ impl<'a> TextSource<'a> {
 
     /// Skips a UTF-8 byte order mark at the start.
     pub(crate) fn skip_bom(&mut self) -> Result<(), ImportError> {
-        const BOM_BYTES: &[u8] = b"\xef\xbb\xbf";
         let starts = match self.fill_buf() {
             Ok(chunk) => chunk.starts_with(BOM_BYTES),
             Err(e) => return Err(self.error(e)),
@@ -174,7 +175,9 @@ impl LineLimit {
                 self.blank = true;
             } else {
                 self.line_len += 1;
-                if self.blank && !b.is_ascii_whitespace() {
+                // A byte order mark at the start of the text is no content.
+                let bom = self.line == 1 && self.line_len <= 3 && BOM_BYTES.get(self.line_len - 1) == Some(&b);
+                if self.blank && !bom && !b.is_ascii_whitespace() {
                     self.blank = false;
                     self.blank_or_comment = b == COMMENT as u8;
                 }
