@@ -162,11 +162,18 @@ mod traces {
         std::fs::write(&path, &text).unwrap();
         // The CSV reader needs its header first (a header line is line 1).
         let csv = dir.path().join("long.csv");
-        let mut csv_text = b"id,frame,x,y\n".to_vec();
-        csv_text.extend_from_slice(&text);
+        let mut csv_text = b"id,time,x,y\n1,0.1,1.0,1.0\n1,0.2,".to_vec();
+        csv_text.resize(csv_text.len() + MAX_LINE_BYTES, b'9');
+        csv_text.push(b'\n');
         std::fs::write(&csv, &csv_text).unwrap();
+        // ETH files have 4 or 8 columns (errors come in file order).
+        let eth = dir.path().join("long-eth.txt");
+        let mut eth_text = b"10 1 100.0 500.0\n11 1 ".to_vec();
+        eth_text.resize(eth_text.len() + MAX_LINE_BYTES, b'9');
+        eth_text.push(b'\n');
+        std::fs::write(&eth, &eth_text).unwrap();
         for (file, format, line) in
-            [(&path, TraceFormat::Juelich, 2), (&csv, TraceFormat::Csv, 3), (&path, TraceFormat::Eth, 2)]
+            [(&path, TraceFormat::Juelich, 2), (&csv, TraceFormat::Csv, 3), (&eth, TraceFormat::Eth, 2)]
         {
             let err = import_file(file, format, &ImportOptions::default()).unwrap_err();
             assert!(
