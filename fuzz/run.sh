@@ -18,7 +18,7 @@ set -euo pipefail
 SECS="${1:-60}"
 FUZZ_DIR="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(dirname "$FUZZ_DIR")"
-TARGETS="${FUZZ_TARGETS:-import_juelich import_csv import_eth import_mcap scenario qfunction checkpoint}"
+TARGETS="${FUZZ_TARGETS:-import_juelich import_csv import_eth import_mcap scenario scenario_time resample replay qfunction checkpoint}"
 # Memory and time limits per input: a slow or hungry input is a finding.
 RSS_LIMIT_MB=2048
 TIMEOUT_S=10
@@ -26,7 +26,6 @@ PEDIRL="$ROOT/target/release/pedirl"
 GEN="$FUZZ_DIR/corpus/.generated"
 
 cd "$ROOT"
-cargo build --release --quiet
 
 seed() { # seed TARGET FILE...
     local dir="$FUZZ_DIR/corpus/$1"
@@ -39,6 +38,8 @@ seed() { # seed TARGET FILE...
 }
 
 generate_seeds() {
+    # The release binary generates the MCAP, Q and checkpoint seeds.
+    cargo build --release --quiet
     rm -rf "$GEN" && mkdir -p "$GEN"
     local fx="$ROOT/tests/fixtures"
     seed import_juelich "$fx"/import/*.txt
@@ -97,8 +98,12 @@ for t in $TARGETS; do
     log="artifacts/$t.log"
     find "artifacts/$t" -type f | sort > "$log.before"
     # One process (no -jobs/-fork): one core of the shared machine.
+    # scenario_time grows scenarios of thousands of segments: longer inputs
+    # from the start (libFuzzer would otherwise raise the length slowly).
+    extra=()
+    [ "$t" = scenario_time ] && extra=(-max_len=65536 -len_control=0)
     cargo +nightly fuzz run --sanitizer none "$t" "corpus/$t" -- \
-        -max_total_time="$SECS" -rss_limit_mb="$RSS_LIMIT_MB" -timeout="$TIMEOUT_S" \
+        -max_total_time="$SECS" "${extra[@]}" -rss_limit_mb="$RSS_LIMIT_MB" -timeout="$TIMEOUT_S" \
         -print_final_stats=1 > "$log" 2>&1 || true
     execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{s += $2} END {print s + 0}')
     new=$(find "artifacts/$t" -type f | sort | comm -13 "$log.before" -)

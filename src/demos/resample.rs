@@ -56,6 +56,14 @@ const GRID_TOLERANCE: f64 = 1e-6;
 /// (a 1e9 s jump asked for 8e18 bytes).
 pub const MAX_RESAMPLED_SAMPLES: usize = 1_000_000;
 
+/// Longest smoothing window, in samples at the recording's native step:
+/// the filter costs a window's worth of work per sample, so a window as
+/// long as the data (say `window = 1e300`, which used to shrink to the data)
+/// made a long trajectory quadratic (hours at the 1,000,000-sample limit).
+/// 501 samples are 5 s at 100 fps, 31 s at 16 fps, far beyond the tenths of
+/// a second over which tracking jitter is averaged.
+pub const MAX_SMOOTHING_SAMPLES: usize = 501;
+
 /// How positions are smoothed before resampling.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
@@ -109,6 +117,37 @@ pub enum ResampleError {
     /// The smoothing window is negative or not finite.
     #[error("smoothing window must be finite and >= 0 seconds, got {0}")]
     Window(f64),
+    /// The smoothing window spans more than [`MAX_SMOOTHING_SAMPLES`].
+    #[error(
+        "trajectory {id}: a smoothing window of {window} s is {samples:.0} samples at its step of {step} s, \
+         more than {limit}; use a shorter window"
+    )]
+    WindowTooLong {
+        /// Trajectory id.
+        id: u64,
+        /// The window, seconds.
+        window: f64,
+        /// The window in native samples.
+        samples: f64,
+        /// The native step, seconds.
+        step: f64,
+        /// [`MAX_SMOOTHING_SAMPLES`].
+        limit: usize,
+    },
+    /// The step is below the resolution of f64 at the trajectory's times
+    /// (say 0.01 s steps at t = 1e17 s): grid times would repeat.
+    #[error(
+        "trajectory {id}: a step of {step} s is below the resolution of its times (about {time} s); \
+         shift the recording's clock or use a larger step"
+    )]
+    BelowTimeResolution {
+        /// Trajectory id.
+        id: u64,
+        /// The grid's step, seconds.
+        step: f64,
+        /// The largest time magnitude, seconds.
+        time: f64,
+    },
     /// Fewer than two samples.
     #[error("trajectory {id} has {count} samples; resampling needs at least 2")]
     TooFewSamples {
@@ -180,6 +219,10 @@ pub fn resample(trajectory: &Trajectory, options: &ResampleOptions) -> Result<Tr
                 return Err(ResampleError::Window(window));
             }
             let step = native_step(&times);
+            let samples = window / step;
+            if samples.is_nan() || samples > MAX_SMOOTHING_SAMPLES as f64 {
+                return Err(ResampleError::WindowTooLong { id, window, samples, step, limit: MAX_SMOOTHING_SAMPLES });
+            }
             let grid = uniform_grid(id, t0, times[times.len() - 1], step)?;
             let native: Vec<[f64; 2]> = grid.iter().map(|&t| interpolate(&times, &positions, t)).collect();
             // Nearest odd window: half-width in samples, rounded.
@@ -300,6 +343,13 @@ fn uniform_grid(id: u64, t0: f64, end: f64, step: f64) -> Result<Vec<f64>, Resam
     if steps.is_nan() || steps >= MAX_RESAMPLED_SAMPLES as f64 {
         return Err(ResampleError::TooManySamples { id, duration: end - t0, step, limit: MAX_RESAMPLED_SAMPLES });
     }
+    // Consecutive grid times differ by more than two units in the last
+    // place only if the step exceeds that much at the largest time (the
+    // fuzz target `resample` found repeated times at t = 1e17 s).
+    let time = t0.abs().max(end.abs());
+    if step <= 2.0 * time * f64::EPSILON {
+        return Err(ResampleError::BelowTimeResolution { id, step, time });
+    }
     Ok((0..=steps as usize).map(|k| t0 + k as f64 * step).collect())
 }
 
@@ -322,6 +372,50 @@ fn interpolate(times: &[f64], positions: &[[f64; 2]], t: f64) -> [f64; 2] {
 mod tests {
     use super::*;
     use crate::trajectory::TrajectorySource;
+
+    /// The fuzz target `resample` timed out on a window of 1e300 s over a
+    /// long native grid (tests/fixtures/fuzz/resample/): such windows are
+    /// refused before any work, at every length, and the longest accepted
+    /// one over the longest accepted grid stays linear.
+    /// The fuzz target `resample` found a trajectory at t = 1e17 s whose
+    /// 0.01 s grid repeated times (tests/fixtures/fuzz/resample/crash-*):
+    /// refused, and a step just above the resolution still increases.
+    #[test]
+    fn steps_below_the_time_resolution_are_refused() {
+        for t0 in [1e17, -1e17, 4.5e15] {
+            let samples = vec![TrajectorySample::at(t0, [0.0, 0.0]), TrajectorySample::at(t0 + 64.0, [0.0, 0.0])];
+            let t = Trajectory { id: 3, samples, source: TrajectorySource::default() };
+            let options = ResampleOptions::new(0.01).with_smoothing(Smoothing::None);
+            let err = resample(&t, &options).unwrap_err();
+            assert!(matches!(err, ResampleError::BelowTimeResolution { id: 3, .. }), "{t0}: {err:?}");
+        }
+        let t0 = 1e12;
+        let samples = vec![TrajectorySample::at(t0, [0.0, 0.0]), TrajectorySample::at(t0 + 1.0, [0.1, 0.0])];
+        let t = Trajectory { id: 3, samples, source: TrajectorySource::default() };
+        let out = resample(&t, &ResampleOptions::new(0.01).with_smoothing(Smoothing::None)).unwrap();
+        assert!(out.samples.windows(2).all(|w| w[1].time > w[0].time));
+    }
+
+    #[test]
+    fn smoothing_windows_beyond_the_limit_are_refused_before_any_work() {
+        // Three samples 0.01 s apart, then a jump: a native grid of
+        // 999,999 steps of 0.01 s.
+        let mut samples: Vec<_> = (0..3).map(|k| TrajectorySample::at(k as f64 * 0.01, [0.0, 0.0])).collect();
+        samples.push(TrajectorySample::at(9_999.99, [1.0, 0.0]));
+        let t = Trajectory { id: 7, samples, source: TrajectorySource::default() };
+        for window in [1e300, f64::MAX, 5.02, 1e6] {
+            let options = ResampleOptions::new(0.5).with_smoothing(Smoothing::SavitzkyGolay { window });
+            let err = resample(&t, &options).unwrap_err();
+            assert!(
+                matches!(err, ResampleError::WindowTooLong { id: 7, limit: MAX_SMOOTHING_SAMPLES, .. }),
+                "{window}: {err:?}"
+            );
+        }
+        let longest = (MAX_SMOOTHING_SAMPLES - 1) as f64 * 0.01;
+        let options = ResampleOptions::new(0.5).with_smoothing(Smoothing::SavitzkyGolay { window: longest });
+        let out = resample(&t, &options).unwrap();
+        assert_eq!(out.samples.len(), 20_000);
+    }
 
     #[test]
     fn classic_five_point_coefficients() {
