@@ -6,22 +6,25 @@
 
 use std::path::Path;
 
-use super::assemble::{Parsed, Row, Timing};
+use super::assemble::{Parsed, Row, RowSink, Timing};
 use super::error::{ImportError, Stamp};
 use super::options::ImportOptions;
 use super::TraceFormat;
 use crate::store::ecosystem::read_jupedsim_sqlite_as;
 
-/// Reads `file` (named `path` in errors) into rows, transformed by the
-/// options.
-pub(crate) fn parse(file: &Path, path: &Path, options: &ImportOptions) -> Result<Parsed, ImportError> {
+/// Reads `file` (named `path` in errors) and hands its rows, transformed
+/// by the options, to `sink`.
+pub(crate) fn parse(
+    file: &Path,
+    path: &Path,
+    options: &ImportOptions,
+    sink: &mut RowSink<'_>,
+) -> Result<Parsed, ImportError> {
     let file = read_jupedsim_sqlite_as(file, path).map_err(|e| ImportError::Jupedsim(Box::new(e)))?;
     let native = TraceFormat::JupedsimSqlite.native_unit_scale();
     let transform = &options.transform;
-    let rows = file
-        .rows
-        .iter()
-        .map(|r| Row {
+    for r in &file.rows {
+        sink(Row {
             // Ids are checked non-negative by the reader.
             id: r.id as u64,
             stamp: Stamp::Frame(r.frame),
@@ -29,11 +32,10 @@ pub(crate) fn parse(file: &Path, path: &Path, options: &ImportOptions) -> Result
             velocity: None,
             extra: [0.0, 0.0],
             line: r.row,
-        })
-        .collect();
+        })?;
+    }
     let version = file.version.map_or("no version".to_string(), |v| format!("version {v}"));
     Ok(Parsed {
-        rows,
         layout: format!("JuPedSim SQLite ({version}): trajectory_data(frame, id, pos_x, pos_y)"),
         lines_ignored: 0,
         timing: Timing::Frames {

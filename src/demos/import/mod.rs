@@ -139,17 +139,19 @@ fn import_from(
     options.validate().map_err(|source| ImportError::InvalidOptions { path: path.to_path_buf(), source })?;
     if format == TraceFormat::JupedsimSqlite {
         // SQLite reads files, so bytes in memory go through a temporary one.
+        let mut grouper = assemble::Grouper::new(path, options.repair.duplicates);
+        let mut sink = |row| grouper.push(row);
         let parsed = match bytes {
             Some(bytes) => {
                 let mut tmp = tempfile::NamedTempFile::new()
                     .map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
                 std::io::Write::write_all(&mut tmp, bytes)
                     .map_err(|source| ImportError::Io { path: path.to_path_buf(), source })?;
-                jupedsim::parse(tmp.path(), path, options)?
+                jupedsim::parse(tmp.path(), path, options, &mut sink)?
             }
-            None => jupedsim::parse(path, path, options)?,
+            None => jupedsim::parse(path, path, options, &mut sink)?,
         };
-        return assemble::assemble(path, format, parsed, options);
+        return assemble::assemble(path, format, parsed, grouper, options);
     }
     let Some(parse) = text_parser(format) else {
         // Already trajectories: no rows to group or repair.
