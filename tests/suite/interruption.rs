@@ -377,8 +377,8 @@ fn without_clock(mut value: serde_json::Value) -> serde_json::Value {
 /// What a study's file must equal between two runs: its bytes, except for
 /// the clock fields of the JSON files and of `iterations.csv`, the run
 /// directory's own path (recorded as the baseline's), and for the .rrd,
-/// which carries a random recording id and log times: there, what it
-/// records (rows per entity).
+/// which carries a random recording id, random layout ids and log times:
+/// there, what it records (rows per entity, the layout's entities by kind).
 fn comparable(path: &Path, dir: &Path) -> String {
     let name = path.file_name().unwrap().to_string_lossy().into_owned();
     let mut bytes = std::fs::read(path).unwrap();
@@ -402,7 +402,21 @@ fn comparable(path: &Path, dir: &Path) -> String {
             .collect::<Vec<_>>()
             .join("\n")
     } else if name.ends_with(".rrd") {
-        format!("{:?}", pedirl::view::read_summary(path).unwrap())
+        let mut summary = pedirl::view::read_summary(path).unwrap();
+        // rerun names the layout's views and containers by random ids, as
+        // it does the recording: compare their kinds and rows.
+        let mut layout: Vec<(String, usize)> = std::mem::take(&mut summary.blueprint_entities)
+            .into_iter()
+            .map(|(entity, rows)| {
+                let mut parts: Vec<&str> = entity.split('/').collect();
+                if matches!(parts.get(1), Some(&"view") | Some(&"container")) && parts.len() > 2 {
+                    parts[2] = "<id>";
+                }
+                (parts.join("/"), rows)
+            })
+            .collect();
+        layout.sort();
+        format!("{summary:?} layout {layout:?}")
     } else {
         format!("{} bytes, fnv {:016x}", bytes.len(), pedirl::seeds::fingerprint_bytes(&bytes))
     }
