@@ -128,11 +128,11 @@ pub fn print_replay_summary(
     );
 }
 
-/// A study small enough for a test (a few seconds).
 /// `pedirl train` for 10 episodes in the open-room fixture (add `--out`).
 pub const TRAIN_OPEN_ROOM: [&str; 5] =
     ["train", "--scenario", "tests/fixtures/scenarios/open.toml", "--episodes", "10"];
 
+/// A study small enough for a test (a few seconds).
 pub const TINY_STUDY: [&str; 14] = [
     "--iterations",
     "2",
