@@ -37,6 +37,7 @@ use ::rerun::{
 };
 use re_log_encoding::{DecoderApp, EncodeError, Encoder};
 
+use crate::irl::{EpisodeStart, EpisodeWorld};
 use crate::learners::Greedy;
 use crate::scenario::Scenario;
 use crate::store::atomic::write_bytes_atomically;
@@ -533,9 +534,14 @@ pub fn record_study(
     let learned = run.learned_policy()?;
     let baseline_q = run.baseline_q()?;
     let demo_paths = demonstration_paths(&demos.replay, scenario, &run.reward);
-    let runner = RewardedEpisodes { scenario, reward: &run.reward, episodes, seed };
-    let baseline = runner.paths(&baseline_q, &Greedy, "baseline (greedy)");
-    let irl = runner.paths(&learned.q, &learned.policy(), "irl best (soft policy)");
+    // The episodes start as the study's comparison rollouts did.
+    let demonstrations = demos.demonstrations(scenario);
+    let rule = EpisodeWorld::new(scenario, EpisodeStart::Scenario, &demonstrations);
+    let world = EpisodeWorld::new(scenario, run.summary.irl.config.episode_start, &demonstrations);
+    let baseline_runner = RewardedEpisodes { world: &rule, reward: &run.reward, episodes, seed };
+    let irl_runner = RewardedEpisodes { world: &world, ..baseline_runner };
+    let baseline = baseline_runner.paths(&baseline_q, &Greedy, "baseline (greedy)");
+    let irl = irl_runner.paths(&learned.q, &learned.policy(), "irl best (soft policy)");
     let groups = [
         PathGroup { walker: Walker::Demonstration, trajectories: &demo_paths },
         PathGroup { walker: Walker::Baseline, trajectories: &baseline },

@@ -69,8 +69,30 @@ pub struct IrlConfig {
     /// (`None`: always the whole episode budget).
     #[serde(default)]
     pub early_stop: Option<ConvergenceRule>,
+    /// Where the episodes start: Soft Q-learning's, the rollouts of f_pi
+    /// and the comparison rollouts.
+    #[serde(default)]
+    pub episode_start: EpisodeStart,
     /// Master seed.
     pub seed: u64,
+}
+
+/// Where IRL's episodes start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EpisodeStart {
+    /// The scenario's start rule (region, heading rule, `initial_speed`),
+    /// as the reference study did.
+    #[default]
+    Scenario,
+    /// A fitted demonstration's first state (position, speed and heading),
+    /// drawn uniformly: the initial-state distribution of the
+    /// demonstrations, which maximum-entropy IRL matches f_pi under. From
+    /// the scenario's standing start the learned pedestrian had to learn to
+    /// set off, which no demonstration shows (people enter a recorded
+    /// corridor walking): on HERMES uo-050-180-180 seed 2 it stood still in
+    /// 38% of its steps (docs/irl.md, change 12).
+    Demonstrated,
 }
 
 impl IrlConfig {
@@ -102,6 +124,7 @@ impl IrlConfig {
             soft_q: SoftQConfig { gamma: 0.97, uniform_start: true, shared_update: 1.0, ..SoftQConfig::default() },
             // 600 episodes per iteration are below any sensible minimum.
             early_stop: None,
+            episode_start: EpisodeStart::Demonstrated,
             seed: 0,
         }
     }
@@ -138,6 +161,7 @@ impl IrlConfig {
             adaptive_step: false,
             goal_feature: false,
             action_features: false,
+            episode_start: EpisodeStart::Scenario,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
                 uniform_start: false,

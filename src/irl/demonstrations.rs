@@ -8,7 +8,7 @@ use crate::actions::Action;
 use crate::demos::replay::ReplaySet;
 use crate::scenario::Scenario;
 use crate::seeds::mix64;
-use crate::world::StateVector;
+use crate::world::{AgentState, StateVector};
 
 /// Salt of the held-out split's seed stream.
 const HOLDOUT_STREAM: u64 = 0x0401_d0a7;
@@ -32,6 +32,11 @@ pub struct Demonstrations {
     /// Path length of each demonstration up to where it enters the goal,
     /// metres (empty when not known).
     pub path_lengths: Vec<f64>,
+    /// Where each demonstration starts in the simulator: position, speed
+    /// and heading of its first state (empty when not known). IRL's
+    /// episodes start from these (see
+    /// [`StartDistribution`](crate::world::spec::StartDistribution)).
+    pub starts: Vec<AgentState>,
 }
 
 impl Demonstrations {
@@ -47,6 +52,7 @@ impl Demonstrations {
                 .unwrap_or(demo.len());
             let reached = demo.agents.get(end).is_some_and(|a| scenario.goal.contains(a.position));
             let states: Vec<StateVector> = (0..end).filter_map(|k| demo.state_vector(k)).collect();
+            let start = (0..end).find(|&k| demo.state_vector(k).is_some()).and_then(|k| demo.agents.get(k));
             // Through the first position in the goal, as a simulated path.
             let walked = &demo.agents[..(end + 1).min(demo.agents.len())];
             let path_length: f64 = walked
@@ -60,6 +66,7 @@ impl Demonstrations {
                 demos.routes.push(demo.stats.route.clone());
                 demos.reached_goal.push(reached);
                 demos.path_lengths.push(path_length);
+                demos.starts.extend(start);
             }
         }
         demos
@@ -76,6 +83,9 @@ impl Demonstrations {
                 out.reached_goal.push(self.reached_goal.get(i).copied().unwrap_or(false));
                 if let Some(&length) = self.path_lengths.get(i) {
                     out.path_lengths.push(length);
+                }
+                if let Some(&start) = self.starts.get(i) {
+                    out.starts.push(start);
                 }
             }
         }
@@ -118,7 +128,7 @@ impl Demonstrations {
     }
 
     /// A fingerprint of everything IRL learns from here (states, actions,
-    /// arrivals, path lengths), so that a resumed run can tell that it is
+    /// arrivals, path lengths, starts), so that a resumed run can tell that it is
     /// given the demonstrations it started from.
     pub fn fingerprint(&self) -> u64 {
         let mut bytes = Vec::new();
@@ -131,6 +141,11 @@ impl Demonstrations {
             bytes.extend(actions.iter().map(|a| a.index() as u8));
             bytes.push(u8::from(self.reached_goal.get(d).copied().unwrap_or(false)));
             bytes.extend_from_slice(&self.path_lengths.get(d).copied().unwrap_or(0.0).to_le_bytes());
+        }
+        for start in &self.starts {
+            for v in [start.position[0], start.position[1], start.speed, start.heading] {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
         }
         crate::seeds::fingerprint_bytes(&bytes)
     }

@@ -5,16 +5,18 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::config::EpisodeStart;
 use super::demonstrations::Demonstrations;
 use super::features::RewardFeatures;
 use crate::actions::Action;
+use crate::geometry::Route;
 use crate::learners::policy::Softmax;
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use crate::learners::{EpisodeStats, Evaluation};
 use crate::qfunction::QFunction;
 use crate::scenario::Scenario;
 use crate::seeds::episode_seed;
-use crate::world::{Env, StateVector};
+use crate::world::{Env, StateVector, WorldSpec};
 
 /// Discount weight below which further states add nothing measurable to an
 /// expectation; rollouts stop computing features there (they still run to
@@ -147,6 +149,28 @@ pub fn discounted_sum<'a>(
     sum.finish()
 }
 
+/// Where IRL's episodes run: the scenario's world with the start
+/// distribution of the run's [`EpisodeStart`], and its routes.
+#[derive(Debug, Clone)]
+pub struct EpisodeWorld {
+    /// The world, its start distribution chosen.
+    pub world: WorldSpec,
+    /// The scenario's routes, for the route shares.
+    pub routes: Vec<Route>,
+}
+
+impl EpisodeWorld {
+    /// `scenario`'s world, starting as `start` says: from its start rule,
+    /// or from the first states of `demos` (the rule when they have none).
+    pub fn new(scenario: &Scenario, start: EpisodeStart, demos: &Demonstrations) -> Self {
+        let world = match start {
+            EpisodeStart::Scenario => scenario.world(),
+            EpisodeStart::Demonstrated => scenario.world().starting_from(&demos.starts),
+        };
+        Self { world, routes: scenario.routes() }
+    }
+}
+
 /// A policy's feature expectations and its behaviour statistics, from the
 /// same rollouts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -158,12 +182,12 @@ pub struct PolicyEstimate {
 }
 
 /// Runs `rollouts` episodes of the soft policy of `q` (temperature
-/// `temperature`) from the scenario's start distribution, in parallel
+/// `temperature`) from the start distribution of `world`, in parallel
 /// over rayon's threads. Rollout `i` uses its own seed derived from
 /// `seed` and `i`, and results are combined in index order, so the
 /// estimate is the same whatever the number of threads.
 pub fn estimate_policy(
-    scenario: &Scenario,
+    world: &EpisodeWorld,
     q: &QFunction,
     temperature: f64,
     features: &RewardFeatures,
@@ -171,12 +195,12 @@ pub fn estimate_policy(
     rollouts: u64,
     seed: u64,
 ) -> PolicyEstimate {
-    let routes = scenario.routes();
+    let routes = &world.routes;
     let policy = Softmax { temperature };
     let results: Vec<(EpisodeStats, Vec<f64>)> = (0..rollouts)
         .into_par_iter()
         .map_init(
-            || (Env::new(&scenario.world()), EpisodeRecorder::path_only()),
+            || (Env::new(&world.world), EpisodeRecorder::path_only()),
             |(env, recorder), i| {
                 let mut sum = DiscountedSum::new(features, gamma);
                 let stats = run_policy_episode(
@@ -185,7 +209,7 @@ pub fn estimate_policy(
                     &policy,
                     i,
                     episode_seed(seed, i),
-                    &routes,
+                    routes,
                     recorder,
                     &mut |state, action| sum.push(state, Some(action)),
                 );
@@ -199,6 +223,6 @@ pub fn estimate_policy(
     let (stats, sums): (Vec<EpisodeStats>, Vec<Vec<f64>>) = results.into_iter().unzip();
     PolicyEstimate {
         expectations: FeatureExpectations::from_episodes(&sums),
-        evaluation: Evaluation::from_stats(&stats, &routes),
+        evaluation: Evaluation::from_stats(&stats, routes),
     }
 }

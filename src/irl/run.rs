@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::{IrlConfig, IrlParams};
 use super::demonstrations::Demonstrations;
+use super::expectations::EpisodeWorld;
 use super::features::RewardWeights;
 use super::model::{IrlModel, LearnedPolicy, LearnedReward};
 use super::records::{BestIteration, IrlSummary, IterationRecord};
@@ -337,13 +338,14 @@ pub fn run_irl_locked(
     let started = Instant::now();
     let solver =
         SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };
-    let mut env = Env::new(&scenario.world());
+    let world = EpisodeWorld::new(scenario, config.episode_start, &fitted);
+    let mut env = Env::new(&world.world);
     let fresh = || QFunction::filled(&q_spec, config.soft_q.initial_value());
     // Only the step control rejects steps, so only it needs a copy kept.
     let mut warm = WarmStart::new(q, config.warm_start, config.adaptive_step);
     for i in first..config.iterations {
         let start_q = warm.start(fresh);
-        let problem = IrlProblem { scenario, params, model: &state.model, fitted: &fitted, held_out: &held_out };
+        let problem = IrlProblem { world: &world, params, model: &state.model, fitted: &fitted, held_out: &held_out };
         let Iteration { record, learned, accepted } =
             problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;
         if state.best.as_ref().is_none_or(|b| b.better(&record)) {

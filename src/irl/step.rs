@@ -5,7 +5,7 @@
 
 use super::config::IrlParams;
 use super::demonstrations::Demonstrations;
-use super::expectations::estimate_policy;
+use super::expectations::{estimate_policy, EpisodeWorld};
 use super::features::{LinearReward, RewardWeights};
 use super::likelihood::log_likelihood;
 use super::model::IrlModel;
@@ -13,7 +13,6 @@ use super::records::{walk_score, IterationRecord};
 use super::run::IrlRunError;
 use super::solver::ForwardSolver;
 use crate::qfunction::QFunction;
-use crate::scenario::Scenario;
 use crate::seeds::{episode_seed, mix64};
 use crate::world::Env;
 
@@ -23,8 +22,8 @@ const ROLLOUT_STREAM: u64 = 0x7a1_0002;
 
 /// What stays fixed over the iterations of a run.
 pub struct IrlProblem<'a> {
-    /// The scenario.
-    pub scenario: &'a Scenario,
+    /// The scenario's world, starting where the run's episodes start.
+    pub world: &'a EpisodeWorld,
     /// The checked settings.
     pub params: &'a IrlParams,
     /// Features and f_demo.
@@ -65,7 +64,7 @@ impl IrlProblem<'_> {
         }
         let rollout_seed = mix64(episode_seed(params.seed, u64::from(i)) ^ ROLLOUT_STREAM);
         let estimate = estimate_policy(
-            self.scenario,
+            self.world,
             &learned,
             params.temperature(),
             &self.model.features,

@@ -21,7 +21,9 @@ use crate::geometry::{Disc, Route, RouteSpec, Wall};
 use crate::qfunction::{QFunctionSpec, TileCodingConfig};
 use crate::trajectory::select::TrajectoryFilter;
 use crate::trajectory::DatasetTransform;
-use crate::world::spec::{AgentConfig, RewardConfig, SimulationConfig, StartConfig, WallSpec, WorldSpec};
+use crate::world::spec::{
+    AgentConfig, RewardConfig, SimulationConfig, StartConfig, StartDistribution, WallSpec, WorldSpec,
+};
 
 pub use validate::{ScenarioSummary, MAX_AGENT_SPEED, MAX_COORDINATE, MAX_DT, MAX_REWARD, MIN_DT};
 pub use walkable::WalkableArea;
@@ -215,7 +217,7 @@ impl Scenario {
             agent: self.agent.clone(),
             simulation: self.simulation.clone(),
             reward: self.reward.clone(),
-            start: self.start.clone(),
+            start: StartDistribution::Rule(self.start.clone()),
             goal: self.goal,
             walls: self.wall_segments(),
         }

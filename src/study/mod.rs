@@ -27,8 +27,8 @@ pub use summary::StudySummary;
 
 use crate::demos::replay::ReplayError;
 use crate::irl::{
-    run_irl_locked, Demonstrations, IrlError, IrlModel, IrlParams, IrlProgressOnDisk, IrlRunError, IterationRecord,
-    LearnedPolicy, LearnedReward, Prototypes,
+    run_irl_locked, Demonstrations, EpisodeStart, EpisodeWorld, IrlError, IrlModel, IrlParams, IrlProgressOnDisk,
+    IrlRunError, IterationRecord, LearnedPolicy, LearnedReward, Prototypes,
 };
 use crate::learners::rollout::record_episodes;
 use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions, TrainingSummary};
@@ -394,15 +394,20 @@ impl Study {
             })?;
         on_event(StudyEvent::IrlFinished);
 
-        // Compare on fresh rollouts from the same start draws: the baseline
-        // acts greedily, the IRL pedestrian with its soft policy; both sets
-        // of rollouts are kept as MCAP for analysis and replay.
+        // Compare on fresh rollouts: the baseline acts greedily from the
+        // scenario's start rule it was trained from, the IRL pedestrian
+        // with its soft policy from where its episodes started (with
+        // demonstrated starts: the first states of all demonstrations);
+        // both sets of rollouts are kept as MCAP for analysis and replay.
         let seed = compare_seed(self.config.seed);
         let rollouts = self.config.compare_rollouts;
+        let rule = EpisodeWorld::new(scenario, EpisodeStart::Scenario, &self.demonstrations);
+        let world = EpisodeWorld::new(scenario, self.params.episode_start, &self.demonstrations);
         std::fs::create_dir_all(files.baseline_dir())
             .map_err(|source| StudyError::Write { file: files.baseline_dir().display().to_string(), source })?;
         let baseline = record_rollouts(
             scenario,
+            &rule,
             &baseline_q,
             &Greedy,
             BASELINE_LABEL,
@@ -419,6 +424,7 @@ impl Study {
             .then(|| Fidelity::measure(&fitted, &held_out, &learned.q, temperature, &baseline_q, iteration_0));
         let irl_best = record_rollouts(
             scenario,
+            &world,
             &learned.q,
             &learned.policy(),
             &format!("IRL best policy, soft policy T = {temperature}"),
@@ -459,11 +465,12 @@ pub fn load_q(scenario: &Scenario, path: &Path) -> Result<QFunction, StudyError>
     Ok(QFunction::load_fitting(path, &scenario.q_spec())?)
 }
 
-/// Rolls `policy` out `episodes` times into the MCAP file `out` (with the
-/// scenario's scene for Foxglove); returns the evaluation.
+/// Rolls `policy` out `episodes` times in `world` into the MCAP file `out`
+/// (with the scenario's scene for Foxglove); returns the evaluation.
 #[allow(clippy::too_many_arguments)]
 fn record_rollouts(
     scenario: &Scenario,
+    world: &EpisodeWorld,
     q: &QFunction,
     policy: &dyn Policy,
     label: &str,
@@ -480,11 +487,11 @@ fn record_rollouts(
     };
     let rollouts_error = |source| StudyError::Rollouts { file: out.display().to_string(), source: Box::new(source) };
     let mut writer = TrajectoryWriter::create(out, meta, Some(&scene))?;
-    let mut env = Env::new(&scenario.world());
+    let mut env = Env::new(&world.world);
     on_event(StudyEvent::RolloutsStarted { total: episodes });
     let evaluation = record_episodes(
         &mut env,
-        &scenario.routes(),
+        &world.routes,
         q,
         policy,
         episodes,

@@ -3,7 +3,7 @@
 //! step that ended there (for the rerun view's reward plots).
 
 use crate::demos::replay::ReplaySet;
-use crate::irl::LearnedReward;
+use crate::irl::{EpisodeWorld, LearnedReward};
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use crate::learners::{Policy, Reward};
 use crate::qfunction::QFunction;
@@ -53,8 +53,8 @@ pub fn demonstration_paths(replay: &ReplaySet, scenario: &Scenario, reward: &Lea
 /// their paths.
 #[derive(Debug, Clone, Copy)]
 pub struct RewardedEpisodes<'a> {
-    /// The scenario.
-    pub scenario: &'a Scenario,
+    /// Where the episodes run and start.
+    pub world: &'a EpisodeWorld,
     /// The reward paid along the paths.
     pub reward: &'a LearnedReward,
     /// Episodes per policy.
@@ -69,8 +69,8 @@ impl RewardedEpisodes<'_> {
     /// the same positions), each sample carrying the learned reward of the
     /// step that ended there; `origin` names the policy.
     pub fn paths(&self, q: &QFunction, policy: &dyn Policy, origin: &str) -> Vec<Trajectory> {
-        let mut env = Env::new(&self.scenario.world());
-        let routes = self.scenario.routes();
+        let mut env = Env::new(&self.world.world);
+        let routes = &self.world.routes;
         let mut recorder = EpisodeRecorder::full();
         let r = self.reward.reward();
         let mut paths = Vec::new();

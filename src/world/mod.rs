@@ -15,7 +15,7 @@ pub use spec::WorldSpec;
 pub use state::{feature_names, state_len, AgentState, StateVector, MAX_SENSED_WALLS};
 
 use crate::actions::{wrap_angle, Action};
-use spec::{HeadingRule, Region};
+use spec::{HeadingRule, Region, StartConfig, StartDistribution};
 
 /// Why an episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -105,12 +105,22 @@ impl Env {
         &mut self.sensor
     }
 
-    /// Starts an episode: draws the start position and heading from the
-    /// scenario's start rule with an RNG seeded by `seed`.
+    /// Starts an episode: draws the start from the world's
+    /// [`StartDistribution`] with an RNG seeded by `seed`.
     pub fn reset(&mut self, seed: u64) -> StateVector {
         let mut rng = Pcg64::seed_from_u64(seed);
-        let position = sample_region(&self.spec.start.region, &mut rng);
-        let heading = match self.spec.start.heading {
+        let agent = match &self.spec.start {
+            StartDistribution::Rule(rule) => self.draw_from_rule(rule, &mut rng),
+            StartDistribution::States(states) => states.pick(rng.random::<f64>()),
+        };
+        self.reset_to(agent)
+    }
+
+    /// A start position from the rule's region, its heading rule and the
+    /// agent's initial speed.
+    fn draw_from_rule(&self, rule: &StartConfig, rng: &mut Pcg64) -> AgentState {
+        let position = sample_region(&rule.region, rng);
+        let heading = match rule.heading {
             HeadingRule::TowardsGoal { jitter } => {
                 let towards = self.sensor.goal_direction(position);
                 let noise = if jitter > 0.0 { rng.random_range(-jitter..=jitter) } else { 0.0 };
@@ -119,7 +129,7 @@ impl Env {
             HeadingRule::Fixed { angle } => wrap_angle(angle),
             HeadingRule::Uniform => wrap_angle(rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)),
         };
-        self.reset_to(AgentState { position, speed: self.spec.agent.initial_speed, heading })
+        AgentState { position, speed: self.spec.agent.initial_speed, heading }
     }
 
     /// Starts an episode from a given agent state (tests, replays).

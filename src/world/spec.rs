@@ -2,8 +2,11 @@
 //! baseline reward, the start rule, the goal and the walls. A scenario file
 //! carries these sections; [`WorldSpec`] gathers them for [`Env`](super::Env).
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
+use super::state::AgentState;
 use crate::geometry::{Disc, Point, Wall};
 
 /// The pedestrian agent's body and limits.
@@ -120,6 +123,42 @@ pub struct StartConfig {
     pub heading: HeadingRule,
 }
 
+/// Where the episodes of an [`Env`](super::Env) start.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StartDistribution {
+    /// The scenario's start rule: a position drawn from its region, its
+    /// heading rule and the agent's `initial_speed`.
+    Rule(StartConfig),
+    /// One of these agent states, drawn uniformly by the episode's seed.
+    /// IRL starts from the demonstrations' first states, so that the
+    /// policy's feature expectations come from the initial-state
+    /// distribution the demonstrations came from (people enter a recorded
+    /// corridor walking; the start rule's agent stands still).
+    States(StartStates),
+}
+
+/// A non-empty list of start states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartStates(Arc<[AgentState]>);
+
+impl StartStates {
+    /// The list, or `None` when it is empty.
+    pub fn new(states: &[AgentState]) -> Option<Self> {
+        (!states.is_empty()).then(|| Self(states.into()))
+    }
+
+    /// The state drawn by `draw`, a uniform number in `[0, 1)`.
+    pub fn pick(&self, draw: f64) -> AgentState {
+        let last = self.0.len() - 1;
+        self.0[((draw * self.0.len() as f64) as usize).min(last)]
+    }
+
+    /// The states.
+    pub fn as_slice(&self) -> &[AgentState] {
+        &self.0
+    }
+}
+
 /// One wall polyline: consecutive points are joined by wall segments.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -140,12 +179,23 @@ pub struct WorldSpec {
     pub simulation: SimulationConfig,
     /// Baseline reward.
     pub reward: RewardConfig,
-    /// Start region and heading rule.
-    pub start: StartConfig,
+    /// Where episodes start.
+    pub start: StartDistribution,
     /// Goal disc: an episode ends when the agent's centre enters it.
     pub goal: Disc,
     /// Wall segments (polylines split into their pieces).
     pub walls: Vec<Wall>,
+}
+
+impl WorldSpec {
+    /// This world with episodes starting from one of `states` instead of
+    /// its start rule; an empty list keeps the rule.
+    pub fn starting_from(mut self, states: &[AgentState]) -> Self {
+        if let Some(states) = StartStates::new(states) {
+            self.start = StartDistribution::States(states);
+        }
+        self
+    }
 }
 
 /// Default values, named so the TOML documentation can point at them.
