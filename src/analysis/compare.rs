@@ -12,9 +12,9 @@
 use serde::Serialize;
 
 use super::metrics::{
-    cut_at_goal, discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance, path_length_ratio,
-    polyline_length, positions, resample_by_arc_length, time_to_goal, windowed_speeds, MAX_PATH_POINTS,
-    MIN_PATH_POINTS,
+    clear_samples, cut_at_goal, discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance,
+    path_length_ratio, polyline_length, positions, resample_by_arc_length, time_to_goal, windowed_speeds,
+    MAX_PATH_POINTS, MIN_PATH_POINTS,
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
 use super::AnalysisError;
@@ -117,6 +117,8 @@ pub struct PathMetrics {
     pub time_to_goal: Option<f64>,
     /// Smallest body-edge-to-wall distance, metres.
     pub min_wall_clearance: Option<f64>,
+    /// Samples clear of every wall (clearance >= 0) and samples measured.
+    pub clear_samples: (usize, usize),
     /// Smallest discrete Fréchet distance to a real trace, metres.
     pub frechet_nearest_real: f64,
     /// Smallest DTW distance to a real trace (resampled paths), metres.
@@ -184,6 +186,9 @@ pub struct RealSpread {
     pub goal_share: f64,
     /// Minimum wall clearance per real trace, metres.
     pub min_wall_clearance: Option<Stats>,
+    /// Share of all samples of the real traces clear of every wall
+    /// (clearance >= 0; `None` without walls).
+    pub clear_sample_share: Option<f64>,
     /// Per real trace, the Fréchet distance to its nearest other trace.
     pub frechet_nearest_other: Option<Stats>,
     /// Per real trace, the DTW distance to its nearest other trace.
@@ -215,6 +220,11 @@ pub struct LearnedSummary {
     pub goal_share: f64,
     /// Minimum wall clearance.
     pub min_wall_clearance: Option<Stats>,
+    /// Share of all samples of the learned paths clear of every wall
+    /// (clearance >= 0; `None` without walls): the "no wall overlap in 99%
+    /// of steps" measure, where the smallest clearance of 200 paths only
+    /// tells whether any one step of any path touched.
+    pub clear_sample_share: Option<f64>,
     /// Fréchet distance to the nearest real trace.
     pub frechet_nearest_real: Option<Stats>,
     /// DTW distance to the nearest real trace.
@@ -368,6 +378,7 @@ pub fn compare_paths_with(
             mean_speed: mean(&l.speeds),
             time_to_goal: time_to_goal(&l.trajectory, &scenario.goal),
             min_wall_clearance: min_wall_clearance(&l.positions, &walls, radius),
+            clear_samples: clear_samples(&l.positions, &walls, radius),
             frechet_nearest_real: frechet,
             dtw_nearest_real: dtw_min,
         });
@@ -385,6 +396,7 @@ pub fn compare_paths_with(
         time_to_goal: Stats::of(paths.iter().filter_map(|p| p.time_to_goal)),
         goal_share: share(paths.iter().filter(|p| p.time_to_goal.is_some()).count(), paths.len()),
         min_wall_clearance: Stats::of(paths.iter().filter_map(|p| p.min_wall_clearance)),
+        clear_sample_share: pooled_share(paths.iter().map(|p| p.clear_samples)),
         frechet_nearest_real: Stats::of(paths.iter().map(|p| p.frechet_nearest_real)),
         dtw_nearest_real: Stats::of(paths.iter().map(|p| p.dtw_nearest_real)),
     };
@@ -423,6 +435,13 @@ fn share(count: usize, total: usize) -> f64 {
     } else {
         count as f64 / total as f64
     }
+}
+
+/// The share of `(clear, measured)` counts summed over paths; `None` when
+/// nothing was measured.
+fn pooled_share(counts: impl Iterator<Item = (usize, usize)>) -> Option<f64> {
+    let (clear, measured) = counts.fold((0, 0), |(c, m), (pc, pm)| (c + pc, m + pm));
+    (measured > 0).then(|| share(clear, measured))
 }
 
 fn route_shares(
@@ -497,6 +516,9 @@ fn real_spread(
         time_to_goal: Stats::of(reach),
         min_wall_clearance: Stats::of(
             real.iter().filter_map(|r| min_wall_clearance(&r.positions, &walls, scenario.agent.radius)),
+        ),
+        clear_sample_share: pooled_share(
+            real.iter().map(|r| clear_samples(&r.positions, &walls, scenario.agent.radius)),
         ),
         frechet_nearest_other: Stats::of(frechet),
         dtw_nearest_other: Stats::of(dtw_nearest),

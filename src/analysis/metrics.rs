@@ -250,7 +250,20 @@ pub fn time_to_goal(trajectory: &Trajectory, goal: &Disc) -> Option<f64> {
 /// metres (negative when the body overlaps a wall); `None` without walls
 /// or samples.
 pub fn min_wall_clearance(path: &[Point], walls: &[Wall], agent_radius: f64) -> Option<f64> {
-    path.iter().flat_map(|&p| walls.iter().map(move |w| w.surface_distance(p) - agent_radius)).min_by(f64::total_cmp)
+    wall_clearances(path, walls, agent_radius).min_by(f64::total_cmp)
+}
+
+/// The wall clearance of each sample of `path`: the distance between the
+/// edge of a body of radius `agent_radius` there and the surface of the
+/// nearest wall, metres (negative inside a wall); nothing without walls.
+pub fn wall_clearances<'a>(path: &'a [Point], walls: &'a [Wall], agent_radius: f64) -> impl Iterator<Item = f64> + 'a {
+    path.iter().filter_map(move |&p| walls.iter().map(|w| w.surface_distance(p) - agent_radius).min_by(f64::total_cmp))
+}
+
+/// Samples of `path` whose body is clear of every wall (clearance >= 0)
+/// and samples with a clearance at all: (clear, measured).
+pub fn clear_samples(path: &[Point], walls: &[Wall], agent_radius: f64) -> (usize, usize) {
+    wall_clearances(path, walls, agent_radius).fold((0, 0), |(clear, all), c| (clear + usize::from(c >= 0.0), all + 1))
 }
 
 /// Discrete Fréchet distance (Eiter and Mannila 1994): the shortest leash
@@ -406,6 +419,10 @@ mod tests {
         let c = min_wall_clearance(&positions(&t), &walls, 0.25).unwrap();
         assert!((c - 0.65).abs() < 1e-12, "{c}");
         assert_eq!(min_wall_clearance(&positions(&t), &[], 0.25), None);
+        // Body edges at 0.9 - 0.25 - y: 0.65, 0.05, -0.05 (inside), 0.15.
+        let near = [[0.0, 0.0], [0.0, 0.6], [0.0, 0.7], [0.0, 0.5]];
+        assert_eq!(clear_samples(&near, &walls, 0.25), (3, 4));
+        assert_eq!(clear_samples(&near, &[], 0.25), (0, 0));
     }
 
     #[test]

@@ -49,6 +49,15 @@ pub struct IrlConfig {
     /// accelerating and turning.
     #[serde(default)]
     pub action_features: bool,
+    /// Add the wall-proximity feature (see
+    /// [`RewardFeatures::wall_margin`](super::RewardFeatures::wall_margin)).
+    #[serde(default)]
+    pub wall_feature: bool,
+    /// How far from a wall's surface the wall-proximity feature reaches,
+    /// metres. Half a body width: within it a swinging arm or a bag
+    /// touches the wall.
+    #[serde(default = "default_wall_margin")]
+    pub wall_margin: f64,
     /// Share of the demonstrations held out of the fit (drawn with the
     /// seed): the best iteration is the one whose policy explains them best
     /// (log-likelihood per step of their actions), and the report's
@@ -75,6 +84,11 @@ pub struct IrlConfig {
     pub episode_start: EpisodeStart,
     /// Master seed.
     pub seed: u64,
+}
+
+/// [`IrlConfig::wall_margin`]'s default, metres.
+fn default_wall_margin() -> f64 {
+    0.2
 }
 
 /// Where IRL's episodes start.
@@ -112,6 +126,8 @@ impl IrlConfig {
             bias_feature: true,
             goal_feature: true,
             action_features: true,
+            wall_feature: true,
+            wall_margin: default_wall_margin(),
             holdout: 0.2,
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -161,6 +177,7 @@ impl IrlConfig {
             adaptive_step: false,
             goal_feature: false,
             action_features: false,
+            wall_feature: false,
             episode_start: EpisodeStart::Scenario,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
@@ -192,6 +209,9 @@ impl IrlConfig {
         }
         if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
             return bad(format!("weight_decay must be non-negative, got {}", self.weight_decay));
+        }
+        if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
+            return bad(format!("wall_margin must be a positive distance in metres, got {}", self.wall_margin));
         }
         if self.rollouts < 2 {
             return bad("rollouts must be at least 2 (for a standard error)".into());

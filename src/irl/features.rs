@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::prototypes::Prototypes;
 use crate::actions::{Action, HEADING_CHANGES, SPEED_CHANGES};
 use crate::learners::Reward;
-use crate::world::state::{StateVector, MAX_STATE_LEN};
+use crate::world::state::{StateVector, MAX_STATE_LEN, OWN_FEATURES};
 
 /// Number of action features: one indicator per speed change and one per
 /// heading change other than "no change" (keeping speed and heading is the
@@ -83,6 +83,15 @@ pub struct RewardFeatures {
     /// actions.
     #[serde(default)]
     pub actions: bool,
+    /// Append a wall-proximity feature last, `max(0, 1 - d / margin)` for
+    /// the nearest wall's edge-to-surface distance `d` (1 touching, 0 from
+    /// `margin` metres on): people keep clear of walls, and RBFs of the
+    /// state reward states near a wall hardly less than the states beside
+    /// them, so a soft policy slid along walls in a few percent of its
+    /// steps. Its weight is learned like any other: where demonstrations
+    /// walk close to walls, f_demo says so.
+    #[serde(default)]
+    pub wall_margin: Option<f64>,
     #[serde(skip)]
     flat: Vec<f64>,
 }
@@ -98,6 +107,8 @@ struct RewardFeaturesFile {
     goal: bool,
     #[serde(default)]
     actions: bool,
+    #[serde(default)]
+    wall_margin: Option<f64>,
 }
 
 impl From<RewardFeaturesFile> for RewardFeatures {
@@ -105,6 +116,7 @@ impl From<RewardFeaturesFile> for RewardFeatures {
         Self::new(file.prototypes, Some(file.sigma), file.bias)
             .with_goal_feature(file.goal)
             .with_action_features(file.actions)
+            .with_wall_feature(file.wall_margin)
     }
 }
 
@@ -114,7 +126,7 @@ impl RewardFeatures {
     pub fn new(prototypes: Prototypes, sigma: Option<f64>, bias: bool) -> Self {
         let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
         let flat = prototypes.centres.iter().flatten().copied().collect();
-        Self { prototypes, sigma, bias, goal: false, actions: false, flat }
+        Self { prototypes, sigma, bias, goal: false, actions: false, wall_margin: None, flat }
     }
 
     /// The same features with (or without) the goal feature.
@@ -129,10 +141,27 @@ impl RewardFeatures {
         self
     }
 
+    /// The same features with the wall-proximity feature of `margin`
+    /// metres (`None`: without it).
+    pub fn with_wall_feature(mut self, margin: Option<f64>) -> Self {
+        self.wall_margin = margin;
+        self
+    }
+
     /// Number of features: prototypes, plus one with the bias feature,
-    /// one with the goal feature, and [`ACTION_FEATURES`] with the action
-    /// features.
+    /// one with the goal feature, [`ACTION_FEATURES`] with the action
+    /// features and one with the wall feature.
     pub fn len(&self) -> usize {
+        self.wall_offset() + usize::from(self.wall_margin.is_some())
+    }
+
+    /// Index of the wall feature, if there is one.
+    pub fn wall_index(&self) -> Option<usize> {
+        self.wall_margin.map(|_| self.wall_offset())
+    }
+
+    /// Index after the action features.
+    fn wall_offset(&self) -> usize {
         self.action_offset() + if self.actions { ACTION_FEATURES } else { 0 }
     }
 
@@ -183,6 +212,12 @@ impl RewardFeatures {
             for k in 0..ACTION_FEATURES {
                 f(offset + k, if on.contains(&Some(k)) { 1.0 } else { 0.0 });
             }
+        }
+        if let Some(margin) = self.wall_margin {
+            // The nearest wall's distance follows the own features; no
+            // sensed wall is no wall near.
+            let near = state.as_slice().get(OWN_FEATURES).map_or(0.0, |&d| (1.0 - f64::from(d) / margin).max(0.0));
+            f(self.wall_offset(), near);
         }
     }
 
@@ -291,6 +326,26 @@ mod tests {
         assert_eq!(reward.goal_reward(), 7.0);
         assert_eq!(reward.reward(&state, Action::KEEP), 0.0);
         assert_eq!(features(true).goal_index(), None);
+    }
+
+    #[test]
+    fn the_wall_feature_comes_last_and_falls_from_one_at_contact_to_zero_at_the_margin() {
+        let f = features(true).with_goal_feature(true).with_wall_feature(Some(0.2));
+        assert_eq!(f.len(), 4 + ACTION_FEATURES);
+        assert_eq!(f.wall_index(), Some(3 + ACTION_FEATURES));
+        let near = |distance: f64| {
+            let mut state = StateVector::new(0.0, 0.0, 0.0);
+            state.push_wall(distance, 0.5);
+            f.phi(&state, Some(Action::KEEP))[3 + ACTION_FEATURES]
+        };
+        assert_eq!(near(0.0), 1.0, "touching");
+        assert!((near(0.05) - 0.75).abs() < 1e-6, "{}", near(0.05));
+        assert_eq!(near(0.2), 0.0, "at the margin");
+        assert_eq!(near(3.0), 0.0, "far");
+        // No sensed wall: nothing near.
+        assert_eq!(f.phi(&StateVector::new(0.0, 0.0, 0.0), None)[3 + ACTION_FEATURES], 0.0);
+        assert_eq!(features(true).wall_index(), None);
+        assert_eq!(features(true).len(), 2 + ACTION_FEATURES);
     }
 
     #[test]

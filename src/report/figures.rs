@@ -161,8 +161,8 @@ fn baseline_curve(report: &Report<'_>) -> LineChart {
     chart
 }
 
-/// Names of the features after the RBFs (bias, goal, action indicators),
-/// with their indices.
+/// Names of the features after the RBFs (bias, goal, action indicators,
+/// wall proximity), with their indices.
 pub(super) fn other_features(features: &RewardFeatures) -> Vec<(usize, String)> {
     let rbf = features.prototypes.len();
     (rbf..features.len())
@@ -171,6 +171,8 @@ pub(super) fn other_features(features: &RewardFeatures) -> Vec<(usize, String)> 
                 "bias".to_string()
             } else if features.goal_index() == Some(i) {
                 "goal".to_string()
+            } else if features.wall_index() == Some(i) {
+                "wall proximity".to_string()
             } else {
                 // The action indicators: speed changes first, then heading
                 // changes, each without "no change".

@@ -27,6 +27,11 @@ fn percent(v: f64) -> String {
     format!("{:.0}%", 100.0 * v)
 }
 
+/// A share near 100% with one decimal (99.6% is not 100%).
+fn percent_tenths(v: f64) -> String {
+    format!("{:.1}%", 100.0 * v)
+}
+
 /// Rows of the metrics table: name, baseline, IRL, demonstrations (named
 /// by their kind).
 fn metric_rows(baseline: &PathComparison, irl: &PathComparison, kind: TraceKind) -> Vec<[String; 4]> {
@@ -71,6 +76,12 @@ fn metric_rows(baseline: &PathComparison, irl: &PathComparison, kind: TraceKind)
             percent(real.goal_share),
         ),
         both("min wall clearance (m)", &|c| c.learned.min_wall_clearance, real.min_wall_clearance),
+        row(
+            "samples clear of walls (clearance >= 0)",
+            baseline.learned.clear_sample_share.map_or("-".into(), percent_tenths),
+            irl.learned.clear_sample_share.map_or("-".into(), percent_tenths),
+            real.clear_sample_share.map_or("-".into(), percent_tenths),
+        ),
         both(
             &format!("Frechet to nearest {k} (m) ({k}: nearest other)"),
             &|c| c.learned.frechet_nearest_real,

@@ -17,6 +17,9 @@ use crate::store::atomic::write_bytes_atomically;
 enum Format {
     /// A share, as a percentage.
     Percent,
+    /// A share near 100%, as a percentage with one decimal (99.6% is not
+    /// 100%).
+    PercentTenths,
     /// Fixed decimals.
     Fixed(usize),
     /// Scientific notation (Procrustes disparities are small).
@@ -51,7 +54,7 @@ fn m(r: &TaskResult) -> &Measures {
 }
 
 /// The measures of the tables, in order.
-const COLUMNS: [Column; 14] = [
+const COLUMNS: [Column; 15] = [
     column("success", "success", |r| Some(m(r).success_irl), Format::Percent, true),
     column("route", "route", |r| Some(m(r).route_irl), Format::Percent, true),
     column("length_ratio", "length ratio", |r| m(r).length_ratio, Format::Fixed(2), true),
@@ -59,6 +62,7 @@ const COLUMNS: [Column; 14] = [
     column("time_ratio", "time ratio", |r| m(r).time_ratio, Format::Fixed(2), true),
     column("speed_ks", "speed KS", |r| m(r).speed_ks, Format::Fixed(2), false),
     column("min_clearance_m", "min clearance, m", |r| m(r).min_clearance, Format::Fixed(3), false),
+    column("clear_steps", "steps clear of walls", |r| m(r).clear_steps, Format::PercentTenths, false),
     column("procrustes_irl", "Procrustes IRL", |r| m(r).procrustes_irl, Format::Scientific, true),
     column("procrustes_baseline", "Procrustes baseline", |r| m(r).procrustes_baseline, Format::Scientific, false),
     column("procrustes_real", "Procrustes real vs real", |r| m(r).procrustes_real, Format::Scientific, false),
@@ -89,6 +93,7 @@ fn spread(values: &[f64]) -> Option<(f64, f64, f64)> {
 fn formatted(v: f64, format: Format) -> String {
     match format {
         Format::Percent => format!("{:.0}%", 100.0 * v),
+        Format::PercentTenths => format!("{:.1}%", 100.0 * v),
         Format::Fixed(d) => format!("{v:.d$}"),
         Format::Scientific => format!("{v:.1e}"),
     }
@@ -313,6 +318,7 @@ mod tests {
     #[test]
     fn cells_are_formatted_by_kind() {
         assert_eq!(formatted(0.92, Format::Percent), "92%");
+        assert_eq!(formatted(0.9964, Format::PercentTenths), "99.6%");
         assert_eq!(formatted(1.2345, Format::Fixed(2)), "1.23");
         assert_eq!(formatted(0.00234, Format::Scientific), "2.3e-3");
     }

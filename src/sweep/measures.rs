@@ -35,6 +35,9 @@ pub struct Measures {
     pub speed_ks: Option<f64>,
     /// Smallest wall clearance of any IRL path, metres.
     pub min_clearance: Option<f64>,
+    /// Share of the IRL paths' samples clear of every wall (clearance >= 0).
+    #[serde(default)]
+    pub clear_steps: Option<f64>,
     /// Mean Procrustes disparity of IRL paths to their nearest real trace.
     pub procrustes_irl: Option<f64>,
     /// The same for the baseline's paths.
@@ -106,6 +109,7 @@ impl Measures {
             time_ratio: ratio(irl.learned.time_to_goal, irl.real_spread.time_to_goal),
             speed_ks: irl.learned.speed_ks_pooled,
             min_clearance: irl.learned.min_wall_clearance.map(|s| s.min),
+            clear_steps: irl.learned.clear_sample_share,
             procrustes_irl: h.procrustes_irl_vs_real,
             procrustes_baseline: h.procrustes_baseline_vs_real,
             procrustes_real: h.procrustes_real_vs_real,

@@ -5,7 +5,8 @@ use crate::common;
 
 use pedirl::actions::Action;
 use pedirl::irl::{
-    estimate_policy, FeatureExpectations, IrlError, PrototypeConfig, Prototypes, RewardFeatures, ACTION_FEATURES,
+    estimate_policy, EpisodeStart, EpisodeWorld, FeatureExpectations, IrlError, PrototypeConfig, Prototypes,
+    RewardFeatures, ACTION_FEATURES,
 };
 use pedirl::irl::{run_irl, Demonstrations, IrlConfig, IrlRunError};
 use pedirl::qfunction::QFunction;
@@ -39,6 +40,7 @@ fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
         demos.states.push(states);
         demos.routes.push(None);
         demos.reached_goal.push(true);
+        demos.starts.push(AgentState { position: start, speed: 1.2, heading });
     }
     demos
 }
@@ -140,12 +142,13 @@ fn policy_estimate_does_not_depend_on_the_thread_count() {
         let prototypes = Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap();
         let features = RewardFeatures::new(prototypes, None, true);
         let q = QFunction::new(&scenario.q_spec());
+        let world = EpisodeWorld::new(&scenario, EpisodeStart::Demonstrated, &demos);
         let run = |threads| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap()
-                .install(|| estimate_policy(&scenario, &q, 1.0, &features, 0.9, 48, 5))
+                .install(|| estimate_policy(&world, &q, 1.0, &features, 0.9, 48, 5))
         };
         let one = run(1);
         assert_eq!(one, run(2), "{}: 1 vs 2 threads", scenario.name);

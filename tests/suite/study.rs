@@ -58,6 +58,24 @@ fn a_study_runs_writes_its_summary_and_opens_again() {
     run.baseline_q().unwrap();
     let real = run.real().unwrap();
     assert!(!real.set.trajectories.is_empty());
+
+    // The IRL pedestrian starts where a demonstration starts (the fast
+    // protocol's demonstrated starts); the baseline from the scenario's
+    // start rule it was trained from.
+    assert_eq!(config.irl.episode_start, pedirl::irl::EpisodeStart::Demonstrated);
+    let starts = run.replayed_demonstrations().unwrap().demonstrations(&run.scenario).starts;
+    assert!(!starts.is_empty());
+    let first = |t: &pedirl::trajectory::Trajectory| t.samples[0].position;
+    for path in &run.irl_paths.trajectories {
+        assert!(
+            starts.iter().any(|s| s.position == first(path)),
+            "IRL path {} starts at a demonstration's start",
+            path.id
+        );
+    }
+    for path in &run.baseline_paths.trajectories {
+        assert!(starts.iter().all(|s| s.position != first(path)), "baseline path {} starts by the rule", path.id);
+    }
 }
 
 #[test]

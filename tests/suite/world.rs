@@ -224,3 +224,33 @@ fn an_episode_is_the_same_in_a_fresh_world_and_after_others() {
         }
     }
 }
+
+/// A world starting from given states starts every episode in one of them
+/// (the seed picks which, the same one for the same seed) and draws each
+/// of them over many seeds; an empty list keeps the scenario's start rule.
+#[test]
+fn a_world_starting_from_given_states_draws_them_by_seed() {
+    let scenario = common::maze();
+    let starts = [
+        AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.3 },
+        AgentState { position: [1.5, 1.2], speed: 0.8, heading: -0.2 },
+        AgentState { position: [1.2, 0.9], speed: 1.5, heading: 0.0 },
+    ];
+    let mut env = Env::new(&scenario.world().starting_from(&starts));
+    let mut seen = [0usize; 3];
+    for seed in 0..300 {
+        env.reset(seed);
+        let agent = *env.agent();
+        let k = starts.iter().position(|s| *s == agent).expect("the episode starts in one of the given states");
+        seen[k] += 1;
+        env.reset(seed);
+        assert_eq!(*env.agent(), agent, "the same seed picks the same state");
+    }
+    assert!(seen.iter().all(|&n| n > 60), "all three are drawn about equally often: {seen:?}");
+
+    let (mut rule, mut empty) = (Env::new(&scenario.world()), Env::new(&scenario.world().starting_from(&[])));
+    for seed in 0..20 {
+        assert_eq!(rule.reset(seed).as_slice(), empty.reset(seed).as_slice());
+        assert_eq!(rule.agent().speed, scenario.agent.initial_speed);
+    }
+}
