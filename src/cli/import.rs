@@ -6,9 +6,9 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use serde::Serialize;
 
-use pedirl::demos::import::{import_file, ImportOptions, ImportReport, TraceFormat};
+use pedirl::demos::import::{import_file_into, ImportOptions, ImportReport, McapSink, SpillOptions, TraceFormat};
 use pedirl::scenario::Scenario;
-use pedirl::store::mcap::{write_trajectories, Scene};
+use pedirl::store::mcap::Scene;
 use pedirl::trajectory::DatasetTransform;
 
 #[derive(Debug, Args)]
@@ -111,16 +111,21 @@ pub fn run(args: ImportArgs) -> anyhow::Result<()> {
     let scenario = args.scenario.as_deref().map(Scenario::load_file_or_shipped).transpose()?;
     let frame = scenario.as_ref().map(|_| args.frame.unwrap_or(Frame::default_for(args.format)));
     let (options, transform_from) = import_options(&args, scenario.as_ref(), frame)?;
-    let (mut set, report) = import_file(&args.input, args.format, &options)?;
-
     let walls = scenario.as_ref().map(Scenario::wall_segments).unwrap_or_default();
     let scene = scenario.as_ref().map(|s| Scene { walls: &walls, goal: Some(s.goal), agent_radius: s.agent.radius });
-    if let Some(s) = &scenario {
-        if args.format != TraceFormat::Mcap {
-            set.description = format!("{} in the frame of scenario `{}`", set.description, s.name);
-        }
-    }
-    write_trajectories(&args.out, &set, scene.as_ref())?;
+    // An MCAP input keeps its own description; a recording says which
+    // scenario's frame it was moved into.
+    let suffix = match &scenario {
+        Some(s) if args.format != TraceFormat::Mcap => format!(" in the frame of scenario `{}`", s.name),
+        _ => String::new(),
+    };
+    // Streamed into the output one trajectory at a time, the rows sorted
+    // by pedestrian through temporary files beside the output (a disk
+    // that takes the output; the temporary folder may be memory).
+    let spill = SpillOptions { dir: Some(spill_dir(&args.out)), ..SpillOptions::default() };
+    let mut sink = McapSink::new(&args.out, scene, suffix);
+    let report = import_file_into(&args.input, args.format, &options, &spill, &mut sink)?;
+    let written = sink.finish()?;
 
     if args.json {
         let json = JsonReport { frame, transform_from: &transform_from, report: &report };
@@ -128,9 +133,17 @@ pub fn run(args: ImportArgs) -> anyhow::Result<()> {
     } else {
         print_report(&report)?;
         print_transform(&report, frame, &transform_from)?;
-        outln!("wrote {} ({} trajectories)", args.out.display(), set.trajectories.len());
+        outln!("wrote {} ({written} trajectories)", args.out.display());
     }
     Ok(())
+}
+
+/// The folder of `out` (the working directory for a bare file name).
+fn spill_dir(out: &Path) -> PathBuf {
+    match out.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
 }
 
 /// The options file (or defaults), the scenario's transform when the input

@@ -8,9 +8,29 @@ use std::path::Path;
 use super::error::{ImportError, Stamp};
 use super::options::{DuplicatePolicy, ImportOptions};
 use super::report::{ImportReport, RepairKind, RepairLog, TransformReport};
+use super::sink::TrajectorySink;
+use super::spill::{Record, SpillOptions, Spiller};
 use super::TraceFormat;
 use crate::scenario::MAX_COORDINATE;
-use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
+use crate::store::mcap::TrajectorySetMeta;
+use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySource};
+
+/// Rows (and, after gap filling, samples) of one pedestrian at most. A
+/// pedestrian's rows and samples are held in memory while its trajectory
+/// is built (about 200 bytes a sample, so at most about 200 MB), and the
+/// replay refuses longer trajectories anyway
+/// ([`MAX_RESAMPLED_SAMPLES`](crate::demos::resample::MAX_RESAMPLED_SAMPLES):
+/// 17 h at 16 fps); more is a wrong id column (every row one pedestrian)
+/// rather than a walk.
+pub const MAX_SAMPLES_PER_PEDESTRIAN: usize = crate::demos::resample::MAX_RESAMPLED_SAMPLES;
+
+/// Distinct pedestrians in one file at most. The import holds a slot and a
+/// row count per pedestrian (about 40 bytes with the id map) and the report
+/// lists the ids of single-sample pedestrians, so a million cost some
+/// 50 MB; the largest recordings have thousands of pedestrians (HERMES
+/// about 2,000 a file), and a million distinct ids is a wrong id column or
+/// a file to split.
+pub const MAX_PEDESTRIANS: usize = 1_000_000;
 
 /// One data row, already in scenario metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,78 +118,111 @@ fn lerp(a: [f64; 2], b: [f64; 2], s: f64) -> [f64; 2] {
     [a[0] + (b[0] - a[0]) * s, a[1] + (b[1] - a[1]) * s]
 }
 
-/// Checks and repairs the rows `grouper` collected and builds the set and
-/// report. Each pedestrian's rows are freed as its samples are built, so
-/// the rows and the samples are never both held whole.
+/// Checks and repairs the rows `grouper` collected, one pedestrian at a
+/// time in order of first appearance, and hands each trajectory to `sink`
+/// as soon as it is built; returns the report. Only one pedestrian's rows
+/// and samples are held at once (besides the bounded sort buffer).
+///
+/// Errors within a pedestrian are found in its line order; across
+/// pedestrians in order of first appearance, after the whole file was
+/// read (so a format or range error anywhere comes first).
 pub(crate) fn assemble(
     path: &Path,
     format: TraceFormat,
     parsed: Parsed,
     grouper: Grouper<'_>,
     options: &ImportOptions,
-) -> Result<(TrajectorySet, ImportReport), ImportError> {
-    let Grouper { tracks, rows: samples_read, mut log, .. } = grouper;
-    let pedestrians_read = tracks.len();
-
-    let source = TrajectorySource { origin: path.display().to_string(), kind: format.name().to_string() };
-    let mut trajectories = Vec::with_capacity(tracks.len());
-    for track in tracks {
-        if track.rows.len() < 2 {
-            log.record(RepairKind::SingleSampleDropped, track.id, track.rows.len());
-            continue;
-        }
-        let samples = samples_of(path, &track, parsed.timing, options, &mut log)?;
-        trajectories.push(Trajectory { id: track.id, samples, source: source.clone() });
-    }
-
-    if trajectories.is_empty() {
-        return Err(ImportError::NoTrajectories { path: path.to_path_buf(), pedestrians: pedestrians_read });
-    }
+    sink: &mut dyn TrajectorySink,
+) -> Result<ImportReport, ImportError> {
+    let Grouper { slots, spill, rows: samples_read, .. } = grouper;
+    let pedestrians_read = slots.len();
+    // The id map is not needed any more: rows carry their id and slot.
+    drop(slots);
+    let dir = spill.dir().to_path_buf();
+    let spill_error = |source| ImportError::Spill { path: path.to_path_buf(), dir: dir.clone(), source };
+    let mut merged = spill.into_sorted().map_err(spill_error)?;
 
     let (frame_rate, frame_step) = match parsed.timing {
         Timing::Frames { rate, step } => (Some(rate), Some(step)),
         Timing::Seconds => (None, None),
     };
-    let set = TrajectorySet {
-        trajectories,
+    sink.begin(TrajectorySetMeta {
         frame_rate,
         description: format!("{} recording {}", format.name(), path.display()),
+    })?;
+
+    let source = TrajectorySource { origin: path.display().to_string(), kind: format.name().to_string() };
+    let mut log = RepairLog::default();
+    let (mut pedestrians_kept, mut samples_kept) = (0, 0);
+    let mut track = Track { id: 0, rows: Vec::new() };
+    let mut slot = None;
+    let mut finish = |track: &mut Track, log: &mut RepairLog| -> Result<(), ImportError> {
+        if track.rows.len() < 2 {
+            log.record(RepairKind::SingleSampleDropped, track.id, track.rows.len());
+        } else {
+            let samples = samples_of(path, track, parsed.timing, options, log)?;
+            pedestrians_kept += 1;
+            samples_kept += samples.len();
+            sink.trajectory(Trajectory { id: track.id, samples, source: source.clone() })?;
+        }
+        track.rows.clear();
+        Ok(())
     };
-    let report = ImportReport {
+    while let Some(record) = merged.next_record().map_err(spill_error)? {
+        if slot != Some(record.slot) {
+            if slot.is_some() {
+                finish(&mut track, &mut log)?;
+            }
+            slot = Some(record.slot);
+            track.id = record.row.id;
+        }
+        track.push(path, record.row, options.repair.duplicates, &mut log)?;
+    }
+    if slot.is_some() {
+        finish(&mut track, &mut log)?;
+    }
+
+    if pedestrians_kept == 0 {
+        return Err(ImportError::NoTrajectories { path: path.to_path_buf(), pedestrians: pedestrians_read });
+    }
+    Ok(ImportReport {
         file: path.to_path_buf(),
         format,
         layout: parsed.layout,
         lines_ignored: parsed.lines_ignored,
         pedestrians_read,
         samples_read,
-        pedestrians_kept: set.trajectories.len(),
-        samples_kept: set.sample_count(),
+        pedestrians_kept,
+        samples_kept,
         frame_rate,
         frame_step,
         unit_scale: parsed.unit_scale,
         transform: TransformReport::of(&options.transform, format.native_unit_scale()),
         repairs: log.finish(),
-    };
-    Ok((set, report))
+    })
 }
 
-/// Groups rows by id (first appearance order) as the parser reads them,
-/// removing exact repeats and rejecting conflicting repeats, backward steps
-/// within a pedestrian and positions out of range.
+/// Takes the rows of a file in file order: checks each position's range,
+/// gives each pedestrian a slot (order of first appearance) and hands the
+/// rows to the bounded [`Spiller`], which gives them back by pedestrian.
+/// Holds per pedestrian only its slot and row count, and refuses files
+/// beyond [`MAX_PEDESTRIANS`] pedestrians or [`MAX_SAMPLES_PER_PEDESTRIAN`]
+/// rows of one pedestrian.
 pub(crate) struct Grouper<'p> {
     path: &'p Path,
-    duplicates: DuplicatePolicy,
-    tracks: Vec<Track>,
-    index: HashMap<u64, usize>,
-    log: RepairLog,
+    /// Pedestrian id to slot.
+    slots: HashMap<u64, u32>,
+    /// Rows read per slot.
+    counts: Vec<u32>,
+    spill: Spiller,
     /// Rows pushed.
     rows: usize,
 }
 
 impl<'p> Grouper<'p> {
-    /// An empty grouping for the rows of `path`.
-    pub(crate) fn new(path: &'p Path, duplicates: DuplicatePolicy) -> Self {
-        Self { path, duplicates, tracks: Vec::new(), index: HashMap::new(), log: RepairLog::default(), rows: 0 }
+    /// An empty grouping for the rows of `path`, spilling as `spill` says.
+    pub(crate) fn new(path: &'p Path, spill: &SpillOptions) -> Self {
+        Self { path, slots: HashMap::new(), counts: Vec::new(), spill: Spiller::new(spill), rows: 0 }
     }
 
     /// Adds the next row of the file.
@@ -186,14 +239,54 @@ impl<'p> Grouper<'p> {
                 limit: MAX_COORDINATE,
             });
         }
-        let tracks = &mut self.tracks;
-        let slot = *self.index.entry(row.id).or_insert_with(|| {
-            tracks.push(Track { id: row.id, rows: Vec::new() });
-            tracks.len() - 1
-        });
-        let track = &mut tracks[slot];
-        if let Ok(first) = track.rows.binary_search_by(|r| stamp_order(r.stamp, row.stamp)) {
-            let first = track.rows[first];
+        let slot = match self.slots.get(&row.id) {
+            Some(&slot) => slot,
+            None => {
+                // MAX_PEDESTRIANS is below u32::MAX, so every slot fits.
+                let slot = u32::try_from(self.counts.len())
+                    .ok()
+                    .filter(|&n| (n as usize) < MAX_PEDESTRIANS)
+                    .ok_or_else(|| ImportError::TooManyPedestrians {
+                        path: path.to_path_buf(),
+                        line: row.line,
+                        pedestrian: row.id,
+                        limit: MAX_PEDESTRIANS,
+                    })?;
+                self.slots.insert(row.id, slot);
+                self.counts.push(0);
+                slot
+            }
+        };
+        let count = &mut self.counts[slot as usize];
+        *count += 1;
+        if *count as usize > MAX_SAMPLES_PER_PEDESTRIAN {
+            return Err(ImportError::TooManySamples {
+                path: path.to_path_buf(),
+                line: row.line,
+                pedestrian: row.id,
+                limit: MAX_SAMPLES_PER_PEDESTRIAN,
+            });
+        }
+        self.spill.push(Record { slot, row }).map_err(|source| ImportError::Spill {
+            path: path.to_path_buf(),
+            dir: self.spill.dir().to_path_buf(),
+            source,
+        })
+    }
+}
+
+impl Track {
+    /// Adds the pedestrian's next row (in line order), removing an exact
+    /// repeat and rejecting a conflicting repeat or a backward step.
+    fn push(
+        &mut self,
+        path: &Path,
+        row: Row,
+        duplicates: DuplicatePolicy,
+        log: &mut RepairLog,
+    ) -> Result<(), ImportError> {
+        if let Ok(first) = self.rows.binary_search_by(|r| stamp_order(r.stamp, row.stamp)) {
+            let first = self.rows[first];
             let same = first.position == row.position && first.velocity == row.velocity && first.extra == row.extra;
             if !same {
                 return Err(ImportError::ConflictingDuplicate {
@@ -204,9 +297,9 @@ impl<'p> Grouper<'p> {
                     stamp: row.stamp,
                 });
             }
-            return match self.duplicates {
+            return match duplicates {
                 DuplicatePolicy::RemoveExact => {
-                    self.log.record(RepairKind::DuplicateRemoved, row.id, 1);
+                    log.record(RepairKind::DuplicateRemoved, row.id, 1);
                     Ok(())
                 }
                 DuplicatePolicy::Error => Err(ImportError::DuplicateSample {
@@ -218,7 +311,7 @@ impl<'p> Grouper<'p> {
                 }),
             };
         }
-        if let Some(last) = track.rows.last() {
+        if let Some(last) = self.rows.last() {
             if is_before(row.stamp, last.stamp) {
                 return Err(ImportError::FramesBackwards {
                     path: path.to_path_buf(),
@@ -230,7 +323,7 @@ impl<'p> Grouper<'p> {
                 });
             }
         }
-        track.rows.push(row);
+        self.rows.push(row);
         Ok(())
     }
 }
@@ -286,6 +379,16 @@ fn samples_of(
                     to_frame: fb,
                     missing,
                     limit: options.repair.max_gap_frames,
+                });
+            }
+            // The gap's samples and `b` must fit in the pedestrian's limit;
+            // `missing` is at most the gap limit, so the sum cannot overflow.
+            if samples.len() + missing as usize + 1 > MAX_SAMPLES_PER_PEDESTRIAN {
+                return Err(ImportError::TooManySamples {
+                    path: path.to_path_buf(),
+                    line: b.line,
+                    pedestrian: track.id,
+                    limit: MAX_SAMPLES_PER_PEDESTRIAN,
                 });
             }
             if missing > 0 {

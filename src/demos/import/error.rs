@@ -279,6 +279,57 @@ pub enum ImportError {
         /// The limit, metres per second.
         limit: f64,
     },
+    /// One pedestrian has more rows (or, after gap filling, samples) than
+    /// [`MAX_SAMPLES_PER_PEDESTRIAN`](super::MAX_SAMPLES_PER_PEDESTRIAN),
+    /// which are held in memory while its trajectory is built.
+    #[error(
+        "{}: line {line}: pedestrian {pedestrian} has more than {limit} samples, the limit for one pedestrian \
+         (its samples are held in memory; more is usually a wrong id column)",
+        .path.display()
+    )]
+    TooManySamples {
+        /// File.
+        path: PathBuf,
+        /// Line of the first row (or of the row after the gap) past the limit.
+        line: usize,
+        /// Pedestrian id.
+        pedestrian: u64,
+        /// The limit.
+        limit: usize,
+    },
+    /// The file has more distinct pedestrians than
+    /// [`MAX_PEDESTRIANS`](super::MAX_PEDESTRIANS).
+    #[error(
+        "{}: line {line}: pedestrian {pedestrian} is past the limit of {limit} distinct pedestrians in one file \
+         (check the id column, or split the file)",
+        .path.display()
+    )]
+    TooManyPedestrians {
+        /// File.
+        path: PathBuf,
+        /// Line of the first row of the pedestrian past the limit.
+        line: usize,
+        /// Its id.
+        pedestrian: u64,
+        /// The limit.
+        limit: usize,
+    },
+    /// Sorting the rows through temporary files failed (a full disk, or a
+    /// folder that cannot be written).
+    #[error("{}: sorting the rows by pedestrian through temporary files in {} failed: {source}", .path.display(), .dir.display())]
+    Spill {
+        /// File being imported.
+        path: PathBuf,
+        /// Folder of the temporary files.
+        dir: PathBuf,
+        /// Underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Writing the imported trajectories failed (the message names the
+    /// output file). Boxed like [`ImportError::Mcap`].
+    #[error(transparent)]
+    Write(Box<crate::store::mcap::McapError>),
     /// An MCAP input file could not be read (its message names the file
     /// and what is damaged).
     /// Boxed because it is large; it names the file itself.
@@ -299,4 +350,11 @@ pub enum ImportError {
         #[source]
         source: csv::Error,
     },
+}
+
+impl From<crate::store::mcap::McapError> for ImportError {
+    /// An error reading an MCAP input file.
+    fn from(e: crate::store::mcap::McapError) -> Self {
+        ImportError::Mcap(Box::new(e))
+    }
 }

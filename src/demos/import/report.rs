@@ -1,5 +1,6 @@
 //! What an import read, kept and repaired.
 
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 use serde::Serialize;
@@ -95,37 +96,40 @@ impl ImportReport {
 /// Collects repairs while a file is assembled.
 #[derive(Debug, Default)]
 pub(crate) struct RepairLog {
-    entries: Vec<Repair>,
+    entries: Vec<(Repair, BTreeSet<u64>)>,
 }
 
 impl RepairLog {
     /// Counts one occurrence of `kind` for `pedestrian`, touching `samples`.
     pub(crate) fn record(&mut self, kind: RepairKind, pedestrian: u64, samples: usize) {
-        let index = match self.entries.iter().position(|r| r.kind == kind) {
+        let index = match self.entries.iter().position(|(r, _)| r.kind == kind) {
             Some(i) => i,
             None => {
-                self.entries.push(Repair {
-                    kind,
-                    reason: kind.reason(),
-                    count: 0,
-                    samples: 0,
-                    pedestrians: Vec::new(),
-                });
+                let repair = Repair { kind, reason: kind.reason(), count: 0, samples: 0, pedestrians: Vec::new() };
+                self.entries.push((repair, BTreeSet::new()));
                 self.entries.len() - 1
             }
         };
-        let entry = &mut self.entries[index];
+        let (entry, pedestrians) = &mut self.entries[index];
         entry.count += 1;
         entry.samples += samples;
-        if let Err(at) = entry.pedestrians.binary_search(&pedestrian) {
-            entry.pedestrians.insert(at, pedestrian);
-        }
+        // A set, not a sorted vector: inserting a million ids in file
+        // order into a vector moved its tail each time (quadratic).
+        pedestrians.insert(pedestrian);
     }
 
-    /// The entries, ordered by kind.
-    pub(crate) fn finish(mut self) -> Vec<Repair> {
-        self.entries.sort_by_key(|r| r.kind);
-        self.entries
+    /// The entries, ordered by kind, each with its pedestrians ascending.
+    pub(crate) fn finish(self) -> Vec<Repair> {
+        let mut entries: Vec<Repair> = self
+            .entries
+            .into_iter()
+            .map(|(mut r, pedestrians)| {
+                r.pedestrians = pedestrians.into_iter().collect();
+                r
+            })
+            .collect();
+        entries.sort_by_key(|r| r.kind);
+        entries
     }
 }
 

@@ -25,7 +25,9 @@ mod foxglove;
 mod read;
 mod write;
 
-pub use read::{read_trajectories, read_trajectories_from_bytes};
+pub use read::{
+    read_trajectories, read_trajectories_from_bytes, read_trajectories_from_bytes_with, read_trajectories_with,
+};
 pub use write::{write_trajectories, TrajectorySetMeta, TrajectoryWriter};
 
 use std::borrow::Cow;

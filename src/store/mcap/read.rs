@@ -2,12 +2,14 @@
 //! file and what is wrong.
 
 use std::collections::{BTreeMap, HashMap};
-use std::fs;
+use std::fs::File;
+use std::io::{Read, Seek};
 use std::path::Path;
 
 use ::mcap::records::{self, op};
 use ::mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
+use super::TrajectorySetMeta;
 use super::{
     io_error, meta_key, InfoMsg, McapError, SampleMsg, FORMAT_VERSION, INFO_SCHEMA_NAME, MESSAGE_ENCODING,
     METADATA_NAME, PREALLOC_SAMPLES_LIMIT, SAMPLE_SCHEMA_NAME, SCHEMA_ENCODING, TRAJECTORY_INFO_TOPIC,
@@ -18,31 +20,148 @@ use crate::trajectory::{Trajectory, TrajectorySet, TrajectorySource};
 /// Reads a file written by [`write_trajectories`](super::write_trajectories) or [`TrajectoryWriter`](super::TrajectoryWriter)
 /// and returns exactly the set that was written. The Foxglove topics and any
 /// topics other than pedirl's are ignored.
+///
+/// The file is read a record at a time (see [`read_trajectories_with`]),
+/// never whole.
 pub fn read_trajectories(path: &Path) -> Result<TrajectorySet, McapError> {
-    let bytes = fs::read(path).map_err(|e| io_error(path, "cannot read file", e))?;
-    read_trajectories_from_bytes(path, &bytes)
+    let mut set = TrajectorySet::default();
+    let mut trajectories = Vec::new();
+    read_trajectories_with(
+        path,
+        |meta| {
+            (set.frame_rate, set.description) = (meta.frame_rate, meta.description);
+            Ok::<_, McapError>(())
+        },
+        |t| {
+            trajectories.push(t);
+            Ok(())
+        },
+    )?;
+    set.trajectories = trajectories;
+    Ok(set)
 }
 
 /// [`read_trajectories`] for a file already in memory; `path` names it in
 /// errors.
 pub fn read_trajectories_from_bytes(path: &Path, bytes: &[u8]) -> Result<TrajectorySet, McapError> {
-    check_magic(path, bytes)?;
-    // Metadata first: it sits at the end of the data section, but the format
-    // version must be known before any message is interpreted.
-    let meta = read_set_metadata(path, bytes)?;
-    let trajectories = read_messages(path, bytes)?;
-    let found = trajectories.len() as u64;
-    if found != meta.trajectory_count {
-        return Err(McapError::TrajectoryCountMismatch {
-            path: path.to_path_buf(),
-            expected: meta.trajectory_count,
-            found,
-        });
-    }
-    Ok(TrajectorySet { trajectories, frame_rate: meta.frame_rate, description: meta.description })
+    let mut set = TrajectorySet::default();
+    let mut trajectories = Vec::new();
+    read_from(
+        path,
+        Input::bytes(bytes),
+        |meta: TrajectorySetMeta| {
+            (set.frame_rate, set.description) = (meta.frame_rate, meta.description);
+            Ok::<_, McapError>(())
+        },
+        |t| {
+            trajectories.push(t);
+            Ok(())
+        },
+    )?;
+    set.trajectories = trajectories;
+    Ok(set)
 }
 
-/// Tells "not MCAP at all" apart from "MCAP cut short".
+/// Streams the file: `begin` gets the set's frame rate and description
+/// (checked first, with the file's structure and checksums), then `each`
+/// gets every trajectory as soon as its last sample is read. The file is
+/// read through a buffer of one record (pedirl writes chunks of about
+/// 1 MiB), so its size does not matter; only the trajectory being read is
+/// held. A count that does not match the metadata
+/// ([`McapError::TrajectoryCountMismatch`]) is found after the last
+/// trajectory was handed on.
+pub fn read_trajectories_with<E: From<McapError>>(
+    path: &Path,
+    begin: impl FnOnce(TrajectorySetMeta) -> Result<(), E>,
+    each: impl FnMut(Trajectory) -> Result<(), E>,
+) -> Result<(), E> {
+    read_from(path, Input::open(path)?, begin, each)
+}
+
+/// [`read_trajectories_with`] for a file already in memory, named `path`.
+pub fn read_trajectories_from_bytes_with<E: From<McapError>>(
+    path: &Path,
+    bytes: &[u8],
+    begin: impl FnOnce(TrajectorySetMeta) -> Result<(), E>,
+    each: impl FnMut(Trajectory) -> Result<(), E>,
+) -> Result<(), E> {
+    read_from(path, Input::bytes(bytes), begin, each)
+}
+
+fn read_from<E: From<McapError>>(
+    path: &Path,
+    mut input: Input<'_>,
+    begin: impl FnOnce(TrajectorySetMeta) -> Result<(), E>,
+    each: impl FnMut(Trajectory) -> Result<(), E>,
+) -> Result<(), E> {
+    check_magic(path, &input.prefix(path)?)?;
+    // Metadata first: it sits at the end of the data section, but the format
+    // version must be known before any message is interpreted.
+    let meta = read_set_metadata(path, &mut input)?;
+    let expected = meta.trajectory_count;
+    begin(TrajectorySetMeta { frame_rate: meta.frame_rate, description: meta.description })?;
+    let found = read_messages(path, &mut input, each)?;
+    if found != expected {
+        return Err(McapError::TrajectoryCountMismatch { path: path.to_path_buf(), expected, found }.into());
+    }
+    Ok(())
+}
+
+/// Where the reader takes the bytes from: a file, read in pieces as the
+/// mcap reader asks for them (twice: metadata, then messages), or bytes in
+/// memory.
+pub(super) struct Input<'a> {
+    source: Source<'a>,
+    /// Bytes in the input (the file's size from its metadata).
+    len: usize,
+}
+
+enum Source<'a> {
+    File(File),
+    Bytes(&'a [u8]),
+}
+
+impl<'a> Input<'a> {
+    /// The file at `path`.
+    pub(super) fn open(path: &Path) -> Result<Self, McapError> {
+        let file = File::open(path).map_err(|e| io_error(path, "cannot read file", e))?;
+        let len = file.metadata().map_err(|e| io_error(path, "cannot read file", e))?.len();
+        // A file past the address space cannot be held whole either; the
+        // length only caps record sizes and reads.
+        let len = usize::try_from(len).unwrap_or(usize::MAX);
+        Ok(Self { source: Source::File(file), len })
+    }
+
+    /// Bytes in memory.
+    pub(super) fn bytes(bytes: &'a [u8]) -> Self {
+        Self { len: bytes.len(), source: Source::Bytes(bytes) }
+    }
+
+    /// The first bytes, as many as the magic has (fewer when the input is
+    /// shorter).
+    fn prefix(&mut self, path: &Path) -> Result<Vec<u8>, McapError> {
+        let mut prefix = Vec::with_capacity(::mcap::MAGIC.len());
+        self.reader(path)?
+            .take(::mcap::MAGIC.len() as u64)
+            .read_to_end(&mut prefix)
+            .map_err(|e| io_error(path, "cannot read file", e))?;
+        Ok(prefix)
+    }
+
+    /// A reader from the start of the input.
+    fn reader(&mut self, path: &Path) -> Result<Box<dyn Read + '_>, McapError> {
+        match &mut self.source {
+            Source::File(file) => {
+                file.rewind().map_err(|e| io_error(path, "cannot read file", e))?;
+                Ok(Box::new(file))
+            }
+            Source::Bytes(bytes) => Ok(Box::new(*bytes)),
+        }
+    }
+}
+
+/// Tells "not MCAP at all" apart from "MCAP cut short", from the input's
+/// first bytes.
 pub(super) fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), McapError> {
     if bytes.starts_with(::mcap::MAGIC) {
         Ok(())
@@ -54,30 +173,45 @@ pub(super) fn check_magic(path: &Path, bytes: &[u8]) -> Result<(), McapError> {
     }
 }
 
-/// Feeds all of `bytes` through the mcap crate's linear reader and calls `f`
-/// with each record's opcode and body.
-pub(super) fn for_each_record(
+/// Feeds the input from its start through the mcap crate's linear reader,
+/// as much as it asks for at a time, and calls `f` with each record's
+/// opcode and body.
+pub(super) fn for_each_record<E: From<McapError>>(
     path: &Path,
-    bytes: &[u8],
+    input: &mut Input<'_>,
     options: LinearReaderOptions,
-    mut f: impl FnMut(u8, &[u8]) -> Result<(), McapError>,
-) -> Result<(), McapError> {
+    mut f: impl FnMut(u8, &[u8]) -> Result<(), E>,
+) -> Result<(), E> {
     let corrupt = |source| McapError::Corrupt { path: path.to_path_buf(), source };
-    let mut reader = LinearReader::new_with_options(options.with_record_length_limit(bytes.len()));
-    let mut rest = bytes;
+    let mut reader = LinearReader::new_with_options(options.with_record_length_limit(input.len));
+    let mut left = input.len;
+    let mut from = input.reader(path)?;
     while let Some(event) = reader.next_event() {
         match event.map_err(corrupt)? {
             LinearReadEvent::ReadRequest(need) => {
-                let n = need.min(rest.len());
-                reader.insert(n).copy_from_slice(&rest[..n]);
+                // Never more than the input still holds, so a damaged
+                // length cannot make the reader reserve past the file.
+                let buf = reader.insert(need.min(left));
+                let n = read_some(&mut from, buf).map_err(|e| io_error(path, "cannot read file", e))?;
                 // n == 0 tells the reader the file has ended.
                 reader.notify_read(n);
-                rest = &rest[n..];
+                left -= n;
             }
             LinearReadEvent::Record { opcode, data } => f(opcode, data)?,
         }
     }
     Ok(())
+}
+
+/// One read into `buf`, retried when a signal interrupts it; 0 only at the
+/// end of the input.
+fn read_some(from: &mut dyn Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    loop {
+        match from.read(buf) {
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            result => return result,
+        }
+    }
 }
 
 /// Contents of the [`METADATA_NAME`] record.
@@ -89,14 +223,14 @@ pub(super) struct SetMetadata {
 
 /// First pass: checks the file's structure and CRCs without decompressing
 /// chunks, and finds the set metadata.
-pub(super) fn read_set_metadata(path: &Path, bytes: &[u8]) -> Result<SetMetadata, McapError> {
+pub(super) fn read_set_metadata(path: &Path, input: &mut Input<'_>) -> Result<SetMetadata, McapError> {
     let options = LinearReaderOptions::default()
         .with_emit_chunks(true)
         .with_validate_data_section_crc(true)
         .with_validate_summary_section_crc(true)
         .with_check_finishes_after_end_magic(true);
     let mut found: Option<BTreeMap<String, String>> = None;
-    for_each_record(path, bytes, options, |opcode, data| {
+    for_each_record(path, input, options, |opcode, data| {
         if opcode != op::METADATA {
             return Ok(());
         }
@@ -159,8 +293,13 @@ pub(super) struct Pending {
 }
 
 /// Second pass: decodes the pedirl messages in file order. Each info message
-/// opens a trajectory; the samples that follow belong to it.
-pub(super) fn read_messages(path: &Path, bytes: &[u8]) -> Result<Vec<Trajectory>, McapError> {
+/// opens a trajectory; the samples that follow belong to it. Each finished
+/// trajectory goes to `each`; returns how many there were.
+pub(super) fn read_messages<E: From<McapError>>(
+    path: &Path,
+    input: &mut Input<'_>,
+    mut each: impl FnMut(Trajectory) -> Result<(), E>,
+) -> Result<u64, E> {
     let corrupt = |source| McapError::Corrupt { path: path.to_path_buf(), source };
     let mut channels = ::mcap::read::ChannelAccumulator::default();
     let mut kinds: HashMap<u16, ChannelKind> = HashMap::new();
@@ -168,10 +307,10 @@ pub(super) fn read_messages(path: &Path, bytes: &[u8]) -> Result<Vec<Trajectory>
     let mut info_index: u64 = 0;
     let mut sample_index: u64 = 0;
     let mut current: Option<Pending> = None;
-    let mut done: Vec<Trajectory> = Vec::new();
+    let mut done: u64 = 0;
 
     let options = LinearReaderOptions::default().with_validate_chunk_crcs(true);
-    for_each_record(path, bytes, options, |opcode, data| {
+    for_each_record(path, input, options, |opcode, data| -> Result<(), E> {
         // The summary section repeats schemas and channels and holds no
         // messages; the first pass has already checked it.
         if past_data_end {
@@ -219,7 +358,8 @@ pub(super) fn read_messages(path: &Path, bytes: &[u8]) -> Result<Vec<Trajectory>
                             source,
                         })?;
                         if let Some(pending) = current.take() {
-                            done.push(close(path, pending)?);
+                            each(close(path, pending)?)?;
+                            done += 1;
                         }
                         let capacity =
                             usize::try_from(info.sample_count).unwrap_or(usize::MAX).min(PREALLOC_SAMPLES_LIMIT);
@@ -257,14 +397,16 @@ pub(super) fn read_messages(path: &Path, bytes: &[u8]) -> Result<Vec<Trajectory>
                             return Err(inconsistent(format!(
                                 "sample of trajectory {} comes before any message on {}",
                                 msg.trajectory_id, TRAJECTORY_INFO_TOPIC
-                            )));
+                            ))
+                            .into());
                         };
                         let trajectory = &mut pending.trajectory;
                         if msg.trajectory_id != trajectory.id {
                             return Err(inconsistent(format!(
                                 "sample of trajectory {} among the samples of trajectory {}",
                                 msg.trajectory_id, trajectory.id
-                            )));
+                            ))
+                            .into());
                         }
                         let expected_step = trajectory.samples.len() as u64;
                         if msg.step != expected_step {
@@ -272,7 +414,8 @@ pub(super) fn read_messages(path: &Path, bytes: &[u8]) -> Result<Vec<Trajectory>
                                 "trajectory {} has step {} where step {} should be \
                                  (samples missing or out of order)",
                                 trajectory.id, msg.step, expected_step
-                            )));
+                            ))
+                            .into());
                         }
                         trajectory.samples.push(msg.into_sample().map_err(bad_message)?);
                     }
@@ -283,7 +426,8 @@ pub(super) fn read_messages(path: &Path, bytes: &[u8]) -> Result<Vec<Trajectory>
         Ok(())
     })?;
     if let Some(pending) = current.take() {
-        done.push(close(path, pending)?);
+        each(close(path, pending)?)?;
+        done += 1;
     }
     Ok(done)
 }
