@@ -11,6 +11,7 @@ mod ecosystem;
 mod grid_cli;
 mod grid_papers_cli;
 mod import;
+mod import_streaming;
 // Kills runs inside their file writes through the write-pause hook, which
 // only test builds have (the `test-hooks` feature, on for `cargo test`).
 #[cfg(feature = "test-hooks")]
