@@ -366,3 +366,38 @@ fn more_pedestrians_than_the_limit_are_refused_naming_file_pedestrian_and_line()
     );
     assert!(err.to_string().starts_with(&format!("crowd.txt: line {line}: pedestrian {id} ")), "{err}");
 }
+
+/// `pedirl import` of a file larger than the sort buffer (so it spills
+/// beside its output and merges) writes the same file as writing the set
+/// the unspilled library import collects, and leaves only that file.
+#[test]
+fn the_cli_import_of_a_file_past_the_sort_buffer_writes_what_the_unspilled_import_collects() {
+    use assert_cmd::Command;
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("many.txt");
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    let out = out_dir.join("many.mcap");
+    // 150 pedestrians of 5,000 frames, frame by frame: 750,000 rows, more
+    // than the default buffer (about 700,000).
+    let text = interleaved(150, 5_000);
+    assert!(text.lines().count() > SpillOptions::default().buffer_rows);
+    std::fs::write(&input, &text).unwrap();
+    Command::cargo_bin("pedirl")
+        .unwrap()
+        .args(["import", "--format", "juelich"])
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let names: Vec<_> = std::fs::read_dir(&out_dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names, ["many.mcap"]);
+
+    let whole = SpillOptions { dir: None, buffer_rows: usize::MAX };
+    let mut sink = CollectSink::default();
+    import_file_into(&input, TraceFormat::Juelich, &ImportOptions::default(), &whole, &mut sink).unwrap();
+    let expected = out_dir.join("expected.mcap");
+    pedirl::store::mcap::write_trajectories(&expected, &sink.into_set(), None).unwrap();
+    assert!(std::fs::read(&out).unwrap() == std::fs::read(&expected).unwrap(), "the two files differ");
+}
