@@ -8,8 +8,8 @@ use std::path::Path;
 use mcap::records::{MessageHeader, Metadata};
 use pedirl::geometry::{Disc, Wall};
 use pedirl::store::mcap::{
-    read_trajectories, write_trajectories, McapError, Scene, TrajectorySetMeta, TrajectoryWriter, AGENT_TOPIC,
-    EPISODE_GAP_NS, SCENE_TOPIC, TRAJECTORY_INFO_TOPIC, TRAJECTORY_TOPIC,
+    read_trajectories, read_trajectories_from_bytes, write_trajectories, McapError, Scene, TrajectorySetMeta,
+    TrajectoryWriter, AGENT_TOPIC, EPISODE_GAP_NS, SCENE_TOPIC, TRAJECTORY_INFO_TOPIC, TRAJECTORY_TOPIC,
 };
 use pedirl::trajectory::{Trajectory, TrajectorySample, TrajectorySet, TrajectorySource};
 use rand::{Rng, SeedableRng};
@@ -581,4 +581,63 @@ fn unsupported_format_version_and_missing_metadata() {
     write_by_hand(&path, &PEDIRL_CHANNELS, &[], Some(metadata));
     let err = read_trajectories(&path).expect_err("no count");
     assert!(matches!(err, McapError::BadMetadata { field: "trajectory_count", .. }), "{err:?}");
+}
+
+/// The file is read in pieces as the reader asks (never whole): for the
+/// whole file, every cut and flipped bytes it gives exactly what reading
+/// the same bytes from memory gives, set or error.
+#[test]
+fn reading_a_file_in_pieces_equals_reading_its_bytes() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("whole.mcap");
+    write_good_file(&path);
+    let bytes = fs::read(&path).expect("read");
+    let probe = dir.path().join("probe.mcap");
+    let outcome = |r: Result<TrajectorySet, McapError>| match r {
+        Ok(set) => format!("{set:?}"),
+        Err(e) => format!("{e:?}"),
+    };
+    let step = (bytes.len() / 53).max(1);
+    let mut variants: Vec<Vec<u8>> = vec![bytes.clone()];
+    for at in (0..bytes.len()).step_by(step).chain([1, 7, 8, bytes.len() - 1]) {
+        variants.push(bytes[..at].to_vec());
+        let mut flipped = bytes.clone();
+        flipped[at] ^= 0x5a;
+        variants.push(flipped);
+    }
+    for variant in &variants {
+        fs::write(&probe, variant).expect("write");
+        assert_eq!(
+            outcome(read_trajectories(&probe)),
+            outcome(read_trajectories_from_bytes(&probe, variant)),
+            "{} bytes",
+            variant.len()
+        );
+    }
+}
+
+/// Trajectories are handed on as they are read: an error from the first
+/// one ends the read there.
+#[test]
+fn trajectories_are_handed_on_one_at_a_time() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("whole.mcap");
+    let set = write_good_file(&path);
+    assert!(set.trajectories.len() > 1);
+    let (mut began, mut seen) = (false, Vec::new());
+    let result = pedirl::store::mcap::read_trajectories_with(
+        &path,
+        |meta| {
+            assert_eq!((meta.frame_rate, meta.description.as_str()), (set.frame_rate, set.description.as_str()));
+            began = true;
+            Ok(())
+        },
+        |t| {
+            seen.push(t.id);
+            Err(McapError::NotMcap { path: "stop".into() })
+        },
+    );
+    assert!(began);
+    assert!(matches!(result, Err(McapError::NotMcap { .. })), "{result:?}");
+    assert_eq!(seen, [set.trajectories[0].id]);
 }
