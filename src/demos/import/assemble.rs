@@ -17,7 +17,8 @@ use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySource};
 
 /// Rows (and, after gap filling, samples) of one pedestrian at most. A
 /// pedestrian's rows and samples are held in memory while its trajectory
-/// is built (about 200 bytes a sample, so at most about 200 MB), and the
+/// is built (about 200 bytes a sample, so at most about 200 MB; measured:
+/// 230 MB peak for one pedestrian of a million samples), and the
 /// replay refuses longer trajectories anyway
 /// ([`MAX_RESAMPLED_SAMPLES`](crate::demos::resample::MAX_RESAMPLED_SAMPLES):
 /// 17 h at 16 fps); more is a wrong id column (every row one pedestrian)
@@ -25,11 +26,13 @@ use crate::trajectory::{Trajectory, TrajectorySample, TrajectorySource};
 pub const MAX_SAMPLES_PER_PEDESTRIAN: usize = crate::demos::resample::MAX_RESAMPLED_SAMPLES;
 
 /// Distinct pedestrians in one file at most. The import holds a slot and a
-/// row count per pedestrian (about 40 bytes with the id map) and the report
-/// lists the ids of single-sample pedestrians, so a million cost some
-/// 50 MB; the largest recordings have thousands of pedestrians (HERMES
-/// about 2,000 a file), and a million distinct ids is a wrong id column or
-/// a file to split.
+/// row count per pedestrian while it reads (about 40 bytes with the id
+/// map) and the report lists the ids of single-sample pedestrians, so a
+/// million cost some 50 MB (measured: 140 MB peak for a file of a million
+/// two-sample pedestrians, docs/robustness.md "Memory"); the shared
+/// recordings have 61 to 360 pedestrians a file, the largest published
+/// experiments a few thousand, and a million distinct ids is a wrong id
+/// column or a file to split.
 pub const MAX_PEDESTRIANS: usize = 1_000_000;
 
 /// One data row, already in scenario metres.

@@ -254,6 +254,12 @@ impl Spiller {
     /// Every record pushed, by (slot, line).
     pub(crate) fn into_sorted(mut self) -> io::Result<Merge> {
         self.buffer.sort_by_key(Record::key);
+        if !self.runs.is_empty() {
+            // The rest after the last spill is merged from memory; the
+            // buffer's free part would only stand beside the pedestrian
+            // being built.
+            self.buffer.shrink_to_fit();
+        }
         let memory = Run::Memory(std::mem::take(&mut self.buffer).into_iter());
         let mut runs: Vec<Run> = self.runs.into_iter().map(Run::file).collect::<io::Result<_>>()?;
         runs.push(memory);
