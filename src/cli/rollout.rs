@@ -9,6 +9,7 @@ use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
 use pedirl::learners::{Greedy, Policy, Softmax};
 use pedirl::qfunction::QFunction;
 use pedirl::store::mcap::{Scene, TrajectorySetMeta, TrajectoryWriter};
+use pedirl::study::ReplayedDemonstrations;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum PolicyKind {
@@ -38,6 +39,12 @@ pub struct RolloutArgs {
     /// Seed of the start draws and the policy's choices.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Start each episode from the first state (position, speed, heading)
+    /// of one of these demonstrations (pedirl MCAP, selected and replayed
+    /// as IRL does), as an IRL policy of the fast and full protocols was
+    /// trained and compared; default: the scenario's start rule.
+    #[arg(long, value_name = "DEMOS.mcap")]
+    starts: Option<PathBuf>,
     /// Output MCAP file.
     #[arg(long)]
     out: PathBuf,
@@ -47,7 +54,7 @@ pub struct RolloutArgs {
 }
 
 pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
-    super::check_output(&args.out, &[Some(&args.policy), args.scenario.as_deref()])?;
+    super::check_output(&args.out, &[Some(&args.policy), args.scenario.as_deref(), args.starts.as_deref()])?;
     let scenario = super::load_scenario(args.scenario.as_deref())?;
     let q = QFunction::load_fitting(&args.policy, &scenario.q_spec())?;
     if !(args.temperature.is_finite() && args.temperature > 0.0) {
@@ -71,7 +78,17 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         ),
     };
     let mut writer = TrajectoryWriter::create(&args.out, meta, Some(&scene))?;
-    let mut env = pedirl::world::Env::new(&scenario.world());
+    let world = match &args.starts {
+        Some(path) => {
+            let starts = ReplayedDemonstrations::load(&scenario, path)?.demonstrations(&scenario).starts;
+            if starts.is_empty() {
+                anyhow::bail!("{}: no demonstration to start from in scenario `{}`", path.display(), scenario.name);
+            }
+            scenario.world().starting_from(&starts)
+        }
+        None => scenario.world(),
+    };
+    let mut env = pedirl::world::Env::new(&world);
     let mut recorder = EpisodeRecorder::full();
     let origin = args.policy.display().to_string();
     let bar = super::progress_bar(args.episodes, "episodes");

@@ -82,6 +82,37 @@ fn rollout_records_episodes_that_read_back_from_mcap() {
     }
 }
 
+/// `rollout --starts DEMOS` starts every episode where a demonstration
+/// starts; without it, by the scenario's start rule.
+#[test]
+fn rollout_starts_from_the_demonstrations_first_states_when_told() {
+    let dir = tempfile::tempdir().unwrap();
+    pedirl().args(["train", "--episodes", "30", "--eval-episodes", "1", "--out"]).arg(dir.path()).assert().success();
+    let demos = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap");
+    let scenario = pedirl::scenario::Scenario::default_maze().unwrap();
+    let starts =
+        pedirl::study::ReplayedDemonstrations::load(&scenario, &demos).unwrap().demonstrations(&scenario).starts;
+    assert!(!starts.is_empty());
+    let firsts = |extra: &[&std::ffi::OsStr]| {
+        let mcap = dir.path().join("rollout.mcap");
+        let _ = std::fs::remove_file(&mcap);
+        pedirl()
+            .args(["rollout", "--episodes", "8", "--policy"])
+            .arg(dir.path().join("q.bin"))
+            .arg("--out")
+            .arg(&mcap)
+            .args(extra)
+            .assert()
+            .success();
+        let set = pedirl::store::mcap::read_trajectories(&mcap).unwrap();
+        set.trajectories.iter().map(|t| t.samples[0].position).collect::<Vec<_>>()
+    };
+    let demonstrated = firsts(&["--starts".as_ref(), demos.as_os_str()]);
+    assert!(demonstrated.iter().all(|p| starts.iter().any(|s| s.position == *p)), "{demonstrated:?}");
+    let by_rule = firsts(&[]);
+    assert!(by_rule.iter().all(|p| starts.iter().all(|s| s.position != *p)), "{by_rule:?}");
+}
+
 #[test]
 fn rollout_refuses_a_policy_from_another_scenario_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();

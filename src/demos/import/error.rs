@@ -352,6 +352,12 @@ pub enum ImportError {
     },
 }
 
+impl From<crate::store::ecosystem::JupedsimError> for ImportError {
+    fn from(e: crate::store::ecosystem::JupedsimError) -> Self {
+        ImportError::Jupedsim(Box::new(e))
+    }
+}
+
 impl From<crate::store::mcap::McapError> for ImportError {
     /// An error reading an MCAP input file.
     fn from(e: crate::store::mcap::McapError) -> Self {

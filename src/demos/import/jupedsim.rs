@@ -2,7 +2,7 @@
 //! import format: the rows of `trajectory_data` (frame, id, pos_x, pos_y;
 //! metres) in frame, id order go through the shared assembler like the
 //! rows of a text file, at the `fps` of `metadata`. Row numbers stand in
-//! for line numbers in errors.
+//! for line numbers in errors. The rows are streamed, never held whole.
 
 use std::path::Path;
 
@@ -10,7 +10,7 @@ use super::assemble::{Parsed, Row, RowSink, Timing};
 use super::error::{ImportError, Stamp};
 use super::options::ImportOptions;
 use super::TraceFormat;
-use crate::store::ecosystem::read_jupedsim_sqlite_as;
+use crate::store::ecosystem::stream_jupedsim_sqlite;
 
 /// Reads `file` (named `path` in errors) and hands its rows, transformed
 /// by the options, to `sink`.
@@ -20,10 +20,10 @@ pub(crate) fn parse(
     options: &ImportOptions,
     sink: &mut RowSink<'_>,
 ) -> Result<Parsed, ImportError> {
-    let file = read_jupedsim_sqlite_as(file, path).map_err(|e| ImportError::Jupedsim(Box::new(e)))?;
     let native = TraceFormat::JupedsimSqlite.native_unit_scale();
     let transform = &options.transform;
-    for r in &file.rows {
+    // Streamed: each row goes to the sink as SQLite reads it.
+    let file = stream_jupedsim_sqlite(file, path, |r| {
         sink(Row {
             // Ids are checked non-negative by the reader.
             id: r.id as u64,
@@ -32,8 +32,8 @@ pub(crate) fn parse(
             velocity: None,
             extra: [0.0, 0.0],
             line: r.row,
-        })?;
-    }
+        })
+    })?;
     let version = file.version.map_or("no version".to_string(), |v| format!("version {v}"));
     Ok(Parsed {
         layout: format!("JuPedSim SQLite ({version}): trajectory_data(frame, id, pos_x, pos_y)"),

@@ -212,6 +212,56 @@ pub fn read_jupedsim_sqlite(path: &Path) -> Result<JupedsimFile, JupedsimError> 
 /// [`read_jupedsim_sqlite`] of the file `file`, named `path` in errors
 /// (for a copy in a temporary file).
 pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile, JupedsimError> {
+    let mut rows = Vec::new();
+    let header = stream_jupedsim_sqlite(file, path, |row| {
+        rows.push(row);
+        Ok::<(), JupedsimError>(())
+    })?;
+    Ok(JupedsimFile { version: header.version, fps: header.fps, rows, geometry: header.geometry })
+}
+
+/// What a JuPedSim SQLite trajectory file holds besides its rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JupedsimHeader {
+    /// `metadata` `version` (absent in files of JuPedSim before 1.1).
+    pub version: Option<i64>,
+    /// `metadata` `fps`: frames per second.
+    pub fps: f64,
+    /// The WKT texts of `geometry` (empty when the table is absent).
+    pub geometry: Vec<String>,
+}
+
+/// Reads the file `file` (named `path` in errors) as
+/// [`read_jupedsim_sqlite_as`] does, but hands each row of
+/// `trajectory_data` (frame, id order) to `on_row` as it is read instead
+/// of collecting them, so that a file of any size is read in bounded
+/// memory; `on_row`'s error stops the read. Returns the rest of the file.
+pub fn stream_jupedsim_sqlite<E: From<JupedsimError>>(
+    file: &Path,
+    path: &Path,
+    mut on_row: impl FnMut(JupedsimRow) -> Result<(), E>,
+) -> Result<JupedsimHeader, E> {
+    let mut failed = None;
+    let header = read_rows(file, path, &mut |row| match on_row(row) {
+        Ok(()) => true,
+        Err(e) => {
+            failed = Some(e);
+            false
+        }
+    });
+    match failed {
+        Some(e) => Err(e),
+        None => Ok(header?),
+    }
+}
+
+/// The reading behind [`stream_jupedsim_sqlite`]: `on_row` returns false
+/// to stop.
+fn read_rows(
+    file: &Path,
+    path: &Path,
+    on_row: &mut dyn FnMut(JupedsimRow) -> bool,
+) -> Result<JupedsimHeader, JupedsimError> {
     let open = |source| JupedsimError::Open { path: path.to_path_buf(), source };
     if let Err(e) = std::fs::metadata(file) {
         return Err(open(rusqlite::Error::SqliteFailure(
@@ -302,9 +352,9 @@ pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile,
         .prepare("SELECT frame, id, pos_x, pos_y FROM trajectory_data ORDER BY frame, id")
         .map_err(read("trajectory_data"))?;
     let mut query = stmt.query([]).map_err(read("trajectory_data"))?;
-    let mut rows = Vec::new();
+    let mut read_rows = 0;
     while let Some(row) = query.next().map_err(read("trajectory_data"))? {
-        let n = rows.len() + 1;
+        let n = read_rows + 1;
         let bad = |column: &'static str, detail: String| JupedsimError::BadValue {
             path: path.to_path_buf(),
             table: "trajectory_data",
@@ -335,9 +385,12 @@ pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile,
             return Err(bad("id", format!("negative id {id}")));
         }
         let position = [real(2, "pos_x")?, real(3, "pos_y")?];
-        rows.push(JupedsimRow { frame, id, position, row: n });
+        read_rows = n;
+        if !on_row(JupedsimRow { frame, id, position, row: n }) {
+            break;
+        }
     }
-    if rows.is_empty() {
+    if read_rows == 0 {
         return Err(JupedsimError::NoRows { path: path.to_path_buf() });
     }
     let geometry = if tables.iter().any(|t| t == "geometry") {
@@ -345,7 +398,7 @@ pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile,
     } else {
         Vec::new()
     };
-    Ok(JupedsimFile { version, fps, rows, geometry })
+    Ok(JupedsimHeader { version, fps, geometry })
 }
 
 /// The first column of every row of `sql`, as text.
