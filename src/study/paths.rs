@@ -77,7 +77,7 @@ impl RewardedEpisodes<'_> {
         for episode in 0..self.episodes {
             let mut rewards = Vec::new();
             let seed = episode_seed(self.seed, episode);
-            let stats = run_policy_episode(&mut env, q, policy, episode, seed, &routes, &mut recorder, &mut |s, a| {
+            let stats = run_policy_episode(&mut env, q, policy, episode, seed, routes, &mut recorder, &mut |s, a| {
                 rewards.push(r.reward(s, a));
             });
             let Some(mut trajectory) = recorder.take_trajectory(episode, origin) else {
