@@ -17,6 +17,7 @@ use pedirl::report::format_metric as number;
 use pedirl::store::mcap::read_trajectories;
 use pedirl::study::analysis::best_feature_comparison;
 use pedirl::study::files::StudyFiles;
+use pedirl::study::read_demonstrations;
 use pedirl::study::summary::StudySummary;
 use pedirl::study::SelectedTraces;
 
@@ -112,7 +113,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         features: None,
     };
     if let Some((real_path, learned_path)) = &paths {
-        let real = read_trajectories(real_path)?;
+        // As the study reads them: the shipped maze demonstrations a run
+        // recorded by name are embedded in the binary.
+        let real = read_demonstrations(real_path)?;
         let real = if args.all_real {
             real
         } else {

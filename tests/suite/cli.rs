@@ -366,13 +366,25 @@ fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
     assert_eq!(report["features"]["iteration"], summary["irl"]["best"]["iteration"]);
     assert_eq!(
         report["features"]["features"],
-        16 + 1 + 1 + pedirl::irl::ACTION_FEATURES,
-        "16 prototypes, the bias and goal features, the action features"
+        16 + 1 + 1 + pedirl::irl::ACTION_FEATURES + 1,
+        "16 prototypes, the bias and goal features, the action features, the wall feature"
     );
     let p = report["features"]["p"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&p), "{p}");
     assert!(report["features"]["p_random"].as_f64().unwrap() > 0.0);
     assert_eq!(report["paths"]["learned_paths"], 5);
+
+    // Without --real, from another folder: the run recorded the shipped
+    // demonstrations by name, which the binary embeds.
+    let elsewhere = tempfile::tempdir().unwrap();
+    let out = pedirl()
+        .current_dir(elsewhere.path())
+        .args(["compare", "--random-draws", "50", "--json", "--irl"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let embedded: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+    assert_eq!(embedded["paths"]["real_traces"], report["paths"]["real_traces"]);
 
     // A finished run resumes to itself: its loop is not run again
     // (irl-finished.json holds its summary, wall time included).
