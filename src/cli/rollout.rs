@@ -80,7 +80,7 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     let mut writer = TrajectoryWriter::create(&args.out, meta, Some(&scene))?;
     let world = match &args.starts {
         Some(path) => {
-            let starts = ReplayedDemonstrations::load(&scenario, path)?.demonstrations(&scenario).starts;
+            let starts = ReplayedDemonstrations::load(&scenario, path)?.demonstrations(&scenario).starts();
             if starts.is_empty() {
                 anyhow::bail!("{}: no demonstration to start from in scenario `{}`", path.display(), scenario.name);
             }

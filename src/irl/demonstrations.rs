@@ -13,30 +13,35 @@ use crate::world::{AgentState, StateVector};
 /// Salt of the held-out split's seed stream.
 const HOLDOUT_STREAM: u64 = 0x0401_d0a7;
 
-/// The demonstrations IRL learns from: the states each one went through
-/// (as replayed in the simulator), the action that explains each step, and
-/// the scenario route it took.
+/// One demonstration as IRL learns from it: the states it went through
+/// (as replayed in the simulator), the action that explains each step,
+/// the scenario route it took and where it started.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Demonstration {
+    /// States, s_0 first.
+    pub states: Vec<StateVector>,
+    /// The nearest of the 81 actions explaining each step from a state to
+    /// the next (`actions[k]` was taken in `states[k]`; one action fewer
+    /// than states, or none when not known).
+    pub actions: Vec<Action>,
+    /// Route taken (`None`: no route).
+    pub route: Option<String>,
+    /// Whether it reaches the goal (its last action steps into it).
+    pub reached_goal: bool,
+    /// Path length up to where it enters the goal, metres (`None` when not
+    /// known).
+    pub path_length: Option<f64>,
+    /// Where it starts in the simulator: position, speed and heading of its
+    /// first state (`None` when not known). IRL's episodes start from these
+    /// (see [`StartDistribution`](crate::world::spec::StartDistribution)).
+    pub start: Option<AgentState>,
+}
+
+/// The demonstrations IRL learns from, in the order of the replay.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Demonstrations {
-    /// States per demonstration, s_0 first.
-    pub states: Vec<Vec<StateVector>>,
-    /// The nearest of the 81 actions explaining each step from a state to
-    /// the next (`actions[d][k]` was taken in `states[d][k]`; a demonstration
-    /// may have one action fewer than states, or none when not known).
-    pub actions: Vec<Vec<Action>>,
-    /// Route taken by each demonstration (`None`: no route).
-    pub routes: Vec<Option<String>>,
-    /// Whether each demonstration reaches the goal (its last action steps
-    /// into it).
-    pub reached_goal: Vec<bool>,
-    /// Path length of each demonstration up to where it enters the goal,
-    /// metres (empty when not known).
-    pub path_lengths: Vec<f64>,
-    /// Where each demonstration starts in the simulator: position, speed
-    /// and heading of its first state (empty when not known). IRL's
-    /// episodes start from these (see
-    /// [`StartDistribution`](crate::world::spec::StartDistribution)).
-    pub starts: Vec<AgentState>,
+    /// The demonstrations.
+    pub demos: Vec<Demonstration>,
 }
 
 impl Demonstrations {
@@ -44,7 +49,7 @@ impl Demonstrations {
     /// enters the goal (a simulated episode ends there, so later states
     /// have no counterpart in the policy's feature expectations).
     pub fn from_replay(replay: &ReplaySet, scenario: &Scenario) -> Self {
-        let mut demos = Self::default();
+        let mut demos = Vec::new();
         for demo in &replay.demos {
             // The first step in the goal (or past the recorded agents).
             let end = (0..demo.len())
@@ -52,7 +57,7 @@ impl Demonstrations {
                 .unwrap_or(demo.len());
             let reached = demo.agents.get(end).is_some_and(|a| scenario.goal.contains(a.position));
             let states: Vec<StateVector> = (0..end).filter_map(|k| demo.state_vector(k)).collect();
-            let start = (0..end).find(|&k| demo.state_vector(k).is_some()).and_then(|k| demo.agents.get(k));
+            let start = (0..end).find(|&k| demo.state_vector(k).is_some()).and_then(|k| demo.agents.get(k)).copied();
             // Through the first position in the goal, as a simulated path.
             let walked = &demo.agents[..(end + 1).min(demo.agents.len())];
             let path_length: f64 = walked
@@ -61,35 +66,42 @@ impl Demonstrations {
                 .sum();
             if !states.is_empty() {
                 let actions = demo.actions.iter().take(states.len()).copied().collect();
-                demos.states.push(states);
-                demos.actions.push(actions);
-                demos.routes.push(demo.stats.route.clone());
-                demos.reached_goal.push(reached);
-                demos.path_lengths.push(path_length);
-                demos.starts.extend(start);
+                demos.push(Demonstration {
+                    states,
+                    actions,
+                    route: demo.stats.route.clone(),
+                    reached_goal: reached,
+                    path_length: Some(path_length),
+                    start,
+                });
             }
         }
-        demos
+        Self { demos }
+    }
+
+    /// Number of demonstrations.
+    pub fn len(&self) -> usize {
+        self.demos.len()
+    }
+
+    /// True without demonstrations.
+    pub fn is_empty(&self) -> bool {
+        self.demos.is_empty()
+    }
+
+    /// Every state of every demonstration, in order.
+    pub fn all_states(&self) -> impl Iterator<Item = &StateVector> {
+        self.demos.iter().flat_map(|d| d.states.iter())
+    }
+
+    /// The first states of the demonstrations that have one.
+    pub fn starts(&self) -> Vec<AgentState> {
+        self.demos.iter().filter_map(|d| d.start).collect()
     }
 
     /// The demonstrations at `indices`, in that order.
     pub fn subset(&self, indices: &[usize]) -> Self {
-        let mut out = Self::default();
-        for &i in indices {
-            if let Some(states) = self.states.get(i) {
-                out.states.push(states.clone());
-                out.actions.push(self.actions.get(i).cloned().unwrap_or_default());
-                out.routes.push(self.routes.get(i).cloned().flatten());
-                out.reached_goal.push(self.reached_goal.get(i).copied().unwrap_or(false));
-                if let Some(&length) = self.path_lengths.get(i) {
-                    out.path_lengths.push(length);
-                }
-                if let Some(&start) = self.starts.get(i) {
-                    out.starts.push(start);
-                }
-            }
-        }
-        out
+        Self { demos: indices.iter().filter_map(|&i| self.demos.get(i).cloned()).collect() }
     }
 
     /// Splits off a held-out share of the demonstrations, drawn with `seed`:
@@ -97,7 +109,7 @@ impl Demonstrations {
     /// demonstrations, at least one when `share > 0` and at least one is
     /// left to fit; order within each part follows the original.
     pub fn split(&self, share: f64, seed: u64) -> (Self, Self) {
-        let n = self.states.len();
+        let n = self.demos.len();
         let wanted = (share * n as f64).round() as usize;
         let held = if share > 0.0 && n >= 2 { wanted.clamp(1, n - 1) } else { 0 };
         let mut order: Vec<usize> = (0..n).collect();
@@ -111,38 +123,31 @@ impl Demonstrations {
 
     /// (state, demonstrated action) pairs of every step.
     pub fn steps(&self) -> impl Iterator<Item = (&StateVector, Action)> {
-        self.states.iter().zip(&self.actions).flat_map(|(s, a)| s.iter().zip(a.iter().copied()))
+        self.demos.iter().flat_map(|d| d.states.iter().zip(d.actions.iter().copied()))
     }
 
     /// Mean path length of the demonstrations that reach the goal, metres
     /// (`None` when none does or lengths are not known).
     pub fn mean_path_length(&self) -> Option<f64> {
-        let lengths: Vec<f64> = self
-            .path_lengths
-            .iter()
-            .zip(&self.reached_goal)
-            .filter(|(_, &reached)| reached)
-            .map(|(&length, _)| length)
-            .collect();
+        let lengths: Vec<f64> = self.demos.iter().filter(|d| d.reached_goal).filter_map(|d| d.path_length).collect();
         (!lengths.is_empty()).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
     }
 
     /// A fingerprint of everything IRL learns from here (states, actions,
-    /// arrivals, path lengths, starts), so that a resumed run can tell that it is
-    /// given the demonstrations it started from.
+    /// arrivals, path lengths, starts), so that a resumed run can tell that
+    /// it is given the demonstrations it started from.
     pub fn fingerprint(&self) -> u64 {
         let mut bytes = Vec::new();
-        for (d, states) in self.states.iter().enumerate() {
-            bytes.extend_from_slice(&(states.len() as u64).to_le_bytes());
-            for state in states {
+        for demo in &self.demos {
+            bytes.extend_from_slice(&(demo.states.len() as u64).to_le_bytes());
+            for state in &demo.states {
                 state.as_slice().iter().for_each(|v| bytes.extend_from_slice(&v.to_le_bytes()));
             }
-            let actions = self.actions.get(d).map_or(&[][..], Vec::as_slice);
-            bytes.extend(actions.iter().map(|a| a.index() as u8));
-            bytes.push(u8::from(self.reached_goal.get(d).copied().unwrap_or(false)));
-            bytes.extend_from_slice(&self.path_lengths.get(d).copied().unwrap_or(0.0).to_le_bytes());
+            bytes.extend(demo.actions.iter().map(|a| a.index() as u8));
+            bytes.push(u8::from(demo.reached_goal));
+            bytes.extend_from_slice(&demo.path_length.unwrap_or(0.0).to_le_bytes());
         }
-        for start in &self.starts {
+        for start in self.demos.iter().filter_map(|d| d.start) {
             for v in [start.position[0], start.position[1], start.speed, start.heading] {
                 bytes.extend_from_slice(&v.to_le_bytes());
             }
@@ -153,7 +158,7 @@ impl Demonstrations {
     /// The route most demonstrations take, if any takes one.
     pub fn main_route(&self) -> Option<String> {
         let mut counts: Vec<(String, usize)> = Vec::new();
-        for r in self.routes.iter().flatten() {
+        for r in self.demos.iter().filter_map(|d| d.route.as_ref()) {
             match counts.iter_mut().find(|(n, _)| n == r) {
                 Some((_, c)) => *c += 1,
                 None => counts.push((r.clone(), 1)),

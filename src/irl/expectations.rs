@@ -64,16 +64,14 @@ impl FeatureExpectations {
     /// demonstrations.
     pub fn of_demonstrations(demos: &Demonstrations, features: &RewardFeatures, gamma: f64) -> Self {
         let per: Vec<Vec<f64>> = demos
-            .states
+            .demos
             .iter()
-            .enumerate()
-            .map(|(d, states)| {
-                let actions = demos.actions.get(d).map_or(&[][..], Vec::as_slice);
+            .map(|demo| {
                 let mut sum = DiscountedSum::new(features, gamma);
-                for (k, state) in states.iter().enumerate() {
-                    sum.push(state, actions.get(k).copied());
+                for (k, state) in demo.states.iter().enumerate() {
+                    sum.push(state, demo.actions.get(k).copied());
                 }
-                if demos.reached_goal.get(d).copied().unwrap_or(false) {
+                if demo.reached_goal {
                     sum.reach_goal();
                 }
                 sum.finish()
@@ -165,7 +163,7 @@ impl EpisodeWorld {
     pub fn new(scenario: &Scenario, start: EpisodeStart, demos: &Demonstrations) -> Self {
         let world = match start {
             EpisodeStart::Scenario => scenario.world(),
-            EpisodeStart::Demonstrated => scenario.world().starting_from(&demos.starts),
+            EpisodeStart::Demonstrated => scenario.world().starting_from(&demos.starts()),
         };
         Self { world, routes: scenario.routes() }
     }

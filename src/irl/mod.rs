@@ -25,7 +25,7 @@ pub mod solver;
 pub mod step;
 
 pub use config::{EpisodeStart, IrlConfig, IrlParams};
-pub use demonstrations::Demonstrations;
+pub use demonstrations::{Demonstration, Demonstrations};
 pub use expectations::{estimate_policy, EpisodeWorld, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RewardFeatures, RewardWeights, ACTION_FEATURES};
 pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};

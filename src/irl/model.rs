@@ -38,10 +38,10 @@ impl IrlModel {
     /// Fits prototypes and computes f_demo on `demos` (the fitted part);
     /// `held_out` demonstrations were kept aside.
     pub fn fit(demos: &Demonstrations, held_out: usize, config: &IrlConfig) -> Result<Self, IrlError> {
-        if demos.states.is_empty() || demos.states.iter().all(Vec::is_empty) {
+        if demos.all_states().next().is_none() {
             return Err(IrlError::NoDemonstrations);
         }
-        let all: Vec<StateVector> = demos.states.iter().flatten().copied().collect();
+        let all: Vec<StateVector> = demos.all_states().copied().collect();
         let prototypes = Prototypes::fit(&all, &config.prototypes)?;
         let features = RewardFeatures::new(prototypes, config.sigma, config.bias_feature)
             .with_goal_feature(config.goal_feature)
@@ -52,7 +52,7 @@ impl IrlModel {
             features,
             f_demo,
             demonstrated_route: demos.main_route(),
-            demonstrations: demos.states.len(),
+            demonstrations: demos.len(),
             demonstration_states: all.len(),
             held_out,
         })

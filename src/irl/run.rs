@@ -317,7 +317,7 @@ pub fn run_irl_locked(
         q.check_fits(&q_spec, &checkpoint.q_path(next).display().to_string())?;
         (state, q, next as u32)
     } else {
-        let model = IrlModel::fit(&fitted, held_out.states.len(), params)?;
+        let model = IrlModel::fit(&fitted, held_out.len(), params)?;
         let json = serde_json::to_vec_pretty(&model).map_err(|e| io_at(&files.model())(std::io::Error::other(e)))?;
         write_bytes_atomically(&files.model(), &json).map_err(io_at(&files.model()))?;
         let theta = RewardWeights::zeros(model.features.len());

@@ -50,7 +50,7 @@ impl Fidelity {
         let irl_calibrated = calibrated_log_likelihood(irl, temperature, fitted, held_out);
         let irl = log_likelihood(irl, temperature, held_out);
         Self {
-            held_out_demonstrations: held_out.states.len(),
+            held_out_demonstrations: held_out.len(),
             held_out_steps: irl.map_or(0, |l| l.steps),
             uniform: uniform_per_step(),
             irl,

@@ -292,11 +292,11 @@ impl Study {
         let demonstrations = demos.demonstrations(&scenario);
         // Fail on impossible settings before anything is trained or written.
         let file = demos_path.display().to_string();
-        if demonstrations.states.is_empty() {
+        if demonstrations.is_empty() {
             return Err(StudyError::Demonstrations { file, source: IrlError::NoDemonstrations });
         }
         if !resume {
-            let states: Vec<_> = demonstrations.states.iter().flatten().copied().collect();
+            let states: Vec<_> = demonstrations.all_states().copied().collect();
             Prototypes::check_count(&states, params.prototypes.count)
                 .map_err(|source| StudyError::Demonstrations { file: file.clone(), source })?;
         }
@@ -420,7 +420,7 @@ impl Study {
         let temperature = learned.settings.temperature;
         let (fitted, held_out) = self.demonstrations.split(self.params.holdout, self.params.seed);
         let iteration_0 = files.irl().load_records()?.first().and_then(|r| r.holdout_log_likelihood);
-        let fidelity = (!held_out.states.is_empty())
+        let fidelity = (!held_out.is_empty())
             .then(|| Fidelity::measure(&fitted, &held_out, &learned.q, temperature, &baseline_q, iteration_0));
         let irl_best = record_rollouts(
             scenario,
@@ -438,7 +438,7 @@ impl Study {
             irl,
             baseline,
             irl_best,
-            demonstrations: self.demonstrations.states.len(),
+            demonstrations: self.demonstrations.len(),
             flagged_demonstrations: self.demos.flagged(),
             baseline_dir: baseline_dir.display().to_string(),
             scenario_file: self.config.scenario.as_ref().map(|p| p.display().to_string()),

@@ -91,7 +91,7 @@ fn rollout_starts_from_the_demonstrations_first_states_when_told() {
     let demos = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap");
     let scenario = pedirl::scenario::Scenario::default_maze().unwrap();
     let starts =
-        pedirl::study::ReplayedDemonstrations::load(&scenario, &demos).unwrap().demonstrations(&scenario).starts;
+        pedirl::study::ReplayedDemonstrations::load(&scenario, &demos).unwrap().demonstrations(&scenario).starts();
     assert!(!starts.is_empty());
     let firsts = |extra: &[&std::ffi::OsStr]| {
         let mcap = dir.path().join("rollout.mcap");

@@ -8,7 +8,7 @@ use pedirl::irl::{
     estimate_policy, EpisodeStart, EpisodeWorld, FeatureExpectations, IrlError, PrototypeConfig, Prototypes,
     RewardFeatures, ACTION_FEATURES,
 };
-use pedirl::irl::{run_irl, Demonstrations, IrlConfig, IrlRunError};
+use pedirl::irl::{run_irl, Demonstration, Demonstrations, IrlConfig, IrlRunError};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
 use pedirl::world::{AgentState, Sensor, StateVector};
@@ -36,11 +36,15 @@ fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
             .collect();
         // Actions that differ from step to step, so every action feature
         // has something to count; the last one steps into the goal.
-        demos.actions.push((0..states.len()).map(|t| Action::from_index((7 * t + k) % 81).unwrap()).collect());
-        demos.states.push(states);
-        demos.routes.push(None);
-        demos.reached_goal.push(true);
-        demos.starts.push(AgentState { position: start, speed: 1.2, heading });
+        let actions = (0..states.len()).map(|t| Action::from_index((7 * t + k) % 81).unwrap()).collect();
+        demos.demos.push(Demonstration {
+            states,
+            actions,
+            route: None,
+            reached_goal: true,
+            path_length: None,
+            start: Some(AgentState { position: start, speed: 1.2, heading }),
+        });
     }
     demos
 }
@@ -60,7 +64,7 @@ fn small_config() -> IrlConfig {
 fn more_prototypes_than_distinct_states_is_an_error_that_says_so() {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 2);
-    let states: Vec<StateVector> = demos.states.concat();
+    let states: Vec<StateVector> = demos.all_states().copied().collect();
     let n = states.len();
     let err = Prototypes::fit(&states, &PrototypeConfig { count: n + 1, ..Default::default() }).unwrap_err();
     match &err {
@@ -97,26 +101,26 @@ fn prototypes_find_well_separated_clusters() {
 fn demonstration_expectations_are_discounted_sums() {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 3);
-    let states: Vec<StateVector> = demos.states.concat();
+    let states: Vec<StateVector> = demos.all_states().copied().collect();
     let p = Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap();
     let features = RewardFeatures::new(p, None, true).with_goal_feature(true).with_action_features(true);
     let f = FeatureExpectations::of_demonstrations(&demos, &features, 0.9);
     // The bias feature sums gamma^t over each demonstration's length.
     let expected: f64 =
-        demos.states.iter().map(|d| (0..d.len()).map(|t| 0.9f64.powi(t as i32)).sum::<f64>()).sum::<f64>() / 3.0;
+        demos.demos.iter().map(|d| (0..d.states.len()).map(|t| 0.9f64.powi(t as i32)).sum::<f64>()).sum::<f64>() / 3.0;
     assert!((f.mean[4] - expected).abs() < 1e-12, "{} vs {expected}", f.mean[4]);
     assert_eq!(f.samples, 3);
     assert!(f.mean[..4].iter().all(|v| *v > 0.0));
     // The goal feature is the discounted time after arriving,
     // gamma^len / (1 - gamma).
-    let expected: f64 = demos.states.iter().map(|d| 0.9f64.powi(d.len() as i32) / 0.1).sum::<f64>() / 3.0;
+    let expected: f64 = demos.demos.iter().map(|d| 0.9f64.powi(d.states.len() as i32) / 0.1).sum::<f64>() / 3.0;
     assert!((f.mean[5] - expected).abs() < 1e-12, "{} vs {expected}", f.mean[5]);
     // Each action feature sums gamma^t over the steps whose action lights
     // it (the demonstrations' actions, the same way a rollout's count).
     assert_eq!(f.mean.len(), 6 + ACTION_FEATURES);
     let mut expected = vec![0.0; ACTION_FEATURES];
-    for (states, actions) in demos.states.iter().zip(&demos.actions) {
-        for (t, (state, &action)) in states.iter().zip(actions).enumerate() {
+    for demo in &demos.demos {
+        for (t, (state, &action)) in demo.states.iter().zip(&demo.actions).enumerate() {
             let phi = features.phi(state, Some(action));
             for (e, p) in expected.iter_mut().zip(&phi[6..]) {
                 *e += 0.9f64.powi(t as i32) * p / 3.0;
@@ -138,7 +142,7 @@ fn policy_estimate_does_not_depend_on_the_thread_count() {
     let hermes = Scenario::load(&std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/hermes-bo.toml"));
     for scenario in [common::open_room(), hermes.unwrap()] {
         let demos = straight_demos(&scenario, 3);
-        let states: Vec<StateVector> = demos.states.concat();
+        let states: Vec<StateVector> = demos.all_states().copied().collect();
         let prototypes = Prototypes::fit(&states, &PrototypeConfig { count: 4, ..Default::default() }).unwrap();
         let features = RewardFeatures::new(prototypes, None, true);
         let q = QFunction::new(&scenario.q_spec());
@@ -299,8 +303,8 @@ fn resuming_with_other_demonstrations_is_refused() {
     let dir = killed_after_two_iterations(&scenario, &demos, &params);
     let fewer = demos.subset(&[0, 1, 2]);
     let mut changed = demos.clone();
-    changed.actions[1][0] = Action::KEEP;
-    changed.actions[1][1] = Action::from_index(0).unwrap();
+    changed.demos[1].actions[0] = Action::KEEP;
+    changed.demos[1].actions[1] = Action::from_index(0).unwrap();
     let other = straight_demos(&scenario, 5);
     for (what, other) in [("fewer", &fewer), ("changed", &changed), ("other", &other)] {
         let err = run_irl(&scenario, other, &params, dir.path(), true, &mut |_, _, _| {}).unwrap_err().to_string();
@@ -317,17 +321,17 @@ fn demonstrations_split_into_fitted_and_held_out_parts_by_seed() {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 10);
     let (fitted, held_out) = demos.split(0.2, 7);
-    assert_eq!((fitted.states.len(), held_out.states.len()), (8, 2));
-    let mut all: Vec<_> = fitted.states.iter().chain(&held_out.states).cloned().collect();
-    let mut original = demos.states.clone();
-    let key = |s: &Vec<StateVector>| format!("{s:?}");
+    assert_eq!((fitted.len(), held_out.len()), (8, 2));
+    let mut all: Vec<_> = fitted.demos.iter().chain(&held_out.demos).cloned().collect();
+    let mut original = demos.demos.clone();
+    let key = |d: &Demonstration| format!("{:?}", d.states);
     all.sort_by_key(key);
     original.sort_by_key(key);
     assert_eq!(all, original, "every demonstration in exactly one part");
     assert_eq!(demos.split(0.2, 7), (fitted.clone(), held_out.clone()), "same seed, same split");
     assert_ne!(demos.split(0.2, 8).1, held_out, "another seed draws another split");
-    assert_eq!(demos.split(0.0, 7).1.states.len(), 0);
-    assert_eq!(demos.split(0.01, 7).1.states.len(), 1, "a positive share holds out at least one");
+    assert_eq!(demos.split(0.0, 7).1.len(), 0);
+    assert_eq!(demos.split(0.01, 7).1.len(), 1, "a positive share holds out at least one");
 }
 
 /// The log-likelihood per step is exact on known policies: a constant
@@ -343,11 +347,13 @@ fn log_likelihood_of_demonstrated_actions_is_exact_on_known_policies() {
     let scenario = common::open_room();
     let mut demos = straight_demos(&scenario, 2);
     let keep = Action::from_parts(4, 4).unwrap();
-    demos.actions = demos.states.iter().map(|s| vec![keep; s.len()]).collect();
+    for demo in &mut demos.demos {
+        demo.actions = vec![keep; demo.states.len()];
+    }
     let flat = QFunction::filled(&scenario.q_spec(), 3.0);
     let uniform = log_likelihood(&flat, 1.0, &demos).unwrap();
     assert!((uniform.per_step - uniform_per_step()).abs() < 1e-6, "{uniform:?}");
-    assert_eq!(uniform.steps, demos.states.iter().map(Vec::len).sum::<usize>());
+    assert_eq!(uniform.steps, demos.all_states().count());
 
     // Raise Q(s, keep) by d = 2 everywhere the demonstrations go.
     let mut q = QFunction::new(&scenario.q_spec());

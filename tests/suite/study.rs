@@ -63,7 +63,7 @@ fn a_study_runs_writes_its_summary_and_opens_again() {
     // protocol's demonstrated starts); the baseline from the scenario's
     // start rule it was trained from.
     assert_eq!(config.irl.episode_start, pedirl::irl::EpisodeStart::Demonstrated);
-    let starts = run.replayed_demonstrations().unwrap().demonstrations(&run.scenario).starts;
+    let starts = run.replayed_demonstrations().unwrap().demonstrations(&run.scenario).starts();
     assert!(!starts.is_empty());
     let first = |t: &pedirl::trajectory::Trajectory| t.samples[0].position;
     for path in &run.irl_paths.trajectories {
