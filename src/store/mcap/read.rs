@@ -24,31 +24,22 @@ use crate::trajectory::{Trajectory, TrajectorySet, TrajectorySource};
 /// The file is read a record at a time (see [`read_trajectories_with`]),
 /// never whole.
 pub fn read_trajectories(path: &Path) -> Result<TrajectorySet, McapError> {
-    let mut set = TrajectorySet::default();
-    let mut trajectories = Vec::new();
-    read_trajectories_with(
-        path,
-        |meta| {
-            (set.frame_rate, set.description) = (meta.frame_rate, meta.description);
-            Ok::<_, McapError>(())
-        },
-        |t| {
-            trajectories.push(t);
-            Ok(())
-        },
-    )?;
-    set.trajectories = trajectories;
-    Ok(set)
+    collect_set(path, Input::open(path)?)
 }
 
 /// [`read_trajectories`] for a file already in memory; `path` names it in
 /// errors.
 pub fn read_trajectories_from_bytes(path: &Path, bytes: &[u8]) -> Result<TrajectorySet, McapError> {
+    collect_set(path, Input::bytes(bytes))
+}
+
+/// The whole set in `input`, collected from the stream.
+fn collect_set(path: &Path, input: Input<'_>) -> Result<TrajectorySet, McapError> {
     let mut set = TrajectorySet::default();
     let mut trajectories = Vec::new();
     read_from(
         path,
-        Input::bytes(bytes),
+        input,
         |meta: TrajectorySetMeta| {
             (set.frame_rate, set.description) = (meta.frame_rate, meta.description);
             Ok::<_, McapError>(())
