@@ -260,25 +260,24 @@ impl Plan {
 
     /// The tasks' names of the sweep file, in order.
     pub fn task_names(&self) -> Vec<&str> {
-        let mut names: Vec<&str> = Vec::new();
-        for t in &self.tasks {
-            if !names.contains(&t.task.as_str()) {
-                names.push(&t.task);
-            }
-        }
-        names
+        first_seen(self.tasks.iter().map(|t| t.task.as_str()))
     }
 
     /// The settings' names, in order.
     pub fn setting_names(&self) -> Vec<&str> {
-        let mut names: Vec<&str> = Vec::new();
-        for t in &self.tasks {
-            if !names.contains(&t.setting.as_str()) {
-                names.push(&t.setting);
-            }
-        }
-        names
+        first_seen(self.tasks.iter().map(|t| t.setting.as_str()))
     }
+}
+
+/// The distinct `names`, in the order they first appear.
+fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut seen: Vec<&str> = Vec::new();
+    for name in names {
+        if !seen.contains(&name) {
+            seen.push(name);
+        }
+    }
+    seen
 }
 
 /// A scenario: a file (resolved against the sweep file's folder) or a
