@@ -152,11 +152,6 @@ impl StartStates {
         let last = self.0.len() - 1;
         self.0[((draw * self.0.len() as f64) as usize).min(last)]
     }
-
-    /// The states.
-    pub fn as_slice(&self) -> &[AgentState] {
-        &self.0
-    }
 }
 
 /// One wall polyline: consecutive points are joined by wall segments.

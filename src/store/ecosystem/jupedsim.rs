@@ -206,14 +206,8 @@ pub enum JupedsimError {
 /// Reads the trajectories, frame rate and geometry of a JuPedSim SQLite
 /// trajectory file (read only; the file is never changed).
 pub fn read_jupedsim_sqlite(path: &Path) -> Result<JupedsimFile, JupedsimError> {
-    read_jupedsim_sqlite_as(path, path)
-}
-
-/// [`read_jupedsim_sqlite`] of the file `file`, named `path` in errors
-/// (for a copy in a temporary file).
-pub fn read_jupedsim_sqlite_as(file: &Path, path: &Path) -> Result<JupedsimFile, JupedsimError> {
     let mut rows = Vec::new();
-    let header = stream_jupedsim_sqlite(file, path, |row| {
+    let header = stream_jupedsim_sqlite(path, path, |row| {
         rows.push(row);
         Ok::<(), JupedsimError>(())
     })?;
@@ -232,7 +226,7 @@ pub struct JupedsimHeader {
 }
 
 /// Reads the file `file` (named `path` in errors) as
-/// [`read_jupedsim_sqlite_as`] does, but hands each row of
+/// [`read_jupedsim_sqlite`] does, but hands each row of
 /// `trajectory_data` (frame, id order) to `on_row` as it is read instead
 /// of collecting them, so that a file of any size is read in bounded
 /// memory; `on_row`'s error stops the read. Returns the rest of the file.

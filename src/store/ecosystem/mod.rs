@@ -17,8 +17,8 @@ use thiserror::Error;
 
 pub use frames::{FrameGrid, FrameRow, GRID_TOLERANCE, MAX_FRAME};
 pub use jupedsim::{
-    read_jupedsim_sqlite, read_jupedsim_sqlite_as, stream_jupedsim_sqlite, write_jupedsim_sqlite, JupedsimError,
-    JupedsimFile, JupedsimHeader, JupedsimRow, JUPEDSIM_DB_VERSION,
+    read_jupedsim_sqlite, stream_jupedsim_sqlite, write_jupedsim_sqlite, JupedsimError, JupedsimFile, JupedsimHeader,
+    JupedsimRow, JUPEDSIM_DB_VERSION,
 };
 pub use pedpy_txt::write_pedpy_txt;
 
