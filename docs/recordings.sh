@@ -3,16 +3,19 @@
 # (docs/replay.md, "Running the study on every recording").
 #
 #   docs/recordings.sh NAME [pedirl run flags ...]
+#   docs/recordings.sh NAME crossval [pedirl crossval flags ...]
 #   docs/recordings.sh list
 #
 # NAME is one of the seven recordings below; the flags after it go to
-# `pedirl run` (e.g. --full, --seed 1). Runs from any directory: the
+# `pedirl run` (e.g. --full, --seed 1), or with `crossval` to
+# `pedirl crossval` (k-fold cross-validation, e.g. --folds 5). Runs from any directory: the
 # scenarios are the shipped ones, by name. The data is read from
 # $PEDIRL_HERMES_DIR (default ../shared/data/hermes beside the repository)
 # and $PEDIRL_ETH_DIR (default ../shared/data/eth-univ); $PEDIRL (default
 # the repository's target/release/pedirl) is the binary. Writes, in the
 # working directory, runs/NAME.mcap (the imported traces),
-# runs/replay-NAME/ (the replay check) and runs/study-NAME/.
+# runs/replay-NAME/ (the replay check) and runs/study-NAME/ (or
+# runs/crossval-NAME/).
 set -eu
 
 REPO=$(cd "$(dirname "$0")/.." && pwd)
@@ -53,4 +56,9 @@ mkdir -p runs
 "$PEDIRL" scenario check "$scenario"
 "$PEDIRL" import --format "$format" "$recording" --scenario "$scenario" --out "runs/$name.mcap"
 "$PEDIRL" replay --scenario "$scenario" --traces "runs/$name.mcap" --out "runs/replay-$name"
-"$PEDIRL" run --scenario "$scenario" --demos "runs/$name.mcap" --out "runs/study-$name" "$@"
+if [ "${1:-}" = crossval ]; then
+	shift
+	"$PEDIRL" crossval --scenario "$scenario" --demos "runs/$name.mcap" --out "runs/crossval-$name" "$@"
+else
+	"$PEDIRL" run --scenario "$scenario" --demos "runs/$name.mcap" --out "runs/study-$name" "$@"
+fi

@@ -7,6 +7,7 @@ mod progress;
 
 mod bench;
 mod compare;
+mod crossval;
 mod demos;
 mod export;
 mod grid;
@@ -68,6 +69,10 @@ enum Command {
     /// The whole study: baseline, IRL, report, rollouts and replay, with
     /// the headline numbers (default maze and demonstrations).
     Run(run::RunArgs),
+    /// k-fold cross-validation of a study over its demonstrations: IRL
+    /// fitted k times, each without one fold, and the held-out
+    /// log-likelihood pooled so that every demonstration is held out once.
+    Crossval(crossval::CrossvalArgs),
     /// Figures and a Markdown report for an IRL run directory.
     Report(report::ReportArgs),
     /// Log an IRL run into a rerun recording (.rrd): walls, goal,
@@ -98,6 +103,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Irl(args) => irl::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Run(args) => run::run(args),
+        Command::Crossval(args) => crossval::run(args),
         Command::Report(args) => report::run(args),
         Command::View(args) => view::run(args),
         Command::Sweep(cmd) => sweep::run(cmd),

@@ -58,14 +58,15 @@ pub struct IrlConfig {
     /// touches the wall.
     #[serde(default = "default_wall_margin")]
     pub wall_margin: f64,
-    /// Share of the demonstrations held out of the fit (drawn with the
-    /// seed): the best iteration is the one whose policy explains them best
-    /// (log-likelihood per step of their actions), and the report's
-    /// fidelity is measured on them. 0 fits every demonstration and picks
-    /// the best iteration by the loop's own rollouts, as the reference
-    /// study did.
+    /// The demonstrations held out of the fit: a share drawn with the seed
+    /// (`holdout = 0.2`) or one fold of a partition
+    /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
+    /// The best iteration is the one whose rollouts walk most like them,
+    /// and the report's fidelity is measured on them. A share of 0 fits
+    /// every demonstration and picks the best iteration by the loop's own
+    /// rollouts, as the reference study did.
     #[serde(default)]
-    pub holdout: f64,
+    pub holdout: HoldOut,
     /// Control the step on the fitted demonstrations' log-likelihood
     /// ([`StepControl`](super::step::StepControl)) instead of following the
     /// scheduled rate blindly.
@@ -89,6 +90,55 @@ pub struct IrlConfig {
 /// [`IrlConfig::wall_margin`]'s default, metres.
 fn default_wall_margin() -> f64 {
     0.2
+}
+
+/// Which demonstrations IRL holds out of the fit
+/// ([`Demonstrations::split`](super::Demonstrations::split)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum HoldOut {
+    /// This share of the demonstrations, drawn with the seed (at least one
+    /// when the share is above 0 and two or more demonstrations exist).
+    Share(f64),
+    /// Fold `fold` (counted from 0) of the demonstrations shuffled with the
+    /// seed and cut into `folds` parts of sizes differing by at most one:
+    /// k-fold cross-validation runs every fold once.
+    Fold {
+        /// The fold held out.
+        fold: usize,
+        /// Parts of the partition (k).
+        folds: usize,
+    },
+}
+
+impl Default for HoldOut {
+    /// Nothing held out.
+    fn default() -> Self {
+        Self::Share(0.0)
+    }
+}
+
+impl HoldOut {
+    /// Whether this holds nothing out.
+    pub fn is_none(self) -> bool {
+        self == Self::Share(0.0)
+    }
+
+    /// Why this cannot be used, if it cannot.
+    fn problem(self) -> Option<String> {
+        match self {
+            Self::Share(share) if !(0.0..0.9).contains(&share) => {
+                Some(format!("holdout must be a share in [0, 0.9), got {share}"))
+            }
+            Self::Fold { folds, .. } if folds < 2 => {
+                Some(format!("holdout.folds must be at least 2 (k-fold cross-validation), got {folds}"))
+            }
+            Self::Fold { fold, folds } if fold >= folds => {
+                Some(format!("holdout.fold counts from 0 and must be below holdout.folds = {folds}, got {fold}"))
+            }
+            _ => None,
+        }
+    }
 }
 
 /// Where IRL's episodes start.
@@ -128,7 +178,7 @@ impl IrlConfig {
             action_features: true,
             wall_feature: true,
             wall_margin: default_wall_margin(),
-            holdout: 0.2,
+            holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
             // (8 s on the HERMES corridors, 17 s in the maze) spans a whole
@@ -173,7 +223,7 @@ impl IrlConfig {
             learning_rate_decay: 0.0,
             weight_decay: 0.0,
             early_stop: None,
-            holdout: 0.0,
+            holdout: HoldOut::default(),
             adaptive_step: false,
             goal_feature: false,
             action_features: false,
@@ -204,8 +254,8 @@ impl IrlConfig {
         if !(self.learning_rate_decay.is_finite() && self.learning_rate_decay >= 0.0) {
             return bad(format!("the learning-rate decay must be non-negative, got {}", self.learning_rate_decay));
         }
-        if !(0.0..0.9).contains(&self.holdout) {
-            return bad(format!("holdout must be a share in [0, 0.9), got {}", self.holdout));
+        if let Some(problem) = self.holdout.problem() {
+            return bad(problem);
         }
         if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
             return bad(format!("weight_decay must be non-negative, got {}", self.weight_decay));

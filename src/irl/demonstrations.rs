@@ -4,6 +4,7 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
+use super::HoldOut;
 use crate::actions::Action;
 use crate::demos::replay::ReplaySet;
 use crate::scenario::Scenario;
@@ -104,18 +105,29 @@ impl Demonstrations {
         Self { demos: indices.iter().filter_map(|&i| self.demos.get(i).cloned()).collect() }
     }
 
-    /// Splits off a held-out share of the demonstrations, drawn with `seed`:
-    /// (fitted, held out). The held-out part has `round(share * n)`
-    /// demonstrations, at least one when `share > 0` and at least one is
-    /// left to fit; order within each part follows the original.
-    pub fn split(&self, share: f64, seed: u64) -> (Self, Self) {
+    /// Splits the demonstrations into (fitted, held out) as `holdout`
+    /// says, drawing with `seed`; order within each part follows the
+    /// original. A share holds out `round(share * n)` demonstrations, at
+    /// least one when `share > 0` and at least one is left to fit; fold `j`
+    /// of `k` holds out positions `j n / k .. (j + 1) n / k` of the
+    /// shuffled order, so the k folds partition the demonstrations (a fold
+    /// is empty only when `k > n`).
+    pub fn split(&self, holdout: HoldOut, seed: u64) -> (Self, Self) {
         let n = self.demos.len();
-        let wanted = (share * n as f64).round() as usize;
-        let held = if share > 0.0 && n >= 2 { wanted.clamp(1, n - 1) } else { 0 };
+        let held = match holdout {
+            HoldOut::Share(share) => {
+                let wanted = (share * n as f64).round() as usize;
+                0..if share > 0.0 && n >= 2 { wanted.clamp(1, n - 1) } else { 0 }
+            }
+            HoldOut::Fold { fold, folds } => {
+                let folds = folds.max(1);
+                (fold * n / folds).min(n)..((fold + 1) * n / folds).min(n)
+            }
+        };
         let mut order: Vec<usize> = (0..n).collect();
         order.shuffle(&mut Pcg64::seed_from_u64(mix64(seed ^ HOLDOUT_STREAM)));
-        let mut held_out: Vec<usize> = order[..held].to_vec();
-        let mut fitted: Vec<usize> = order[held..].to_vec();
+        let mut held_out: Vec<usize> = order[held.clone()].to_vec();
+        let mut fitted: Vec<usize> = order[..held.start].iter().chain(&order[held.end..]).copied().collect();
         held_out.sort_unstable();
         fitted.sort_unstable();
         (self.subset(&fitted), self.subset(&held_out))

@@ -24,7 +24,7 @@ pub mod run;
 pub mod solver;
 pub mod step;
 
-pub use config::{EpisodeStart, IrlConfig, IrlParams};
+pub use config::{EpisodeStart, HoldOut, IrlConfig, IrlParams};
 pub use demonstrations::{Demonstration, Demonstrations};
 pub use expectations::{estimate_policy, EpisodeWorld, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RewardFeatures, RewardWeights, ACTION_FEATURES};
@@ -53,6 +53,17 @@ pub enum IrlError {
     /// No demonstration is left to learn from.
     #[error("no demonstrations (zero trajectories after selection and replay); check the scenario's [demo_selection] and the demonstrations file")]
     NoDemonstrations,
+    /// More cross-validation folds than demonstrations.
+    #[error(
+        "asked for {folds} folds but there are only {demonstrations} demonstrations; every fold holds out at \
+         least one: use --folds {demonstrations} or fewer"
+    )]
+    TooManyFolds {
+        /// Folds asked for.
+        folds: usize,
+        /// Demonstrations selected and replayed.
+        demonstrations: usize,
+    },
     /// K-means failed.
     #[error("K-means failed: {0}")]
     KMeans(String),

@@ -6,6 +6,7 @@
 //! learning curve; [`Report::write`] writes `report.md` and
 //! `figures/*.svg` atomically.
 
+mod crossval;
 mod distributions;
 mod figures;
 mod markdown;
@@ -23,6 +24,7 @@ use crate::store::atomic::write_bytes_atomically;
 use crate::study::{AnalysisConfig, Headline, StudyAnalysis, StudyAnalysisError, StudyResults, StudyRun};
 use crate::trajectory::TrajectorySet;
 
+pub use crossval::{crossval_markdown, write_crossval_report};
 pub use distributions::PathMeasures;
 pub use markdown::number as format_metric;
 pub use reward_map::{reward_grid, travel_headings, RewardMapConfig};

@@ -10,6 +10,7 @@
 
 pub mod analysis;
 pub mod config;
+pub mod crossval;
 pub mod demonstrations;
 pub mod fidelity;
 pub mod files;
@@ -20,6 +21,7 @@ use std::path::{Path, PathBuf};
 
 pub use analysis::{AnalysisConfig, Headline, StudyAnalysis, StudyAnalysisError, StudyResults};
 pub use config::{BaselineConfig, Protocol, StudyConfig, DEFAULT_DEMOS};
+pub use crossval::{CrossValidation, CrossValidationEvent, CrossValidationSummary, FoldOutcome};
 pub use demonstrations::{read_demonstrations, ReplayedDemonstrations, SelectedTraces, EMBEDDED_DEMOS_MCAP};
 pub use fidelity::Fidelity;
 pub use files::StudyFiles;
@@ -27,8 +29,8 @@ pub use summary::StudySummary;
 
 use crate::demos::replay::ReplayError;
 use crate::irl::{
-    run_irl_locked, Demonstrations, EpisodeStart, EpisodeWorld, IrlError, IrlModel, IrlParams, IrlProgressOnDisk,
-    IrlRunError, IterationRecord, LearnedPolicy, LearnedReward, Prototypes,
+    run_irl_locked, Demonstrations, EpisodeStart, EpisodeWorld, HoldOut, IrlError, IrlModel, IrlParams,
+    IrlProgressOnDisk, IrlRunError, IterationRecord, LearnedPolicy, LearnedReward, Prototypes,
 };
 use crate::learners::rollout::record_episodes;
 use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions, TrainingSummary};
@@ -295,12 +297,33 @@ impl Study {
         if demonstrations.is_empty() {
             return Err(StudyError::Demonstrations { file, source: IrlError::NoDemonstrations });
         }
+        check_folds(params.holdout, &demonstrations, &file)?;
         if !resume {
             let states: Vec<_> = demonstrations.all_states().copied().collect();
             Prototypes::check_count(&states, params.prototypes.count)
                 .map_err(|source| StudyError::Demonstrations { file: file.clone(), source })?;
         }
         Ok(Self { config, params, scenario, demos, demonstrations })
+    }
+
+    /// The same study holding out `holdout` instead (and using the
+    /// baseline trained in `baseline`, when given): one fold of a
+    /// cross-validation.
+    pub fn with_hold_out(&self, holdout: HoldOut, baseline: Option<PathBuf>) -> Result<Self, StudyError> {
+        let mut config = self.config.clone();
+        config.irl.holdout = holdout;
+        if let Some(dir) = baseline {
+            config.baseline.dir = Some(dir);
+        }
+        let params = config.irl_params()?;
+        check_folds(params.holdout, &self.demonstrations, &config.demos_path().display().to_string())?;
+        Ok(Self {
+            config,
+            params,
+            scenario: self.scenario.clone(),
+            demos: self.demos.clone(),
+            demonstrations: self.demonstrations.clone(),
+        })
     }
 
     /// The settings.
@@ -316,6 +339,11 @@ impl Study {
     /// The demonstrations as read and replayed (with their notes).
     pub fn demonstrations(&self) -> &ReplayedDemonstrations {
         &self.demos
+    }
+
+    /// The demonstrations IRL learns from (and holds out from).
+    pub fn irl_demonstrations(&self) -> &Demonstrations {
+        &self.demonstrations
     }
 
     /// Trains the baseline (or reuses it), runs IRL and compares both on
@@ -448,6 +476,18 @@ impl Study {
         };
         summary.write(&files.summary())?;
         Ok((summary, lock))
+    }
+}
+
+/// Refuses a fold hold-out with more folds than demonstrations (a fold
+/// would hold out none).
+fn check_folds(holdout: HoldOut, demonstrations: &Demonstrations, file: &str) -> Result<(), StudyError> {
+    match holdout {
+        HoldOut::Fold { folds, .. } if folds > demonstrations.len() => Err(StudyError::Demonstrations {
+            file: file.to_string(),
+            source: IrlError::TooManyFolds { folds, demonstrations: demonstrations.len() },
+        }),
+        _ => Ok(()),
     }
 }
 

@@ -8,7 +8,7 @@ use pedirl::irl::{
     estimate_policy, EpisodeStart, EpisodeWorld, FeatureExpectations, IrlError, PrototypeConfig, Prototypes,
     RewardFeatures, ACTION_FEATURES,
 };
-use pedirl::irl::{run_irl, Demonstration, Demonstrations, IrlConfig, IrlRunError};
+use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, IrlRunError};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
 use pedirl::world::{AgentState, Sensor, StateVector};
@@ -320,7 +320,7 @@ fn resuming_with_other_demonstrations_is_refused() {
 fn demonstrations_split_into_fitted_and_held_out_parts_by_seed() {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 10);
-    let (fitted, held_out) = demos.split(0.2, 7);
+    let (fitted, held_out) = demos.split(HoldOut::Share(0.2), 7);
     assert_eq!((fitted.len(), held_out.len()), (8, 2));
     let mut all: Vec<_> = fitted.demos.iter().chain(&held_out.demos).cloned().collect();
     let mut original = demos.demos.clone();
@@ -328,10 +328,51 @@ fn demonstrations_split_into_fitted_and_held_out_parts_by_seed() {
     all.sort_by_key(key);
     original.sort_by_key(key);
     assert_eq!(all, original, "every demonstration in exactly one part");
-    assert_eq!(demos.split(0.2, 7), (fitted.clone(), held_out.clone()), "same seed, same split");
-    assert_ne!(demos.split(0.2, 8).1, held_out, "another seed draws another split");
-    assert_eq!(demos.split(0.0, 7).1.len(), 0);
-    assert_eq!(demos.split(0.01, 7).1.len(), 1, "a positive share holds out at least one");
+    assert_eq!(demos.split(HoldOut::Share(0.2), 7), (fitted.clone(), held_out.clone()), "same seed, same split");
+    assert_ne!(demos.split(HoldOut::Share(0.2), 8).1, held_out, "another seed draws another split");
+    assert_eq!(demos.split(HoldOut::Share(0.0), 7).1.len(), 0);
+    assert_eq!(demos.split(HoldOut::Share(0.01), 7).1.len(), 1, "a positive share holds out at least one");
+}
+
+/// The k folds partition the demonstrations: each is held out by exactly
+/// one fold, fold sizes differ by at most one, each fold's fitted part is
+/// the rest, and the partition is drawn from the seed.
+#[test]
+fn cross_validation_folds_partition_the_demonstrations() {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 11);
+    let key = |d: &Demonstration| format!("{:?}", d.states);
+    let k = 4;
+    let mut held_by_fold = Vec::new();
+    for fold in 0..k {
+        let (fitted, held_out) = demos.split(HoldOut::Fold { fold, folds: k }, 3);
+        assert_eq!(fitted.len() + held_out.len(), 11);
+        assert!((2..=3).contains(&held_out.len()), "fold {fold}: {} held out", held_out.len());
+        let held: Vec<String> = held_out.demos.iter().map(key).collect();
+        assert!(fitted.demos.iter().all(|d| !held.contains(&key(d))), "fold {fold}: a demonstration in both parts");
+        held_by_fold.extend(held);
+    }
+    let mut all: Vec<String> = demos.demos.iter().map(key).collect();
+    all.sort();
+    held_by_fold.sort();
+    assert_eq!(held_by_fold, all, "every demonstration held out by exactly one fold");
+    let fold = HoldOut::Fold { fold: 1, folds: k };
+    assert_eq!(demos.split(fold, 3), demos.split(fold, 3), "same seed, same partition");
+    assert_ne!(demos.split(fold, 4).1, demos.split(fold, 3).1, "another seed, another partition");
+}
+
+/// Hold-outs that cannot be used are refused naming the key.
+#[test]
+fn unusable_hold_outs_are_refused() {
+    for (holdout, key) in [
+        (HoldOut::Share(0.95), "holdout must be a share"),
+        (HoldOut::Fold { fold: 0, folds: 1 }, "holdout.folds must be at least 2"),
+        (HoldOut::Fold { fold: 5, folds: 5 }, "holdout.fold counts from 0"),
+    ] {
+        let config = IrlConfig { holdout, ..IrlConfig::fast() };
+        let err = config.check().unwrap_err().to_string();
+        assert!(err.contains(key), "{holdout:?}: {err}");
+    }
 }
 
 /// The log-likelihood per step is exact on known policies: a constant

@@ -7,6 +7,7 @@ mod analysis;
 mod bad_inputs;
 mod build;
 mod cli;
+mod crossval;
 mod ecosystem;
 mod grid_cli;
 mod grid_papers_cli;
