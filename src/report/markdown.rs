@@ -186,6 +186,11 @@ pub(super) fn render(report: &Report<'_>) -> String {
                 nats(h.log_likelihood_baseline)
             );
             let _ = writeln!(s, "| uniform choice (-ln 81) | {} |\n", nats(h.log_likelihood_uniform));
+            let _ = writeln!(
+                s,
+                "This is one hold-out drawn with the seed; `pedirl crossval` holds every demonstration out once \
+                 (k folds) and pools the likelihoods.\n"
+            );
         }
         _ => {
             let _ = writeln!(
