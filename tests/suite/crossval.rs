@@ -88,10 +88,13 @@ fn every_demonstration_is_held_out_once_and_the_folds_pool_by_steps() {
     let q = |d: &Path| std::fs::read(d.join("best/q.bin")).unwrap();
     assert_eq!(q(&alone), q(&out.join("fold-1")), "fold 1 run alone learns the same Q-function");
 
-    // Resumed after it finished, every fold's IRL is reused and the result
+    // Resumed with the last fold gone (interrupted before it started): the
+    // finished folds' IRL is reused, the missing fold runs, and the result
     // is the same.
+    std::fs::remove_dir_all(out.join("fold-2")).unwrap();
+    std::fs::remove_file(out.join("crossval.json")).unwrap();
     let (again, reused) = run_crossval(&study, 3, &out, true);
-    assert_eq!(reused, 3, "every fold's finished IRL loop is reused");
+    assert_eq!(reused, 2, "the finished folds' IRL loops are reused");
     assert_eq!(again, summary);
 }
 
