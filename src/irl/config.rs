@@ -119,11 +119,6 @@ impl Default for HoldOut {
 }
 
 impl HoldOut {
-    /// Whether this holds nothing out.
-    pub fn is_none(self) -> bool {
-        self == Self::Share(0.0)
-    }
-
     /// Why this cannot be used, if it cannot.
     fn problem(self) -> Option<String> {
         match self {
