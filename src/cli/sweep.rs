@@ -132,17 +132,19 @@ fn plan(args: PlanArgs) -> anyhow::Result<()> {
     let plan = Plan::expand(&sweep, &root)?;
     plan.write()?;
     outln!(
-        "planned {} tasks ({} x {} x {}) from {} into {}",
+        "planned {} tasks ({} x {} x {}{}) from {} into {}",
         plan.tasks.len(),
         counted(plan.task_names().len(), "task"),
         counted(plan.setting_names().len(), "setting"),
         counted(sweep.file.seeds.len(), "seed"),
+        sweep.file.folds.map_or(String::new(), |k| format!(" x {k} folds")),
         args.file.display(),
         root.join(pedirl::sweep::plan::PLAN_FILE).display()
     );
     for t in &plan.tasks {
         let import = t.import.as_ref().map_or(String::new(), |i| format!(", imports {}", i.file.display()));
-        outln!("  {:>3} {} (seed {}{import})", t.index, t.name, t.seed);
+        let fold = t.fold.map_or(String::new(), |f| format!(", fold {f}"));
+        outln!("  {:>3} {} (seed {}{fold}{import})", t.index, t.name, t.seed);
     }
     outln!(
         "run them here with `pedirl sweep run {} --jobs N`, or on Slurm with `pedirl sweep slurm {}`",
@@ -263,6 +265,9 @@ fn collect_results(args: CollectArgs) -> anyhow::Result<()> {
         collected.csv.display(),
         collected.tasks_csv.display()
     );
+    if let Some(path) = &collected.crossval_csv {
+        outln!("  crossval: {} (per recording, setting and seed, pooled over its folds)", path.display());
+    }
     for f in &collected.figures {
         outln!("  figure:  {}", f.display());
     }

@@ -11,6 +11,7 @@ use super::plan::Plan;
 use super::SweepError;
 use crate::plot::{BoxPanel, BoxPlot, Figure, FigureStyle, Sample};
 use crate::store::atomic::write_bytes_atomically;
+use crate::study::{CrossValidationSummary, FoldOutcome};
 
 /// How a measure is written in `sweep.md`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,6 +127,8 @@ pub struct Collected {
     pub csv: PathBuf,
     /// `tasks.csv`.
     pub tasks_csv: PathBuf,
+    /// `crossval.csv` (a sweep with `folds`).
+    pub crossval_csv: Option<PathBuf>,
     /// `sweep.md`.
     pub markdown: PathBuf,
     /// The figures.
@@ -181,9 +184,29 @@ pub fn collect(plan: &Plan, out: &Path) -> Result<Collected, SweepError> {
         out.join("tasks.csv"),
         tasks_csv(&results).map_err(|message| SweepError::Parse { path: out.join("tasks.csv"), message })?,
     )?;
-    let markdown =
-        write(out.join("sweep.md"), markdown(plan, &groups, &results, &missing, &figures, out).into_bytes())?;
-    Ok(Collected { finished: results.len(), planned: plan.tasks.len(), missing, csv, tasks_csv, markdown, figures })
+    let pooled = pooled_folds(plan, &results);
+    let crossval_csv = if pooled.is_empty() {
+        None
+    } else {
+        let path = out.join("crossval.csv");
+        let bytes = crossval_csv(&pooled).map_err(|message| SweepError::Parse { path: path.clone(), message })?;
+        Some(write(path, bytes)?)
+    };
+    let mut page = markdown(plan, &groups, &results, &missing, &figures, out);
+    if !pooled.is_empty() {
+        page.push_str(&crossval_markdown(plan, &pooled));
+    }
+    let markdown = write(out.join("sweep.md"), page.into_bytes())?;
+    Ok(Collected {
+        finished: results.len(),
+        planned: plan.tasks.len(),
+        missing,
+        csv,
+        tasks_csv,
+        crossval_csv,
+        markdown,
+        figures,
+    })
 }
 
 fn box_plot(task: &str, groups: &[Group<'_>]) -> BoxPlot {
@@ -256,21 +279,24 @@ fn markdown(
     out: &Path,
 ) -> String {
     let mut s = String::new();
+    let folds = plan.tasks.iter().filter_map(|t| t.fold).max().map(|f| f + 1);
     let total: f64 = results.iter().map(|r| r.wall_time_s).sum();
     let longest = results.iter().map(|r| r.wall_time_s).fold(0.0, f64::max);
     let _ = writeln!(s, "# Sweep {}\n", plan.sweep_file.display());
     let _ = writeln!(
         s,
-        "{} of {} tasks finished ({} recordings x {} settings x {} seeds); task wall time {:.0} s in total, {:.0} s the \
-         longest. Each cell is min / median / max over the seeds; ratios are IRL over real, measured on the best \
+        "{} of {} tasks finished ({} recordings x {} settings x {} seeds{}); task wall time {:.0} s in total, {:.0} s \
+         the longest. Each cell is min / median / max over the {}; ratios are IRL over real, measured on the best \
          iteration's fresh rollouts against all real traces (docs/sweeps.md).\n",
         results.len(),
         plan.tasks.len(),
         plan.task_names().len(),
         plan.setting_names().len(),
         plan.tasks.iter().map(|t| t.seed).collect::<std::collections::BTreeSet<_>>().len(),
+        folds.map_or(String::new(), |k| format!(" x {k} folds")),
         total,
-        longest
+        longest,
+        if folds.is_some() { "seeds and folds" } else { "seeds" }
     );
     let _ = write!(s, "| recording | setting | seeds |");
     for c in &COLUMNS {
@@ -299,6 +325,161 @@ fn markdown(
             let rel = f.strip_prefix(out).unwrap_or(f);
             let name = rel.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let _ = writeln!(s, "![{name}: the main measures over seeds, per setting]({})\n", rel.display());
+        }
+    }
+    s
+}
+
+/// The folds of one task, setting and seed of a cross-validating sweep.
+struct PooledSeed<'a> {
+    task: &'a str,
+    setting: &'a str,
+    seed: u64,
+    /// Folds with a result.
+    done: usize,
+    /// Folds planned.
+    planned: usize,
+    /// The pooled likelihoods, once every fold is done.
+    pooled: Option<CrossValidationSummary>,
+}
+
+/// Every task, setting and seed whose tasks are folds, with the pooled
+/// likelihoods of those whose folds are all done (the same pooling as
+/// `pedirl crossval`).
+fn pooled_folds<'a>(plan: &'a Plan, results: &'a [TaskResult]) -> Vec<PooledSeed<'a>> {
+    let mut out = Vec::new();
+    for task in plan.task_names() {
+        for setting in plan.setting_names() {
+            let seeds: std::collections::BTreeSet<u64> = plan
+                .tasks
+                .iter()
+                .filter(|t| t.task == task && t.setting == setting && t.fold.is_some())
+                .map(|t| t.seed)
+                .collect();
+            for seed in seeds {
+                let planned = plan
+                    .tasks
+                    .iter()
+                    .filter(|t| t.task == task && t.setting == setting && t.seed == seed && t.fold.is_some())
+                    .count();
+                let folds: Vec<FoldOutcome> = results
+                    .iter()
+                    .filter(|r| r.task == task && r.setting == setting && r.seed == seed)
+                    .filter_map(|r| {
+                        Some(FoldOutcome {
+                            fold: r.fold?,
+                            dir: r.name.clone(),
+                            best_iteration: r.measures.best_iteration,
+                            success_rate: r.measures.success_irl,
+                            route_share: r.measures.route_irl,
+                            fidelity: r.fidelity.clone()?,
+                        })
+                    })
+                    .collect();
+                let done = folds.len();
+                let demonstrations = folds.iter().map(|f| f.fidelity.held_out_demonstrations).sum();
+                let pooled =
+                    (done == planned).then(|| CrossValidationSummary::pool(task.to_string(), demonstrations, folds));
+                out.push(PooledSeed { task, setting, seed, done, planned, pooled });
+            }
+        }
+    }
+    out
+}
+
+fn crossval_csv(pooled: &[PooledSeed<'_>]) -> Result<Vec<u8>, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "task",
+        "setting",
+        "seed",
+        "folds_done",
+        "folds",
+        "demonstrations",
+        "held_out_steps",
+        "irl",
+        "irl_calibrated",
+        "irl_iteration_0",
+        "baseline",
+        "uniform",
+        "learned",
+        "folds_learned",
+    ])
+    .map_err(|e| e.to_string())?;
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    for p in pooled {
+        let mut row = vec![
+            p.task.to_string(),
+            p.setting.to_string(),
+            p.seed.to_string(),
+            p.done.to_string(),
+            p.planned.to_string(),
+        ];
+        match &p.pooled {
+            Some(c) => row.extend([
+                c.demonstrations.to_string(),
+                c.held_out_steps.to_string(),
+                opt(c.irl),
+                opt(c.irl_calibrated),
+                opt(c.irl_iteration_0),
+                opt(c.baseline),
+                c.uniform.to_string(),
+                c.irl_learned().to_string(),
+                c.folds_learned().to_string(),
+            ]),
+            None => row.extend(std::iter::repeat_n(String::new(), 9)),
+        }
+        w.write_record(&row).map_err(|e| e.to_string())?;
+    }
+    w.into_inner().map_err(|e| e.to_string())
+}
+
+/// The cross-validation section of `sweep.md`: per recording and setting,
+/// min / median / max over the seeds of the pooled likelihoods.
+fn crossval_markdown(plan: &Plan, pooled: &[PooledSeed<'_>]) -> String {
+    let mut s = String::new();
+    let folds = pooled.iter().map(|p| p.planned).max().unwrap_or(0);
+    let _ = writeln!(
+        s,
+        "\n## Cross-validation ({folds} folds)\n\nPer seed, the held-out log-likelihood per step pooled over its {folds} \
+         folds (every demonstration held out once, as `pedirl crossval`); each cell is min / median / max over the \
+         seeds whose folds are all done; gain is calibrated IRL minus the better of uniform choice and the baseline \
+         (crossval.csv has every seed).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| recording | setting | seeds | IRL at its temperature | IRL calibrated | iteration 0 | baseline | gain | \
+         verdict | folds learned |\n|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for task in plan.task_names() {
+        for setting in plan.setting_names() {
+            let mine: Vec<&PooledSeed<'_>> = pooled.iter().filter(|p| p.task == task && p.setting == setting).collect();
+            if mine.is_empty() {
+                continue;
+            }
+            let done: Vec<&CrossValidationSummary> = mine.iter().filter_map(|p| p.pooled.as_ref()).collect();
+            let cell = |value: &dyn Fn(&CrossValidationSummary) -> Option<f64>| {
+                let values: Vec<f64> = done.iter().filter_map(|c| value(c)).collect();
+                spread(&values).map_or("-".to_string(), |(lo, med, hi)| format!("{lo:.3} / {med:.3} / {hi:.3}"))
+            };
+            let gain = |c: &CrossValidationSummary| {
+                c.irl_calibrated.or(c.irl).map(|l| l - c.baseline.map_or(c.uniform, |b| b.max(c.uniform)))
+            };
+            let learned = done.iter().filter(|c| c.irl_learned()).count();
+            let folds_learned: usize = done.iter().map(|c| c.folds_learned()).sum();
+            let folds_total: usize = done.iter().map(|c| c.folds).sum();
+            let _ = writeln!(
+                s,
+                "| {task} | {setting} | {}/{} | {} | {} | {} | {} | {} | {learned}/{} learned | {folds_learned}/{folds_total} |",
+                done.len(),
+                mine.len(),
+                cell(&|c| c.irl),
+                cell(&|c| c.irl_calibrated),
+                cell(&|c| c.irl_iteration_0),
+                cell(&|c| c.baseline),
+                cell(&gain),
+                done.len()
+            );
         }
     }
     s

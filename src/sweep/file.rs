@@ -21,6 +21,11 @@ const MAX_SWEEP_BYTES: u64 = 1 << 20;
 pub struct SweepFile {
     /// Master seeds; every task and setting runs once per seed.
     pub seeds: Vec<u64>,
+    /// k-fold cross-validation: every task, setting and seed runs once per
+    /// fold of its demonstrations (`irl.holdout = { fold, folds }`), and
+    /// `collect` pools the folds' held-out likelihoods.
+    #[serde(default)]
+    pub folds: Option<usize>,
     /// Study settings of every task (keys of docs/config.md, e.g.
     /// `protocol`, `irl.iterations`, `baseline.training.episodes`).
     #[serde(default)]

@@ -11,7 +11,7 @@ use super::task::TaskFiles;
 use super::SweepError;
 use crate::analysis::compare::Stats;
 use crate::store::atomic::write_bytes_atomically;
-use crate::study::{AnalysisConfig, OpenOptions, StudyAnalysis, StudyRun};
+use crate::study::{AnalysisConfig, Fidelity, OpenOptions, StudyAnalysis, StudyRun};
 
 /// The measures of one finished task. Everything but the wall times
 /// depends only on the task's plan entry.
@@ -71,8 +71,15 @@ pub struct TaskResult {
     pub setting: String,
     /// Seed.
     pub seed: u64,
+    /// The fold it held out (a sweep with `folds`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fold: Option<usize>,
     /// The measures.
     pub measures: Measures,
+    /// The held-out log-likelihoods of the study (what the folds of a
+    /// cross-validation pool).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fidelity: Option<Fidelity>,
     /// Iteration the last attempt's IRL resumed from (0: it ran from the
     /// start).
     pub resumed_from: u32,
@@ -136,7 +143,9 @@ impl TaskResult {
             task: task.task.clone(),
             setting: task.setting.clone(),
             seed: task.seed,
+            fold: task.fold,
             measures,
+            fidelity: summary.fidelity.clone(),
             resumed_from: summary.irl.resumed_from,
             wall_time_s,
             host: host.to_string(),

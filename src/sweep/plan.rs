@@ -11,6 +11,7 @@ use super::file::LoadedSweep;
 use super::task::TaskFiles;
 use super::SweepError;
 use crate::demos::import::TraceFormat;
+use crate::irl::HoldOut;
 use crate::store::atomic::write_bytes_atomically;
 use crate::study::config::set_key;
 use crate::study::{StudyConfig, DEFAULT_DEMOS};
@@ -53,6 +54,10 @@ pub struct PlannedTask {
     pub setting: String,
     /// Master seed.
     pub seed: u64,
+    /// The fold it holds out, with the sweep's `folds` (k-fold
+    /// cross-validation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fold: Option<usize>,
     /// Import step, run before the study.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub import: Option<ImportStep>,
@@ -132,6 +137,19 @@ impl Plan {
         leaves(&file.settings, "", &mut shared);
         check_keys(sweep, "settings", &shared)?;
         let settings = settings(sweep)?;
+        let folds: Vec<Option<usize>> = match file.folds {
+            None => vec![None],
+            Some(k) if k < 2 => {
+                return Err(sweep.error("folds", format!("{k}: k-fold cross-validation needs at least 2 folds")))
+            }
+            Some(k) => {
+                let holdout = |key: &String| key == "irl.holdout" || key.starts_with("irl.holdout.");
+                if shared.iter().chain(settings.iter().flat_map(|s| &s.keys)).any(|(key, _)| holdout(key)) {
+                    return Err(sweep.error("folds", "the folds set irl.holdout: do not set it as well"));
+                }
+                (0..k).map(Some).collect()
+            }
+        };
 
         let mut names = BTreeSet::new();
         let mut tasks = Vec::new();
@@ -181,20 +199,25 @@ impl Plan {
                 }
             };
             for setting in &settings {
-                for &seed in &file.seeds {
+                for (&seed, &fold) in file.seeds.iter().flat_map(|s| folds.iter().map(move |f| (s, f))) {
                     let index = tasks.len();
-                    let name = folder_safe(&format!("{index:03}-{}-{}-s{seed}", spec.name, setting.name));
+                    let fold_suffix = fold.map_or(String::new(), |f| format!("-f{f}"));
+                    let name = folder_safe(&format!("{index:03}-{}-{}-s{seed}{fold_suffix}", spec.name, setting.name));
                     let files = TaskFiles::new(root, &name);
                     let mut config = setting_config(sweep, &setting.keys, &shared, &spec.name, &setting.name)?;
                     config.set_seed(seed);
                     config.scenario.clone_from(&scenario);
                     config.demos = Some(demos.clone().unwrap_or_else(|| files.demos()));
+                    if let (Some(fold), Some(folds)) = (fold, file.folds) {
+                        config.irl.holdout = HoldOut::Fold { fold, folds };
+                    }
                     tasks.push(PlannedTask {
                         index,
                         name,
                         task: spec.name.clone(),
                         setting: setting.name.clone(),
                         seed,
+                        fold,
                         import: import.clone(),
                         config,
                     });

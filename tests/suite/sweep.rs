@@ -111,6 +111,9 @@ fn bad_sweep_files_are_refused_naming_the_file_and_key() {
         &format!("seeds = [0]\n[[variant]]\nname = \"a\"\n[[variant]]\nname = \"a\"\n{maze_abs}"),
         "duplicate variant name",
     );
+    // Folds below 2, and folds beside a hold-out of the settings.
+    refused(&format!("seeds = [0]\nfolds = 1\n{maze_abs}"), "folds");
+    refused(&format!("seeds = [0]\nfolds = 3\n[settings]\nirl.holdout = 0.3\n{maze_abs}"), "folds");
     // A key the sweep sets itself.
     refused(&format!("seeds = [0]\n[settings]\nseed = 3\n{maze_abs}"), "settings.seed");
 }
@@ -169,6 +172,52 @@ fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
     assert_eq!(median, (seeds[0] + seeds[1]) / 2.0);
 }
 
+/// With `folds = k` every seed runs once per fold, and `collect` pools
+/// the folds as `pedirl crossval` does: the same settings give the same
+/// pooled likelihoods.
+#[test]
+fn a_cross_validating_sweep_pools_its_folds_as_crossval_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let text = format!(
+        "seeds = [2]\nfolds = 2\n[settings]\ncompare_rollouts = 5\nirl.iterations = 2\nirl.first_episodes = 120\n\
+         irl.episodes = 40\nirl.rollouts = 4\nirl.prototypes.count = 10\nbaseline.training.episodes = 150\n{}",
+        maze_task(dir.path())
+    );
+    let planned = plan(dir.path(), "folds", &text, &out).success();
+    let stdout = String::from_utf8_lossy(&planned.get_output().stdout).into_owned();
+    assert!(stdout.contains("planned 2 tasks (1 task x 1 setting x 1 seed x 2 folds)"), "{stdout}");
+    assert!(stdout.contains("000-maze-default-s2-f0 (seed 2, fold 0)"), "{stdout}");
+    pedirl().arg("sweep").arg("run").arg(&out).assert().success();
+    pedirl().arg("sweep").arg("collect").arg(&out).assert().success();
+    let csv = std::fs::read_to_string(out.join("crossval.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let headers = reader.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 1, "one row per recording, setting and seed: {csv}");
+    let field = |name: &str| rows[0][headers.iter().position(|h| h == name).unwrap()].to_string();
+    assert_eq!((field("folds_done"), field("folds"), field("demonstrations")), ("2".into(), "2".into(), "30".into()));
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(md.contains("## Cross-validation (2 folds)") && md.contains("| maze | default | 1/1 |"), "{md}");
+
+    let crossval = dir.path().join("crossval");
+    pedirl()
+        .args(["crossval", "--folds", "2", "--seed", "2", "--compare-rollouts", "5", "--iterations", "2"])
+        .args(["--first-episodes", "120", "--episodes", "40", "--rollouts", "4", "--prototypes", "10"])
+        .args(["--baseline-episodes", "150", "--demos"])
+        .arg(repo("data/maze-demos.mcap"))
+        .arg("--out")
+        .arg(&crossval)
+        .assert()
+        .success();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(crossval.join("crossval.json")).unwrap()).unwrap();
+    for key in ["irl", "irl_calibrated", "irl_iteration_0", "baseline"] {
+        let pooled: f64 = field(key).parse().unwrap();
+        assert_eq!(pooled, summary[key].as_f64().unwrap(), "{key}: the sweep pools as crossval does");
+    }
+}
+
 #[test]
 fn a_failed_task_is_reported_with_its_error_line() {
     let dir = tempfile::tempdir().unwrap();
@@ -219,6 +268,17 @@ fn the_recordings_sweep_of_the_docs_plans() {
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("tasks.json")).unwrap()).unwrap();
     assert_eq!(plan["tasks"].as_array().unwrap().len(), 40);
+    let out = dir.path().join("crossval");
+    let assert = pedirl()
+        .current_dir(repo(""))
+        .env("PEDIRL_HERMES_DIR", hermes.parent().unwrap())
+        .env("PEDIRL_ETH_DIR", eth.parent().unwrap())
+        .args(["sweep", "plan", "docs/sweeps/crossval.toml", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    assert!(stdout.contains("planned 200 tasks (8 tasks x 1 setting x 5 seeds x 5 folds)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
