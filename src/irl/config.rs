@@ -82,6 +82,20 @@ pub struct IrlConfig {
     /// and the comparison rollouts.
     #[serde(default)]
     pub episode_start: EpisodeStart,
+    /// Exploring starts: the share of the forward learner's Soft Q episodes
+    /// (not of the rollouts of f_pi or of the comparison) that start near a
+    /// state some demonstration visits instead of at a demonstration's
+    /// first state: moved by up to `exploring_radius` in a uniform
+    /// direction, facing a uniform heading, at the visited state's speed
+    /// ([`ExploringStarts`](crate::world::spec::ExploringStarts)). The
+    /// objective keeps the demonstrations' initial-state distribution; the
+    /// learner only sees more of the states its policy may drift into.
+    /// Needs `episode_start = "demonstrated"`; 0 (the default) turns it off.
+    #[serde(default)]
+    pub exploring_starts: f64,
+    /// How far from the visited state an exploring start may lie, metres.
+    #[serde(default = "default_exploring_radius")]
+    pub exploring_radius: f64,
     /// Master seed.
     pub seed: u64,
 }
@@ -89,6 +103,11 @@ pub struct IrlConfig {
 /// [`IrlConfig::wall_margin`]'s default, metres.
 fn default_wall_margin() -> f64 {
     0.2
+}
+
+/// [`IrlConfig::exploring_radius`]'s default, metres.
+fn default_exploring_radius() -> f64 {
+    1.0
 }
 
 /// Where IRL's episodes start.
@@ -141,6 +160,8 @@ impl IrlConfig {
             // 600 episodes per iteration are below any sensible minimum.
             early_stop: None,
             episode_start: EpisodeStart::Demonstrated,
+            exploring_starts: 0.0,
+            exploring_radius: default_exploring_radius(),
             seed: 0,
         }
     }
@@ -179,6 +200,7 @@ impl IrlConfig {
             action_features: false,
             wall_feature: false,
             episode_start: EpisodeStart::Scenario,
+            exploring_starts: 0.0,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
                 uniform_start: false,
@@ -212,6 +234,20 @@ impl IrlConfig {
         }
         if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
             return bad(format!("wall_margin must be a positive distance in metres, got {}", self.wall_margin));
+        }
+        if !(0.0..=1.0).contains(&self.exploring_starts) {
+            return bad(format!("exploring_starts must be a share in [0, 1], got {}", self.exploring_starts));
+        }
+        if !(self.exploring_radius.is_finite() && self.exploring_radius > 0.0) {
+            return bad(format!(
+                "exploring_radius must be a positive distance in metres, got {}",
+                self.exploring_radius
+            ));
+        }
+        if self.exploring_starts > 0.0 && self.episode_start != EpisodeStart::Demonstrated {
+            return bad("exploring_starts needs episode_start = \"demonstrated\" (it moves the demonstrations' \
+                        visited states)"
+                .into());
         }
         if self.rollouts < 2 {
             return bad("rollouts must be at least 2 (for a standard error)".into());
@@ -286,5 +322,46 @@ impl std::ops::Deref for IrlParams {
 
     fn deref(&self) -> &IrlConfig {
         &self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exploring_starts_default_off_and_off_in_the_study() {
+        for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
+            assert_eq!(config.exploring_starts, 0.0);
+        }
+        // Settings and checkpoints written before the keys existed load
+        // with them off.
+        let mut json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        let object = json.as_object_mut().unwrap();
+        object.remove("exploring_starts");
+        object.remove("exploring_radius");
+        assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), IrlConfig::fast());
+    }
+
+    #[test]
+    fn exploring_starts_are_checked() {
+        let with = |share: f64, radius: f64, start: EpisodeStart| IrlConfig {
+            exploring_starts: share,
+            exploring_radius: radius,
+            episode_start: start,
+            ..IrlConfig::fast()
+        };
+        assert!(with(0.2, 1.0, EpisodeStart::Demonstrated).validate().is_ok());
+        for (bad, field) in [
+            (with(1.5, 1.0, EpisodeStart::Demonstrated), "exploring_starts"),
+            (with(-0.1, 1.0, EpisodeStart::Demonstrated), "exploring_starts"),
+            (with(0.2, 0.0, EpisodeStart::Demonstrated), "exploring_radius"),
+            (with(0.2, f64::NAN, EpisodeStart::Demonstrated), "exploring_radius"),
+            (with(0.2, 1.0, EpisodeStart::Scenario), "episode_start"),
+        ] {
+            let message = bad.validate().unwrap_err().to_string();
+            assert!(message.contains(field), "{message}");
+        }
+        assert!(with(0.0, 1.0, EpisodeStart::Scenario).validate().is_ok(), "off, any start");
     }
 }

@@ -35,6 +35,10 @@ pub struct Demonstration {
     /// first state (`None` when not known). IRL's episodes start from these
     /// (see [`StartDistribution`](crate::world::spec::StartDistribution)).
     pub start: Option<AgentState>,
+    /// Where it was at each of its states (position, speed and heading;
+    /// empty when not known). Exploring starts are drawn around these
+    /// (`irl.exploring_starts`).
+    pub visited: Vec<AgentState>,
 }
 
 /// The demonstrations IRL learns from, in the order of the replay.
@@ -57,7 +61,12 @@ impl Demonstrations {
                 .unwrap_or(demo.len());
             let reached = demo.agents.get(end).is_some_and(|a| scenario.goal.contains(a.position));
             let states: Vec<StateVector> = (0..end).filter_map(|k| demo.state_vector(k)).collect();
-            let start = (0..end).find(|&k| demo.state_vector(k).is_some()).and_then(|k| demo.agents.get(k)).copied();
+            let visited: Vec<AgentState> = (0..end)
+                .filter(|&k| demo.state_vector(k).is_some())
+                .filter_map(|k| demo.agents.get(k))
+                .copied()
+                .collect();
+            let start = visited.first().copied();
             // Through the first position in the goal, as a simulated path.
             let walked = &demo.agents[..(end + 1).min(demo.agents.len())];
             let path_length: f64 = walked
@@ -73,6 +82,7 @@ impl Demonstrations {
                     reached_goal: reached,
                     path_length: Some(path_length),
                     start,
+                    visited,
                 });
             }
         }
@@ -97,6 +107,12 @@ impl Demonstrations {
     /// The first states of the demonstrations that have one.
     pub fn starts(&self) -> Vec<AgentState> {
         self.demos.iter().filter_map(|d| d.start).collect()
+    }
+
+    /// Every state every demonstration visits (position, speed, heading),
+    /// in order.
+    pub fn visited(&self) -> Vec<AgentState> {
+        self.demos.iter().flat_map(|d| d.visited.iter().copied()).collect()
     }
 
     /// The demonstrations at `indices`, in that order.

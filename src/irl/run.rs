@@ -339,7 +339,10 @@ pub fn run_irl_locked(
     let solver =
         SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };
     let world = EpisodeWorld::new(scenario, config.episode_start, &fitted);
-    let mut env = Env::new(&world.world);
+    // Only the forward learner starts exploring; f_pi's rollouts start as
+    // `world` says.
+    let training = world.world.clone().exploring(&fitted.visited(), config.exploring_starts, config.exploring_radius);
+    let mut env = Env::new(&training);
     let fresh = || QFunction::filled(&q_spec, config.soft_q.initial_value());
     // Only the step control rejects steps, so only it needs a copy kept.
     let mut warm = WarmStart::new(q, config.warm_start, config.adaptive_step);

@@ -112,6 +112,9 @@ impl Env {
         let agent = match &self.spec.start {
             StartDistribution::Rule(rule) => self.draw_from_rule(rule, &mut rng),
             StartDistribution::States(states) => states.pick(rng.random::<f64>()),
+            StartDistribution::Exploring(exploring) => {
+                exploring.draw(&mut rng, &self.spec.walls, &self.spec.goal, self.spec.agent.radius)
+            }
         };
         self.reset_to(agent)
     }

@@ -4,10 +4,11 @@
 
 use std::sync::Arc;
 
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::state::AgentState;
-use crate::geometry::{Disc, Point, Wall};
+use crate::geometry::{segment_distance, Disc, Point, Wall};
 
 /// The pedestrian agent's body and limits.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -135,6 +136,80 @@ pub enum StartDistribution {
     /// distribution the demonstrations came from (people enter a recorded
     /// corridor walking; the start rule's agent stands still).
     States(StartStates),
+    /// Exploring starts: with probability `share` an
+    /// [`ExploringStarts`] draw near a visited state, otherwise one of the
+    /// start states as [`Self::States`] draws them. Only the forward
+    /// learner's episodes start so; f_pi and the comparison keep
+    /// [`Self::States`].
+    Exploring(ExploringStarts),
+}
+
+/// Starts spread around the states demonstrations visit, so that a forward
+/// learner also learns its values where its policy may drift and no
+/// demonstration goes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExploringStarts {
+    /// The starts of the other episodes (the demonstrations' first states).
+    pub starts: StartStates,
+    /// The states the demonstrations visit: an exploring start is one of
+    /// them, moved.
+    pub visited: StartStates,
+    /// Share of the episodes that start exploring, in (0, 1].
+    pub share: f64,
+    /// An exploring start lies uniformly (by area) within this distance of
+    /// the visited state it is drawn around, metres.
+    pub radius: f64,
+}
+
+/// Candidate positions an exploring start tries before it keeps the
+/// visited state's own position.
+pub const EXPLORING_TRIES: usize = 16;
+
+impl ExploringStarts {
+    /// The start drawn by `rng` in a world with `walls`, `goal` and an agent
+    /// of radius `agent_radius`: with probability `share` a visited state
+    /// moved by up to `radius` in a uniform direction, facing a uniform
+    /// heading, at the visited state's speed (the first of
+    /// [`EXPLORING_TRIES`] candidates whose body is clear of every wall,
+    /// outside the goal, and reachable from the visited state in a straight
+    /// line through no wall; the visited position if none is); otherwise
+    /// one of `starts`.
+    pub fn draw(&self, rng: &mut impl Rng, walls: &[Wall], goal: &Disc, agent_radius: f64) -> AgentState {
+        if rng.random::<f64>() >= self.share {
+            return self.starts.pick(rng.random::<f64>());
+        }
+        let from = self.visited.pick(rng.random::<f64>());
+        let heading = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        let position = (0..EXPLORING_TRIES)
+            .map(|_| {
+                let r = self.radius * rng.random::<f64>().sqrt();
+                let phi = rng.random_range(0.0..std::f64::consts::TAU);
+                [from.position[0] + r * phi.cos(), from.position[1] + r * phi.sin()]
+            })
+            .find(|&p| {
+                !goal.contains(p)
+                    && walls.iter().all(|w| {
+                        w.surface_distance(p) >= agent_radius
+                            && segment_to_segment_distance(w.a, w.b, from.position, p) > w.thickness / 2.0
+                    })
+            })
+            .unwrap_or(from.position);
+        AgentState { position, speed: from.speed, heading: crate::actions::wrap_angle(heading) }
+    }
+}
+
+/// Shortest distance between the segments `a`-`b` and `c`-`d` (0 when they
+/// cross).
+fn segment_to_segment_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
+    let cross = |o: Point, p: Point, q: Point| (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]);
+    let (d1, d2, d3, d4) = (cross(c, d, a), cross(c, d, b), cross(a, b, c), cross(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+        return 0.0;
+    }
+    segment_distance(a, b, c)
+        .min(segment_distance(a, b, d))
+        .min(segment_distance(c, d, a))
+        .min(segment_distance(c, d, b))
 }
 
 /// A non-empty list of start states.
@@ -191,6 +266,20 @@ impl WorldSpec {
         }
         self
     }
+
+    /// This world with exploring starts (see [`ExploringStarts`]): a share
+    /// `share` of the episodes start within `radius` metres of one of
+    /// `visited`, the others as before (one of its start states). Without
+    /// start states, visited states or a positive share it is unchanged.
+    pub fn exploring(mut self, visited: &[AgentState], share: f64, radius: f64) -> Self {
+        if let (StartDistribution::States(starts), Some(visited)) = (&self.start, StartStates::new(visited)) {
+            if share > 0.0 {
+                self.start =
+                    StartDistribution::Exploring(ExploringStarts { starts: starts.clone(), visited, share, radius });
+            }
+        }
+        self
+    }
 }
 
 /// Default values, named so the TOML documentation can point at them.
@@ -222,5 +311,87 @@ pub mod defaults {
     /// Wall thickness, metres.
     pub fn wall_thickness() -> f64 {
         0.2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64;
+
+    use super::*;
+
+    fn wall(a: Point, b: Point) -> Wall {
+        Wall { a, b, thickness: 0.1 }
+    }
+
+    #[test]
+    fn segments_that_cross_are_at_distance_zero() {
+        assert_eq!(segment_to_segment_distance([0.0, 0.0], [2.0, 2.0], [0.0, 2.0], [2.0, 0.0]), 0.0);
+        assert!((segment_to_segment_distance([0.0, 0.0], [2.0, 0.0], [0.5, 1.0], [1.5, 1.0]) - 1.0).abs() < 1e-12);
+        assert!((segment_to_segment_distance([0.0, 0.0], [1.0, 0.0], [2.0, -1.0], [2.0, 1.0]) - 1.0).abs() < 1e-12);
+    }
+
+    /// Exploring starts: drawn by the seed, in their share of the episodes,
+    /// within the radius of a visited state, clear of the walls, outside
+    /// the goal and never through a wall (here a divider the visited state
+    /// is left of); the other episodes start at a start state.
+    #[test]
+    fn exploring_starts_lie_near_a_visited_state_on_its_side_of_every_wall() {
+        // A room 0..6 x 0..2 split by a divider at x = 2 (open above y = 1.6),
+        // the goal in the right half.
+        let walls = [
+            wall([0.0, 0.0], [6.0, 0.0]),
+            wall([6.0, 0.0], [6.0, 2.0]),
+            wall([6.0, 2.0], [0.0, 2.0]),
+            wall([0.0, 2.0], [0.0, 0.0]),
+            wall([2.0, 0.0], [2.0, 1.6]),
+        ];
+        let goal = Disc { center: [1.0, 1.0], radius: 0.3 };
+        let start = AgentState { position: [0.5, 0.5], speed: 1.3, heading: 0.0 };
+        let visited = [AgentState { position: [1.5, 1.0], speed: 0.7, heading: 0.2 }];
+        let exploring = ExploringStarts {
+            starts: StartStates::new(&[start]).unwrap(),
+            visited: StartStates::new(&visited).unwrap(),
+            share: 0.3,
+            radius: 1.0,
+        };
+        let agent_radius = 0.2;
+        let (mut explored, mut moved) = (0, 0);
+        for seed in 0..2_000u64 {
+            let draw = |seed| exploring.draw(&mut Pcg64::seed_from_u64(seed), &walls, &goal, agent_radius);
+            let agent = draw(seed);
+            assert_eq!(agent, draw(seed), "the same seed draws the same start");
+            if agent == start {
+                continue;
+            }
+            explored += 1;
+            assert_eq!(agent.speed, 0.7, "at the visited state's speed");
+            assert!(agent.heading > -std::f64::consts::PI && agent.heading <= std::f64::consts::PI);
+            let p = agent.position;
+            if p == visited[0].position {
+                continue;
+            }
+            moved += 1;
+            assert!((p[0] - 1.5).hypot(p[1] - 1.0) <= 1.0, "within the radius: {p:?}");
+            assert!(walls.iter().all(|w| w.surface_distance(p) >= agent_radius), "clear of the walls: {p:?}");
+            assert!(!goal.contains(p), "outside the goal: {p:?}");
+            assert!(p[0] < 2.0, "not through the divider: {p:?}");
+        }
+        assert!((500..700).contains(&explored), "about 30% of 2,000 explore: {explored}");
+        assert!(moved > explored * 9 / 10, "nearly all of them move: {moved} of {explored}");
+    }
+
+    /// Without a positive share, visited states or start states the world
+    /// is unchanged, so runs without exploring starts draw what they drew.
+    #[test]
+    fn a_world_without_a_share_of_exploring_starts_is_unchanged() {
+        let spec = crate::scenario::Scenario::default_maze().unwrap().world();
+        let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.3 };
+        let states = spec.clone().starting_from(&[start]);
+        assert_eq!(states.clone().exploring(&[start], 0.0, 1.0), states);
+        assert_eq!(states.clone().exploring(&[], 0.5, 1.0), states);
+        assert_eq!(spec.clone().exploring(&[start], 0.5, 1.0), spec, "the start rule stays");
+        assert!(matches!(states.exploring(&[start], 0.5, 1.0).start, StartDistribution::Exploring(_)));
     }
 }

@@ -26,14 +26,16 @@ fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
         let len = dx.hypot(dy);
         let heading = dy.atan2(dx);
         let step = 1.2 * scenario.simulation.dt;
-        let states: Vec<StateVector> = (0..)
+        let visited: Vec<AgentState> = (0..)
             .map(|i| i as f64 * step)
             .take_while(|d| *d < len - scenario.goal.radius)
-            .map(|d| {
-                let p = [start[0] + d * heading.cos(), start[1] + d * heading.sin()];
-                sensor.observe(&AgentState { position: p, speed: 1.2, heading })
+            .map(|d| AgentState {
+                position: [start[0] + d * heading.cos(), start[1] + d * heading.sin()],
+                speed: 1.2,
+                heading,
             })
             .collect();
+        let states: Vec<StateVector> = visited.iter().map(|agent| sensor.observe(agent)).collect();
         // Actions that differ from step to step, so every action feature
         // has something to count; the last one steps into the goal.
         let actions = (0..states.len()).map(|t| Action::from_index((7 * t + k) % 81).unwrap()).collect();
@@ -44,6 +46,7 @@ fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
             reached_goal: true,
             path_length: None,
             start: Some(AgentState { position: start, speed: 1.2, heading }),
+            visited,
         });
     }
     demos
@@ -164,9 +167,30 @@ fn policy_estimate_does_not_depend_on_the_thread_count() {
 
 #[test]
 fn irl_runs_reproducibly_and_resumes_bit_identically() {
+    runs_reproducibly_and_resumes_bit_identically(small_config());
+}
+
+/// The same with exploring starts: the forward learner's starts are drawn
+/// by each episode's seed, so a resumed run draws the same ones.
+#[test]
+fn irl_with_exploring_starts_runs_reproducibly_and_resumes_bit_identically() {
+    let config = IrlConfig { exploring_starts: 0.3, ..small_config() };
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 4);
-    let params = small_config().check().unwrap();
+    let (explored, plain) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let run = |config: IrlConfig, dir: &std::path::Path| {
+        run_irl(&scenario, &demos, &config.check().unwrap(), dir, false, &mut |_, _, _| {}).unwrap()
+    };
+    let (with, without) = (run(config.clone(), explored.path()), run(small_config(), plain.path()));
+    let q = |dir: &std::path::Path| std::fs::read(dir.join("best/q.bin")).unwrap();
+    assert!(with.best != without.best || q(explored.path()) != q(plain.path()), "exploring starts change the learner");
+    runs_reproducibly_and_resumes_bit_identically(config);
+}
+
+fn runs_reproducibly_and_resumes_bit_identically(config: IrlConfig) {
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let params = config.check().unwrap();
 
     let straight = tempfile::tempdir().unwrap();
     let full = run_irl(&scenario, &demos, &params, straight.path(), false, &mut |_, _, _| {}).unwrap();
