@@ -96,6 +96,12 @@ pub struct IrlConfig {
     /// How far from the visited state an exploring start may lie, metres.
     #[serde(default = "default_exploring_radius")]
     pub exploring_radius: f64,
+    /// The walk score that picks the best iteration also counts walls: it
+    /// is multiplied by the share of the iteration's rollout steps that end
+    /// clear of every wall ([`clear_step_share`](super::records::clear_step_share);
+    /// demonstrators do not touch walls). Off by default and in `--study`.
+    #[serde(default)]
+    pub walk_score_walls: bool,
     /// Master seed.
     pub seed: u64,
 }
@@ -162,6 +168,7 @@ impl IrlConfig {
             episode_start: EpisodeStart::Demonstrated,
             exploring_starts: 0.0,
             exploring_radius: default_exploring_radius(),
+            walk_score_walls: false,
             seed: 0,
         }
     }
@@ -201,6 +208,7 @@ impl IrlConfig {
             wall_feature: false,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
+            walk_score_walls: false,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
                 uniform_start: false,
@@ -333,6 +341,7 @@ mod tests {
     fn exploring_starts_default_off_and_off_in_the_study() {
         for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
             assert_eq!(config.exploring_starts, 0.0);
+            assert!(!config.walk_score_walls);
         }
         // Settings and checkpoints written before the keys existed load
         // with them off.
@@ -340,6 +349,7 @@ mod tests {
         let object = json.as_object_mut().unwrap();
         object.remove("exploring_starts");
         object.remove("exploring_radius");
+        object.remove("walk_score_walls");
         assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), IrlConfig::fast());
     }
 

@@ -51,6 +51,17 @@ pub struct IterationRecord {
     pub holdout_walk_score: Option<f64>,
 }
 
+/// Share of a policy's rollout steps that end clear of every wall
+/// (`1 - mean wall-contact steps / mean steps`, in [0, 1]; 1 without
+/// steps). With `irl.walk_score_walls` the walk score is multiplied by it.
+pub fn clear_step_share(mean_wall_contacts: f64, mean_steps: f64) -> f64 {
+    if mean_steps > 0.0 {
+        (1.0 - mean_wall_contacts / mean_steps).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
+}
+
 /// How a policy's rollouts walk compared with demonstrations, in [0, 1]:
 /// the share that reaches the goal by the demonstrated route (by any route
 /// when the scenario defines none), times the agreement of their mean path
@@ -194,6 +205,10 @@ mod tests {
         assert_eq!(walk_score(1.0, 5.0, 10.0), 0.5, "half the length too");
         assert_eq!(walk_score(0.0, 10.0, 10.0), 0.0);
         assert_eq!(walk_score(1.0, 0.0, 10.0), 0.0, "no successful rollout, no length");
+        assert_eq!(clear_step_share(0.0, 40.0), 1.0);
+        assert_eq!(clear_step_share(4.0, 40.0), 0.9);
+        assert_eq!(clear_step_share(50.0, 40.0), 0.0, "clamped");
+        assert_eq!(clear_step_share(0.0, 0.0), 1.0, "no steps, no contact");
     }
 
     #[test]

@@ -9,7 +9,7 @@ use super::expectations::{estimate_policy, EpisodeWorld};
 use super::features::{LinearReward, RewardWeights};
 use super::likelihood::log_likelihood;
 use super::model::IrlModel;
-use super::records::{walk_score, IterationRecord};
+use super::records::{clear_step_share, walk_score, IterationRecord};
 use super::run::IrlRunError;
 use super::solver::ForwardSolver;
 use crate::qfunction::QFunction;
@@ -106,7 +106,12 @@ impl IrlProblem<'_> {
             holdout_walk_score: self.held_out.mean_path_length().map(|demonstrated| {
                 let evaluation = &estimate.evaluation;
                 let arrival = route.map_or(evaluation.success_rate, |r| evaluation.route_goal_share(r));
-                walk_score(arrival, evaluation.mean_success_path_length, demonstrated)
+                let walls = if params.walk_score_walls {
+                    clear_step_share(evaluation.mean_wall_contacts, evaluation.mean_steps)
+                } else {
+                    1.0
+                };
+                walk_score(arrival, evaluation.mean_success_path_length, demonstrated) * walls
             }),
         };
         *theta = next;
