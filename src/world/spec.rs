@@ -381,17 +381,4 @@ mod tests {
         assert!((500..700).contains(&explored), "about 30% of 2,000 explore: {explored}");
         assert!(moved > explored * 9 / 10, "nearly all of them move: {moved} of {explored}");
     }
-
-    /// Without a positive share, visited states or start states the world
-    /// is unchanged, so runs without exploring starts draw what they drew.
-    #[test]
-    fn a_world_without_a_share_of_exploring_starts_is_unchanged() {
-        let spec = crate::scenario::Scenario::default_maze().unwrap().world();
-        let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.3 };
-        let states = spec.clone().starting_from(&[start]);
-        assert_eq!(states.clone().exploring(&[start], 0.0, 1.0), states);
-        assert_eq!(states.clone().exploring(&[], 0.5, 1.0), states);
-        assert_eq!(spec.clone().exploring(&[start], 0.5, 1.0), spec, "the start rule stays");
-        assert!(matches!(states.exploring(&[start], 0.5, 1.0).start, StartDistribution::Exploring(_)));
-    }
 }

@@ -254,3 +254,16 @@ fn a_world_starting_from_given_states_draws_them_by_seed() {
         assert_eq!(rule.agent().speed, scenario.agent.initial_speed);
     }
 }
+
+/// Without a positive share, visited states or start states the world
+/// is unchanged, so runs without exploring starts draw what they drew.
+#[test]
+fn a_world_without_a_share_of_exploring_starts_is_unchanged() {
+    let spec = Scenario::default_maze().unwrap().world();
+    let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.3 };
+    let states = spec.clone().starting_from(&[start]);
+    assert_eq!(states.clone().exploring(&[start], 0.0, 1.0), states);
+    assert_eq!(states.clone().exploring(&[], 0.5, 1.0), states);
+    assert_eq!(spec.clone().exploring(&[start], 0.5, 1.0), spec, "the start rule stays");
+    assert!(matches!(states.exploring(&[start], 0.5, 1.0).start, pedirl::world::spec::StartDistribution::Exploring(_)));
+}
