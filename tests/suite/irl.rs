@@ -206,6 +206,7 @@ fn runs_reproducibly_and_resumes_bit_identically(config: IrlConfig) {
         });
     });
     assert!(killed.is_err());
+    common::wait_until_unlocked(broken.path());
     assert!(broken.path().join("checkpoint.json").exists());
     let resumed = run_irl(&scenario, &demos, &params, broken.path(), true, &mut |_, _, _| {}).unwrap();
     assert_eq!(resumed.resumed_from, 1, "the kill came before iteration 2's checkpoint");
@@ -295,6 +296,7 @@ fn killed_after_two_iterations(
         });
     });
     assert!(killed.is_err());
+    common::wait_until_unlocked(dir.path());
     dir
 }
 

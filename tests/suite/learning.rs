@@ -89,6 +89,7 @@ fn interrupted_training_resumes_to_the_same_result() {
         });
     });
     assert!(interrupted.is_err());
+    common::wait_until_unlocked(broken.path());
     assert!(broken.path().join("checkpoint.json").exists());
     assert!(broken.path().join("checkpoint-q-200.bin").exists());
     assert!(!broken.path().join("checkpoint-q-100.bin").exists(), "old checkpoint Q is removed");
@@ -122,6 +123,7 @@ fn resume_refuses_a_checkpoint_with_other_options() {
             }
         });
     });
+    common::wait_until_unlocked(dir.path());
     let other = TrainingOptions { seed: 5, ..options };
     let err = train_sarsa(&scenario, &other, dir.path(), true, &mut |_, _, _| {}).unwrap_err();
     assert!(err.to_string().contains("checkpoint.json"), "{err}");

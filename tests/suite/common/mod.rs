@@ -9,6 +9,20 @@ use pedirl::scenario::Scenario;
 use pedirl::trajectory::TrajectorySet;
 use pedirl::world::Sensor;
 
+/// Waits until no one holds `dir`'s run lock, after a run "killed" by a
+/// panic inside this test process: its lock file was closed by the
+/// unwinding, but another test of this binary that spawns a process at
+/// that moment forks a child that shares the open file (and so the lock)
+/// until the child's exec closes it. A resumed run started in that window
+/// would find the directory held; a real resume, a new process, cannot.
+pub fn wait_until_unlocked(dir: &Path) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while pedirl::store::lock::DirLock::is_held(dir) {
+        assert!(std::time::Instant::now() < deadline, "{}: still locked 30 s after the simulated kill", dir.display());
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
 /// Path of a file under tests/fixtures.
 pub fn fixture(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(rel)
