@@ -234,16 +234,15 @@ impl<'a> Report<'a> {
     }
 }
 
-/// The learning curve of the baseline of `run`: `curve.csv` in the
-/// baseline directory the study recorded, else in `RUN_DIR/baseline` (the
-/// directories [`StudyRun::baseline_q`] looks in, in its order).
+/// The learning curve of the baseline of `run`: `curve.csv` in the first
+/// of [`StudyRun::baseline_dirs`] that holds one.
 pub fn read_baseline_curve(run: &StudyRun) -> Result<Vec<CurveWindow>, ReportError> {
-    let recorded = PathBuf::from(&run.summary.baseline_dir).join(CURVE_FILE.name());
-    let local = run.files.baseline_dir().join(CURVE_FILE.name());
-    let Some(path) = [&recorded, &local].into_iter().find(|p| p.is_file()) else {
+    let candidates: Vec<PathBuf> = run.baseline_dirs().into_iter().map(|dir| dir.join(CURVE_FILE.name())).collect();
+    let Some(path) = candidates.iter().find(|p| p.is_file()) else {
+        let others: Vec<String> = candidates[1..].iter().map(|p| p.display().to_string()).collect();
         return Err(ReportError::BaselineCurve {
-            path: recorded.clone(),
-            message: format!("not found (nor {})", local.display()),
+            path: candidates[0].clone(),
+            message: format!("not found (nor {})", others.join(" nor ")),
         });
     };
     let failed = |message: String| ReportError::BaselineCurve { path: path.clone(), message };

@@ -191,7 +191,8 @@ pub enum StudyError {
     NoBaseline {
         /// The recorded baseline directory's q.bin.
         recorded: String,
-        /// `RUN_DIR/baseline/q.bin`.
+        /// The other places looked in (the recorded directory relative to
+        /// the run's, `RUN_DIR/baseline/q.bin`).
         local: String,
     },
     /// Writing comparison rollouts failed.
@@ -469,6 +470,7 @@ impl Study {
             demonstrations: self.demonstrations.len(),
             flagged_demonstrations: self.demos.flagged(),
             baseline_dir: baseline_dir.display().to_string(),
+            baseline_from_run: relative_to(&baseline_dir, out),
             scenario_file: self.config.scenario.as_ref().map(|p| p.display().to_string()),
             demos_file: self.config.demos_path().display().to_string(),
             fidelity,
@@ -617,17 +619,27 @@ impl StudyRun {
         ReplayedDemonstrations::load(&self.scenario, &self.demos_file)
     }
 
-    /// The baseline's Q-function: in the baseline directory the study
-    /// recorded, else in `RUN_DIR/baseline`.
+    /// Where the baseline's files may be, in the order they are looked
+    /// for: the baseline directory the study recorded, the same directory
+    /// relative to this run's (found when both were moved together), and
+    /// `RUN_DIR/baseline`.
+    pub fn baseline_dirs(&self) -> Vec<PathBuf> {
+        let mut dirs = vec![PathBuf::from(&self.summary.baseline_dir)];
+        dirs.extend(self.summary.baseline_from_run.as_ref().map(|relative| self.files.dir.path().join(relative)));
+        dirs.push(self.files.baseline_dir());
+        dirs
+    }
+
+    /// The baseline's Q-function, in the first of [`Self::baseline_dirs`]
+    /// that holds one.
     pub fn baseline_q(&self) -> Result<QFunction, StudyError> {
-        let recorded = PathBuf::from(&self.summary.baseline_dir).join(files::BASELINE_Q_FILE.name());
-        let local = self.files.baseline_dir().join(files::BASELINE_Q_FILE.name());
-        let found = [&recorded, &local].into_iter().find(|p| p.is_file()).cloned();
-        match found {
-            Some(path) => load_q(&self.scenario, &path),
+        let candidates: Vec<PathBuf> =
+            self.baseline_dirs().into_iter().map(|dir| dir.join(files::BASELINE_Q_FILE.name())).collect();
+        match candidates.iter().find(|p| p.is_file()) {
+            Some(path) => load_q(&self.scenario, path),
             None => Err(StudyError::NoBaseline {
-                recorded: recorded.display().to_string(),
-                local: local.display().to_string(),
+                recorded: candidates[0].display().to_string(),
+                local: candidates[1..].iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" nor "),
             }),
         }
     }
@@ -680,4 +692,13 @@ fn reusable_baseline(dir: &Path, options: &TrainingOptions) -> Result<bool, Stud
     } else {
         "its training options differ from this study's".to_string()
     }))
+}
+
+/// `path` relative to the directory `base` (both existing), for a summary
+/// that should survive moving the two together; None when they cannot be
+/// resolved.
+fn relative_to(path: &Path, base: &Path) -> Option<String> {
+    let path = path.canonicalize().ok()?;
+    let base = base.canonicalize().ok()?;
+    pathdiff::diff_paths(path, base).map(|relative| relative.display().to_string())
 }

@@ -27,6 +27,11 @@ pub struct StudySummary {
     /// Where the baseline's Q-function is (`OUT/baseline`, or the
     /// `--baseline` directory).
     pub baseline_dir: String,
+    /// The baseline directory relative to the run directory (absent when
+    /// no relative path joins them), so a run moved together with a
+    /// baseline outside it (a cross-validation's first fold) still finds it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baseline_from_run: Option<String>,
     /// Scenario file (absent: the embedded default maze).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario_file: Option<String>,

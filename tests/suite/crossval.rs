@@ -125,6 +125,13 @@ fn the_crossval_command_writes_its_page_leading_with_the_verdict() {
     let first_section = page.lines().find(|l| l.starts_with("## ")).unwrap_or_default();
     assert_eq!(first_section, "## Did IRL learn from the demonstrations?", "{page}");
     assert!(page.contains("| fold | folder | held out |"), "{page}");
+    // A later fold finds the first fold's baseline after the whole folder
+    // is moved (the summary records it relative to the fold as well).
+    let moved = dir.path().join("moved");
+    std::fs::rename(&out, &moved).unwrap();
+    let report = dir.path().join("fold-1-report");
+    pedirl().arg("report").arg(moved.join("fold-1")).arg("--out").arg(&report).assert().success();
+    assert!(report.join("report.md").is_file());
     // The folds can be set through --set as well, e.g. for a sweep.
     let fold =
         pedirl().args(["irl", "--set", "irl.holdout={ fold = 1, folds = 2 }", "--print-config"]).assert().success();
