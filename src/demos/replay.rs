@@ -537,13 +537,7 @@ impl<'a> Replayer<'a> {
                 e[3].max(w.a[1]).max(w.b[1]),
             ]
         });
-        Self {
-            scenario,
-            options,
-            sensor: Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls),
-            routes: scenario.routes(),
-            extent,
-        }
+        Self { scenario, options, sensor: Sensor::of_world(&scenario.world()), routes: scenario.routes(), extent }
     }
 
     /// The replayed demonstration, or why the trajectory is skipped; an

@@ -372,8 +372,7 @@ pub fn synthesize_with_progress(
     config.validate(scenario)?;
     let route =
         scenario.routes().into_iter().next().ok_or_else(|| SynthError::NoRoute { scenario: scenario.name.clone() })?;
-    let mut sensor =
-        Sensor::new(&scenario.wall_segments(), scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
+    let mut sensor = Sensor::of_world(&scenario.world());
     let lanes = route
         .gates
         .iter()

@@ -2,6 +2,7 @@
 //! named routes (ordered gates) that classify a walked path, and walkable
 //! areas as WKT polygons.
 
+pub mod path_field;
 pub mod routes;
 pub mod walkable;
 

@@ -164,8 +164,7 @@ pub fn reward_grid(
     demos: &TrajectorySet,
     config: &RewardMapConfig,
 ) -> Grid {
-    let walls = scenario.wall_segments();
-    let mut sensor = Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
+    let mut sensor = Sensor::of_world(&scenario.world());
     let cells = cells(scenario, config);
     let n = cells.columns * cells.rows;
     let free: Vec<bool> = (0..n).map(|i| sensor.penetration(cells.centre(i)) <= 0.0).collect();

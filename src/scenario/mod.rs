@@ -14,15 +14,18 @@ mod validate;
 mod walkable;
 
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::path_field::{PathField, PathFieldError};
 use crate::geometry::{Disc, Route, RouteSpec, Wall};
 use crate::qfunction::{QFunctionSpec, TileCodingConfig};
 use crate::trajectory::select::TrajectoryFilter;
 use crate::trajectory::DatasetTransform;
 use crate::world::spec::{
-    AgentConfig, RewardConfig, SimulationConfig, StartConfig, StartDistribution, WallSpec, WorldSpec,
+    AgentConfig, GoalSensing, RewardConfig, SimulationConfig, StartConfig, StartDistribution, WallSpec, WorldSpec,
+    PATH_FIELD_CELL,
 };
 
 pub use validate::{ScenarioSummary, MAX_AGENT_SPEED, MAX_COORDINATE, MAX_DT, MAX_REWARD, MIN_DT};
@@ -128,15 +131,51 @@ pub struct Scenario {
     pub demo_selection: TrajectoryFilter,
 }
 
+/// Merges `over` into `base`: tables key by key, anything else replaced.
+fn merge_tables(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(into)), toml::Value::Table(from)) => merge_tables(into, from),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
 fn is_default<T: Default + PartialEq>(value: &T) -> bool {
     *value == T::default()
 }
 
 impl Scenario {
     /// Parses and validates TOML text; `origin` names the source in errors.
+    ///
+    /// A text whose top-level `extends` names a shipped scenario is a
+    /// variant of it: its tables are merged key by key over the shipped
+    /// one's (values and arrays replace, tables merge), e.g. the shipped
+    /// geometry with `[simulation] goal_sensing = "walkable_path"`.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text)
-            .map_err(|e| ScenarioError::Parse { file: origin.to_string(), message: e.to_string() })?;
+        let parse_error =
+            |e: toml::de::Error| ScenarioError::Parse { file: origin.to_string(), message: e.to_string() };
+        let mut table: toml::Table = toml::from_str(text).map_err(parse_error)?;
+        let scenario: Scenario = match table.remove("extends") {
+            None => toml::from_str(text).map_err(parse_error)?,
+            Some(base) => {
+                let invalid = |reason: String| ScenarioError::Invalid {
+                    file: origin.to_string(),
+                    field: "extends".into(),
+                    reason,
+                };
+                let name = base.as_str().ok_or_else(|| invalid("must be the name of a shipped scenario".into()))?;
+                let (_, base_text) = SHIPPED_SCENARIOS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+                    let names: Vec<&str> = SHIPPED_SCENARIOS.iter().map(|(n, _)| *n).collect();
+                    invalid(format!("no shipped scenario `{name}` (shipped: {})", names.join(", ")))
+                })?;
+                let mut merged: toml::Table = toml::from_str(base_text).map_err(parse_error)?;
+                merge_tables(&mut merged, table);
+                toml::Value::Table(merged).try_into().map_err(parse_error)?
+            }
+        };
         scenario.validate(origin)?;
         Ok(scenario)
     }
@@ -213,13 +252,29 @@ impl Scenario {
 
     /// The world's sections, gathered for [`Env::new`](crate::world::Env::new).
     pub fn world(&self) -> WorldSpec {
+        let walls = self.wall_segments();
         WorldSpec {
             agent: self.agent.clone(),
             simulation: self.simulation.clone(),
             reward: self.reward.clone(),
             start: StartDistribution::Rule(self.start.clone()),
             goal: self.goal,
-            walls: self.wall_segments(),
+            // Validation has built the field once already, so it builds
+            // here too (a scenario made by hand and never validated senses
+            // along the straight line if it does not).
+            goal_paths: self.goal_paths(&walls).ok().flatten().map(Arc::new),
+            walls,
+        }
+    }
+
+    /// The walkable-path field of [`GoalSensing::WalkablePath`] (None with
+    /// straight-line sensing).
+    pub fn goal_paths(&self, walls: &[Wall]) -> Result<Option<PathField>, PathFieldError> {
+        match self.simulation.goal_sensing {
+            GoalSensing::StraightLine => Ok(None),
+            GoalSensing::WalkablePath => {
+                PathField::build(walls, self.goal, self.agent.radius, PATH_FIELD_CELL).map(Some)
+            }
         }
     }
 

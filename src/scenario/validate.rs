@@ -278,6 +278,7 @@ impl Scenario {
         let shortest_path = grid.goal_distance(&reach, &self.goal).ok_or_else(|| {
             invalid("goal", format!("the goal cannot be reached from the start by a disc of radius {r} m"))
         })?;
+        self.goal_paths(&walls).map_err(|e| invalid("simulation.goal_sensing", e.to_string()))?;
 
         let extent = walls.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |e, w| {
             [

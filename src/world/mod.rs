@@ -72,7 +72,7 @@ impl Env {
     pub fn new(spec: &WorldSpec) -> Self {
         let substep_dt = spec.simulation.dt / f64::from(spec.simulation.substeps);
         let physics = Physics::new(&spec.walls, spec.agent.radius, substep_dt);
-        let sensor = Sensor::new(&spec.walls, spec.goal, spec.agent.radius, spec.simulation.nearest_walls);
+        let sensor = Sensor::of_world(spec);
         let agent = AgentState { position: spec.goal.center, speed: 0.0, heading: 0.0 };
         Self { spec: spec.clone(), physics, sensor, agent, steps: 0, clearance: f64::INFINITY, glide: true }
     }

@@ -5,12 +5,17 @@ use parry2d::math::{Pose, Vector};
 use parry2d::query::PointQuery;
 use parry2d::shape::Capsule;
 
+use std::sync::Arc;
+
+use super::spec::WorldSpec;
 use super::state::{AgentState, StateVector, MAX_SENSED_WALLS};
 use crate::actions::wrap_angle;
+use crate::geometry::path_field::PathField;
 use crate::geometry::{Disc, Wall};
 
 /// One sensed wall: distance from the agent's edge to the wall's surface
-/// and the angle of the wall's nearest point relative to the goal line.
+/// and the angle of the wall's nearest point relative to the goal line
+/// (the first leg of the walkable path with walkable-path sensing).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallReading {
     /// Index of the wall segment in scenario order.
@@ -33,6 +38,8 @@ pub struct Sensor {
     scratch: Vec<WallReading>,
     // Edge-to-surface distance of the nearest wall at the last reading.
     clearance: f64,
+    // With walkable-path sensing: where the goal lies along the floor.
+    goal_paths: Option<Arc<PathField>>,
 }
 
 impl Sensor {
@@ -55,7 +62,26 @@ impl Sensor {
             agent_radius,
             nearest: nearest.min(MAX_SENSED_WALLS),
             clearance: f64::INFINITY,
+            goal_paths: None,
         }
+    }
+
+    /// The sensor of `world`: its walls, goal, body and goal sensing.
+    pub fn of_world(world: &WorldSpec) -> Self {
+        let mut sensor = Self::new(&world.walls, world.goal, world.agent.radius, world.simulation.nearest_walls);
+        sensor.goal_paths = world.goal_paths.clone();
+        sensor
+    }
+
+    /// Direction and distance of the goal from `position`: along the
+    /// walkable path when the sensor has one there, else along the straight
+    /// line.
+    fn goal_frame(&self, position: [f64; 2]) -> (f64, f64) {
+        if let Some(path) = self.goal_paths.as_ref().and_then(|field| field.path_from(position)) {
+            return (path.direction, path.distance);
+        }
+        let (dx, dy) = (self.goal.center[0] - position[0], self.goal.center[1] - position[1]);
+        (dy.atan2(dx), dx.hypot(dy))
     }
 
     /// Number of walls reported.
@@ -63,19 +89,25 @@ impl Sensor {
         self.nearest
     }
 
-    /// Angle of the line from `position` to the goal centre.
+    /// Direction of the goal from `position`: the line to its centre, or
+    /// the first leg of the walkable path.
     pub fn goal_direction(&self, position: [f64; 2]) -> f64 {
-        (self.goal.center[1] - position[1]).atan2(self.goal.center[0] - position[0])
+        self.goal_frame(position).0
     }
 
-    /// Distance from `position` to the goal centre, metres.
+    /// Distance to the goal centre from `position`, metres: straight or
+    /// along the walkable path.
     pub fn goal_distance(&self, position: [f64; 2]) -> f64 {
-        (self.goal.center[0] - position[0]).hypot(self.goal.center[1] - position[1])
+        self.goal_frame(position).1
     }
 
     /// Readings of all walls, nearest first (ties by wall index).
     pub fn wall_readings(&mut self, position: [f64; 2]) -> &[WallReading] {
         let goal_dir = self.goal_direction(position);
+        self.readings_towards(position, goal_dir)
+    }
+
+    fn readings_towards(&mut self, position: [f64; 2], goal_dir: f64) -> &[WallReading] {
         let p = Vector::new(position[0] as f32, position[1] as f32);
         self.scratch.clear();
         for (i, wall) in self.walls.iter().enumerate() {
@@ -103,10 +135,10 @@ impl Sensor {
     /// The state vector: speed, heading relative to the goal line, goal
     /// distance, then (distance, angle) of each of the k nearest walls.
     pub fn observe(&mut self, agent: &AgentState) -> StateVector {
-        let goal_angle = wrap_angle(agent.heading - self.goal_direction(agent.position));
-        let goal_distance = self.goal_distance(agent.position);
+        let (goal_direction, goal_distance) = self.goal_frame(agent.position);
+        let goal_angle = wrap_angle(agent.heading - goal_direction);
         let mut state = StateVector::new(agent.speed, goal_angle, goal_distance);
-        for r in self.wall_readings(agent.position) {
+        for r in self.readings_towards(agent.position, goal_direction) {
             // Contact reads as distance 0: penetration depth is not a
             // feature a pedestrian perceives.
             state.push_wall(r.distance.max(0.0), r.angle);

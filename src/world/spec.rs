@@ -8,6 +8,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::state::AgentState;
+use crate::geometry::path_field::PathField;
 use crate::geometry::{segment_distance, Disc, Point, Wall};
 
 /// The pedestrian agent's body and limits.
@@ -49,6 +50,38 @@ pub struct SimulationConfig {
     /// distance of a wall, metres.
     #[serde(default = "defaults::contact_distance")]
     pub contact_distance: f64,
+    /// Which way the agent senses the goal: along the straight line to its
+    /// centre (the reference study) or along the shortest walkable path.
+    #[serde(default, skip_serializing_if = "GoalSensing::is_straight_line")]
+    pub goal_sensing: GoalSensing,
+}
+
+/// How the goal's direction and distance are sensed (the state's goal
+/// angle and goal distance, and the frame of the wall angles).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalSensing {
+    /// The straight line to the goal centre, through walls (the reference
+    /// study's features).
+    #[default]
+    StraightLine,
+    /// The shortest path a body of the agent's radius can walk to the goal
+    /// centre ([`PathField`](crate::geometry::path_field::PathField), on a
+    /// grid of [`PATH_FIELD_CELL`]): the straight line where the goal is
+    /// in sight, round the walls' ends where it is not.
+    WalkablePath,
+}
+
+/// Grid cell of the walkable-path field, metres: a quarter of the
+/// narrowest HERMES entrance's slack and small against a body.
+pub const PATH_FIELD_CELL: f64 = 0.05;
+
+impl GoalSensing {
+    /// Whether this is the default, straight-line sensing (left out of a
+    /// serialised scenario so its fingerprint stays as before).
+    pub fn is_straight_line(&self) -> bool {
+        *self == GoalSensing::StraightLine
+    }
 }
 
 /// The baseline's reward: only reaching the goal pays.
@@ -255,6 +288,10 @@ pub struct WorldSpec {
     pub goal: Disc,
     /// Wall segments (polylines split into their pieces).
     pub walls: Vec<Wall>,
+    /// The walkable paths to the goal, with
+    /// [`GoalSensing::WalkablePath`]; shared by every environment of the
+    /// world.
+    pub goal_paths: Option<Arc<PathField>>,
 }
 
 impl WorldSpec {

@@ -289,3 +289,30 @@ fn shipped_scenarios_load_by_name_and_an_unknown_name_lists_them() {
         .success();
     assert!(String::from_utf8_lossy(&out.get_output().stdout).contains("hermes-bo"));
 }
+
+#[test]
+fn a_variant_extends_a_shipped_scenario_key_by_key() {
+    let variant = "extends = \"hermes-uo-060\"\nname = \"uo-060-variant\"\n[simulation]\nmax_steps = 300\n";
+    let scenario = Scenario::from_toml_str(variant, ORIGIN).unwrap();
+    let base = Scenario::shipped("hermes-uo-060").unwrap().unwrap();
+    assert_eq!(scenario.name, "uo-060-variant");
+    assert_eq!(scenario.simulation.max_steps, 300);
+    // The rest of [simulation] and every other table is the shipped one's.
+    assert_eq!(scenario.simulation.dt, base.simulation.dt);
+    assert_eq!(scenario.simulation.nearest_walls, base.simulation.nearest_walls);
+    assert_eq!(scenario.walls, base.walls);
+    assert_eq!(scenario.demo_selection, base.demo_selection);
+    // The walkable-path variants the docs sweep over are such files.
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/sweeps/walkable-path/hermes-boa.toml");
+    let boa = Scenario::load(std::path::Path::new(file)).unwrap();
+    assert_eq!(boa.simulation.goal_sensing, pedirl::world::spec::GoalSensing::WalkablePath);
+    assert_eq!(boa.walls, Scenario::shipped("hermes-boa").unwrap().unwrap().walls);
+
+    expect_invalid("extends = \"hermes-nowhere\"\n", "extends", "shipped: ");
+    expect_invalid("extends = 3\n", "extends", "name of a shipped scenario");
+    // The merged scenario is validated like any other.
+    expect_invalid("extends = \"hermes-uo-060\"\n[simulation]\nmax_steps = 0\n", "simulation.max_steps", "");
+    // And an unknown key is still refused by name.
+    let err = Scenario::from_toml_str("extends = \"maze\"\n[agent]\nradiuz = 1.0\n", ORIGIN).unwrap_err().to_string();
+    assert!(err.contains("radiuz") && err.contains(ORIGIN), "{err}");
+}

@@ -267,3 +267,51 @@ fn a_world_without_a_share_of_exploring_starts_is_unchanged() {
     assert_eq!(spec.clone().exploring(&[start], 0.5, 1.0), spec, "the start rule stays");
     assert!(matches!(states.exploring(&[start], 0.5, 1.0).start, pedirl::world::spec::StartDistribution::Exploring(_)));
 }
+
+/// The pocket of uo-060's holding area beside the corridor's entrance,
+/// where a learned pedestrian once stood pressed against the end wall for
+/// 590 steps, the goal straight ahead through the wall (docs/irl.md).
+const POCKET: AgentState = AgentState { position: [5.4, 0.82], speed: 1.375, heading: 0.112 };
+
+fn uo_060(sensing: pedirl::world::spec::GoalSensing) -> Scenario {
+    let mut scenario = Scenario::shipped("hermes-uo-060").unwrap().unwrap();
+    scenario.simulation.goal_sensing = sensing;
+    scenario
+}
+
+#[test]
+fn walkable_path_sensing_points_round_the_wall_and_agrees_with_the_line_in_sight_of_the_goal() {
+    use pedirl::world::spec::GoalSensing;
+    let mut line = Env::new(&uo_060(GoalSensing::StraightLine).world());
+    let mut path = Env::new(&uo_060(GoalSensing::WalkablePath).world());
+    let (through, round) = (line.reset_to(POCKET), path.reset_to(POCKET));
+    // Along the line the goal lies dead ahead, through the end wall.
+    assert!(through.as_slice()[1].abs() < 0.01, "{through:?}");
+    // Along the floor it lies to the left, through the corridor's mouth
+    // (the state's goal angle is heading minus goal direction), and further.
+    assert!(round.as_slice()[1] < -0.5, "{round:?}");
+    assert!(round.as_slice()[2] > through.as_slice()[2], "{round:?} against {through:?}");
+    // The wall angles turn with the goal's frame: same walls, same distances.
+    assert_eq!(round.as_slice()[3], through.as_slice()[3]);
+    // In the corridor, in sight of the goal, the two are the same.
+    let in_corridor = AgentState { position: [9.0, 1.9], speed: 1.3, heading: 0.05 };
+    assert_eq!(line.reset_to(in_corridor), path.reset_to(in_corridor));
+    // A walkable-path scenario is another scenario to a saved Q-function.
+    assert_ne!(uo_060(GoalSensing::WalkablePath).fingerprint(), uo_060(GoalSensing::StraightLine).fingerprint());
+    // And the default keeps the scenario's fingerprint of before.
+    assert_eq!(
+        uo_060(GoalSensing::StraightLine).fingerprint(),
+        Scenario::shipped("hermes-uo-060").unwrap().unwrap().fingerprint()
+    );
+}
+
+#[test]
+fn goal_sensing_is_read_from_the_scenario_file_and_a_typo_names_the_field() {
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/hermes-uo-060.toml")).unwrap();
+    let with = |value: &str| base.replacen("[simulation]\n", &format!("[simulation]\ngoal_sensing = \"{value}\"\n"), 1);
+    let scenario = Scenario::from_toml_str(&with("walkable_path"), "uo-060-path.toml").unwrap();
+    assert_eq!(scenario.simulation.goal_sensing, pedirl::world::spec::GoalSensing::WalkablePath);
+    assert!(scenario.world().goal_paths.is_some());
+    let err = Scenario::from_toml_str(&with("shortest"), "uo-060-path.toml").unwrap_err().to_string();
+    assert!(err.contains("goal_sensing") && err.contains("walkable_path") && err.contains("uo-060-path.toml"), "{err}");
+}
