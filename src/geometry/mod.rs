@@ -54,6 +54,20 @@ impl Disc {
     }
 }
 
+/// Shortest distance between the segments `a`-`b` and `c`-`d` (0 when they
+/// cross).
+pub fn segments_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
+    let cross = |o: Point, p: Point, q: Point| (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]);
+    let (d1, d2, d3, d4) = (cross(c, d, a), cross(c, d, b), cross(a, b, c), cross(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+        return 0.0;
+    }
+    segment_distance(a, b, c)
+        .min(segment_distance(a, b, d))
+        .min(segment_distance(c, d, a))
+        .min(segment_distance(c, d, b))
+}
+
 /// Distance from point `p` to the segment `a`-`b`.
 pub fn segment_distance(a: Point, b: Point, p: Point) -> f64 {
     let ab = [b[0] - a[0], b[1] - a[1]];
@@ -61,4 +75,16 @@ pub fn segment_distance(a: Point, b: Point, p: Point) -> f64 {
     let len2 = ab[0] * ab[0] + ab[1] * ab[1];
     let t = if len2 > 0.0 { ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0) } else { 0.0 };
     (ap[0] - t * ab[0]).hypot(ap[1] - t * ab[1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segments_that_cross_are_at_distance_zero() {
+        assert_eq!(segments_distance([0.0, 0.0], [2.0, 2.0], [0.0, 2.0], [2.0, 0.0]), 0.0);
+        assert!((segments_distance([0.0, 0.0], [2.0, 0.0], [0.5, 1.0], [1.5, 1.0]) - 1.0).abs() < 1e-12);
+        assert!((segments_distance([0.0, 0.0], [1.0, 0.0], [2.0, -1.0], [2.0, 1.0]) - 1.0).abs() < 1e-12);
+    }
 }

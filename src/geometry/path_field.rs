@@ -13,7 +13,7 @@ use std::collections::BinaryHeap;
 
 use thiserror::Error;
 
-use super::{segment_distance, Disc, Point, Wall};
+use super::{segment_distance, segments_distance, Disc, Point, Wall};
 
 /// Why a path field cannot be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -278,24 +278,6 @@ impl Ord for Arrival {
     fn cmp(&self, other: &Self) -> Ordering {
         self.0.total_cmp(&other.0).then(self.1.cmp(&other.1))
     }
-}
-
-/// Smallest distance between the segments `a`-`b` and `c`-`d`.
-fn segments_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
-    if segments_cross(a, b, c, d) {
-        return 0.0;
-    }
-    segment_distance(c, d, a)
-        .min(segment_distance(c, d, b))
-        .min(segment_distance(a, b, c))
-        .min(segment_distance(a, b, d))
-}
-
-fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
-    let orient = |p: Point, q: Point, r: Point| (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
-    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
-    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
-    d1 * d2 < 0.0 && d3 * d4 < 0.0
 }
 
 #[cfg(test)]

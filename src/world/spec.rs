@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::state::AgentState;
 use crate::geometry::path_field::PathField;
-use crate::geometry::{segment_distance, Disc, Point, Wall};
+use crate::geometry::{segments_distance, Disc, Point, Wall};
 
 /// The pedestrian agent's body and limits.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -223,26 +223,12 @@ impl ExploringStarts {
                 !goal.contains(p)
                     && walls.iter().all(|w| {
                         w.surface_distance(p) >= agent_radius
-                            && segment_to_segment_distance(w.a, w.b, from.position, p) > w.thickness / 2.0
+                            && segments_distance(w.a, w.b, from.position, p) > w.thickness / 2.0
                     })
             })
             .unwrap_or(from.position);
         AgentState { position, speed: from.speed, heading: crate::actions::wrap_angle(heading) }
     }
-}
-
-/// Shortest distance between the segments `a`-`b` and `c`-`d` (0 when they
-/// cross).
-fn segment_to_segment_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
-    let cross = |o: Point, p: Point, q: Point| (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]);
-    let (d1, d2, d3, d4) = (cross(c, d, a), cross(c, d, b), cross(a, b, c), cross(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
-        return 0.0;
-    }
-    segment_distance(a, b, c)
-        .min(segment_distance(a, b, d))
-        .min(segment_distance(c, d, a))
-        .min(segment_distance(c, d, b))
 }
 
 /// A non-empty list of start states.
@@ -360,13 +346,6 @@ mod tests {
 
     fn wall(a: Point, b: Point) -> Wall {
         Wall { a, b, thickness: 0.1 }
-    }
-
-    #[test]
-    fn segments_that_cross_are_at_distance_zero() {
-        assert_eq!(segment_to_segment_distance([0.0, 0.0], [2.0, 2.0], [0.0, 2.0], [2.0, 0.0]), 0.0);
-        assert!((segment_to_segment_distance([0.0, 0.0], [2.0, 0.0], [0.5, 1.0], [1.5, 1.0]) - 1.0).abs() < 1e-12);
-        assert!((segment_to_segment_distance([0.0, 0.0], [1.0, 0.0], [2.0, -1.0], [2.0, 1.0]) - 1.0).abs() < 1e-12);
     }
 
     /// Exploring starts: drawn by the seed, in their share of the episodes,
