@@ -103,6 +103,14 @@ pub struct IrlConfig {
     /// demonstrators do not touch walls). Off by default and in `--study`.
     #[serde(default)]
     pub walk_score_walls: bool,
+    /// Revisiting where the policy got stuck: the share of the forward
+    /// learner's Soft Q episodes that start at the last state of a rollout
+    /// of f_pi (of any earlier iteration of the run) that did not reach the
+    /// goal, so the learner corrects its values where its own policy stood
+    /// for the rest of the episode. Nothing changes while no rollout has got
+    /// stuck. 0 (the default) turns it off.
+    #[serde(default)]
+    pub revisit_stuck: f64,
     /// Master seed.
     pub seed: u64,
 }
@@ -214,6 +222,7 @@ impl IrlConfig {
             exploring_starts: 0.0,
             exploring_radius: default_exploring_radius(),
             walk_score_walls: false,
+            revisit_stuck: 0.0,
             seed: 0,
         }
     }
@@ -254,6 +263,7 @@ impl IrlConfig {
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
+            revisit_stuck: 0.0,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
                 uniform_start: false,
@@ -287,6 +297,9 @@ impl IrlConfig {
         }
         if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
             return bad(format!("wall_margin must be a positive distance in metres, got {}", self.wall_margin));
+        }
+        if !(0.0..=1.0).contains(&self.revisit_stuck) {
+            return bad(format!("revisit_stuck must be a share in [0, 1], got {}", self.revisit_stuck));
         }
         if !(0.0..=1.0).contains(&self.exploring_starts) {
             return bad(format!("exploring_starts must be a share in [0, 1], got {}", self.exploring_starts));

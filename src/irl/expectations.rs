@@ -16,7 +16,7 @@ use crate::learners::{EpisodeStats, Evaluation};
 use crate::qfunction::QFunction;
 use crate::scenario::Scenario;
 use crate::seeds::episode_seed;
-use crate::world::{Env, StateVector, WorldSpec};
+use crate::world::{AgentState, Env, StateVector, WorldSpec};
 
 /// Discount weight below which further states add nothing measurable to an
 /// expectation; rollouts stop computing features there (they still run to
@@ -177,6 +177,10 @@ pub struct PolicyEstimate {
     pub expectations: FeatureExpectations,
     /// Success, path, wall contacts and route shares of the rollouts.
     pub evaluation: Evaluation,
+    /// Where the rollouts that did not reach the goal stood when their
+    /// episodes ran out, in rollout order.
+    #[serde(skip)]
+    pub stuck: Vec<AgentState>,
 }
 
 /// Runs `rollouts` episodes of the soft policy of `q` (temperature
@@ -195,7 +199,7 @@ pub fn estimate_policy(
 ) -> PolicyEstimate {
     let routes = &world.routes;
     let policy = Softmax { temperature };
-    let results: Vec<(EpisodeStats, Vec<f64>)> = (0..rollouts)
+    let results: Vec<(EpisodeStats, Vec<f64>, Option<AgentState>)> = (0..rollouts)
         .into_par_iter()
         .map_init(
             || (Env::new(&world.world), EpisodeRecorder::path_only()),
@@ -211,16 +215,27 @@ pub fn estimate_policy(
                     recorder,
                     &mut |state, action| sum.push(state, Some(action)),
                 );
-                if stats.reached_goal() {
+                let stuck = if stats.reached_goal() {
                     sum.reach_goal();
-                }
-                (stats, sum.finish())
+                    None
+                } else {
+                    Some(*env.agent())
+                };
+                (stats, sum.finish(), stuck)
             },
         )
         .collect();
-    let (stats, sums): (Vec<EpisodeStats>, Vec<Vec<f64>>) = results.into_iter().unzip();
+    let mut stats = Vec::with_capacity(results.len());
+    let mut sums = Vec::with_capacity(results.len());
+    let mut stuck = Vec::new();
+    for (episode, sum, stood) in results {
+        stats.push(episode);
+        sums.push(sum);
+        stuck.extend(stood);
+    }
     PolicyEstimate {
         expectations: FeatureExpectations::from_episodes(&sums),
         evaluation: Evaluation::from_stats(&stats, routes),
+        stuck,
     }
 }

@@ -37,7 +37,7 @@ use crate::store::atomic::write_bytes_atomically;
 use crate::store::checkpoint::{Checkpoint, CheckpointError};
 use crate::store::lock::{DirLock, LockError};
 use crate::store::run_dir::{RunDir, RunFile};
-use crate::world::Env;
+use crate::world::{AgentState, Env};
 
 /// Version of the IRL checkpoint state.
 const CHECKPOINT_VERSION: u32 = 1;
@@ -100,6 +100,10 @@ struct IrlState {
     /// (absent in checkpoints written before it was recorded).
     #[serde(default)]
     demonstrations: Option<u64>,
+    /// Where the rollouts of f_pi that did not reach the goal stood, over
+    /// the iterations so far (what `revisit_stuck` starts episodes from).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    stuck: Vec<AgentState>,
 }
 
 impl IrlState {
@@ -330,6 +334,7 @@ pub fn run_irl_locked(
                 best: None,
                 step: StepControl::default(),
                 demonstrations: Some(demos.fingerprint()),
+                stuck: Vec::new(),
             },
             QFunction::filled(&q_spec, config.soft_q.initial_value()),
             0,
@@ -347,10 +352,16 @@ pub fn run_irl_locked(
     // Only the step control rejects steps, so only it needs a copy kept.
     let mut warm = WarmStart::new(q, config.warm_start, config.adaptive_step);
     for i in first..config.iterations {
+        if config.revisit_stuck > 0.0 && !state.stuck.is_empty() {
+            env = Env::new(&training.clone().revisiting(&state.stuck, config.revisit_stuck));
+        }
         let start_q = warm.start(fresh);
         let problem = IrlProblem { world: &world, params, model: &state.model, fitted: &fitted, held_out: &held_out };
-        let Iteration { record, learned, accepted } =
+        let Iteration { record, learned, accepted, stuck } =
             problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;
+        if config.revisit_stuck > 0.0 {
+            state.stuck.extend(stuck);
+        }
         if state.best.as_ref().is_none_or(|b| b.better(&record)) {
             save_best(&files, &state.model, params, &record, &learned)?;
             state.best = Some(BestIteration::of(&record));

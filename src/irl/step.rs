@@ -14,7 +14,7 @@ use super::run::IrlRunError;
 use super::solver::ForwardSolver;
 use crate::qfunction::QFunction;
 use crate::seeds::{episode_seed, mix64};
-use crate::world::Env;
+use crate::world::{AgentState, Env};
 
 /// Salts of the seed streams of one iteration.
 const TRAIN_STREAM: u64 = 0x7a1_0001;
@@ -122,7 +122,7 @@ impl IrlProblem<'_> {
                 hint: "try a smaller learning rate (--lr) or a larger sigma",
             });
         }
-        Ok(Iteration { record, learned, accepted })
+        Ok(Iteration { record, learned, accepted, stuck: estimate.stuck })
     }
 }
 
@@ -137,6 +137,8 @@ pub struct Iteration {
     /// step goes back to the last accepted weights, and its Q-function,
     /// trained for weights that are given up, is no warm start for them.
     pub accepted: bool,
+    /// Where its rollouts that did not reach the goal stood at the end.
+    pub stuck: Vec<AgentState>,
 }
 
 /// The weights of the next iteration.

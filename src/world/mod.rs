@@ -109,14 +109,25 @@ impl Env {
     /// [`StartDistribution`] with an RNG seeded by `seed`.
     pub fn reset(&mut self, seed: u64) -> StateVector {
         let mut rng = Pcg64::seed_from_u64(seed);
-        let agent = match &self.spec.start {
-            StartDistribution::Rule(rule) => self.draw_from_rule(rule, &mut rng),
+        let agent = self.draw_start(&self.spec.start, &mut rng);
+        self.reset_to(agent)
+    }
+
+    fn draw_start(&self, start: &StartDistribution, rng: &mut Pcg64) -> AgentState {
+        match start {
+            StartDistribution::Rule(rule) => self.draw_from_rule(rule, rng),
             StartDistribution::States(states) => states.pick(rng.random::<f64>()),
             StartDistribution::Exploring(exploring) => {
-                exploring.draw(&mut rng, &self.spec.walls, &self.spec.goal, self.spec.agent.radius)
+                exploring.draw(rng, &self.spec.walls, &self.spec.goal, self.spec.agent.radius)
             }
-        };
-        self.reset_to(agent)
+            StartDistribution::Revisiting { stuck, share, others } => {
+                if rng.random::<f64>() < *share {
+                    stuck.pick(rng.random::<f64>())
+                } else {
+                    self.draw_start(others, rng)
+                }
+            }
+        }
     }
 
     /// A start position from the rule's region, its heading rule and the

@@ -175,6 +175,17 @@ pub enum StartDistribution {
     /// learner's episodes start so; f_pi and the comparison keep
     /// [`Self::States`].
     Exploring(ExploringStarts),
+    /// Revisiting: with probability `share` one of `stuck` (where rollouts
+    /// of the policy stood when their episodes ran out), otherwise a draw
+    /// from `others`. Only the forward learner's episodes start so.
+    Revisiting {
+        /// Where rollouts got stuck.
+        stuck: StartStates,
+        /// Share of the episodes that start at one of them, in (0, 1].
+        share: f64,
+        /// The distribution of the other episodes.
+        others: Box<StartDistribution>,
+    },
 }
 
 /// Starts spread around the states demonstrations visit, so that a forward
@@ -299,6 +310,22 @@ impl WorldSpec {
             if share > 0.0 {
                 self.start =
                     StartDistribution::Exploring(ExploringStarts { starts: starts.clone(), visited, share, radius });
+            }
+        }
+        self
+    }
+}
+
+impl WorldSpec {
+    /// This world with a share `share` of its episodes starting at one of
+    /// `stuck` ([`StartDistribution::Revisiting`]); unchanged without such
+    /// states or a positive share.
+    pub fn revisiting(mut self, stuck: &[AgentState], share: f64) -> Self {
+        if let Some(stuck) = StartStates::new(stuck) {
+            if share > 0.0 {
+                let others = Box::new(self.start);
+                self.start = StartDistribution::Revisiting { stuck, share, others };
+                return self;
             }
         }
         self

@@ -187,6 +187,40 @@ fn irl_with_exploring_starts_runs_reproducibly_and_resumes_bit_identically() {
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 
+/// The same with revisiting where rollouts got stuck: the stuck states are
+/// part of the checkpoint, so a resumed run starts the same episodes from
+/// them.
+#[test]
+fn irl_revisiting_stuck_rollouts_runs_reproducibly_and_resumes_bit_identically() {
+    let config = IrlConfig { revisit_stuck: 0.3, ..small_config() };
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let (revisited, plain) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let mut checkpointed_stuck = 0;
+    let params = config.clone().check().unwrap();
+    run_irl(&scenario, &demos, &params, revisited.path(), false, &mut |done, _, _| {
+        if done == 2 {
+            let text = std::fs::read_to_string(revisited.path().join("checkpoint.json")).unwrap();
+            let checkpoint: serde_json::Value = serde_json::from_str(&text).unwrap();
+            checkpointed_stuck = checkpoint["state"]["stuck"].as_array().map_or(0, Vec::len);
+        }
+    })
+    .unwrap();
+    // This small a learner leaves some rollouts short of the goal.
+    assert!(checkpointed_stuck > 0, "the checkpoint after iteration 1 holds where rollouts got stuck");
+    run_irl(&scenario, &demos, &small_config().check().unwrap(), plain.path(), false, &mut |_, _, _| {}).unwrap();
+    let q = |dir: &std::path::Path| std::fs::read(dir.join("best/q.bin")).unwrap();
+    let jsonl = |dir: &std::path::Path| std::fs::read_to_string(dir.join("iterations.jsonl")).unwrap();
+    let first_line =
+        |dir: &std::path::Path| jsonl(dir).lines().next().unwrap().split("wall_time_s").next().unwrap().to_string();
+    assert_eq!(first_line(revisited.path()), first_line(plain.path()), "iteration 0 has nothing to revisit yet");
+    assert!(
+        q(revisited.path()) != q(plain.path()) || jsonl(revisited.path()) != jsonl(plain.path()),
+        "revisiting changes the learner"
+    );
+    runs_reproducibly_and_resumes_bit_identically(config);
+}
+
 fn runs_reproducibly_and_resumes_bit_identically(config: IrlConfig) {
     let scenario = common::open_room();
     let demos = straight_demos(&scenario, 4);
@@ -245,6 +279,10 @@ fn invalid_irl_settings_are_refused() {
     let bad_sigma = IrlConfig { sigma: Some(-1.0), ..small_config() };
     let err = bad_sigma.check().unwrap_err();
     assert!(err.to_string().contains("sigma must be positive"), "{err}");
+    for share in [-0.1, 1.5, f64::NAN] {
+        let err = IrlConfig { revisit_stuck: share, ..small_config() }.check().unwrap_err();
+        assert!(err.to_string().contains("revisit_stuck must be a share in [0, 1]"), "{err}");
+    }
     let params = small_config().check().unwrap();
     let err =
         run_irl(&scenario, &Demonstrations::default(), &params, dir.path(), false, &mut |_, _, _| {}).unwrap_err();

@@ -268,6 +268,30 @@ fn a_world_without_a_share_of_exploring_starts_is_unchanged() {
     assert!(matches!(states.exploring(&[start], 0.5, 1.0).start, pedirl::world::spec::StartDistribution::Exploring(_)));
 }
 
+/// Revisiting starts a share of the episodes at the stuck states (the
+/// seed decides which episodes, the same for the same seed) and the others
+/// as before; without stuck states or a share the world is unchanged.
+#[test]
+fn a_revisiting_world_starts_its_share_of_episodes_where_rollouts_got_stuck() {
+    let scenario = common::maze();
+    let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.3 };
+    let stuck = AgentState { position: [7.0, 6.5], speed: 0.0, heading: -2.0 };
+    let states = scenario.world().starting_from(&[start]);
+    assert_eq!(states.clone().revisiting(&[], 0.5), states);
+    assert_eq!(states.clone().revisiting(&[stuck], 0.0), states);
+    let mut env = Env::new(&states.revisiting(&[stuck], 0.25));
+    let mut revisits = 0;
+    for seed in 0..400 {
+        env.reset(seed);
+        let agent = *env.agent();
+        assert!(agent == stuck || agent == start, "{agent:?}");
+        revisits += usize::from(agent == stuck);
+        env.reset(seed);
+        assert_eq!(*env.agent(), agent, "the same seed starts the same way");
+    }
+    assert!((70..=130).contains(&revisits), "a quarter of 400 episodes revisit: {revisits}");
+}
+
 /// The pocket of uo-060's holding area beside the corridor's entrance,
 /// where a learned pedestrian once stood pressed against the end wall for
 /// 590 steps, the goal straight ahead through the wall (docs/irl.md).
