@@ -1,11 +1,11 @@
 //! What the agent senses: the state features of the reference study,
 //! computed with parry2d point queries against the wall shapes.
 
+use std::sync::Arc;
+
 use parry2d::math::{Pose, Vector};
 use parry2d::query::PointQuery;
 use parry2d::shape::Capsule;
-
-use std::sync::Arc;
 
 use super::spec::WorldSpec;
 use super::state::{AgentState, StateVector, MAX_SENSED_WALLS};
