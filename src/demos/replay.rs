@@ -529,14 +529,7 @@ struct Replayer<'a> {
 impl<'a> Replayer<'a> {
     fn new(scenario: &'a Scenario, options: &'a ReplayOptions) -> Self {
         let walls = scenario.wall_segments();
-        let extent = walls.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |e, w| {
-            [
-                e[0].min(w.a[0]).min(w.b[0]),
-                e[1].min(w.a[1]).min(w.b[1]),
-                e[2].max(w.a[0]).max(w.b[0]),
-                e[3].max(w.a[1]).max(w.b[1]),
-            ]
-        });
+        let extent = crate::geometry::walls_extent(&walls);
         Self { scenario, options, sensor: Sensor::of_world(&scenario.world()), routes: scenario.routes(), extent }
     }
 

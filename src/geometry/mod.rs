@@ -54,6 +54,19 @@ impl Disc {
     }
 }
 
+/// The bounding box of the walls' centre lines, `[x_min, y_min, x_max,
+/// y_max]` (infinite and empty without walls).
+pub fn walls_extent(walls: &[Wall]) -> [f64; 4] {
+    walls.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |e, w| {
+        [
+            e[0].min(w.a[0]).min(w.b[0]),
+            e[1].min(w.a[1]).min(w.b[1]),
+            e[2].max(w.a[0]).max(w.b[0]),
+            e[3].max(w.a[1]).max(w.b[1]),
+        ]
+    })
+}
+
 /// Shortest distance between the segments `a`-`b` and `c`-`d` (0 when they
 /// cross).
 pub fn segments_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {

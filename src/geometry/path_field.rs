@@ -13,7 +13,7 @@ use std::collections::BinaryHeap;
 
 use thiserror::Error;
 
-use super::{segment_distance, segments_distance, Disc, Point, Wall};
+use super::{segments_distance, walls_extent, Disc, Point, Wall};
 
 /// Why a path field cannot be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -64,16 +64,9 @@ impl PathField {
         if !(cell.is_finite() && cell > 0.0) {
             return Err(PathFieldError::BadCell(cell));
         }
-        let mut min = [goal.center[0] - goal.radius, goal.center[1] - goal.radius];
-        let mut max = [goal.center[0] + goal.radius, goal.center[1] + goal.radius];
-        for wall in walls {
-            for p in [wall.a, wall.b] {
-                for k in 0..2 {
-                    min[k] = min[k].min(p[k]);
-                    max[k] = max[k].max(p[k]);
-                }
-            }
-        }
+        let [x0, y0, x1, y1] = walls_extent(walls);
+        let min = [x0.min(goal.center[0] - goal.radius), y0.min(goal.center[1] - goal.radius)];
+        let max = [x1.max(goal.center[0] + goal.radius), y1.max(goal.center[1] + goal.radius)];
         let origin = [min[0] - cell, min[1] - cell];
         let columns = ((max[0] - origin[0]) / cell).ceil() as usize + 2;
         let rows = ((max[1] - origin[1]) / cell).ceil() as usize + 2;
@@ -220,8 +213,7 @@ impl PathField {
     /// with the step to it, is shortest: for points whose own cells are all
     /// blocked (a body pressed into a wall).
     fn nearest_free(&self, p: Point) -> Option<PathToGoal> {
-        let c = ((p[0] - self.origin[0]) / self.cell).floor() as i32;
-        let r = ((p[1] - self.origin[1]) / self.cell).floor() as i32;
+        let (c, r) = self.column_row(p);
         let mut best: Option<(f64, Point)> = None;
         for rr in r - 2..=r + 2 {
             for cc in c - 2..=c + 2 {
@@ -244,9 +236,13 @@ impl PathField {
         (column < self.columns && row < self.rows).then_some(row * self.columns + column)
     }
 
+    /// Column and row of the cell holding `p` (outside the grid too).
+    fn column_row(&self, p: Point) -> (i32, i32) {
+        (((p[0] - self.origin[0]) / self.cell).floor() as i32, ((p[1] - self.origin[1]) / self.cell).floor() as i32)
+    }
+
     fn cell_of(&self, p: Point) -> Option<usize> {
-        let column = ((p[0] - self.origin[0]) / self.cell).floor() as i32;
-        let row = ((p[1] - self.origin[1]) / self.cell).floor() as i32;
+        let (column, row) = self.column_row(p);
         self.index(column, row)
     }
 
@@ -257,7 +253,7 @@ impl PathField {
 
     /// Distance from `p` to the nearest wall surface, metres.
     fn surface_distance(&self, p: Point) -> f64 {
-        self.walls.iter().map(|w| segment_distance(w.a, w.b, p) - w.thickness / 2.0).fold(f64::INFINITY, f64::min)
+        self.walls.iter().map(|w| w.surface_distance(p)).fold(f64::INFINITY, f64::min)
     }
 }
 

@@ -280,14 +280,7 @@ impl Scenario {
         })?;
         self.goal_paths(&walls).map_err(|e| invalid("simulation.goal_sensing", e.to_string()))?;
 
-        let extent = walls.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |e, w| {
-            [
-                e[0].min(w.a[0]).min(w.b[0]),
-                e[1].min(w.a[1]).min(w.b[1]),
-                e[2].max(w.a[0]).max(w.b[0]),
-                e[3].max(w.a[1]).max(w.b[1]),
-            ]
-        });
+        let extent = crate::geometry::walls_extent(&walls);
         Ok(ScenarioSummary {
             name: self.name.clone(),
             wall_polylines: self.walls.len(),

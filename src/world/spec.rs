@@ -314,19 +314,13 @@ impl WorldSpec {
         }
         self
     }
-}
 
-impl WorldSpec {
     /// This world with a share `share` of its episodes starting at one of
     /// `stuck` ([`StartDistribution::Revisiting`]); unchanged without such
     /// states or a positive share.
     pub fn revisiting(mut self, stuck: &[AgentState], share: f64) -> Self {
-        if let Some(stuck) = StartStates::new(stuck) {
-            if share > 0.0 {
-                let others = Box::new(self.start);
-                self.start = StartDistribution::Revisiting { stuck, share, others };
-                return self;
-            }
+        if let Some(stuck) = StartStates::new(stuck).filter(|_| share > 0.0) {
+            self.start = StartDistribution::Revisiting { stuck, share, others: Box::new(self.start) };
         }
         self
     }
