@@ -31,6 +31,14 @@ pub struct IrlConfig {
     /// iteration, until the reward near the route outweighs arriving.
     #[serde(default)]
     pub weight_decay: f64,
+    /// The L2 penalty on the wall features' weights alone (the
+    /// wall-proximity and the wall-contact feature; `None`: the same
+    /// `weight_decay` as every other weight; 0 in the fast and full
+    /// protocols). Demonstrators keep off walls; a penalty that pulls the
+    /// wall weight back towards 0 whenever the policy's contacts vanish
+    /// readmits them.
+    #[serde(default)]
+    pub wall_weight_decay: Option<f64>,
     /// Monte-Carlo rollouts of the soft policy per iteration for f_pi and
     /// the behaviour statistics.
     pub rollouts: u64,
@@ -58,6 +66,12 @@ pub struct IrlConfig {
     /// touches the wall.
     #[serde(default = "default_wall_margin")]
     pub wall_margin: f64,
+    /// Add the wall-contact feature (see
+    /// [`RewardFeatures::contact`](super::RewardFeatures::contact)): 1 while
+    /// the body touches a wall. Its weight decays like the wall feature's
+    /// (`wall_weight_decay`).
+    #[serde(default)]
+    pub contact_feature: bool,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -198,6 +212,12 @@ impl IrlConfig {
             learning_rate: 0.6,
             learning_rate_decay: 0.05,
             weight_decay: 0.2,
+            // No penalty on the wall weight: with 0.2 it fell back towards 0
+            // as soon as the policy stopped touching walls, and the contacts
+            // came back (bo-360-050-050 seed 5: -6.3 at iteration 3, -0.6
+            // at 29). Over the 80 runs of docs/irl.md (change 14), steps
+            // clear of walls >= 99% in 72 runs against 55.
+            wall_weight_decay: Some(0.0),
             rollouts: 200,
             prototypes: PrototypeConfig::default(),
             sigma: None,
@@ -206,6 +226,7 @@ impl IrlConfig {
             action_features: true,
             wall_feature: true,
             wall_margin: default_wall_margin(),
+            contact_feature: false,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -254,12 +275,14 @@ impl IrlConfig {
             warm_start: false,
             learning_rate_decay: 0.0,
             weight_decay: 0.0,
+            wall_weight_decay: None,
             early_stop: None,
             holdout: HoldOut::default(),
             adaptive_step: false,
             goal_feature: false,
             action_features: false,
             wall_feature: false,
+            contact_feature: false,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -294,6 +317,11 @@ impl IrlConfig {
         }
         if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
             return bad(format!("weight_decay must be non-negative, got {}", self.weight_decay));
+        }
+        if let Some(decay) = self.wall_weight_decay {
+            if !(decay.is_finite() && decay >= 0.0) {
+                return bad(format!("wall_weight_decay must be non-negative, got {decay}"));
+            }
         }
         if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
             return bad(format!("wall_margin must be a positive distance in metres, got {}", self.wall_margin));

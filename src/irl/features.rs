@@ -92,6 +92,14 @@ pub struct RewardFeatures {
     /// walk close to walls, f_demo says so.
     #[serde(default)]
     pub wall_margin: Option<f64>,
+    /// Append a wall-contact feature after the wall feature: 1 when the
+    /// body touches or overlaps a wall (the nearest wall's edge-to-surface
+    /// distance reads 0), else 0. The wall-proximity feature cannot tell
+    /// touching from walking close, which demonstrators do in narrow
+    /// corridors; demonstrators never press against a wall, so f_demo is
+    /// about 0 here and the weight keeps falling while the policy touches.
+    #[serde(default)]
+    pub contact: bool,
     #[serde(skip)]
     flat: Vec<f64>,
 }
@@ -109,6 +117,8 @@ struct RewardFeaturesFile {
     actions: bool,
     #[serde(default)]
     wall_margin: Option<f64>,
+    #[serde(default)]
+    contact: bool,
 }
 
 impl From<RewardFeaturesFile> for RewardFeatures {
@@ -117,6 +127,7 @@ impl From<RewardFeaturesFile> for RewardFeatures {
             .with_goal_feature(file.goal)
             .with_action_features(file.actions)
             .with_wall_feature(file.wall_margin)
+            .with_contact_feature(file.contact)
     }
 }
 
@@ -126,7 +137,7 @@ impl RewardFeatures {
     pub fn new(prototypes: Prototypes, sigma: Option<f64>, bias: bool) -> Self {
         let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
         let flat = prototypes.centres.iter().flatten().copied().collect();
-        Self { prototypes, sigma, bias, goal: false, actions: false, wall_margin: None, flat }
+        Self { prototypes, sigma, bias, goal: false, actions: false, wall_margin: None, contact: false, flat }
     }
 
     /// The same features with (or without) the goal feature.
@@ -148,16 +159,32 @@ impl RewardFeatures {
         self
     }
 
+    /// The same features with (or without) the wall-contact feature.
+    pub fn with_contact_feature(mut self, contact: bool) -> Self {
+        self.contact = contact;
+        self
+    }
+
     /// Number of features: prototypes, plus one with the bias feature,
     /// one with the goal feature, [`ACTION_FEATURES`] with the action
-    /// features and one with the wall feature.
+    /// features, one with the wall feature and one with the contact feature.
     pub fn len(&self) -> usize {
-        self.wall_offset() + usize::from(self.wall_margin.is_some())
+        self.contact_offset() + usize::from(self.contact)
     }
 
     /// Index of the wall feature, if there is one.
     pub fn wall_index(&self) -> Option<usize> {
         self.wall_margin.map(|_| self.wall_offset())
+    }
+
+    /// Index of the wall-contact feature, if there is one.
+    pub fn contact_index(&self) -> Option<usize> {
+        self.contact.then(|| self.contact_offset())
+    }
+
+    /// Index after the wall feature.
+    fn contact_offset(&self) -> usize {
+        self.wall_offset() + usize::from(self.wall_margin.is_some())
     }
 
     /// Index after the action features.
@@ -218,6 +245,11 @@ impl RewardFeatures {
             // sensed wall is no wall near.
             let near = state.as_slice().get(OWN_FEATURES).map_or(0.0, |&d| (1.0 - f64::from(d) / margin).max(0.0));
             f(self.wall_offset(), near);
+        }
+        if self.contact {
+            // The state reads contact as distance 0 (see `Sensor::observe`).
+            let touching = state.as_slice().get(OWN_FEATURES).is_some_and(|&d| d <= 0.0);
+            f(self.contact_offset(), if touching { 1.0 } else { 0.0 });
         }
     }
 
@@ -346,6 +378,25 @@ mod tests {
         assert_eq!(f.phi(&StateVector::new(0.0, 0.0, 0.0), None)[3 + ACTION_FEATURES], 0.0);
         assert_eq!(features(true).wall_index(), None);
         assert_eq!(features(true).len(), 2 + ACTION_FEATURES);
+    }
+
+    #[test]
+    fn the_contact_feature_follows_the_wall_feature_and_is_one_only_while_touching() {
+        let f = features(true).with_goal_feature(true).with_wall_feature(Some(0.2)).with_contact_feature(true);
+        assert_eq!(f.contact_index(), Some(3 + ACTION_FEATURES + 1));
+        assert_eq!(f.len(), 3 + ACTION_FEATURES + 2);
+        for (distance, touching) in [(0.0, 1.0), (0.001, 0.0), (0.1, 0.0)] {
+            let mut state = StateVector::new(1.0, 0.0, 3.0);
+            state.push_wall(distance, 0.5);
+            let phi = f.phi(&state, Some(Action::KEEP));
+            assert_eq!(phi[3 + ACTION_FEATURES + 1], touching, "at {distance} m");
+        }
+        // No sensed wall: no contact; without the feature, no index.
+        assert_eq!(f.phi(&StateVector::new(1.0, 0.0, 3.0), None)[3 + ACTION_FEATURES + 1], 0.0);
+        assert_eq!(features(true).with_wall_feature(Some(0.2)).contact_index(), None);
+        // It survives a round trip through the model file.
+        let read: RewardFeatures = serde_json::from_str(&serde_json::to_string(&f).expect("json")).expect("read");
+        assert_eq!(read.contact_index(), f.contact_index());
     }
 
     #[test]

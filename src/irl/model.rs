@@ -46,7 +46,8 @@ impl IrlModel {
         let features = RewardFeatures::new(prototypes, config.sigma, config.bias_feature)
             .with_goal_feature(config.goal_feature)
             .with_action_features(config.action_features)
-            .with_wall_feature(config.wall_feature.then_some(config.wall_margin));
+            .with_wall_feature(config.wall_feature.then_some(config.wall_margin))
+            .with_contact_feature(config.contact_feature);
         let f_demo = FeatureExpectations::of_demonstrations(demos, &features, config.soft_q.gamma);
         Ok(Self {
             features,

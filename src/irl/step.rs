@@ -6,7 +6,7 @@
 use super::config::IrlParams;
 use super::demonstrations::Demonstrations;
 use super::expectations::{estimate_policy, EpisodeWorld};
-use super::features::{LinearReward, RewardWeights};
+use super::features::{LinearReward, RewardFeatures, RewardWeights};
 use super::likelihood::log_likelihood;
 use super::model::IrlModel;
 use super::records::{clear_step_share, walk_score, IterationRecord};
@@ -75,9 +75,8 @@ impl IrlProblem<'_> {
         let f_pi = &estimate.expectations;
         let f_demo = &self.model.f_demo;
         let fit_log_likelihood = log_likelihood(&learned, params.temperature(), self.fitted).map(|l| l.per_step);
-        let decay = params.weight_decay;
-        let gradient: Vec<f64> =
-            f_demo.mean.iter().zip(&f_pi.mean).zip(&theta.0).map(|((d, p), t)| d - p - decay * t).collect();
+        let decays = weight_decays(params, &self.model.features);
+        let gradient = penalised_gradient(&f_demo.mean, &f_pi.mean, &theta.0, &decays);
         let base_lr = params.learning_rate_at(i);
         let step = if params.adaptive_step {
             control.step(theta, &gradient, fit_log_likelihood, base_lr)
@@ -151,6 +150,23 @@ pub struct NextStep {
     /// Whether the step was taken from the current weights (they were
     /// accepted) rather than from the last accepted ones.
     pub accepted: bool,
+}
+
+/// The L2 penalty of each reward weight: `weight_decay`, and the wall
+/// features' own `wall_weight_decay` where one is set.
+fn weight_decays(params: &IrlParams, features: &RewardFeatures) -> Vec<f64> {
+    let mut decays = vec![params.weight_decay; features.len()];
+    if let Some(decay) = params.wall_weight_decay {
+        for wall in [features.wall_index(), features.contact_index()].into_iter().flatten() {
+            decays[wall] = decay;
+        }
+    }
+    decays
+}
+
+/// The step direction `f_demo - f_pi - decay * theta`, weight by weight.
+fn penalised_gradient(f_demo: &[f64], f_pi: &[f64], theta: &[f64], decays: &[f64]) -> Vec<f64> {
+    f_demo.iter().zip(f_pi).zip(theta).zip(decays).map(|(((d, p), t), decay)| d - p - decay * t).collect()
 }
 
 /// `theta + lr * gradient`.
@@ -227,6 +243,29 @@ impl StepControl {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_wall_weight_has_its_own_decay_when_one_is_set() {
+        use crate::irl::config::IrlConfig;
+        use crate::irl::prototypes::{Prototypes, StateNormaliser};
+        let normaliser = StateNormaliser { mean: vec![0.0; 4], scale: vec![1.0; 4] };
+        let prototypes = Prototypes { normaliser, centres: vec![vec![0.0; 4], vec![1.0; 4]] };
+        // Two RBFs, the bias, the wall feature.
+        let features = RewardFeatures::new(prototypes, Some(1.0), true).with_wall_feature(Some(0.2));
+        let params = |wall_weight_decay| {
+            IrlConfig { weight_decay: 0.5, wall_weight_decay, ..IrlConfig::fast() }.check().expect("valid")
+        };
+        assert_eq!(weight_decays(&params(None), &features), vec![0.5; 4]);
+        assert_eq!(weight_decays(&params(Some(0.0)), &features), vec![0.5, 0.5, 0.5, 0.0]);
+        // The contact feature decays as the wall feature does.
+        let contact = features.clone().with_contact_feature(true);
+        assert_eq!(weight_decays(&params(Some(0.0)), &contact), vec![0.5, 0.5, 0.5, 0.0, 0.0]);
+        // No wall feature: the setting has nothing to act on.
+        let plain = RewardFeatures::new(features.prototypes.clone(), Some(1.0), true);
+        assert_eq!(weight_decays(&params(Some(0.0)), &plain), vec![0.5; 3]);
+        let gradient = penalised_gradient(&[1.0, 1.0, 1.0, 0.0], &[0.5; 4], &[2.0; 4], &[0.5, 0.5, 0.5, 0.0]);
+        assert_eq!(gradient, vec![-0.5, -0.5, -0.5, -0.5]);
+    }
 
     #[test]
     fn a_step_that_lowers_the_likelihood_is_taken_back_with_half_the_rate() {

@@ -173,6 +173,8 @@ pub(super) fn other_features(features: &RewardFeatures) -> Vec<(usize, String)> 
                 "goal".to_string()
             } else if features.wall_index() == Some(i) {
                 "wall proximity".to_string()
+            } else if features.contact_index() == Some(i) {
+                "wall contact".to_string()
             } else {
                 // The action indicators: speed changes first, then heading
                 // changes, each without "no change".
