@@ -691,14 +691,27 @@ mod lock {
         assert!(err.contains(&shown) && err.contains("another run holds this directory"), "{err}");
         assert_eq!(entries(dir.path()), vec![".lock".to_string()], "nothing but the lock file");
 
-        // Released on drop: the next run goes ahead.
+        // Released on drop: the next run goes ahead. A child that another
+        // test spawns while the lock is held carries a copy of its file
+        // descriptor (and so the lock) from fork until exec closes it, which
+        // under load can outlast the drop: a refusal is retried a few times.
         drop(held);
-        pedirl()
-            .args(common::TRAIN_OPEN_ROOM)
-            .args(["--eval-episodes", "1", "--out"])
-            .arg(dir.path())
-            .assert()
-            .success();
+        let mut tries = 0;
+        loop {
+            let output = pedirl()
+                .args(common::TRAIN_OPEN_ROOM)
+                .args(["--eval-episodes", "1", "--out"])
+                .arg(dir.path())
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            if output.status.success() {
+                break;
+            }
+            tries += 1;
+            assert!(tries < 20 && stderr.contains("another run holds this directory"), "{stderr}");
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
     }
 }
 
