@@ -240,15 +240,16 @@ impl RewardFeatures {
                 f(offset + k, if on.contains(&Some(k)) { 1.0 } else { 0.0 });
             }
         }
+        // The nearest wall's distance follows the own features; no sensed
+        // wall is no wall near.
+        let nearest_wall = state.as_slice().get(OWN_FEATURES).copied();
         if let Some(margin) = self.wall_margin {
-            // The nearest wall's distance follows the own features; no
-            // sensed wall is no wall near.
-            let near = state.as_slice().get(OWN_FEATURES).map_or(0.0, |&d| (1.0 - f64::from(d) / margin).max(0.0));
+            let near = nearest_wall.map_or(0.0, |d| (1.0 - f64::from(d) / margin).max(0.0));
             f(self.wall_offset(), near);
         }
         if self.contact {
             // The state reads contact as distance 0 (see `Sensor::observe`).
-            let touching = state.as_slice().get(OWN_FEATURES).is_some_and(|&d| d <= 0.0);
+            let touching = nearest_wall.is_some_and(|d| d <= 0.0);
             f(self.contact_offset(), if touching { 1.0 } else { 0.0 });
         }
     }
