@@ -72,6 +72,12 @@ pub struct IrlConfig {
     /// (`wall_weight_decay`).
     #[serde(default)]
     pub contact_feature: bool,
+    /// Number of speed-band features (see
+    /// [`RewardFeatures::speed_bands`](super::RewardFeatures::speed_bands)):
+    /// Gaussian bands of the own speed on quantiles of the fitted
+    /// demonstrations' speeds. 0 (the default) leaves them out.
+    #[serde(default)]
+    pub speed_bands: usize,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -227,6 +233,7 @@ impl IrlConfig {
             wall_feature: true,
             wall_margin: default_wall_margin(),
             contact_feature: false,
+            speed_bands: 0,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -283,6 +290,7 @@ impl IrlConfig {
             action_features: false,
             wall_feature: false,
             contact_feature: false,
+            speed_bands: 0,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,

@@ -100,8 +100,64 @@ pub struct RewardFeatures {
     /// about 0 here and the weight keeps falling while the policy touches.
     #[serde(default)]
     pub contact: bool,
+    /// Append Gaussian bands of the agent's own speed last
+    /// ([`SpeedBands`]): the RBFs are as wide as the prototype spacing in
+    /// every state dimension at once, too coarse to tell walkers that hold
+    /// one speed from walkers whose speeds spread like the
+    /// demonstrators'. Matching the bands' expectations matches the
+    /// discounted distribution of walking speeds.
+    #[serde(default)]
+    pub speed_bands: Option<SpeedBands>,
     #[serde(skip)]
     flat: Vec<f64>,
+}
+
+/// Gaussian bands of walking speed, `exp(-(v - c_k)^2 / width^2)`, centred
+/// on quantiles of the demonstrated speeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeedBands {
+    /// Band centres, m/s, ascending.
+    pub centres: Vec<f64>,
+    /// Width of every band, m/s: the mean spacing of the centres.
+    pub width: f64,
+}
+
+impl SpeedBands {
+    /// `count` bands centred on the quantiles `(k + 1/2) / count` of
+    /// `speeds` (the demonstrated states' speeds), so that each band covers
+    /// about as many demonstrated steps; `None` without speeds, for a
+    /// count of 0, or when the speeds do not spread (one band would do,
+    /// and the bias feature already is one).
+    pub fn fit(speeds: &[f64], count: usize) -> Option<Self> {
+        if speeds.is_empty() || count == 0 {
+            return None;
+        }
+        let mut sorted = speeds.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let last = sorted.len() - 1;
+        let centres: Vec<f64> = (0..count)
+            .map(|k| {
+                // Nearest-rank quantile: a value some demonstration walked at.
+                let q = (k as f64 + 0.5) / count as f64;
+                sorted[((q * last as f64).round() as usize).min(last)]
+            })
+            .collect();
+        let spread = centres[count - 1] - centres[0];
+        if count < 2 || spread.is_nan() || spread <= 0.0 {
+            return None;
+        }
+        Some(Self { width: spread / (count - 1) as f64, centres })
+    }
+
+    /// Number of bands.
+    pub fn len(&self) -> usize {
+        self.centres.len()
+    }
+
+    /// True without bands.
+    pub fn is_empty(&self) -> bool {
+        self.centres.is_empty()
+    }
 }
 
 /// The stored fields of [`RewardFeatures`], from which the cache is rebuilt.
@@ -119,6 +175,8 @@ struct RewardFeaturesFile {
     wall_margin: Option<f64>,
     #[serde(default)]
     contact: bool,
+    #[serde(default)]
+    speed_bands: Option<SpeedBands>,
 }
 
 impl From<RewardFeaturesFile> for RewardFeatures {
@@ -128,6 +186,7 @@ impl From<RewardFeaturesFile> for RewardFeatures {
             .with_action_features(file.actions)
             .with_wall_feature(file.wall_margin)
             .with_contact_feature(file.contact)
+            .with_speed_bands(file.speed_bands)
     }
 }
 
@@ -137,7 +196,17 @@ impl RewardFeatures {
     pub fn new(prototypes: Prototypes, sigma: Option<f64>, bias: bool) -> Self {
         let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
         let flat = prototypes.centres.iter().flatten().copied().collect();
-        Self { prototypes, sigma, bias, goal: false, actions: false, wall_margin: None, contact: false, flat }
+        Self {
+            prototypes,
+            sigma,
+            bias,
+            goal: false,
+            actions: false,
+            wall_margin: None,
+            contact: false,
+            speed_bands: None,
+            flat,
+        }
     }
 
     /// The same features with (or without) the goal feature.
@@ -165,10 +234,27 @@ impl RewardFeatures {
         self
     }
 
+    /// The same features with the speed bands `bands` (`None`: without).
+    pub fn with_speed_bands(mut self, bands: Option<SpeedBands>) -> Self {
+        self.speed_bands = bands;
+        self
+    }
+
     /// Number of features: prototypes, plus one with the bias feature,
     /// one with the goal feature, [`ACTION_FEATURES`] with the action
-    /// features, one with the wall feature and one with the contact feature.
+    /// features, one with the wall feature, one with the contact feature
+    /// and one per speed band.
     pub fn len(&self) -> usize {
+        self.speed_offset() + self.speed_bands.as_ref().map_or(0, SpeedBands::len)
+    }
+
+    /// Indices of the speed bands (empty without them).
+    pub fn speed_band_indices(&self) -> std::ops::Range<usize> {
+        self.speed_offset()..self.len()
+    }
+
+    /// Index after the contact feature.
+    fn speed_offset(&self) -> usize {
         self.contact_offset() + usize::from(self.contact)
     }
 
@@ -251,6 +337,14 @@ impl RewardFeatures {
             // The state reads contact as distance 0 (see `Sensor::observe`).
             let touching = nearest_wall.is_some_and(|d| d <= 0.0);
             f(self.contact_offset(), if touching { 1.0 } else { 0.0 });
+        }
+        if let Some(bands) = &self.speed_bands {
+            let speed = f64::from(state.speed());
+            let inv = 1.0 / (bands.width * bands.width);
+            let offset = self.speed_offset();
+            for (k, centre) in bands.centres.iter().enumerate() {
+                f(offset + k, (-(speed - centre) * (speed - centre) * inv).exp());
+            }
         }
     }
 
@@ -398,6 +492,38 @@ mod tests {
         // It survives a round trip through the model file.
         let read: RewardFeatures = serde_json::from_str(&serde_json::to_string(&f).expect("json")).expect("read");
         assert_eq!(read.contact_index(), f.contact_index());
+    }
+
+    #[test]
+    fn speed_bands_sit_on_quantiles_of_the_demonstrated_speeds_and_come_last() {
+        let speeds: Vec<f64> = (0..=100).map(|i| 1.0 + f64::from(i) / 100.0).collect();
+        let bands = SpeedBands::fit(&speeds, 4).expect("the speeds spread");
+        // Quantiles 1/8, 3/8, 5/8, 7/8 of 1.00 ..= 2.00.
+        let expected = [1.125, 1.375, 1.625, 1.875];
+        for (c, e) in bands.centres.iter().zip(expected) {
+            assert!((c - e).abs() < 0.006, "{:?}", bands.centres);
+        }
+        assert!((bands.width - 0.25).abs() < 0.006, "{}", bands.width);
+        assert_eq!(SpeedBands::fit(&speeds, 0), None);
+        assert_eq!(SpeedBands::fit(&[], 4), None);
+        assert_eq!(SpeedBands::fit(&[1.3; 20], 4), None, "speeds that do not spread");
+
+        let f = features(true).with_wall_feature(Some(0.2)).with_speed_bands(Some(bands.clone()));
+        assert_eq!(f.len(), 2 + ACTION_FEATURES + 1 + 4);
+        assert_eq!(f.speed_band_indices(), 2 + ACTION_FEATURES + 1..f.len());
+        assert_eq!(f.wall_index(), Some(2 + ACTION_FEATURES), "the bands leave earlier indices alone");
+        let at_centre = StateVector::new(bands.centres[1], 0.0, 3.0);
+        let phi = f.phi(&at_centre, Some(Action::KEEP));
+        let band = &phi[f.speed_band_indices()];
+        assert!((band[1] - 1.0).abs() < 1e-6, "at a centre: {band:?}");
+        let one_width = (-1.0f64).exp();
+        assert!((band[0] - one_width).abs() < 0.03 && (band[2] - one_width).abs() < 0.03, "{band:?}");
+        assert!(band[3] < band[2], "{band:?}");
+        assert!(features(true).speed_band_indices().is_empty());
+        // They survive a round trip through the model file.
+        let read: RewardFeatures = serde_json::from_str(&serde_json::to_string(&f).expect("json")).expect("read");
+        assert_eq!(read.speed_bands, Some(bands));
+        assert_eq!(read.phi(&at_centre, Some(Action::KEEP)), phi);
     }
 
     #[test]

@@ -27,7 +27,7 @@ pub mod step;
 pub use config::{EpisodeStart, HoldOut, IrlConfig, IrlParams};
 pub use demonstrations::{Demonstration, Demonstrations};
 pub use expectations::{estimate_policy, EpisodeWorld, FeatureExpectations, PolicyEstimate};
-pub use features::{LinearReward, RewardFeatures, RewardWeights, ACTION_FEATURES};
+pub use features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands, ACTION_FEATURES};
 pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::config::IrlConfig;
 use super::demonstrations::Demonstrations;
 use super::expectations::FeatureExpectations;
-use super::features::{LinearReward, RewardFeatures, RewardWeights};
+use super::features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands};
 use super::prototypes::Prototypes;
 use super::run::{io_at, IrlRunError};
 use super::IrlError;
@@ -43,11 +43,13 @@ impl IrlModel {
         }
         let all: Vec<StateVector> = demos.all_states().copied().collect();
         let prototypes = Prototypes::fit(&all, &config.prototypes)?;
+        let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();
         let features = RewardFeatures::new(prototypes, config.sigma, config.bias_feature)
             .with_goal_feature(config.goal_feature)
             .with_action_features(config.action_features)
             .with_wall_feature(config.wall_feature.then_some(config.wall_margin))
-            .with_contact_feature(config.contact_feature);
+            .with_contact_feature(config.contact_feature)
+            .with_speed_bands(SpeedBands::fit(&speeds, config.speed_bands));
         let f_demo = FeatureExpectations::of_demonstrations(demos, &features, config.soft_q.gamma);
         Ok(Self {
             features,

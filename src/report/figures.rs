@@ -175,6 +175,11 @@ pub(super) fn other_features(features: &RewardFeatures) -> Vec<(usize, String)> 
                 "wall proximity".to_string()
             } else if features.contact_index() == Some(i) {
                 "wall contact".to_string()
+            } else if let Some(bands) =
+                features.speed_bands.as_ref().filter(|_| features.speed_band_indices().contains(&i))
+            {
+                let k = i - features.speed_band_indices().start;
+                format!("speed band {k} ({:.2} m/s)", bands.centres[k])
             } else {
                 // The action indicators: speed changes first, then heading
                 // changes, each without "no change".

@@ -5,7 +5,7 @@ use crate::common;
 
 use pedirl::actions::Action;
 use pedirl::irl::{
-    estimate_policy, EpisodeStart, EpisodeWorld, FeatureExpectations, IrlError, PrototypeConfig, Prototypes,
+    estimate_policy, EpisodeStart, EpisodeWorld, FeatureExpectations, IrlError, IrlModel, PrototypeConfig, Prototypes,
     RewardFeatures, ACTION_FEATURES,
 };
 use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, IrlRunError};
@@ -16,6 +16,11 @@ use pedirl::world::{AgentState, Sensor, StateVector};
 /// Straight walks from near the start to the goal at 1.2 m/s, sensed in
 /// the scenario: stand-ins for replayed demonstrations.
 fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
+    straight_demos_at(scenario, count, |_| 1.2)
+}
+
+/// Straight walks as [`straight_demos`], walk `k` at `speed_of(k)` m/s.
+fn straight_demos_at(scenario: &Scenario, count: usize, speed_of: impl Fn(usize) -> f64) -> Demonstrations {
     let walls = scenario.wall_segments();
     let mut sensor = Sensor::new(&walls, scenario.goal, scenario.agent.radius, scenario.simulation.nearest_walls);
     let goal = scenario.goal.center;
@@ -25,13 +30,14 @@ fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
         let (dx, dy) = (goal[0] - start[0], goal[1] - start[1]);
         let len = dx.hypot(dy);
         let heading = dy.atan2(dx);
-        let step = 1.2 * scenario.simulation.dt;
+        let speed = speed_of(k);
+        let step = speed * scenario.simulation.dt;
         let visited: Vec<AgentState> = (0..)
             .map(|i| i as f64 * step)
             .take_while(|d| *d < len - scenario.goal.radius)
             .map(|d| AgentState {
                 position: [start[0] + d * heading.cos(), start[1] + d * heading.sin()],
-                speed: 1.2,
+                speed,
                 heading,
             })
             .collect();
@@ -45,7 +51,7 @@ fn straight_demos(scenario: &Scenario, count: usize) -> Demonstrations {
             route: None,
             reached_goal: true,
             path_length: None,
-            start: Some(AgentState { position: start, speed: 1.2, heading }),
+            start: Some(AgentState { position: start, speed, heading }),
             visited,
         });
     }
@@ -134,6 +140,33 @@ fn demonstration_expectations_are_discounted_sums() {
         assert!((got - want).abs() < 1e-12, "action feature {k}: {got} vs {want}");
     }
     assert!(f.mean[6..].iter().all(|&v| v > 0.0), "every action feature counted: {:?}", &f.mean[6..]);
+}
+
+#[test]
+fn speed_bands_are_fitted_on_the_demonstrated_speeds_and_counted_in_f_demo() {
+    let scenario = common::open_room();
+    let config = IrlConfig {
+        speed_bands: 3,
+        prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
+        ..small_config()
+    };
+    // Six walkers at 0.9 to 1.65 m/s.
+    let demos = straight_demos_at(&scenario, 6, |k| 0.9 + 0.15 * k as f64);
+    let model = IrlModel::fit(&demos, 0, &config).expect("fits");
+    let bands = model.features.speed_bands.as_ref().expect("the speeds spread");
+    assert_eq!(bands.len(), 3);
+    assert!(bands.centres.windows(2).all(|w| w[0] < w[1]), "{:?}", bands.centres);
+    assert!(bands.centres[0] > 0.9 - 1e-6 && bands.centres[2] < 1.65 + 1e-6, "{:?}", bands.centres);
+    let indices = model.features.speed_band_indices();
+    assert_eq!(indices.end, model.features.len(), "the bands come last");
+    assert_eq!(model.f_demo.mean.len(), model.features.len());
+    assert!(model.f_demo.mean[indices].iter().all(|&f| f > 0.0), "{:?}", model.f_demo.mean);
+    // Without them, and with walkers that all keep one speed, none.
+    let none = IrlModel::fit(&demos, 0, &IrlConfig { speed_bands: 0, ..config.clone() }).expect("fits");
+    assert_eq!(none.features.speed_bands, None);
+    assert_eq!(none.features.len() + 3, model.features.len());
+    let one_speed = IrlModel::fit(&straight_demos(&scenario, 6), 0, &config).expect("fits");
+    assert_eq!(one_speed.features.speed_bands, None);
 }
 
 /// f_pi does not depend on how rayon spreads the rollouts over threads:
