@@ -75,7 +75,8 @@ pub struct IrlConfig {
     /// Number of speed-band features (see
     /// [`RewardFeatures::speed_bands`](super::RewardFeatures::speed_bands)):
     /// Gaussian bands of the own speed on quantiles of the fitted
-    /// demonstrations' speeds. 0 (the default) leaves them out.
+    /// demonstrations' speeds; 0 (the default) leaves them out, and one
+    /// alone is refused (a band is as wide as the bands' spacing).
     #[serde(default)]
     pub speed_bands: usize,
     /// The demonstrations held out of the fit: a share drawn with the seed
@@ -333,6 +334,9 @@ impl IrlConfig {
         }
         if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
             return bad(format!("wall_margin must be a positive distance in metres, got {}", self.wall_margin));
+        }
+        if self.speed_bands == 1 {
+            return bad("speed_bands must be 0 (none) or at least 2: a band is as wide as the bands' spacing".into());
         }
         if !(0.0..=1.0).contains(&self.revisit_stuck) {
             return bad(format!("revisit_stuck must be a share in [0, 1], got {}", self.revisit_stuck));

@@ -125,9 +125,10 @@ pub struct SpeedBands {
 impl SpeedBands {
     /// `count` bands centred on the quantiles `(k + 1/2) / count` of
     /// `speeds` (the demonstrated states' speeds), so that each band covers
-    /// about as many demonstrated steps; `None` without speeds, for a
-    /// count of 0, or when the speeds do not spread (one band would do,
-    /// and the bias feature already is one).
+    /// about as many demonstrated steps, each as wide as the centres' mean
+    /// spacing; `None` without speeds, for fewer than two bands (no
+    /// spacing), or when the speeds do not spread (the bands would all be
+    /// one, which the bias feature already is).
     pub fn fit(speeds: &[f64], count: usize) -> Option<Self> {
         if speeds.is_empty() || count == 0 {
             return None;

@@ -316,6 +316,8 @@ fn invalid_irl_settings_are_refused() {
         let err = IrlConfig { revisit_stuck: share, ..small_config() }.check().unwrap_err();
         assert!(err.to_string().contains("revisit_stuck must be a share in [0, 1]"), "{err}");
     }
+    let err = IrlConfig { speed_bands: 1, ..small_config() }.check().unwrap_err();
+    assert!(err.to_string().contains("speed_bands must be 0 (none) or at least 2"), "{err}");
     let params = small_config().check().unwrap();
     let err =
         run_irl(&scenario, &Demonstrations::default(), &params, dir.path(), false, &mut |_, _, _| {}).unwrap_err();
