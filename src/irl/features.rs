@@ -130,7 +130,7 @@ impl SpeedBands {
     /// spacing), or when the speeds do not spread (the bands would all be
     /// one, which the bias feature already is).
     pub fn fit(speeds: &[f64], count: usize) -> Option<Self> {
-        if speeds.is_empty() || count == 0 {
+        if speeds.is_empty() || count < 2 {
             return None;
         }
         let mut sorted = speeds.to_vec();
@@ -144,7 +144,7 @@ impl SpeedBands {
             })
             .collect();
         let spread = centres[count - 1] - centres[0];
-        if count < 2 || spread.is_nan() || spread <= 0.0 {
+        if spread.is_nan() || spread <= 0.0 {
             return None;
         }
         Some(Self { width: spread / (count - 1) as f64, centres })
