@@ -537,7 +537,8 @@ pub fn record_study(
     // The episodes start as the study's comparison rollouts did.
     let demonstrations = demos.demonstrations(scenario);
     let rule = EpisodeWorld::new(scenario, EpisodeStart::Scenario, &demonstrations);
-    let world = EpisodeWorld::new(scenario, run.summary.irl.config.episode_start, &demonstrations);
+    let world = EpisodeWorld::new(scenario, run.summary.irl.config.episode_start, &demonstrations)
+        .with_pace(learned.settings.pace.as_ref());
     let baseline_runner = RewardedEpisodes { world: &rule, reward: &run.reward, episodes, seed };
     let irl_runner = RewardedEpisodes { world: &world, ..baseline_runner };
     let baseline = baseline_runner.paths(&baseline_q, &Greedy, "baseline (greedy)");

@@ -5,11 +5,13 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 
+use pedirl::irl::{LearnedPolicy, POLICY_FILE, POLICY_Q_FILE};
 use pedirl::learners::rollout::{evaluate, EpisodeRecorder};
 use pedirl::learners::{Greedy, Policy, Softmax};
 use pedirl::qfunction::QFunction;
 use pedirl::store::mcap::{Scene, TrajectorySetMeta, TrajectoryWriter};
 use pedirl::study::ReplayedDemonstrations;
+use pedirl::world::PaceModel;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum PolicyKind {
@@ -24,7 +26,9 @@ pub struct RolloutArgs {
     /// Scenario TOML file (default: the embedded assets/maze.toml).
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Q-function file written by `pedirl train` (DIR/q.bin).
+    /// Q-function file written by `pedirl train` (DIR/q.bin), or an IRL
+    /// run's learned policy (RUN/irl/best/q.bin; with `irl.pace` its
+    /// walkers keep the paces saved beside it in policy.json).
     #[arg(long)]
     policy: PathBuf,
     /// How actions are chosen from the Q-values.
@@ -88,6 +92,7 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         }
         None => scenario.world(),
     };
+    let world = world.with_pace(saved_pace(&args.policy, &scenario)?.as_ref());
     let mut env = pedirl::world::Env::new(&world);
     let mut recorder = EpisodeRecorder::full();
     let origin = args.policy.display().to_string();
@@ -138,4 +143,15 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         outln!("wrote {}", args.out.display());
     }
     Ok(())
+}
+
+/// The paces of a learned IRL policy saved with `policy` (`best/q.bin`
+/// beside `best/policy.json`); `None` for a Q-function on its own.
+fn saved_pace(policy: &std::path::Path, scenario: &pedirl::scenario::Scenario) -> anyhow::Result<Option<PaceModel>> {
+    let dir = policy.parent().unwrap_or(std::path::Path::new("."));
+    let is_learned = policy.file_name().is_some_and(|n| n == POLICY_Q_FILE) && dir.join(POLICY_FILE).is_file();
+    if !is_learned {
+        return Ok(None);
+    }
+    Ok(LearnedPolicy::load(dir, &scenario.q_spec())?.settings.pace)
 }

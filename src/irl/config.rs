@@ -79,6 +79,13 @@ pub struct IrlConfig {
     /// alone is refused (a band is as wide as the bands' spacing).
     #[serde(default)]
     pub speed_bands: usize,
+    /// Walkers keep a pace (see [`PaceModel`](crate::world::PaceModel)):
+    /// each demonstration's states sense their speed against the walk's
+    /// median speed, and each simulated walker draws a pace from a line of
+    /// the fitted demonstrations' paces on their entry speeds plus one of
+    /// their residuals. Off by default.
+    #[serde(default)]
+    pub pace: bool,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -235,6 +242,7 @@ impl IrlConfig {
             wall_margin: default_wall_margin(),
             contact_feature: false,
             speed_bands: 0,
+            pace: false,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -292,6 +300,7 @@ impl IrlConfig {
             wall_feature: false,
             contact_feature: false,
             speed_bands: 0,
+            pace: false,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,

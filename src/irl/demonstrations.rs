@@ -9,7 +9,7 @@ use crate::actions::Action;
 use crate::demos::replay::ReplaySet;
 use crate::scenario::Scenario;
 use crate::seeds::mix64;
-use crate::world::{AgentState, StateVector};
+use crate::world::{AgentState, PaceModel, StateVector, WalkPace};
 
 /// Salt of the held-out split's seed stream.
 const HOLDOUT_STREAM: u64 = 0x0401_d0a7;
@@ -40,6 +40,21 @@ pub struct Demonstration {
     /// empty when not known). Exploring starts are drawn around these
     /// (`irl.exploring_starts`).
     pub visited: Vec<AgentState>,
+}
+
+impl Demonstration {
+    /// The walker's entry speed and pace (the median speed over the
+    /// states visited); `None` without visited states.
+    pub fn walk_pace(&self) -> Option<WalkPace> {
+        let mut speeds: Vec<f64> = self.visited.iter().map(|a| a.speed).collect();
+        if speeds.is_empty() {
+            return None;
+        }
+        speeds.sort_by(f64::total_cmp);
+        let mid = speeds.len() / 2;
+        let pace = if speeds.len().is_multiple_of(2) { (speeds[mid - 1] + speeds[mid]) / 2.0 } else { speeds[mid] };
+        Some(WalkPace { entry_speed: self.visited[0].speed, pace })
+    }
 }
 
 /// The demonstrations IRL learns from, in the order of the replay.
@@ -87,6 +102,33 @@ impl Demonstrations {
                 });
             }
         }
+        Self { demos }
+    }
+
+    /// The walks' entry speeds and paces, for [`PaceModel::fit`].
+    pub fn paces(&self) -> Vec<WalkPace> {
+        self.demos.iter().filter_map(Demonstration::walk_pace).collect()
+    }
+
+    /// These demonstrations as their walkers sense them against their own
+    /// pace (see [`PaceModel`]): each state's speed scaled by the model's
+    /// reference over the walk's pace (a walk without visited states keeps
+    /// its speeds); unchanged without a model.
+    pub fn sensed_by(&self, pace: Option<&PaceModel>) -> Self {
+        let Some(pace) = pace else {
+            return self.clone();
+        };
+        let demos = self
+            .demos
+            .iter()
+            .map(|demo| {
+                let scale = demo.walk_pace().map_or(1.0, |w| pace.speed_scale(w.pace));
+                Demonstration {
+                    states: demo.states.iter().map(|s| s.with_speed_scaled(scale)).collect(),
+                    ..demo.clone()
+                }
+            })
+            .collect();
         Self { demos }
     }
 

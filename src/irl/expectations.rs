@@ -16,7 +16,7 @@ use crate::learners::{EpisodeStats, Evaluation};
 use crate::qfunction::QFunction;
 use crate::scenario::Scenario;
 use crate::seeds::episode_seed;
-use crate::world::{AgentState, Env, StateVector, WorldSpec};
+use crate::world::{AgentState, Env, PaceModel, StateVector, WorldSpec};
 
 /// Discount weight below which further states add nothing measurable to an
 /// expectation; rollouts stop computing features there (they still run to
@@ -166,6 +166,13 @@ impl EpisodeWorld {
             EpisodeStart::Demonstrated => scenario.world().starting_from(&demos.starts()),
         };
         Self { world, routes: scenario.routes() }
+    }
+
+    /// This world with its walkers keeping a pace drawn from `pace` (see
+    /// [`WorldSpec::with_pace`]).
+    pub fn with_pace(mut self, pace: Option<&PaceModel>) -> Self {
+        self.world = self.world.with_pace(pace);
+        self
     }
 }
 

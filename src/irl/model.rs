@@ -9,12 +9,12 @@ use super::config::IrlConfig;
 use super::demonstrations::Demonstrations;
 use super::expectations::FeatureExpectations;
 use super::features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands};
-use super::prototypes::Prototypes;
+use super::prototypes::{Prototypes, StateNormaliser};
 use super::run::{io_at, IrlRunError};
 use super::IrlError;
 use crate::learners::Softmax;
 use crate::qfunction::{QFunction, QFunctionSpec};
-use crate::world::StateVector;
+use crate::world::{PaceModel, StateVector, WorldSpec};
 
 /// The fitted model: what turns states into rewards, and the target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,17 +32,30 @@ pub struct IrlModel {
     /// Demonstrations held out of the fit.
     #[serde(default)]
     pub held_out: usize,
+    /// The walkers' paces, with `irl.pace`: the states of `features` and
+    /// `f_demo` are sensed against them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pace: Option<PaceModel>,
 }
 
 impl IrlModel {
-    /// Fits prototypes and computes f_demo on `demos` (the fitted part);
+    /// Fits the walkers' paces (with `irl.pace`), then prototypes and
+    /// f_demo on `demos` (the fitted part) as sensed against those paces;
     /// `held_out` demonstrations were kept aside.
     pub fn fit(demos: &Demonstrations, held_out: usize, config: &IrlConfig) -> Result<Self, IrlError> {
         if demos.all_states().next().is_none() {
             return Err(IrlError::NoDemonstrations);
         }
+        let pace = config.pace.then(|| PaceModel::fit(&demos.paces())).flatten();
+        // The features keep the plain states' spread: sensing against a
+        // pace moves the demonstrated speeds together, and normalised by
+        // their narrower spread the RBFs would tell speeds apart more finely
+        // than positions.
+        let normaliser = StateNormaliser::fit(&demos.all_states().copied().collect::<Vec<_>>());
+        let sensed = demos.sensed_by(pace.as_ref());
+        let demos = &sensed;
         let all: Vec<StateVector> = demos.all_states().copied().collect();
-        let prototypes = Prototypes::fit(&all, &config.prototypes)?;
+        let prototypes = Prototypes::fit_normalised(&all, normaliser, &config.prototypes)?;
         let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();
         let features = RewardFeatures::new(prototypes, config.sigma, config.bias_feature)
             .with_goal_feature(config.goal_feature)
@@ -58,6 +71,7 @@ impl IrlModel {
             demonstrations: demos.len(),
             demonstration_states: all.len(),
             held_out,
+            pace,
         })
     }
 }
@@ -113,22 +127,25 @@ pub struct LearnedPolicy {
 }
 
 /// `best/policy.json`: how the saved Q-function acts.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolicySettings {
     /// Iteration the policy comes from.
     pub iteration: u32,
     /// Soft-max temperature.
     pub temperature: f64,
+    /// The paces its walkers keep (with `irl.pace`); a world it acts in
+    /// needs them ([`LearnedPolicy::world`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pace: Option<PaceModel>,
 }
 
 impl LearnedPolicy {
-    /// Saves `q` acting at `temperature` (from `iteration`) into `dir`.
-    pub fn save(dir: &Path, q: &QFunction, temperature: f64, iteration: u32) -> Result<(), IrlRunError> {
+    /// Saves `q` acting as `settings` say into `dir`.
+    pub fn save(dir: &Path, q: &QFunction, settings: &PolicySettings) -> Result<(), IrlRunError> {
         q.save(&dir.join(POLICY_Q_FILE))?;
         let path = dir.join(POLICY_FILE);
-        let json = serde_json::to_vec_pretty(&PolicySettings { iteration, temperature })
-            .map_err(|e| io_at(&path)(std::io::Error::other(e)))?;
+        let json = serde_json::to_vec_pretty(settings).map_err(|e| io_at(&path)(std::io::Error::other(e)))?;
         crate::store::atomic::write_bytes_atomically(&path, &json).map_err(io_at(&path))
     }
 
@@ -151,7 +168,20 @@ impl LearnedPolicy {
                 message: format!("temperature must be positive, got {}", settings.temperature),
             });
         }
+        if settings.pace.as_ref().is_some_and(|p| !p.is_valid()) {
+            return Err(IrlRunError::Parse {
+                file: path.display().to_string(),
+                line: None,
+                message: "pace: paces must be positive and finite, the range ordered".into(),
+            });
+        }
         Ok(Self { q, settings })
+    }
+
+    /// `world` as this policy's walkers walk it: keeping the paces it was
+    /// learned with, if any.
+    pub fn world(&self, world: WorldSpec) -> WorldSpec {
+        world.with_pace(self.settings.pace.as_ref())
     }
 
     /// The soft-max policy it acts with.

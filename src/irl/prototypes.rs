@@ -94,8 +94,17 @@ impl Prototypes {
     /// fewer distinct states than prototypes (K-means would leave clusters
     /// empty), and says how many there are.
     pub fn fit(states: &[StateVector], config: &PrototypeConfig) -> Result<Self, IrlError> {
+        Self::fit_normalised(states, StateNormaliser::fit(states), config)
+    }
+
+    /// As [`Self::fit`], with the features normalised by `normaliser`
+    /// rather than by the spread of `states` themselves.
+    pub fn fit_normalised(
+        states: &[StateVector],
+        normaliser: StateNormaliser,
+        config: &PrototypeConfig,
+    ) -> Result<Self, IrlError> {
         Self::check_count(states, config.count)?;
-        let normaliser = StateNormaliser::fit(states);
         let dims = normaliser.dims();
         let mut data = Array2::<f64>::zeros((states.len(), dims));
         let mut row = vec![0.0; dims];

@@ -26,7 +26,7 @@ use super::config::{IrlConfig, IrlParams};
 use super::demonstrations::Demonstrations;
 use super::expectations::EpisodeWorld;
 use super::features::RewardWeights;
-use super::model::{IrlModel, LearnedPolicy, LearnedReward};
+use super::model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings};
 use super::records::{BestIteration, IrlSummary, IterationRecord};
 use super::solver::SoftQSolver;
 use super::step::{IrlProblem, Iteration, StepControl};
@@ -343,7 +343,12 @@ pub fn run_irl_locked(
     let started = Instant::now();
     let solver =
         SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };
-    let world = EpisodeWorld::new(scenario, config.episode_start, &fitted);
+    // With paces, the walkers sense their speed against them: the
+    // demonstrations against their own, the simulated ones against a drawn
+    // one.
+    let pace = state.model.pace.as_ref();
+    let (fitted, held_out) = (fitted.sensed_by(pace), held_out.sensed_by(pace));
+    let world = EpisodeWorld::new(scenario, config.episode_start, &fitted).with_pace(pace);
     // Only the forward learner starts exploring; f_pi's rollouts start as
     // `world` says.
     let training = world.world.clone().exploring(&fitted.visited(), config.exploring_starts, config.exploring_radius);
@@ -507,7 +512,9 @@ fn save_best(
 ) -> Result<(), IrlRunError> {
     let dir = files.best_dir();
     std::fs::create_dir_all(&dir).map_err(io_at(&dir))?;
-    LearnedPolicy::save(&dir, q, params.temperature(), record.iteration)?;
+    let settings =
+        PolicySettings { iteration: record.iteration, temperature: params.temperature(), pace: model.pace.clone() };
+    LearnedPolicy::save(&dir, q, &settings)?;
     let reward = LearnedReward {
         iteration: record.iteration,
         features: model.features.clone(),

@@ -229,6 +229,7 @@ mod tests {
             demonstrations: 1,
             demonstration_states: 1,
             held_out: 0,
+            pace: None,
         };
         (model, LearnedReward { iteration: 0, features, theta: RewardWeights(theta), goal_bonus: 0.0 })
     }

@@ -264,6 +264,7 @@ impl Scenario {
             // along the straight line if it does not).
             goal_paths: self.goal_paths(&walls).ok().flatten().map(Arc::new),
             walls,
+            pace: None,
         }
     }
 

@@ -42,9 +42,9 @@ impl Fidelity {
     pub fn measure(
         fitted: &Demonstrations,
         held_out: &Demonstrations,
-        irl: &QFunction,
-        temperature: f64,
+        (irl, temperature): (&QFunction, f64),
         baseline: &QFunction,
+        baseline_held_out: &Demonstrations,
         iteration_0: Option<f64>,
     ) -> Self {
         let irl_calibrated = calibrated_log_likelihood(irl, temperature, fitted, held_out);
@@ -56,7 +56,7 @@ impl Fidelity {
             irl,
             irl_calibrated,
             irl_iteration_0: iteration_0,
-            baseline: best_log_likelihood(baseline, held_out),
+            baseline: best_log_likelihood(baseline, baseline_held_out),
         }
     }
 

@@ -446,11 +446,18 @@ impl Study {
             on_event,
         )?;
         let learned = LearnedPolicy::load(&files.irl().best_dir(), &scenario.q_spec())?;
+        let world = world.with_pace(learned.settings.pace.as_ref());
         let temperature = learned.settings.temperature;
         let (fitted, held_out) = self.demonstrations.split(self.params.holdout, self.params.seed);
         let iteration_0 = files.irl().load_records()?.first().and_then(|r| r.holdout_log_likelihood);
-        let fidelity = (!held_out.is_empty())
-            .then(|| Fidelity::measure(&fitted, &held_out, &learned.q, temperature, &baseline_q, iteration_0));
+        // The learned pedestrian reads the demonstrations against the
+        // walkers' paces, as it learned them; the baseline plainly.
+        let pace = learned.settings.pace.as_ref();
+        let fidelity = (!held_out.is_empty()).then(|| {
+            let (sensed_fitted, sensed_held_out) = (fitted.sensed_by(pace), held_out.sensed_by(pace));
+            let irl = (&learned.q, temperature);
+            Fidelity::measure(&sensed_fitted, &sensed_held_out, irl, &baseline_q, &held_out, iteration_0)
+        });
         let irl_best = record_rollouts(
             scenario,
             &world,

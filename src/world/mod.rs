@@ -1,6 +1,7 @@
 //! The simulated world: rapier2d physics, the agent's senses and a
 //! gymnasium-like `reset` / `step` interface that learners and tests share.
 
+pub mod pace;
 pub mod physics;
 pub mod sensing;
 pub mod spec;
@@ -9,6 +10,7 @@ pub mod state;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
+pub use pace::{PaceModel, WalkPace};
 pub use physics::{Physics, PhysicsStep};
 pub use sensing::{Sensor, WallReading};
 pub use spec::WorldSpec;
@@ -110,7 +112,12 @@ impl Env {
     pub fn reset(&mut self, seed: u64) -> StateVector {
         let mut rng = Pcg64::seed_from_u64(seed);
         let agent = self.draw_start(&self.spec.start, &mut rng);
-        self.reset_to(agent)
+        // Drawn after the start, so worlds without paces draw as before.
+        let speed_scale = self.spec.pace.as_ref().map_or(1.0, |pace| {
+            let walker = pace.draw(agent.speed, rng.random::<f64>());
+            pace.speed_scale(walker)
+        });
+        self.start_episode(agent, speed_scale)
     }
 
     fn draw_start(&self, start: &StartDistribution, rng: &mut Pcg64) -> AgentState {
@@ -146,8 +153,16 @@ impl Env {
         AgentState { position, speed: self.spec.agent.initial_speed, heading }
     }
 
-    /// Starts an episode from a given agent state (tests, replays).
+    /// Starts an episode from a given agent state (tests, replays), the
+    /// walker sensing their plain speed.
     pub fn reset_to(&mut self, agent: AgentState) -> StateVector {
+        self.start_episode(agent, 1.0)
+    }
+
+    /// Starts an episode from `agent`, the walker sensing their speed
+    /// times `speed_scale` (see [`PaceModel`]).
+    fn start_episode(&mut self, agent: AgentState, speed_scale: f64) -> StateVector {
+        self.sensor.set_speed_scale(speed_scale);
         self.physics.reset(agent.position);
         self.agent = agent;
         self.steps = 0;

@@ -40,6 +40,9 @@ pub struct Sensor {
     clearance: f64,
     // With walkable-path sensing: where the goal lies along the floor.
     goal_paths: Option<Arc<PathField>>,
+    // What the sensed speed is multiplied by: the walker's reference pace
+    // over their own (1 without paces).
+    speed_scale: f64,
 }
 
 impl Sensor {
@@ -63,6 +66,7 @@ impl Sensor {
             nearest: nearest.min(MAX_SENSED_WALLS),
             clearance: f64::INFINITY,
             goal_paths: None,
+            speed_scale: 1.0,
         }
     }
 
@@ -82,6 +86,13 @@ impl Sensor {
         }
         let (dx, dy) = (self.goal.center[0] - position[0], self.goal.center[1] - position[1]);
         (dy.atan2(dx), dx.hypot(dy))
+    }
+
+    /// Senses speeds multiplied by `scale` from now on (a walker's
+    /// reference pace over their own; see
+    /// [`PaceModel`](super::PaceModel)).
+    pub fn set_speed_scale(&mut self, scale: f64) {
+        self.speed_scale = scale;
     }
 
     /// Number of walls reported.
@@ -132,12 +143,12 @@ impl Sensor {
         &self.scratch[..k]
     }
 
-    /// The state vector: speed, heading relative to the goal line, goal
-    /// distance, then (distance, angle) of each of the k nearest walls.
+    /// The state vector: speed (times the speed scale), heading relative
+    /// to the goal line, goal distance, then (distance, angle) of each of the k nearest walls.
     pub fn observe(&mut self, agent: &AgentState) -> StateVector {
         let (goal_direction, goal_distance) = self.goal_frame(agent.position);
         let goal_angle = wrap_angle(agent.heading - goal_direction);
-        let mut state = StateVector::new(agent.speed, goal_angle, goal_distance);
+        let mut state = StateVector::new(agent.speed * self.speed_scale, goal_angle, goal_distance);
         for r in self.readings_towards(agent.position, goal_direction) {
             // Contact reads as distance 0: penetration depth is not a
             // feature a pedestrian perceives.

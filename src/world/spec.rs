@@ -7,6 +7,7 @@ use std::sync::Arc;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use super::pace::PaceModel;
 use super::state::AgentState;
 use crate::geometry::path_field::PathField;
 use crate::geometry::{segments_distance, Disc, Point, Wall};
@@ -289,9 +290,19 @@ pub struct WorldSpec {
     /// [`GoalSensing::WalkablePath`]; shared by every environment of the
     /// world.
     pub goal_paths: Option<Arc<PathField>>,
+    /// Walkers' paces (`None`: every walker senses their plain speed); see
+    /// [`PaceModel`].
+    pub pace: Option<Arc<PaceModel>>,
 }
 
 impl WorldSpec {
+    /// This world with each episode's walker drawing a pace from `pace`
+    /// and sensing their speed against it; `None` keeps plain speeds.
+    pub fn with_pace(mut self, pace: Option<&PaceModel>) -> Self {
+        self.pace = pace.cloned().map(Arc::new);
+        self
+    }
+
     /// This world with episodes starting from one of `states` instead of
     /// its start rule; an empty list keeps the rule.
     pub fn starting_from(mut self, states: &[AgentState]) -> Self {

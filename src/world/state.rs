@@ -86,6 +86,13 @@ impl StateVector {
         self.values[0]
     }
 
+    /// This state with its speed multiplied by `scale` (a walker sensing
+    /// their speed against their pace; see [`PaceModel`](super::PaceModel)).
+    pub fn with_speed_scaled(mut self, scale: f64) -> Self {
+        self.values[0] = (f64::from(self.values[0]) * scale) as f32;
+        self
+    }
+
     /// Heading relative to the goal line, radians.
     pub fn goal_angle(&self) -> f32 {
         self.values[1]

@@ -9,9 +9,10 @@ use pedirl::irl::{
     RewardFeatures, ACTION_FEATURES,
 };
 use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, IrlRunError};
+use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
-use pedirl::world::{AgentState, Sensor, StateVector};
+use pedirl::world::{AgentState, Env, PaceModel, Sensor, StateVector, WalkPace};
 
 /// Straight walks from near the start to the goal at 1.2 m/s, sensed in
 /// the scenario: stand-ins for replayed demonstrations.
@@ -167,6 +168,77 @@ fn speed_bands_are_fitted_on_the_demonstrated_speeds_and_counted_in_f_demo() {
     assert_eq!(none.features.len() + 3, model.features.len());
     let one_speed = IrlModel::fit(&straight_demos(&scenario, 6), 0, &config).expect("fits");
     assert_eq!(one_speed.features.speed_bands, None);
+}
+
+/// With `irl.pace`, each demonstrated walker senses their speed against
+/// their own pace (all at the population's reference), and the simulated
+/// walkers of the run's world draw a pace from the fitted ones.
+#[test]
+fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
+    let scenario = common::open_room();
+    let config = IrlConfig {
+        pace: true,
+        prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
+        ..small_config()
+    };
+    // Six walkers at 0.9 to 1.65 m/s, each keeping their speed.
+    let speed_of = |k: usize| 0.9 + 0.15 * k as f64;
+    let demos = straight_demos_at(&scenario, 6, speed_of);
+    let model = IrlModel::fit(&demos, 0, &config).expect("fits");
+    let pace = model.pace.clone().expect("the walkers keep paces");
+    let mean = (0..6).map(speed_of).sum::<f64>() / 6.0;
+    assert!((pace.reference - mean).abs() < 1e-9, "{pace:?}");
+    assert!((pace.range[0] - 0.9).abs() < 1e-9 && (pace.range[1] - 1.65).abs() < 1e-9, "{pace:?}");
+    // Entering at their pace: the line is the identity, no residual.
+    assert!((pace.slope - 1.0).abs() < 1e-9 && pace.intercept.abs() < 1e-9, "{pace:?}");
+    // Every demonstrated state is sensed at the reference pace.
+    let sensed = demos.sensed_by(Some(&pace));
+    assert!(sensed.all_states().all(|s| (f64::from(s.speed()) - mean).abs() < 1e-5));
+    assert_eq!(demos.sensed_by(None), demos);
+    // Without paces, states keep their speeds and the model has none.
+    let plain = IrlModel::fit(&demos, 0, &IrlConfig { pace: false, ..config.clone() }).expect("fits");
+    assert_eq!(plain.pace, None);
+    assert_ne!(plain.f_demo, model.f_demo);
+
+    // A simulated walker entering at 1.2 m/s keeps the pace 1.2 m/s (the
+    // line, no residual) and senses its speed times reference / 1.2.
+    let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.0 };
+    let world = scenario.world().starting_from(&[start]);
+    let mut paced = Env::new(&world.clone().with_pace(Some(&pace)));
+    let sensed = paced.reset(7);
+    assert!((f64::from(sensed.speed()) - 1.2 * mean / 1.2).abs() < 1e-5, "{sensed:?}");
+    let mut plain = Env::new(&world);
+    assert!((f64::from(plain.reset(7).speed()) - 1.2).abs() < 1e-6);
+    // The scale lasts the episode and only it: a reset_to senses plainly.
+    let step = paced.step(Action::from_index(40).unwrap());
+    assert!((f64::from(step.state.speed()) - paced.agent().speed * mean / 1.2).abs() < 1e-5);
+    assert!((f64::from(paced.reset_to(start).speed()) - 1.2).abs() < 1e-6);
+}
+
+/// A learned policy keeps its walkers' paces in `best/policy.json`, and a
+/// file whose paces make no sense is refused with its name.
+#[test]
+fn a_learned_policy_saves_its_paces_and_refuses_broken_ones() {
+    let scenario = common::open_room();
+    let dir = tempfile::tempdir().unwrap();
+    let q = QFunction::new(&scenario.q_spec());
+    let walks = [WalkPace { entry_speed: 1.0, pace: 1.1 }, WalkPace { entry_speed: 1.4, pace: 1.5 }];
+    let pace = PaceModel::fit(&walks).unwrap();
+    let settings = PolicySettings { iteration: 3, temperature: 1.0, pace: Some(pace.clone()) };
+    LearnedPolicy::save(dir.path(), &q, &settings).unwrap();
+    let loaded = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap();
+    assert_eq!(loaded.settings, settings);
+    assert_eq!(loaded.world(scenario.world()).pace.as_deref(), Some(&pace));
+    // Without paces the file has no such field, and the world none.
+    let plain = PolicySettings { pace: None, ..settings.clone() };
+    LearnedPolicy::save(dir.path(), &q, &plain).unwrap();
+    let text = std::fs::read_to_string(dir.path().join(POLICY_FILE)).unwrap();
+    assert!(!text.contains("pace"), "{text}");
+    assert_eq!(LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap().world(scenario.world()).pace, None);
+    let broken = PolicySettings { pace: Some(PaceModel { reference: -1.0, ..pace }), ..settings };
+    LearnedPolicy::save(dir.path(), &q, &broken).unwrap();
+    let err = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap_err().to_string();
+    assert!(err.contains(POLICY_FILE) && err.contains("pace"), "{err}");
 }
 
 /// f_pi does not depend on how rayon spreads the rollouts over threads:

@@ -1,0 +1,185 @@
+//! A walker's pace: the speed they prefer, and how the agent senses its own
+//! speed against it.
+//!
+//! Real walkers keep the speed they prefer, and preferences differ between
+//! people more than a walker's speed drifts within a walk. With a
+//! [`PaceModel`] the agent senses its speed scaled to the population's
+//! reference pace (`speed * reference / pace`), so one learned reward and
+//! Q-function serve slow and fast walkers alike; each episode draws the
+//! walker's pace from what the demonstrations showed, given the speed the
+//! walker enters with.
+
+use serde::{Deserialize, Serialize};
+
+/// One demonstrated walk as the pace model learns from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkPace {
+    /// Speed at the walk's first state, m/s.
+    pub entry_speed: f64,
+    /// The walker's pace: the median speed over the walk, m/s.
+    pub pace: f64,
+}
+
+/// Paces of demonstrated walkers: a least-squares line of pace on entry
+/// speed and the walks' residuals about it, drawn from at random.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaceModel {
+    /// The mean demonstrated pace, m/s: a walker at their own pace senses
+    /// this speed.
+    pub reference: f64,
+    /// Pace at entry speed 0, m/s.
+    pub intercept: f64,
+    /// Pace gained per m/s of entry speed.
+    pub slope: f64,
+    /// Each demonstrated walk's pace minus the line's, m/s.
+    pub residuals: Vec<f64>,
+    /// Slowest and fastest demonstrated pace, m/s; drawn paces stay in it.
+    pub range: [f64; 2],
+    /// Slowest and fastest demonstrated entry speed, m/s: the line is not
+    /// extended past them.
+    pub entry_range: [f64; 2],
+}
+
+/// How many standard errors the line's slope must lie from 0 to be kept
+/// (about the 95% two-sided level): a slope that noise could give, as from
+/// walks that all start at rest, would spread paces by noise in entry
+/// speeds.
+pub const SLOPE_T_MIN: f64 = 2.0;
+
+impl PaceModel {
+    /// Fits the model to `walks`; `None` with fewer than two walks with a
+    /// positive pace (no spread to learn).
+    pub fn fit(walks: &[WalkPace]) -> Option<Self> {
+        let walks: Vec<WalkPace> =
+            walks.iter().copied().filter(|w| w.pace.is_finite() && w.pace > 0.0 && w.entry_speed.is_finite()).collect();
+        if walks.len() < 2 {
+            return None;
+        }
+        let n = walks.len() as f64;
+        let mean_entry = walks.iter().map(|w| w.entry_speed).sum::<f64>() / n;
+        let reference = walks.iter().map(|w| w.pace).sum::<f64>() / n;
+        let covariance: f64 = walks.iter().map(|w| (w.entry_speed - mean_entry) * (w.pace - reference)).sum();
+        let entry_variance: f64 = walks.iter().map(|w| (w.entry_speed - mean_entry).powi(2)).sum();
+        let pace_variance: f64 = walks.iter().map(|w| (w.pace - reference).powi(2)).sum();
+        // The slope's t statistic from the correlation r:
+        // t = r sqrt((n - 2) / (1 - r^2)); flat unless it is significant.
+        let r2 = if entry_variance > 0.0 && pace_variance > 0.0 {
+            covariance * covariance / (entry_variance * pace_variance)
+        } else {
+            0.0
+        };
+        let t2 = if r2 < 1.0 { r2 * (n - 2.0) / (1.0 - r2) } else { f64::INFINITY };
+        let slope = if r2 > 0.0 && t2 >= SLOPE_T_MIN * SLOPE_T_MIN { covariance / entry_variance } else { 0.0 };
+        let intercept = reference - slope * mean_entry;
+        let residuals = walks.iter().map(|w| w.pace - (intercept + slope * w.entry_speed)).collect();
+        let span = |value: fn(&WalkPace) -> f64| {
+            walks.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], w| [lo.min(value(w)), hi.max(value(w))])
+        };
+        Some(Self {
+            reference,
+            intercept,
+            slope,
+            residuals,
+            range: span(|w| w.pace),
+            entry_range: span(|w| w.entry_speed),
+        })
+    }
+
+    /// The pace of a walker entering at `entry_speed`: the line (at the
+    /// nearest demonstrated entry speed) plus the residual picked by `draw`
+    /// (uniform in `[0, 1)`), kept within the demonstrated paces.
+    pub fn draw(&self, entry_speed: f64, draw: f64) -> f64 {
+        let residual = match self.residuals.len() {
+            0 => 0.0,
+            n => self.residuals[((draw * n as f64) as usize).min(n - 1)],
+        };
+        let entry = entry_speed.clamp(self.entry_range[0], self.entry_range[1]);
+        (self.intercept + self.slope * entry + residual).clamp(self.range[0], self.range[1])
+    }
+
+    /// What a walker of `pace` multiplies their speed by to sense it.
+    pub fn speed_scale(&self, pace: f64) -> f64 {
+        if pace > 0.0 {
+            self.reference / pace
+        } else {
+            1.0
+        }
+    }
+
+    /// Whether every number is finite and the paces positive (a model read
+    /// from a file).
+    pub fn is_valid(&self) -> bool {
+        let finite = [
+            self.reference,
+            self.intercept,
+            self.slope,
+            self.range[0],
+            self.range[1],
+            self.entry_range[0],
+            self.entry_range[1],
+        ]
+        .iter()
+        .chain(&self.residuals)
+        .all(|v| v.is_finite());
+        finite
+            && self.reference > 0.0
+            && self.range[0] > 0.0
+            && self.range[0] <= self.range[1]
+            && self.entry_range[0] <= self.entry_range[1]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn walk(entry_speed: f64, pace: f64) -> WalkPace {
+        WalkPace { entry_speed, pace }
+    }
+
+    #[test]
+    fn a_pace_follows_the_entry_speed_and_spreads_by_the_residuals() {
+        let walks = [walk(1.0, 1.1), walk(1.2, 1.3), walk(1.4, 1.5), walk(1.6, 1.7)];
+        let model = PaceModel::fit(&walks).unwrap();
+        assert!((model.reference - 1.4).abs() < 1e-12);
+        assert!((model.slope - 1.0).abs() < 1e-12 && (model.intercept - 0.1).abs() < 1e-12);
+        assert!(model.residuals.iter().all(|r| r.abs() < 1e-12));
+        assert!((model.draw(1.2, 0.5) - 1.3).abs() < 1e-12);
+        // The line stops at the demonstrated entry speeds.
+        assert!((model.draw(3.0, 0.5) - 1.7).abs() < 1e-12);
+        assert!((model.draw(0.0, 0.5) - 1.1).abs() < 1e-12);
+        assert!((model.speed_scale(1.1) - 1.4 / 1.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn walks_starting_at_rest_draw_the_demonstrated_paces() {
+        let walks = [walk(0.0, 1.0), walk(0.0, 1.2), walk(0.0, 1.6)];
+        let model = PaceModel::fit(&walks).unwrap();
+        assert_eq!(model.slope, 0.0);
+        let drawn: Vec<f64> = [0.1, 0.5, 0.9].iter().map(|&u| model.draw(0.0, u)).collect();
+        for (d, want) in drawn.iter().zip([1.0, 1.2, 1.6]) {
+            assert!((d - want).abs() < 1e-12, "{drawn:?}");
+        }
+    }
+
+    #[test]
+    fn a_slope_noise_could_give_is_left_flat() {
+        // Paces unrelated to entry speeds that hardly differ (walks that
+        // start at rest): r = 0.26 on 4 walks, t = 0.38.
+        let walks = [walk(0.10, 1.0), walk(0.11, 1.6), walk(0.12, 1.0), walk(0.13, 1.4)];
+        let model = PaceModel::fit(&walks).unwrap();
+        assert_eq!(model.slope, 0.0);
+        assert!((model.intercept - model.reference).abs() < 1e-12);
+        // A strong relation on as few walks is kept.
+        let walks = [walk(1.0, 1.11), walk(1.2, 1.29), walk(1.4, 1.52), walk(1.6, 1.69)];
+        assert!(PaceModel::fit(&walks).unwrap().slope > 0.9);
+    }
+
+    #[test]
+    fn too_few_walks_fit_no_model() {
+        assert!(PaceModel::fit(&[]).is_none());
+        assert!(PaceModel::fit(&[walk(1.0, 1.2), walk(1.0, 0.0)]).is_none());
+        assert!(PaceModel::fit(&[walk(1.0, 1.2), walk(1.1, 1.3)]).is_some_and(|m| m.is_valid()));
+    }
+}
