@@ -14,7 +14,7 @@ use super::run::{io_at, IrlRunError};
 use super::IrlError;
 use crate::learners::Softmax;
 use crate::qfunction::{QFunction, QFunctionSpec};
-use crate::world::{PaceModel, StateVector, WorldSpec};
+use crate::world::{PaceModel, StateVector};
 
 /// The fitted model: what turns states into rewards, and the target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -135,7 +135,7 @@ pub struct PolicySettings {
     /// Soft-max temperature.
     pub temperature: f64,
     /// The paces its walkers keep (with `irl.pace`); a world it acts in
-    /// needs them ([`LearnedPolicy::world`]).
+    /// needs them ([`WorldSpec::with_pace`](crate::world::WorldSpec::with_pace)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pace: Option<PaceModel>,
 }
@@ -176,12 +176,6 @@ impl LearnedPolicy {
             });
         }
         Ok(Self { q, settings })
-    }
-
-    /// `world` as this policy's walkers walk it: keeping the paces it was
-    /// learned with, if any.
-    pub fn world(&self, world: WorldSpec) -> WorldSpec {
-        world.with_pace(self.settings.pace.as_ref())
     }
 
     /// The soft-max policy it acts with.

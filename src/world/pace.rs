@@ -69,7 +69,12 @@ impl PaceModel {
         } else {
             0.0
         };
-        let t2 = if r2 < 1.0 { r2 * (n - 2.0) / (1.0 - r2) } else { f64::INFINITY };
+        // Two walks always lie on a line: no degree of freedom to test it.
+        let t2 = match n {
+            n if n <= 2.0 => 0.0,
+            n if r2 < 1.0 => r2 * (n - 2.0) / (1.0 - r2),
+            _ => f64::INFINITY,
+        };
         let slope = if r2 > 0.0 && t2 >= SLOPE_T_MIN * SLOPE_T_MIN { covariance / entry_variance } else { 0.0 };
         let intercept = reference - slope * mean_entry;
         let residuals = walks.iter().map(|w| w.pace - (intercept + slope * w.entry_speed)).collect();
@@ -180,6 +185,8 @@ mod tests {
     fn too_few_walks_fit_no_model() {
         assert!(PaceModel::fit(&[]).is_none());
         assert!(PaceModel::fit(&[walk(1.0, 1.2), walk(1.0, 0.0)]).is_none());
-        assert!(PaceModel::fit(&[walk(1.0, 1.2), walk(1.1, 1.3)]).is_some_and(|m| m.is_valid()));
+        let two = PaceModel::fit(&[walk(1.0, 1.2), walk(1.1, 1.3)]).unwrap();
+        assert!(two.is_valid());
+        assert_eq!(two.slope, 0.0, "two walks test no line");
     }
 }

@@ -228,13 +228,12 @@ fn a_learned_policy_saves_its_paces_and_refuses_broken_ones() {
     LearnedPolicy::save(dir.path(), &q, &settings).unwrap();
     let loaded = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap();
     assert_eq!(loaded.settings, settings);
-    assert_eq!(loaded.world(scenario.world()).pace.as_deref(), Some(&pace));
-    // Without paces the file has no such field, and the world none.
+    // Without paces the file has no such field.
     let plain = PolicySettings { pace: None, ..settings.clone() };
     LearnedPolicy::save(dir.path(), &q, &plain).unwrap();
     let text = std::fs::read_to_string(dir.path().join(POLICY_FILE)).unwrap();
     assert!(!text.contains("pace"), "{text}");
-    assert_eq!(LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap().world(scenario.world()).pace, None);
+    assert_eq!(LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap().settings.pace, None);
     let broken = PolicySettings { pace: Some(PaceModel { reference: -1.0, ..pace }), ..settings };
     LearnedPolicy::save(dir.path(), &q, &broken).unwrap();
     let err = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap_err().to_string();
