@@ -312,6 +312,20 @@ pub(super) fn render(report: &Report<'_>) -> String {
          rollouts, as densities on shared bins.\n",
         kind.traces()
     );
+    if let Some(pace) = &r.model.pace {
+        let line = if pace.slope == 0.0 {
+            "not from their entry speed (no significant slope)".to_string()
+        } else {
+            format!("{} m/s of pace per m/s of entry speed, plus a demonstrated residual", number(pace.slope))
+        };
+        let _ = writeln!(
+            s,
+            "Walkers keep a pace (`irl.pace`, docs/irl.md \"Tried: a pace per walker\"): each senses their speed times \
+             {:.2} m/s (the mean demonstrated pace) over their own; simulated walkers draw theirs within {:.2}-{:.2} \
+             m/s, {line}.\n",
+            pace.reference, pace.range[0], pace.range[1]
+        );
+    }
     let _ = writeln!(s, "## Metrics\n");
     let _ = writeln!(
         s,

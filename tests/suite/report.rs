@@ -299,3 +299,46 @@ fn report_on_a_missing_or_garbage_directory_names_the_file() {
     assert!(err.contains("summary.json") && err.contains("not the summary of an IRL run"), "{err}");
     assert!(!garbage.join("report").exists(), "nothing written for a garbage run");
 }
+
+/// A study with `irl.pace` saves the walkers' paces with its policy, says
+/// so in the report, and `pedirl rollout` of its `best/q.bin` walks with
+/// them (the same Q-function copied away from its `policy.json` walks
+/// otherwise).
+#[test]
+fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    pedirl().arg("run").args(TINY_STUDY).args(["--set", "irl.pace=true", "--out"]).arg(&out).assert().success();
+    let policy: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best/policy.json")).unwrap()).unwrap();
+    let pace = &policy["pace"];
+    let (reference, lo, hi) =
+        (pace["reference"].as_f64().unwrap(), pace["range"][0].as_f64().unwrap(), pace["range"][1].as_f64().unwrap());
+    // The synthetic maze walkers prefer 0.7-1.8 m/s.
+    assert!(0.7 <= lo && lo < reference && reference < hi && hi <= 1.8, "{pace}");
+    let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    assert!(report.contains("Walkers keep a pace (`irl.pace`"), "{report}");
+
+    let alone = dir.path().join("alone");
+    std::fs::create_dir(&alone).unwrap();
+    std::fs::copy(out.join("best/q.bin"), alone.join("q.bin")).unwrap();
+    let rollout = |policy: &Path, name: &str| {
+        let run = pedirl()
+            .args(["rollout", "--kind", "soft", "--episodes", "20", "--json", "--policy"])
+            .arg(policy)
+            .arg("--out")
+            .arg(dir.path().join(name))
+            .assert()
+            .success();
+        let json: serde_json::Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+        let paths = read_trajectories(&dir.path().join(name)).unwrap();
+        (json["mean_wall_contacts"].as_f64().unwrap(), paths.trajectories)
+    };
+    let (paced_contacts, paced) = rollout(&out.join("best/q.bin"), "paced.mcap");
+    let (plain_contacts, plain) = rollout(&alone.join("q.bin"), "plain.mcap");
+    assert_eq!(paced.len(), plain.len());
+    let positions = |t: &[pedirl::trajectory::Trajectory]| -> Vec<Vec<[f64; 2]>> {
+        t.iter().map(|t| t.samples.iter().map(|s| s.position).collect()).collect()
+    };
+    assert_ne!(positions(&paced), positions(&plain), "contacts {paced_contacts} / {plain_contacts}");
+}
