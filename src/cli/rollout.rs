@@ -60,7 +60,7 @@ pub struct RolloutArgs {
 pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     super::check_output(&args.out, &[Some(&args.policy), args.scenario.as_deref(), args.starts.as_deref()])?;
     let scenario = super::load_scenario(args.scenario.as_deref())?;
-    let q = QFunction::load_fitting(&args.policy, &scenario.q_spec())?;
+    let (q, pace) = load_policy(&args.policy, &scenario)?;
     if !(args.temperature.is_finite() && args.temperature > 0.0) {
         anyhow::bail!("--temperature must be positive, got {}", args.temperature);
     }
@@ -92,7 +92,7 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
         }
         None => scenario.world(),
     };
-    let world = world.with_pace(saved_pace(&args.policy, &scenario)?.as_ref());
+    let world = world.with_pace(pace.as_ref());
     let mut env = pedirl::world::Env::new(&world);
     let mut recorder = EpisodeRecorder::full();
     let origin = args.policy.display().to_string();
@@ -145,13 +145,18 @@ pub fn run(args: RolloutArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The paces of a learned IRL policy saved with `policy` (`best/q.bin`
-/// beside `best/policy.json`); `None` for a Q-function on its own.
-fn saved_pace(policy: &std::path::Path, scenario: &pedirl::scenario::Scenario) -> anyhow::Result<Option<PaceModel>> {
+/// The Q-function at `policy`, fitting `scenario`, with the paces of a
+/// learned IRL policy saved with it (`best/q.bin` beside
+/// `best/policy.json`); no paces for a Q-function on its own.
+fn load_policy(
+    policy: &std::path::Path,
+    scenario: &pedirl::scenario::Scenario,
+) -> anyhow::Result<(QFunction, Option<PaceModel>)> {
     let dir = policy.parent().unwrap_or(std::path::Path::new("."));
     let is_learned = policy.file_name().is_some_and(|n| n == POLICY_Q_FILE) && dir.join(POLICY_FILE).is_file();
     if !is_learned {
-        return Ok(None);
+        return Ok((QFunction::load_fitting(policy, &scenario.q_spec())?, None));
     }
-    Ok(LearnedPolicy::load(dir, &scenario.q_spec())?.settings.pace)
+    let learned = LearnedPolicy::load(dir, &scenario.q_spec())?;
+    Ok((learned.q, learned.settings.pace))
 }

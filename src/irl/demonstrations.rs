@@ -1,11 +1,14 @@
 //! The demonstrations IRL learns from, as states replayed in the simulator.
 
+use std::borrow::Cow;
+
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
 use super::HoldOut;
 use crate::actions::Action;
+use crate::analysis::compare::Stats;
 use crate::demos::replay::ReplaySet;
 use crate::scenario::Scenario;
 use crate::seeds::mix64;
@@ -46,14 +49,9 @@ impl Demonstration {
     /// The walker's entry speed and pace (the median speed over the
     /// states visited); `None` without visited states.
     pub fn walk_pace(&self) -> Option<WalkPace> {
-        let mut speeds: Vec<f64> = self.visited.iter().map(|a| a.speed).collect();
-        if speeds.is_empty() {
-            return None;
-        }
-        speeds.sort_by(f64::total_cmp);
-        let mid = speeds.len() / 2;
-        let pace = if speeds.len().is_multiple_of(2) { (speeds[mid - 1] + speeds[mid]) / 2.0 } else { speeds[mid] };
-        Some(WalkPace { entry_speed: self.visited[0].speed, pace })
+        let entry_speed = self.visited.first()?.speed;
+        let pace = Stats::of(self.visited.iter().map(|a| a.speed))?.median;
+        Some(WalkPace { entry_speed, pace })
     }
 }
 
@@ -113,10 +111,10 @@ impl Demonstrations {
     /// These demonstrations as their walkers sense them against their own
     /// pace (see [`PaceModel`]): each state's speed scaled by the model's
     /// reference over the walk's pace (a walk without visited states keeps
-    /// its speeds); unchanged without a model.
-    pub fn sensed_by(&self, pace: Option<&PaceModel>) -> Self {
+    /// its speeds); these very demonstrations without a model.
+    pub fn sensed_by(&self, pace: Option<&PaceModel>) -> Cow<'_, Self> {
         let Some(pace) = pace else {
-            return self.clone();
+            return Cow::Borrowed(self);
         };
         let demos = self
             .demos
@@ -129,7 +127,7 @@ impl Demonstrations {
                 }
             })
             .collect();
-        Self { demos }
+        Cow::Owned(Self { demos })
     }
 
     /// Number of demonstrations.

@@ -47,14 +47,18 @@ impl IrlModel {
             return Err(IrlError::NoDemonstrations);
         }
         let pace = config.pace.then(|| PaceModel::fit(&demos.paces())).flatten();
+        let plain = demos;
+        let sensed = plain.sensed_by(pace.as_ref());
+        let demos: &Demonstrations = &sensed;
+        let all: Vec<StateVector> = demos.all_states().copied().collect();
         // The features keep the plain states' spread: sensing against a
         // pace moves the demonstrated speeds together, and normalised by
         // their narrower spread the RBFs would tell speeds apart more finely
         // than positions.
-        let normaliser = StateNormaliser::fit(&demos.all_states().copied().collect::<Vec<_>>());
-        let sensed = demos.sensed_by(pace.as_ref());
-        let demos = &sensed;
-        let all: Vec<StateVector> = demos.all_states().copied().collect();
+        let normaliser = match pace {
+            Some(_) => StateNormaliser::fit(&plain.all_states().copied().collect::<Vec<_>>()),
+            None => StateNormaliser::fit(&all),
+        };
         let prototypes = Prototypes::fit_normalised(&all, normaliser, &config.prototypes)?;
         let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();
         let features = RewardFeatures::new(prototypes, config.sigma, config.bias_feature)

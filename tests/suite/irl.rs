@@ -194,7 +194,7 @@ fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     // Every demonstrated state is sensed at the reference pace.
     let sensed = demos.sensed_by(Some(&pace));
     assert!(sensed.all_states().all(|s| (f64::from(s.speed()) - mean).abs() < 1e-5));
-    assert_eq!(demos.sensed_by(None), demos);
+    assert_eq!(*demos.sensed_by(None), demos);
     // Without paces, states keep their speeds and the model has none.
     let plain = IrlModel::fit(&demos, 0, &IrlConfig { pace: false, ..config.clone() }).expect("fits");
     assert_eq!(plain.pace, None);
