@@ -86,6 +86,13 @@ pub struct IrlConfig {
     /// their residuals. Off by default.
     #[serde(default)]
     pub pace: bool,
+    /// With `pace`: the walker's pace is also a state dimension of the
+    /// learned Q-function (tiled at the speed's width), beside the speed
+    /// sensed against it, so that walkers of different paces in one sensed
+    /// state can act differently; the reward does not see it. Off by
+    /// default.
+    #[serde(default)]
+    pub pace_dimension: bool,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -243,6 +250,7 @@ impl IrlConfig {
             contact_feature: false,
             speed_bands: 0,
             pace: false,
+            pace_dimension: false,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -301,6 +309,7 @@ impl IrlConfig {
             contact_feature: false,
             speed_bands: 0,
             pace: false,
+            pace_dimension: false,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -343,6 +352,9 @@ impl IrlConfig {
         }
         if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
             return bad(format!("wall_margin must be a positive distance in metres, got {}", self.wall_margin));
+        }
+        if self.pace_dimension && !self.pace {
+            return bad("pace_dimension needs pace = true: without paces there is none to sense".into());
         }
         if self.speed_bands == 1 {
             return bad("speed_bands must be 0 (none) or at least 2: a band is as wide as the bands' spacing".into());

@@ -111,7 +111,8 @@ impl Demonstrations {
     /// These demonstrations as their walkers sense them against their own
     /// pace (see [`PaceModel`]): each state's speed scaled by the model's
     /// reference over the walk's pace (a walk without visited states keeps
-    /// its speeds); these very demonstrations without a model.
+    /// its speeds, at the reference pace), the walk's pace appended when
+    /// it is a state dimension; these very demonstrations without a model.
     pub fn sensed_by(&self, pace: Option<&PaceModel>) -> Cow<'_, Self> {
         let Some(pace) = pace else {
             return Cow::Borrowed(self);
@@ -120,11 +121,17 @@ impl Demonstrations {
             .demos
             .iter()
             .map(|demo| {
-                let scale = demo.walk_pace().map_or(1.0, |w| pace.speed_scale(w.pace));
-                Demonstration {
-                    states: demo.states.iter().map(|s| s.with_speed_scaled(scale)).collect(),
-                    ..demo.clone()
-                }
+                let walk = demo.walk_pace().map_or(pace.reference, |w| w.pace);
+                let scale = pace.speed_scale(walk);
+                let sensed = |s: &StateVector| {
+                    let s = s.with_speed_scaled(scale);
+                    if pace.in_state {
+                        s.with_pace(walk)
+                    } else {
+                        s
+                    }
+                };
+                Demonstration { states: demo.states.iter().map(sensed).collect(), ..demo.clone() }
             })
             .collect();
         Cow::Owned(Self { demos })

@@ -329,7 +329,9 @@ impl RewardFeatures {
         }
         // The nearest wall's distance follows the own features; no sensed
         // wall is no wall near.
-        let nearest_wall = state.as_slice().get(OWN_FEATURES).copied();
+        // A walker's pace (after the walls, beyond the normaliser's
+        // dimensions) is no wall.
+        let nearest_wall = state.as_slice()[..dims.min(state.len())].get(OWN_FEATURES).copied();
         if let Some(margin) = self.wall_margin {
             let near = nearest_wall.map_or(0.0, |d| (1.0 - f64::from(d) / margin).max(0.0));
             f(self.wall_offset(), near);

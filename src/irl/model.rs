@@ -46,7 +46,11 @@ impl IrlModel {
         if demos.all_states().next().is_none() {
             return Err(IrlError::NoDemonstrations);
         }
-        let pace = config.pace.then(|| PaceModel::fit(&demos.paces())).flatten();
+        let pace = config
+            .pace
+            .then(|| PaceModel::fit(&demos.paces()))
+            .flatten()
+            .map(|p| p.sensed_in_state(config.pace_dimension));
         let plain = demos;
         let sensed = plain.sensed_by(pace.as_ref());
         let demos: &Demonstrations = &sensed;
@@ -154,10 +158,9 @@ impl LearnedPolicy {
     }
 
     /// Reads the policy saved in `dir`, checking that its Q-function fits
-    /// `spec`.
+    /// `spec` (for the walkers' paces it keeps, see
+    /// [`QFunctionSpec::for_pace`]).
     pub fn load(dir: &Path, spec: &QFunctionSpec) -> Result<Self, IrlRunError> {
-        let q_path = dir.join(POLICY_Q_FILE);
-        let q = QFunction::load_fitting(&q_path, spec)?;
         let path = dir.join(POLICY_FILE);
         let text = std::fs::read_to_string(&path).map_err(io_at(&path))?;
         let settings: PolicySettings = serde_json::from_str(&text).map_err(|e| IrlRunError::Parse {
@@ -179,6 +182,8 @@ impl LearnedPolicy {
                 message: "pace: paces must be positive and finite, the range ordered".into(),
             });
         }
+        let q_path = dir.join(POLICY_Q_FILE);
+        let q = QFunction::load_fitting(&q_path, &spec.clone().for_pace(settings.pace.as_ref()))?;
         Ok(Self { q, settings })
     }
 

@@ -318,13 +318,13 @@ pub fn run_irl_locked(
             }
             .into());
         }
-        q.check_fits(&q_spec, &checkpoint.q_path(next).display().to_string())?;
         (state, q, next as u32)
     } else {
         let model = IrlModel::fit(&fitted, held_out.len(), params)?;
         let json = serde_json::to_vec_pretty(&model).map_err(|e| io_at(&files.model())(std::io::Error::other(e)))?;
         write_bytes_atomically(&files.model(), &json).map_err(io_at(&files.model()))?;
         let theta = RewardWeights::zeros(model.features.len());
+        let q = QFunction::filled(&q_spec.clone().for_pace(model.pace.as_ref()), config.soft_q.initial_value());
         (
             IrlState {
                 config: config.clone(),
@@ -336,10 +336,15 @@ pub fn run_irl_locked(
                 demonstrations: Some(demos.fingerprint()),
                 stuck: Vec::new(),
             },
-            QFunction::filled(&q_spec, config.soft_q.initial_value()),
+            q,
             0,
         )
     };
+    // With the pace a state dimension, the learned Q-function has one more.
+    let q_spec = q_spec.for_pace(state.model.pace.as_ref());
+    if resume {
+        q.check_fits(&q_spec, &checkpoint.q_path(u64::from(first)).display().to_string())?;
+    }
     let started = Instant::now();
     let solver =
         SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };

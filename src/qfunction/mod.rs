@@ -13,7 +13,7 @@ pub use tiles::{TileCoder, MAX_TILINGS};
 
 pub use config::{FeatureWidths, TileCodingConfig};
 
-use crate::world::StateVector;
+use crate::world::{PaceModel, StateVector};
 
 /// A tile coder and the weight table it indexes.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,6 +49,18 @@ impl QFunctionSpec {
     ) -> Self {
         let coder = TileCoder::new(config.tilings, &config.widths_for(nearest_walls), config.table_rows as u32);
         Self { coder, table_rows: config.table_rows, scenario_fingerprint, scenario_name: scenario_name.to_string() }
+    }
+
+    /// This spec for walkers keeping `pace`: one more dimension, tiled at
+    /// the speed's width (paces are speeds), when the pace is a state
+    /// dimension ([`PaceModel::in_state`]); unchanged otherwise.
+    pub fn for_pace(mut self, pace: Option<&PaceModel>) -> Self {
+        if pace.is_some_and(|p| p.in_state) {
+            let mut widths = self.coder.widths().to_vec();
+            widths.push(widths.first().copied().unwrap_or(1.0));
+            self.coder = TileCoder::new(self.coder.tilings(), &widths, self.coder.rows());
+        }
+        self
     }
 }
 

@@ -322,8 +322,16 @@ pub(super) fn render(report: &Report<'_>) -> String {
             s,
             "Walkers keep a pace (`irl.pace`, docs/irl.md \"Tried: a pace per walker\"): each senses their speed times \
              {:.2} m/s (the mean demonstrated pace) over their own; simulated walkers draw theirs within {:.2}-{:.2} \
-             m/s, {line}.\n",
-            pace.reference, pace.range[0], pace.range[1]
+             m/s, {line}.{}\n",
+            pace.reference,
+            pace.range[0],
+            pace.range[1],
+            if pace.in_state {
+                " The learned Q-function also senses each walker's pace as a state dimension \
+                 (`irl.pace_dimension`)."
+            } else {
+                ""
+            }
         );
     }
     let _ = writeln!(s, "## Metrics\n");

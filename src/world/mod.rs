@@ -113,11 +113,11 @@ impl Env {
         let mut rng = Pcg64::seed_from_u64(seed);
         let agent = self.draw_start(&self.spec.start, &mut rng);
         // Drawn after the start, so worlds without paces draw as before.
-        let speed_scale = self.spec.pace.as_ref().map_or(1.0, |pace| {
+        let (speed_scale, sensed_pace) = self.spec.pace.as_ref().map_or((1.0, None), |pace| {
             let walker = pace.draw(agent.speed, rng.random::<f64>());
-            pace.speed_scale(walker)
+            (pace.speed_scale(walker), pace.in_state.then_some(walker))
         });
-        self.start_episode(agent, speed_scale)
+        self.start_episode(agent, speed_scale, sensed_pace)
     }
 
     fn draw_start(&self, start: &StartDistribution, rng: &mut Pcg64) -> AgentState {
@@ -154,15 +154,15 @@ impl Env {
     }
 
     /// Starts an episode from a given agent state (tests, replays), the
-    /// walker sensing their plain speed.
+    /// walker sensing their plain speed and no pace.
     pub fn reset_to(&mut self, agent: AgentState) -> StateVector {
-        self.start_episode(agent, 1.0)
+        self.start_episode(agent, 1.0, None)
     }
 
     /// Starts an episode from `agent`, the walker sensing their speed
-    /// times `speed_scale` (see [`PaceModel`]).
-    fn start_episode(&mut self, agent: AgentState, speed_scale: f64) -> StateVector {
-        self.sensor.set_speed_scale(speed_scale);
+    /// times `speed_scale` and, if given, their pace (see [`PaceModel`]).
+    fn start_episode(&mut self, agent: AgentState, speed_scale: f64, pace: Option<f64>) -> StateVector {
+        self.sensor.set_pace(speed_scale, pace);
         self.physics.reset(agent.position);
         self.agent = agent;
         self.steps = 0;

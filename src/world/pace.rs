@@ -39,6 +39,12 @@ pub struct PaceModel {
     /// Slowest and fastest demonstrated entry speed, m/s: the line is not
     /// extended past them.
     pub entry_range: [f64; 2],
+    /// The walker also senses their pace (m/s) as a state dimension of the
+    /// learned Q-function, after the walls, so that slow and fast walkers
+    /// in one sensed state can act differently (the reward does not see
+    /// it). Off unless `irl.pace_dimension`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub in_state: bool,
 }
 
 /// How many standard errors the line's slope must lie from 0 to be kept
@@ -88,7 +94,15 @@ impl PaceModel {
             residuals,
             range: span(|w| w.pace),
             entry_range: span(|w| w.entry_speed),
+            in_state: false,
         })
+    }
+
+    /// This model with the pace sensed as a state dimension (`true`) or
+    /// not (see [`Self::in_state`]).
+    pub fn sensed_in_state(mut self, in_state: bool) -> Self {
+        self.in_state = in_state;
+        self
     }
 
     /// The pace of a walker entering at `entry_speed`: the line (at the

@@ -43,6 +43,9 @@ pub struct Sensor {
     // What the sensed speed is multiplied by: the walker's reference pace
     // over their own (1 without paces).
     speed_scale: f64,
+    // The walker's pace, appended to the state when it is a state
+    // dimension.
+    pace: Option<f64>,
 }
 
 impl Sensor {
@@ -67,6 +70,7 @@ impl Sensor {
             clearance: f64::INFINITY,
             goal_paths: None,
             speed_scale: 1.0,
+            pace: None,
         }
     }
 
@@ -88,11 +92,12 @@ impl Sensor {
         (dy.atan2(dx), dx.hypot(dy))
     }
 
-    /// Senses speeds multiplied by `scale` from now on (a walker's
-    /// reference pace over their own; see
-    /// [`PaceModel`](super::PaceModel)).
-    pub fn set_speed_scale(&mut self, scale: f64) {
-        self.speed_scale = scale;
+    /// Senses speeds multiplied by `speed_scale` from now on (a walker's
+    /// reference pace over their own), and appends `pace` (m/s) to every
+    /// state when it is `Some` (see [`PaceModel`](super::PaceModel)).
+    pub fn set_pace(&mut self, speed_scale: f64, pace: Option<f64>) {
+        self.speed_scale = speed_scale;
+        self.pace = pace;
     }
 
     /// Number of walls reported.
@@ -144,7 +149,8 @@ impl Sensor {
     }
 
     /// The state vector: speed (times the speed scale), heading relative
-    /// to the goal line, goal distance, then (distance, angle) of each of the k nearest walls.
+    /// to the goal line, goal distance, then (distance, angle) of each of
+    /// the k nearest walls, and the walker's pace if it is sensed.
     pub fn observe(&mut self, agent: &AgentState) -> StateVector {
         let (goal_direction, goal_distance) = self.goal_frame(agent.position);
         let goal_angle = wrap_angle(agent.heading - goal_direction);
@@ -154,7 +160,10 @@ impl Sensor {
             // feature a pedestrian perceives.
             state.push_wall(r.distance.max(0.0), r.angle);
         }
-        state
+        match self.pace {
+            Some(pace) => state.with_pace(pace),
+            None => state,
+        }
     }
 
     /// Edge-to-surface distance of the nearest wall at the last reading

@@ -6,8 +6,11 @@ use serde::{Deserialize, Serialize};
 pub const MAX_SENSED_WALLS: usize = 8;
 /// Features before the wall pairs: speed, goal angle, goal distance.
 pub const OWN_FEATURES: usize = 3;
-/// Longest state vector.
-pub const MAX_STATE_LEN: usize = OWN_FEATURES + 2 * MAX_SENSED_WALLS;
+/// Longest state vector of the agent's own features and the walls.
+const MAX_WALLS_END: usize = OWN_FEATURES + 2 * MAX_SENSED_WALLS;
+/// Longest state vector: the walls, then a walker's pace when the
+/// learned Q-function senses it (see [`PaceModel`](super::PaceModel)).
+pub const MAX_STATE_LEN: usize = MAX_WALLS_END + 1;
 
 /// State vector length for `nearest_walls` sensed walls.
 pub fn state_len(nearest_walls: usize) -> usize {
@@ -36,7 +39,8 @@ impl AgentState {
 /// learning never allocate per step.
 ///
 /// Layout: `[speed, goal_angle, goal_distance, wall_distance_1,
-/// wall_angle_1, ..., wall_distance_k, wall_angle_k]`, nearest wall first.
+/// wall_angle_1, ..., wall_distance_k, wall_angle_k]`, nearest wall first;
+/// a walker who senses their pace as a state dimension appends it last.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StateVector {
     values: [f32; MAX_STATE_LEN],
@@ -57,7 +61,7 @@ impl StateVector {
     /// if the length is not `3 + 2k` with k in 0..=MAX_SENSED_WALLS.
     pub fn from_slice(values: &[f32]) -> Option<Self> {
         if values.len() < OWN_FEATURES
-            || values.len() > MAX_STATE_LEN
+            || values.len() > MAX_WALLS_END
             || !(values.len() - OWN_FEATURES).is_multiple_of(2)
         {
             return None;
@@ -69,7 +73,7 @@ impl StateVector {
 
     /// Appends one sensed wall; ignored past MAX_SENSED_WALLS.
     pub fn push_wall(&mut self, distance: f64, angle: f64) {
-        if self.len + 2 <= MAX_STATE_LEN {
+        if self.len + 2 <= MAX_WALLS_END {
             self.values[self.len] = distance as f32;
             self.values[self.len + 1] = angle as f32;
             self.len += 2;
@@ -90,6 +94,17 @@ impl StateVector {
     /// their speed against their pace; see [`PaceModel`](super::PaceModel)).
     pub fn with_speed_scaled(mut self, scale: f64) -> Self {
         self.values[0] = (f64::from(self.values[0]) * scale) as f32;
+        self
+    }
+
+    /// This state with the walker's pace (m/s) appended as its last
+    /// dimension, after the walls (see
+    /// [`PaceModel::in_state`](super::PaceModel::in_state)).
+    pub fn with_pace(mut self, pace: f64) -> Self {
+        if self.len < MAX_STATE_LEN {
+            self.values[self.len] = pace as f32;
+            self.len += 1;
+        }
         self
     }
 
@@ -122,4 +137,27 @@ pub fn feature_names(nearest_walls: usize) -> Vec<String> {
         names.push(format!("wall{i}_angle"));
     }
     names
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pace_follows_the_walls_and_is_not_read_back_as_a_plain_state() {
+        let mut state = StateVector::new(1.0, 0.25, 3.0);
+        state.push_wall(0.5, -0.5);
+        let paced = state.with_pace(1.25);
+        assert_eq!(paced.as_slice(), &[1.0, 0.25, 3.0, 0.5, -0.5, 1.25]);
+        // Files hold plain states: 3 + 2k values.
+        assert_eq!(StateVector::from_slice(state.as_slice()), Some(state));
+        assert_eq!(StateVector::from_slice(paced.as_slice()), None);
+        // The longest state: every wall and the pace; no wall past them.
+        let mut full = StateVector::new(1.0, 0.0, 3.0);
+        for _ in 0..=MAX_SENSED_WALLS {
+            full.push_wall(0.5, 0.0);
+        }
+        assert_eq!(full.len(), state_len(MAX_SENSED_WALLS));
+        assert_eq!(full.with_pace(1.0).len(), MAX_STATE_LEN);
+    }
 }

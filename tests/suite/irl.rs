@@ -9,7 +9,7 @@ use pedirl::irl::{
     RewardFeatures, ACTION_FEATURES,
 };
 use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, IrlRunError};
-use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE};
+use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
 use pedirl::world::{AgentState, Env, PaceModel, Sensor, StateVector, WalkPace};
@@ -213,6 +213,76 @@ fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     let step = paced.step(Action::from_index(40).unwrap());
     assert!((f64::from(step.state.speed()) - paced.agent().speed * mean / 1.2).abs() < 1e-5);
     assert!((f64::from(paced.reset_to(start).speed()) - 1.2).abs() < 1e-6);
+}
+
+/// With `irl.pace_dimension` the walker's pace is the state's last value:
+/// the demonstrations carry their walk's, a simulated walker the one drawn,
+/// the learned Q-function tiles one more dimension than the baseline's and
+/// loads back with the policy's paces; the reward's prototypes do not see it.
+#[test]
+fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
+    let scenario = common::open_room();
+    let config = IrlConfig {
+        pace: true,
+        pace_dimension: true,
+        prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
+        ..small_config()
+    };
+    let speed_of = |k: usize| 0.9 + 0.15 * k as f64;
+    let demos = straight_demos_at(&scenario, 6, speed_of);
+    let model = IrlModel::fit(&demos, 0, &config).expect("fits");
+    let pace = model.pace.clone().expect("the walkers keep paces");
+    assert!(pace.in_state);
+    let plain_len = scenario.state_len();
+    assert!(model.features.prototypes.centres.iter().all(|c| c.len() == plain_len));
+    // Each demonstration ends its states with its own pace.
+    let sensed = demos.sensed_by(Some(&pace));
+    for (k, demo) in sensed.demos.iter().enumerate() {
+        for s in &demo.states {
+            assert_eq!(s.len(), plain_len + 1);
+            assert!((f64::from(s.as_slice()[plain_len]) - speed_of(k)).abs() < 1e-5, "{s:?}");
+        }
+    }
+    // The same prototypes and f_demo as with the pace sensed in the speed alone.
+    let speed_only = IrlModel::fit(&demos, 0, &IrlConfig { pace_dimension: false, ..config.clone() }).expect("fits");
+    assert_eq!(speed_only.features, model.features);
+    assert_eq!(speed_only.f_demo, model.f_demo);
+
+    // A simulated walker entering at 1.2 m/s senses the pace 1.2 last.
+    let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.0 };
+    let world = scenario.world().starting_from(&[start]).with_pace(Some(&pace));
+    let mut env = Env::new(&world);
+    let state = env.reset(7);
+    assert_eq!(state.len(), plain_len + 1);
+    assert!((f64::from(state.as_slice()[plain_len]) - 1.2).abs() < 1e-6, "{state:?}");
+    let step = env.step(Action::from_index(40).unwrap());
+    assert!((f64::from(step.state.as_slice()[plain_len]) - 1.2).abs() < 1e-6);
+    assert_eq!(env.reset_to(start).len(), plain_len);
+
+    // The learned Q-function has one more dimension, at the speed's width.
+    let spec = scenario.q_spec().for_pace(Some(&pace));
+    let widths = spec.coder.widths();
+    assert_eq!(widths.len(), plain_len + 1);
+    assert_eq!(widths[plain_len], widths[0]);
+    assert_eq!(scenario.q_spec().for_pace(Some(&pace.clone().sensed_in_state(false))), scenario.q_spec());
+    // Walkers of different paces in one sensed state read different values.
+    let mut q = QFunction::new(&spec);
+    let slow = StateVector::new(1.0, 0.0, 3.0).with_pace(0.9);
+    let fast = StateVector::new(1.0, 0.0, 3.0).with_pace(1.65);
+    let mut tiles = Vec::new();
+    q.tiles_into(&slow, &mut tiles);
+    q.table_mut().add(&tiles, 0, 1.0);
+    assert!(q.action_values(&slow)[0] > q.action_values(&fast)[0] + 0.5);
+    // It loads back with the policy's paces, and not as the baseline's.
+    let dir = tempfile::tempdir().unwrap();
+    let settings = PolicySettings { iteration: 1, temperature: 1.0, pace: Some(pace) };
+    LearnedPolicy::save(dir.path(), &q, &settings).unwrap();
+    let loaded = LearnedPolicy::load(dir.path(), &scenario.q_spec()).expect("loads with its paces");
+    assert_eq!(loaded.q, q);
+    assert!(QFunction::load_fitting(&dir.path().join(POLICY_Q_FILE), &scenario.q_spec()).is_err());
+    // A pace dimension without paces is refused.
+    let err = IrlConfig { pace: false, ..config }.validate().unwrap_err().to_string();
+    assert!(err.contains("pace_dimension"), "{err}");
 }
 
 /// A learned policy keeps its walkers' paces in `best/policy.json`, and a

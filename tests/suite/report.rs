@@ -342,3 +342,45 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     };
     assert_ne!(positions(&paced), positions(&plain), "contacts {paced_contacts} / {plain_contacts}");
 }
+
+/// With `irl.pace_dimension` the saved policy's paces say so, the report
+/// too, and `pedirl rollout` of its `best/q.bin` senses the pace (the same
+/// Q-function away from its `policy.json` is refused: it tiles one more
+/// dimension than the scenario's states).
+#[test]
+fn a_study_with_a_pace_dimension_rolls_out_with_it_and_only_with_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    pedirl()
+        .arg("run")
+        .args(TINY_STUDY)
+        .args(["--set", "irl.pace=true", "--set", "irl.pace_dimension=true", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let policy: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best/policy.json")).unwrap()).unwrap();
+    assert_eq!(policy["pace"]["in_state"], serde_json::Value::Bool(true), "{policy}");
+    let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    assert!(report.contains("(`irl.pace_dimension`)"), "{report}");
+    pedirl()
+        .args(["rollout", "--kind", "soft", "--episodes", "5", "--policy"])
+        .arg(out.join("best/q.bin"))
+        .arg("--out")
+        .arg(dir.path().join("paced.mcap"))
+        .assert()
+        .success();
+    let alone = dir.path().join("alone");
+    std::fs::create_dir(&alone).unwrap();
+    std::fs::copy(out.join("best/q.bin"), alone.join("q.bin")).unwrap();
+    let refused = pedirl()
+        .args(["rollout", "--kind", "soft", "--episodes", "5", "--policy"])
+        .arg(alone.join("q.bin"))
+        .arg("--out")
+        .arg(dir.path().join("plain.mcap"))
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&refused.get_output().stderr).to_string();
+    assert!(err.contains("q.bin") && err.contains("tile coding"), "{err}");
+    assert!(!dir.path().join("plain.mcap").exists(), "nothing written for a refused policy");
+}
