@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::prototypes::PrototypeConfig;
 use super::IrlError;
 use crate::learners::{ConvergenceRule, SoftQConfig};
+use crate::world::PaceSensing;
 
 /// Settings of an IRL run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -86,13 +87,13 @@ pub struct IrlConfig {
     /// their residuals. Off by default.
     #[serde(default)]
     pub pace: bool,
-    /// With `pace`: the walker's pace is also a state dimension of the
-    /// learned Q-function (tiled at the speed's width), beside the speed
-    /// sensed against it, so that walkers of different paces in one sensed
-    /// state can act differently; the reward does not see it. Off by
-    /// default.
+    /// With `pace`: how walkers sense it (see [`PaceSensing`]): their
+    /// speed against it (`speed`, the default), also as a state dimension
+    /// of the learned Q-function (`speed_and_dimension`, tiled at the
+    /// speed's width), or their plain speed and the pace as a dimension of
+    /// both the reward's prototypes and the Q-function (`dimension`).
     #[serde(default)]
-    pub pace_dimension: bool,
+    pub pace_sensing: PaceSensing,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -250,7 +251,7 @@ impl IrlConfig {
             contact_feature: false,
             speed_bands: 0,
             pace: false,
-            pace_dimension: false,
+            pace_sensing: PaceSensing::Speed,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -309,7 +310,7 @@ impl IrlConfig {
             contact_feature: false,
             speed_bands: 0,
             pace: false,
-            pace_dimension: false,
+            pace_sensing: PaceSensing::Speed,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -353,8 +354,8 @@ impl IrlConfig {
         if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
             return bad(format!("wall_margin must be a positive distance in metres, got {}", self.wall_margin));
         }
-        if self.pace_dimension && !self.pace {
-            return bad("pace_dimension needs pace = true: without paces there is none to sense".into());
+        if !self.pace_sensing.is_speed() && !self.pace {
+            return bad("pace_sensing needs pace = true: without paces there is none to sense".into());
         }
         if self.speed_bands == 1 {
             return bad("speed_bands must be 0 (none) or at least 2: a band is as wide as the bands' spacing".into());

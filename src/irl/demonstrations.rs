@@ -111,8 +111,9 @@ impl Demonstrations {
     /// These demonstrations as their walkers sense them against their own
     /// pace (see [`PaceModel`]): each state's speed scaled by the model's
     /// reference over the walk's pace (a walk without visited states keeps
-    /// its speeds, at the reference pace), the walk's pace appended when
-    /// it is a state dimension; these very demonstrations without a model.
+    /// its speeds, at the reference pace; no scaling when walkers sense
+    /// their plain speed), the walk's pace appended when it is a state
+    /// dimension; these very demonstrations without a model.
     pub fn sensed_by(&self, pace: Option<&PaceModel>) -> Cow<'_, Self> {
         let Some(pace) = pace else {
             return Cow::Borrowed(self);
@@ -125,7 +126,7 @@ impl Demonstrations {
                 let scale = pace.speed_scale(walk);
                 let sensed = |s: &StateVector| {
                     let s = s.with_speed_scaled(scale);
-                    if pace.in_state {
+                    if pace.in_state() {
                         s.with_pace(walk)
                     } else {
                         s

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::prototypes::Prototypes;
 use crate::actions::{Action, HEADING_CHANGES, SPEED_CHANGES};
 use crate::learners::Reward;
-use crate::world::state::{StateVector, MAX_STATE_LEN, OWN_FEATURES};
+use crate::world::state::{StateVector, MAX_STATE_LEN};
 
 /// Number of action features: one indicator per speed change and one per
 /// heading change other than "no change" (keeping speed and heading is the
@@ -329,9 +329,7 @@ impl RewardFeatures {
         }
         // The nearest wall's distance follows the own features; no sensed
         // wall is no wall near.
-        // A walker's pace (after the walls, beyond the normaliser's
-        // dimensions) is no wall.
-        let nearest_wall = state.as_slice()[..dims.min(state.len())].get(OWN_FEATURES).copied();
+        let nearest_wall = state.nearest_wall_distance();
         if let Some(margin) = self.wall_margin {
             let near = nearest_wall.map_or(0.0, |d| (1.0 - f64::from(d) / margin).max(0.0));
             f(self.wall_offset(), near);

@@ -46,11 +46,8 @@ impl IrlModel {
         if demos.all_states().next().is_none() {
             return Err(IrlError::NoDemonstrations);
         }
-        let pace = config
-            .pace
-            .then(|| PaceModel::fit(&demos.paces()))
-            .flatten()
-            .map(|p| p.sensed_in_state(config.pace_dimension));
+        let pace =
+            config.pace.then(|| PaceModel::fit(&demos.paces())).flatten().map(|p| p.sensed_as(config.pace_sensing));
         let plain = demos;
         let sensed = plain.sensed_by(pace.as_ref());
         let demos: &Demonstrations = &sensed;
@@ -59,9 +56,10 @@ impl IrlModel {
         // pace moves the demonstrated speeds together, and normalised by
         // their narrower spread the RBFs would tell speeds apart more finely
         // than positions.
-        let normaliser = match pace {
-            Some(_) => StateNormaliser::fit(&plain.all_states().copied().collect::<Vec<_>>()),
-            None => StateNormaliser::fit(&all),
+        // A pace the reward sees is one more normalised dimension.
+        let normaliser = match &pace {
+            Some(p) if !p.in_reward() => StateNormaliser::fit(&plain.all_states().copied().collect::<Vec<_>>()),
+            _ => StateNormaliser::fit(&all),
         };
         let prototypes = Prototypes::fit_normalised(&all, normaliser, &config.prototypes)?;
         let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();

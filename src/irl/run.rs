@@ -37,7 +37,7 @@ use crate::store::atomic::write_bytes_atomically;
 use crate::store::checkpoint::{Checkpoint, CheckpointError};
 use crate::store::lock::{DirLock, LockError};
 use crate::store::run_dir::{RunDir, RunFile};
-use crate::world::{AgentState, Env};
+use crate::world::{AgentState, Env, PaceModel};
 
 /// Version of the IRL checkpoint state.
 const CHECKPOINT_VERSION: u32 = 1;
@@ -112,6 +112,8 @@ impl IrlState {
     /// hand-edited file would otherwise fail later, or index out of
     /// bounds).
     fn checked(self, step: u64, state_len: usize) -> Result<Self, String> {
+        // A pace the reward sees is one more dimension of its states.
+        let state_len = state_len + usize::from(self.model.pace.as_ref().is_some_and(PaceModel::in_reward));
         let features = &self.model.features;
         let normaliser = &features.prototypes.normaliser;
         let n = features.len();

@@ -55,7 +55,7 @@ impl QFunctionSpec {
     /// the speed's width (paces are speeds), when the pace is a state
     /// dimension ([`PaceModel::in_state`]); unchanged otherwise.
     pub fn for_pace(mut self, pace: Option<&PaceModel>) -> Self {
-        if pace.is_some_and(|p| p.in_state) {
+        if pace.is_some_and(PaceModel::in_state) {
             let mut widths = self.coder.widths().to_vec();
             widths.push(widths.first().copied().unwrap_or(1.0));
             self.coder = TileCoder::new(self.coder.tilings(), &widths, self.coder.rows());

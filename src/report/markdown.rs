@@ -6,6 +6,7 @@ use super::figures::{in_demo_units, other_features};
 use super::reward_map::map_speed;
 use super::{Report, TraceKind};
 use crate::analysis::compare::{PathComparison, Stats};
+use crate::world::PaceSensing;
 
 /// A metric for a table: four decimals, or scientific notation for the
 /// small values Procrustes disparities often are (which four decimals
@@ -318,20 +319,25 @@ pub(super) fn render(report: &Report<'_>) -> String {
         } else {
             format!("{} m/s of pace per m/s of entry speed, plus a demonstrated residual", number(pace.slope))
         };
+        let sensing = match pace.sensing {
+            PaceSensing::Speed => format!(
+                "each senses their speed times {:.2} m/s (the mean demonstrated pace) over their own",
+                pace.reference
+            ),
+            PaceSensing::SpeedAndDimension => format!(
+                "each senses their speed times {:.2} m/s (the mean demonstrated pace) over their own, and the \
+                 learned Q-function their pace as a state dimension (`irl.pace_sensing = \"speed_and_dimension\"`)",
+                pace.reference
+            ),
+            PaceSensing::Dimension => "each senses their plain speed and their pace as a state dimension of the \
+                                       reward and the Q-function (`irl.pace_sensing = \"dimension\"`)"
+                .to_string(),
+        };
         let _ = writeln!(
             s,
-            "Walkers keep a pace (`irl.pace`, docs/irl.md \"Tried: a pace per walker\"): each senses their speed times \
-             {:.2} m/s (the mean demonstrated pace) over their own; simulated walkers draw theirs within {:.2}-{:.2} \
-             m/s, {line}.{}\n",
-            pace.reference,
-            pace.range[0],
-            pace.range[1],
-            if pace.in_state {
-                " The learned Q-function also senses each walker's pace as a state dimension \
-                 (`irl.pace_dimension`)."
-            } else {
-                ""
-            }
+            "Walkers keep a pace (`irl.pace`, docs/irl.md \"Tried: a pace per walker\"): {sensing}; simulated walkers \
+             draw theirs within {:.2}-{:.2} m/s, {line}.\n",
+            pace.range[0], pace.range[1]
         );
     }
     let _ = writeln!(s, "## Metrics\n");

@@ -10,7 +10,7 @@ pub mod state;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
-pub use pace::{PaceModel, WalkPace};
+pub use pace::{PaceModel, PaceSensing, WalkPace};
 pub use physics::{Physics, PhysicsStep};
 pub use sensing::{Sensor, WallReading};
 pub use spec::WorldSpec;
@@ -115,7 +115,7 @@ impl Env {
         // Drawn after the start, so worlds without paces draw as before.
         let (speed_scale, sensed_pace) = self.spec.pace.as_ref().map_or((1.0, None), |pace| {
             let walker = pace.draw(agent.speed, rng.random::<f64>());
-            (pace.speed_scale(walker), pace.in_state.then_some(walker))
+            (pace.speed_scale(walker), pace.in_state().then_some(walker))
         });
         self.start_episode(agent, speed_scale, sensed_pace)
     }

@@ -39,12 +39,35 @@ pub struct PaceModel {
     /// Slowest and fastest demonstrated entry speed, m/s: the line is not
     /// extended past them.
     pub entry_range: [f64; 2],
-    /// The walker also senses their pace (m/s) as a state dimension of the
-    /// learned Q-function, after the walls, so that slow and fast walkers
-    /// in one sensed state can act differently (the reward does not see
-    /// it). Off unless `irl.pace_dimension`.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub in_state: bool,
+    /// How a walker senses their pace (`irl.pace_sensing`).
+    #[serde(default, skip_serializing_if = "PaceSensing::is_speed")]
+    pub sensing: PaceSensing,
+}
+
+/// How a walker senses their pace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PaceSensing {
+    /// Their speed against it (`speed * reference / pace`), so that one
+    /// reward and Q-function serve slow and fast walkers alike.
+    #[default]
+    Speed,
+    /// Their speed against it, and the pace (m/s) as a state dimension of
+    /// the learned Q-function after the walls, so that walkers of different
+    /// paces in one sensed state can act differently; the reward does not
+    /// see it.
+    SpeedAndDimension,
+    /// Their plain speed, and the pace (m/s) as a state dimension that
+    /// both the reward's prototypes and the Q-function see: the reward can
+    /// tell what speed a walker of each pace keeps where.
+    Dimension,
+}
+
+impl PaceSensing {
+    /// True for [`PaceSensing::Speed`], the default.
+    pub fn is_speed(&self) -> bool {
+        *self == Self::Speed
+    }
 }
 
 /// How many standard errors the line's slope must lie from 0 to be kept
@@ -94,15 +117,24 @@ impl PaceModel {
             residuals,
             range: span(|w| w.pace),
             entry_range: span(|w| w.entry_speed),
-            in_state: false,
+            sensing: PaceSensing::Speed,
         })
     }
 
-    /// This model with the pace sensed as a state dimension (`true`) or
-    /// not (see [`Self::in_state`]).
-    pub fn sensed_in_state(mut self, in_state: bool) -> Self {
-        self.in_state = in_state;
+    /// This model with its walkers sensing their pace as `sensing` says.
+    pub fn sensed_as(mut self, sensing: PaceSensing) -> Self {
+        self.sensing = sensing;
         self
+    }
+
+    /// Whether the pace is a state dimension (after the walls).
+    pub fn in_state(&self) -> bool {
+        self.sensing != PaceSensing::Speed
+    }
+
+    /// Whether the reward's prototypes see the pace dimension.
+    pub fn in_reward(&self) -> bool {
+        self.sensing == PaceSensing::Dimension
     }
 
     /// The pace of a walker entering at `entry_speed`: the line (at the
@@ -117,9 +149,10 @@ impl PaceModel {
         (self.intercept + self.slope * entry + residual).clamp(self.range[0], self.range[1])
     }
 
-    /// What a walker of `pace` multiplies their speed by to sense it.
+    /// What a walker of `pace` multiplies their speed by to sense it (1
+    /// when they sense their plain speed).
     pub fn speed_scale(&self, pace: f64) -> f64 {
-        if pace > 0.0 {
+        if pace > 0.0 && self.sensing != PaceSensing::Dimension {
             self.reference / pace
         } else {
             1.0

@@ -45,6 +45,8 @@ impl AgentState {
 pub struct StateVector {
     values: [f32; MAX_STATE_LEN],
     len: usize,
+    // Whether the last value is a walker's pace rather than a wall's.
+    paced: bool,
 }
 
 impl StateVector {
@@ -54,7 +56,7 @@ impl StateVector {
         values[0] = speed as f32;
         values[1] = goal_angle as f32;
         values[2] = goal_distance as f32;
-        Self { values, len: OWN_FEATURES }
+        Self { values, len: OWN_FEATURES, paced: false }
     }
 
     /// Builds a vector from raw values (e.g. read back from a file); `None`
@@ -68,12 +70,12 @@ impl StateVector {
         }
         let mut v = [0.0; MAX_STATE_LEN];
         v[..values.len()].copy_from_slice(values);
-        Some(Self { values: v, len: values.len() })
+        Some(Self { values: v, len: values.len(), paced: false })
     }
 
     /// Appends one sensed wall; ignored past MAX_SENSED_WALLS.
     pub fn push_wall(&mut self, distance: f64, angle: f64) {
-        if self.len + 2 <= MAX_WALLS_END {
+        if !self.paced && self.len + 2 <= MAX_WALLS_END {
             self.values[self.len] = distance as f32;
             self.values[self.len + 1] = angle as f32;
             self.len += 2;
@@ -99,13 +101,20 @@ impl StateVector {
 
     /// This state with the walker's pace (m/s) appended as its last
     /// dimension, after the walls (see
-    /// [`PaceModel::in_state`](super::PaceModel::in_state)).
+    /// [`PaceSensing`](super::PaceSensing)).
     pub fn with_pace(mut self, pace: f64) -> Self {
-        if self.len < MAX_STATE_LEN {
+        if !self.paced && self.len < MAX_STATE_LEN {
             self.values[self.len] = pace as f32;
             self.len += 1;
+            self.paced = true;
         }
         self
+    }
+
+    /// Distance to the nearest sensed wall, metres (`None` without walls).
+    pub fn nearest_wall_distance(&self) -> Option<f32> {
+        let walls_end = self.len - usize::from(self.paced);
+        (walls_end > OWN_FEATURES).then(|| self.values[OWN_FEATURES])
     }
 
     /// Heading relative to the goal line, radians.
@@ -149,6 +158,8 @@ mod tests {
         state.push_wall(0.5, -0.5);
         let paced = state.with_pace(1.25);
         assert_eq!(paced.as_slice(), &[1.0, 0.25, 3.0, 0.5, -0.5, 1.25]);
+        assert_eq!(paced.nearest_wall_distance(), Some(0.5));
+        assert_eq!(StateVector::new(1.0, 0.0, 3.0).with_pace(1.25).nearest_wall_distance(), None);
         // Files hold plain states: 3 + 2k values.
         assert_eq!(StateVector::from_slice(state.as_slice()), Some(state));
         assert_eq!(StateVector::from_slice(paced.as_slice()), None);

@@ -12,7 +12,7 @@ use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, Ir
 use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
-use pedirl::world::{AgentState, Env, PaceModel, Sensor, StateVector, WalkPace};
+use pedirl::world::{AgentState, Env, PaceModel, PaceSensing, Sensor, StateVector, WalkPace};
 
 /// Straight walks from near the start to the goal at 1.2 m/s, sensed in
 /// the scenario: stand-ins for replayed demonstrations.
@@ -215,16 +215,17 @@ fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     assert!((f64::from(paced.reset_to(start).speed()) - 1.2).abs() < 1e-6);
 }
 
-/// With `irl.pace_dimension` the walker's pace is the state's last value:
-/// the demonstrations carry their walk's, a simulated walker the one drawn,
-/// the learned Q-function tiles one more dimension than the baseline's and
-/// loads back with the policy's paces; the reward's prototypes do not see it.
+/// With a pace dimension the walker's pace is the state's last value: the
+/// demonstrations carry their walk's, a simulated walker the one drawn, the
+/// learned Q-function tiles one more dimension than the baseline's and
+/// loads back with the policy's paces; the reward's prototypes see it only
+/// with `dimension` sensing, where speeds are sensed plainly.
 #[test]
 fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     let scenario = common::open_room();
     let config = IrlConfig {
         pace: true,
-        pace_dimension: true,
+        pace_sensing: PaceSensing::SpeedAndDimension,
         prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
         ..small_config()
     };
@@ -232,21 +233,33 @@ fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     let demos = straight_demos_at(&scenario, 6, speed_of);
     let model = IrlModel::fit(&demos, 0, &config).expect("fits");
     let pace = model.pace.clone().expect("the walkers keep paces");
-    assert!(pace.in_state);
+    assert!(pace.in_state() && !pace.in_reward());
     let plain_len = scenario.state_len();
     assert!(model.features.prototypes.centres.iter().all(|c| c.len() == plain_len));
     // Each demonstration ends its states with its own pace.
+    let mean = (0..6).map(speed_of).sum::<f64>() / 6.0;
     let sensed = demos.sensed_by(Some(&pace));
     for (k, demo) in sensed.demos.iter().enumerate() {
         for s in &demo.states {
             assert_eq!(s.len(), plain_len + 1);
             assert!((f64::from(s.as_slice()[plain_len]) - speed_of(k)).abs() < 1e-5, "{s:?}");
+            assert!((f64::from(s.speed()) - mean).abs() < 1e-5, "{s:?}");
         }
     }
     // The same prototypes and f_demo as with the pace sensed in the speed alone.
-    let speed_only = IrlModel::fit(&demos, 0, &IrlConfig { pace_dimension: false, ..config.clone() }).expect("fits");
+    let speed_only =
+        IrlModel::fit(&demos, 0, &IrlConfig { pace_sensing: PaceSensing::Speed, ..config.clone() }).expect("fits");
     assert_eq!(speed_only.features, model.features);
     assert_eq!(speed_only.f_demo, model.f_demo);
+    // Sensing plainly, the reward's prototypes see the pace too.
+    let in_reward =
+        IrlModel::fit(&demos, 0, &IrlConfig { pace_sensing: PaceSensing::Dimension, ..config.clone() }).expect("fits");
+    let reward_pace = in_reward.pace.clone().unwrap();
+    assert!(reward_pace.in_reward());
+    assert!(in_reward.features.prototypes.centres.iter().all(|c| c.len() == plain_len + 1));
+    for (k, demo) in demos.sensed_by(Some(&reward_pace)).demos.iter().enumerate() {
+        assert!(demo.states.iter().all(|s| (f64::from(s.speed()) - speed_of(k)).abs() < 1e-5));
+    }
 
     // A simulated walker entering at 1.2 m/s senses the pace 1.2 last.
     let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.0 };
@@ -264,7 +277,7 @@ fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     let widths = spec.coder.widths();
     assert_eq!(widths.len(), plain_len + 1);
     assert_eq!(widths[plain_len], widths[0]);
-    assert_eq!(scenario.q_spec().for_pace(Some(&pace.clone().sensed_in_state(false))), scenario.q_spec());
+    assert_eq!(scenario.q_spec().for_pace(Some(&pace.clone().sensed_as(PaceSensing::Speed))), scenario.q_spec());
     // Walkers of different paces in one sensed state read different values.
     let mut q = QFunction::new(&spec);
     let slow = StateVector::new(1.0, 0.0, 3.0).with_pace(0.9);
@@ -280,9 +293,9 @@ fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     let loaded = LearnedPolicy::load(dir.path(), &scenario.q_spec()).expect("loads with its paces");
     assert_eq!(loaded.q, q);
     assert!(QFunction::load_fitting(&dir.path().join(POLICY_Q_FILE), &scenario.q_spec()).is_err());
-    // A pace dimension without paces is refused.
+    // Sensing a pace without paces is refused.
     let err = IrlConfig { pace: false, ..config }.validate().unwrap_err().to_string();
-    assert!(err.contains("pace_dimension"), "{err}");
+    assert!(err.contains("pace_sensing"), "{err}");
 }
 
 /// A learned policy keeps its walkers' paces in `best/policy.json`, and a

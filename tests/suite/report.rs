@@ -343,26 +343,34 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     assert_ne!(positions(&paced), positions(&plain), "contacts {paced_contacts} / {plain_contacts}");
 }
 
-/// With `irl.pace_dimension` the saved policy's paces say so, the report
-/// too, and `pedirl rollout` of its `best/q.bin` senses the pace (the same
+/// With the pace a state dimension (`irl.pace_sensing`, both kinds) the
+/// saved policy's paces say so, the report too, and `pedirl rollout` of its
+/// `best/q.bin` senses the pace (the same
 /// Q-function away from its `policy.json` is refused: it tiles one more
 /// dimension than the scenario's states).
 #[test]
 fn a_study_with_a_pace_dimension_rolls_out_with_it_and_only_with_it() {
+    for sensing in ["speed_and_dimension", "dimension"] {
+        pace_dimension_study(sensing);
+    }
+}
+
+fn pace_dimension_study(sensing: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
+    let setting = format!("irl.pace_sensing={sensing}");
     pedirl()
         .arg("run")
         .args(TINY_STUDY)
-        .args(["--set", "irl.pace=true", "--set", "irl.pace_dimension=true", "--out"])
+        .args(["--set", "irl.pace=true", "--set", &setting, "--out"])
         .arg(&out)
         .assert()
         .success();
     let policy: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("best/policy.json")).unwrap()).unwrap();
-    assert_eq!(policy["pace"]["in_state"], serde_json::Value::Bool(true), "{policy}");
+    assert_eq!(policy["pace"]["sensing"], serde_json::Value::String(sensing.into()), "{policy}");
     let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
-    assert!(report.contains("(`irl.pace_dimension`)"), "{report}");
+    assert!(report.contains(&format!("(`irl.pace_sensing = \"{sensing}\"`)")), "{report}");
     pedirl()
         .args(["rollout", "--kind", "soft", "--episodes", "5", "--policy"])
         .arg(out.join("best/q.bin"))
