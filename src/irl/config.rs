@@ -91,7 +91,8 @@ pub struct IrlConfig {
     /// speed against it (`speed`, the default), also as a state dimension
     /// of the learned Q-function (`speed_and_dimension`, tiled at the
     /// speed's width), or their plain speed and the pace as a dimension of
-    /// both the reward's prototypes and the Q-function (`dimension`).
+    /// both the reward's prototypes and the Q-function (`dimension`) or of
+    /// the reward's prototypes alone (`reward_dimension`).
     #[serde(default)]
     pub pace_sensing: PaceSensing,
     /// The demonstrations held out of the fit: a share drawn with the seed

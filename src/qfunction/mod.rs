@@ -53,9 +53,10 @@ impl QFunctionSpec {
 
     /// This spec for walkers keeping `pace`: one more dimension, tiled at
     /// the speed's width (paces are speeds), when the pace is a state
-    /// dimension ([`PaceModel::in_state`]); unchanged otherwise.
+    /// dimension of the Q-function ([`PaceModel::in_q`]); unchanged
+    /// otherwise.
     pub fn for_pace(mut self, pace: Option<&PaceModel>) -> Self {
-        if pace.is_some_and(PaceModel::in_state) {
+        if pace.is_some_and(PaceModel::in_q) {
             let mut widths = self.coder.widths().to_vec();
             widths.push(widths.first().copied().unwrap_or(1.0));
             self.coder = TileCoder::new(self.coder.tilings(), &widths, self.coder.rows());

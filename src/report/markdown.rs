@@ -332,6 +332,9 @@ pub(super) fn render(report: &Report<'_>) -> String {
             PaceSensing::Dimension => "each senses their plain speed and their pace as a state dimension of the \
                                        reward and the Q-function (`irl.pace_sensing = \"dimension\"`)"
                 .to_string(),
+            PaceSensing::RewardDimension => "each senses their plain speed and their pace as a state dimension of the \
+                                             reward (`irl.pace_sensing = \"reward_dimension\"`)"
+                .to_string(),
         };
         let _ = writeln!(
             s,

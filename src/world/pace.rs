@@ -61,6 +61,9 @@ pub enum PaceSensing {
     /// both the reward's prototypes and the Q-function see: the reward can
     /// tell what speed a walker of each pace keeps where.
     Dimension,
+    /// Their plain speed, and the pace (m/s) as a state dimension that
+    /// only the reward's prototypes see; the Q-function does not tile it.
+    RewardDimension,
 }
 
 impl PaceSensing {
@@ -134,7 +137,17 @@ impl PaceModel {
 
     /// Whether the reward's prototypes see the pace dimension.
     pub fn in_reward(&self) -> bool {
-        self.sensing == PaceSensing::Dimension
+        matches!(self.sensing, PaceSensing::Dimension | PaceSensing::RewardDimension)
+    }
+
+    /// Whether the learned Q-function tiles the pace dimension.
+    pub fn in_q(&self) -> bool {
+        matches!(self.sensing, PaceSensing::SpeedAndDimension | PaceSensing::Dimension)
+    }
+
+    /// Whether walkers sense their speed against their pace.
+    pub fn scales_speed(&self) -> bool {
+        matches!(self.sensing, PaceSensing::Speed | PaceSensing::SpeedAndDimension)
     }
 
     /// The pace of a walker entering at `entry_speed`: the line (at the
@@ -152,7 +165,7 @@ impl PaceModel {
     /// What a walker of `pace` multiplies their speed by to sense it (1
     /// when they sense their plain speed).
     pub fn speed_scale(&self, pace: f64) -> f64 {
-        if pace > 0.0 && self.sensing != PaceSensing::Dimension {
+        if pace > 0.0 && self.scales_speed() {
             self.reference / pace
         } else {
             1.0

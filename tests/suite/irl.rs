@@ -219,7 +219,8 @@ fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
 /// demonstrations carry their walk's, a simulated walker the one drawn, the
 /// learned Q-function tiles one more dimension than the baseline's and
 /// loads back with the policy's paces; the reward's prototypes see it only
-/// with `dimension` sensing, where speeds are sensed plainly.
+/// where speeds are sensed plainly (`dimension`, `reward_dimension`), and
+/// with `reward_dimension` only they do.
 #[test]
 fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     let scenario = common::open_room();
@@ -260,6 +261,11 @@ fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     for (k, demo) in demos.sensed_by(Some(&reward_pace)).demos.iter().enumerate() {
         assert!(demo.states.iter().all(|s| (f64::from(s.speed()) - speed_of(k)).abs() < 1e-5));
     }
+    assert_eq!(scenario.q_spec().for_pace(Some(&reward_pace)).coder.dims(), plain_len + 1);
+    let reward_only = reward_pace.clone().sensed_as(PaceSensing::RewardDimension);
+    assert!(reward_only.in_state() && reward_only.in_reward() && !reward_only.in_q());
+    assert_eq!(scenario.q_spec().for_pace(Some(&reward_only)), scenario.q_spec());
+    assert_eq!(reward_only.speed_scale(0.9), 1.0);
 
     // A simulated walker entering at 1.2 m/s senses the pace 1.2 last.
     let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.0 };

@@ -343,14 +343,14 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     assert_ne!(positions(&paced), positions(&plain), "contacts {paced_contacts} / {plain_contacts}");
 }
 
-/// With the pace a state dimension (`irl.pace_sensing`, both kinds) the
+/// With the pace a state dimension (`irl.pace_sensing`, every kind) the
 /// saved policy's paces say so, the report too, and `pedirl rollout` of its
 /// `best/q.bin` senses the pace (the same
-/// Q-function away from its `policy.json` is refused: it tiles one more
-/// dimension than the scenario's states).
+/// Q-function away from its `policy.json` is refused where it tiles one
+/// more dimension than the scenario's states).
 #[test]
 fn a_study_with_a_pace_dimension_rolls_out_with_it_and_only_with_it() {
-    for sensing in ["speed_and_dimension", "dimension"] {
+    for sensing in ["speed_and_dimension", "dimension", "reward_dimension"] {
         pace_dimension_study(sensing);
     }
 }
@@ -381,13 +381,18 @@ fn pace_dimension_study(sensing: &str) {
     let alone = dir.path().join("alone");
     std::fs::create_dir(&alone).unwrap();
     std::fs::copy(out.join("best/q.bin"), alone.join("q.bin")).unwrap();
-    let refused = pedirl()
+    let lone = pedirl()
         .args(["rollout", "--kind", "soft", "--episodes", "5", "--policy"])
         .arg(alone.join("q.bin"))
         .arg("--out")
         .arg(dir.path().join("plain.mcap"))
-        .assert()
-        .failure();
+        .assert();
+    if sensing == "reward_dimension" {
+        // Its Q-function does not tile the pace: it fits the scenario.
+        lone.success();
+        return;
+    }
+    let refused = lone.failure();
     let err = String::from_utf8_lossy(&refused.get_output().stderr).to_string();
     assert!(err.contains("q.bin") && err.contains("tile coding"), "{err}");
     assert!(!dir.path().join("plain.mcap").exists(), "nothing written for a refused policy");
