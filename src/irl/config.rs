@@ -82,7 +82,8 @@ pub struct IrlConfig {
     pub speed_bands: usize,
     /// Walkers keep a pace (see [`PaceModel`](crate::world::PaceModel)):
     /// each demonstration's states sense their speed against the walk's
-    /// median speed, and each simulated walker draws a pace from a line of
+    /// median speed (or as `pace_sensing` says), and each simulated walker
+    /// draws a pace from a line of
     /// the fitted demonstrations' paces on their entry speeds plus one of
     /// their residuals. Off by default.
     #[serde(default)]

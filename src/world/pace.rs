@@ -7,7 +7,8 @@
 //! reference pace (`speed * reference / pace`), so one learned reward and
 //! Q-function serve slow and fast walkers alike; each episode draws the
 //! walker's pace from what the demonstrations showed, given the speed the
-//! walker enters with.
+//! walker enters with. [`PaceSensing`] gives the other ways tried: the
+//! pace as a state dimension of the Q-function, the reward, or both.
 
 use serde::{Deserialize, Serialize};
 
