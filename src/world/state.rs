@@ -8,8 +8,8 @@ pub const MAX_SENSED_WALLS: usize = 8;
 pub const OWN_FEATURES: usize = 3;
 /// Longest state vector of the agent's own features and the walls.
 const MAX_WALLS_END: usize = OWN_FEATURES + 2 * MAX_SENSED_WALLS;
-/// Longest state vector: the walls, then a walker's pace when the
-/// learned Q-function senses it (see [`PaceModel`](super::PaceModel)).
+/// Longest state vector: the walls, then a walker's pace when it is a
+/// state dimension (see [`PaceSensing`](super::PaceSensing)).
 pub const MAX_STATE_LEN: usize = MAX_WALLS_END + 1;
 
 /// State vector length for `nearest_walls` sensed walls.
