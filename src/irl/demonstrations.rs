@@ -122,17 +122,8 @@ impl Demonstrations {
             .demos
             .iter()
             .map(|demo| {
-                let walk = demo.walk_pace().map_or(pace.reference, |w| w.pace);
-                let scale = pace.speed_scale(walk);
-                let sensed = |s: &StateVector| {
-                    let s = s.with_speed_scaled(scale);
-                    if pace.in_state() {
-                        s.with_pace(walk)
-                    } else {
-                        s
-                    }
-                };
-                Demonstration { states: demo.states.iter().map(sensed).collect(), ..demo.clone() }
+                let senses = pace.senses(demo.walk_pace().map_or(pace.reference, |w| w.pace));
+                Demonstration { states: demo.states.iter().map(|s| senses.sense(s)).collect(), ..demo.clone() }
             })
             .collect();
         Cow::Owned(Self { demos })

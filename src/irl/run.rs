@@ -298,7 +298,7 @@ pub fn run_irl_locked(
     // The split is drawn from the seed, so a resumed run holds out the same
     // demonstrations.
     let (fitted, held_out) = demos.split(config.holdout, config.seed);
-    let (mut state, q, first) = if resume {
+    let (mut state, checkpointed_q, first) = if resume {
         let (next, state, q): (u64, IrlState, QFunction) = checkpoint.load(fingerprint)?;
         let state = state.checked(next, scenario.state_len()).map_err(|reason| CheckpointError::Refused {
             file: checkpoint.state_path().display().to_string(),
@@ -320,13 +320,12 @@ pub fn run_irl_locked(
             }
             .into());
         }
-        (state, q, next as u32)
+        (state, Some(q), next as u32)
     } else {
         let model = IrlModel::fit(&fitted, held_out.len(), params)?;
         let json = serde_json::to_vec_pretty(&model).map_err(|e| io_at(&files.model())(std::io::Error::other(e)))?;
         write_bytes_atomically(&files.model(), &json).map_err(io_at(&files.model()))?;
         let theta = RewardWeights::zeros(model.features.len());
-        let q = QFunction::filled(&q_spec.clone().for_pace(model.pace.as_ref()), config.soft_q.initial_value());
         (
             IrlState {
                 config: config.clone(),
@@ -338,15 +337,19 @@ pub fn run_irl_locked(
                 demonstrations: Some(demos.fingerprint()),
                 stuck: Vec::new(),
             },
-            q,
+            None,
             0,
         )
     };
     // With the pace a state dimension, the learned Q-function has one more.
     let q_spec = q_spec.for_pace(state.model.pace.as_ref());
-    if resume {
-        q.check_fits(&q_spec, &checkpoint.q_path(u64::from(first)).display().to_string())?;
-    }
+    let q = match checkpointed_q {
+        Some(q) => {
+            q.check_fits(&q_spec, &checkpoint.q_path(u64::from(first)).display().to_string())?;
+            q
+        }
+        None => QFunction::filled(&q_spec, config.soft_q.initial_value()),
+    };
     let started = Instant::now();
     let solver =
         SoftQSolver { config: config.soft_q.clone(), early_stop: config.early_stop.clone(), routes: scenario.routes() };

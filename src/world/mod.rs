@@ -10,7 +10,7 @@ pub mod state;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
-pub use pace::{PaceModel, PaceSensing, WalkPace};
+pub use pace::{PaceModel, PaceSensing, WalkPace, WalkerSenses};
 pub use physics::{Physics, PhysicsStep};
 pub use sensing::{Sensor, WallReading};
 pub use spec::WorldSpec;
@@ -113,11 +113,12 @@ impl Env {
         let mut rng = Pcg64::seed_from_u64(seed);
         let agent = self.draw_start(&self.spec.start, &mut rng);
         // Drawn after the start, so worlds without paces draw as before.
-        let (speed_scale, sensed_pace) = self.spec.pace.as_ref().map_or((1.0, None), |pace| {
-            let walker = pace.draw(agent.speed, rng.random::<f64>());
-            (pace.speed_scale(walker), pace.in_state().then_some(walker))
-        });
-        self.start_episode(agent, speed_scale, sensed_pace)
+        let senses = self
+            .spec
+            .pace
+            .as_ref()
+            .map_or(WalkerSenses::PLAIN, |pace| pace.senses(pace.draw(agent.speed, rng.random::<f64>())));
+        self.start_episode(agent, senses)
     }
 
     fn draw_start(&self, start: &StartDistribution, rng: &mut Pcg64) -> AgentState {
@@ -156,13 +157,13 @@ impl Env {
     /// Starts an episode from a given agent state (tests, replays), the
     /// walker sensing their plain speed and no pace.
     pub fn reset_to(&mut self, agent: AgentState) -> StateVector {
-        self.start_episode(agent, 1.0, None)
+        self.start_episode(agent, WalkerSenses::PLAIN)
     }
 
-    /// Starts an episode from `agent`, the walker sensing their speed
-    /// times `speed_scale` and, if given, their pace (see [`PaceModel`]).
-    fn start_episode(&mut self, agent: AgentState, speed_scale: f64, pace: Option<f64>) -> StateVector {
-        self.sensor.set_pace(speed_scale, pace);
+    /// Starts an episode from `agent`, the walker sensing their pace as
+    /// `senses` says (see [`PaceModel`]).
+    fn start_episode(&mut self, agent: AgentState, senses: WalkerSenses) -> StateVector {
+        self.sensor.set_pace(senses);
         self.physics.reset(agent.position);
         self.agent = agent;
         self.steps = 0;

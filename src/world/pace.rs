@@ -12,6 +12,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::state::StateVector;
+
 /// One demonstrated walk as the pace model learns from it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkPace {
@@ -71,6 +73,30 @@ impl PaceSensing {
     /// True for [`PaceSensing::Speed`], the default.
     pub fn is_speed(&self) -> bool {
         *self == Self::Speed
+    }
+}
+
+/// What a walker of some pace senses of it: the factor on their sensed
+/// speed, and the pace appended to their state when it is a dimension.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkerSenses {
+    /// What the sensed speed is multiplied by.
+    pub speed_scale: f64,
+    /// The pace (m/s) appended after the walls, if it is a dimension.
+    pub pace: Option<f64>,
+}
+
+impl WalkerSenses {
+    /// A walker without a pace: plain speed, nothing appended.
+    pub const PLAIN: Self = Self { speed_scale: 1.0, pace: None };
+
+    /// `state`, sensed plainly, as this walker senses it.
+    pub fn sense(&self, state: &StateVector) -> StateVector {
+        let state = state.with_speed_scaled(self.speed_scale);
+        match self.pace {
+            Some(pace) => state.with_pace(pace),
+            None => state,
+        }
     }
 }
 
@@ -144,6 +170,11 @@ impl PaceModel {
     /// Whether the learned Q-function tiles the pace dimension.
     pub fn in_q(&self) -> bool {
         matches!(self.sensing, PaceSensing::SpeedAndDimension | PaceSensing::Dimension)
+    }
+
+    /// What a walker of `pace` senses of it, as [`Self::sensing`] says.
+    pub fn senses(&self, pace: f64) -> WalkerSenses {
+        WalkerSenses { speed_scale: self.speed_scale(pace), pace: self.in_state().then_some(pace) }
     }
 
     /// Whether walkers sense their speed against their pace.

@@ -7,6 +7,7 @@ use parry2d::math::{Pose, Vector};
 use parry2d::query::PointQuery;
 use parry2d::shape::Capsule;
 
+use super::pace::WalkerSenses;
 use super::spec::WorldSpec;
 use super::state::{AgentState, StateVector, MAX_SENSED_WALLS};
 use crate::actions::wrap_angle;
@@ -40,12 +41,8 @@ pub struct Sensor {
     clearance: f64,
     // With walkable-path sensing: where the goal lies along the floor.
     goal_paths: Option<Arc<PathField>>,
-    // What the sensed speed is multiplied by: the walker's reference pace
-    // over their own (1 without paces).
-    speed_scale: f64,
-    // The walker's pace, appended to the state when it is a state
-    // dimension.
-    pace: Option<f64>,
+    // What the walker senses of their pace (plain without paces).
+    senses: WalkerSenses,
 }
 
 impl Sensor {
@@ -69,8 +66,7 @@ impl Sensor {
             nearest: nearest.min(MAX_SENSED_WALLS),
             clearance: f64::INFINITY,
             goal_paths: None,
-            speed_scale: 1.0,
-            pace: None,
+            senses: WalkerSenses::PLAIN,
         }
     }
 
@@ -92,12 +88,11 @@ impl Sensor {
         (dy.atan2(dx), dx.hypot(dy))
     }
 
-    /// Senses speeds multiplied by `speed_scale` from now on (a walker's
-    /// reference pace over their own), and appends `pace` (m/s) to every
-    /// state when it is `Some` (see [`PaceModel`](super::PaceModel)).
-    pub fn set_pace(&mut self, speed_scale: f64, pace: Option<f64>) {
-        self.speed_scale = speed_scale;
-        self.pace = pace;
+    /// Senses as a walker of `senses` from now on: speeds multiplied by
+    /// its scale, its pace (if any) appended to every state (see
+    /// [`PaceModel`](super::PaceModel)).
+    pub fn set_pace(&mut self, senses: WalkerSenses) {
+        self.senses = senses;
     }
 
     /// Number of walls reported.
@@ -154,13 +149,13 @@ impl Sensor {
     pub fn observe(&mut self, agent: &AgentState) -> StateVector {
         let (goal_direction, goal_distance) = self.goal_frame(agent.position);
         let goal_angle = wrap_angle(agent.heading - goal_direction);
-        let mut state = StateVector::new(agent.speed * self.speed_scale, goal_angle, goal_distance);
+        let mut state = StateVector::new(agent.speed * self.senses.speed_scale, goal_angle, goal_distance);
         for r in self.readings_towards(agent.position, goal_direction) {
             // Contact reads as distance 0: penetration depth is not a
             // feature a pedestrian perceives.
             state.push_wall(r.distance.max(0.0), r.angle);
         }
-        match self.pace {
+        match self.senses.pace {
             Some(pace) => state.with_pace(pace),
             None => state,
         }

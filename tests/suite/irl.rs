@@ -170,23 +170,33 @@ fn speed_bands_are_fitted_on_the_demonstrated_speeds_and_counted_in_f_demo() {
     assert_eq!(one_speed.features.speed_bands, None);
 }
 
+/// Speed of the paced test walkers: six at 0.9 to 1.65 m/s.
+fn paced_speed(k: usize) -> f64 {
+    0.9 + 0.15 * k as f64
+}
+
+/// Settings with paces sensed as `sensing` and four prototypes, and six
+/// straight walks at [`paced_speed`], each keeping their speed.
+fn paced_walkers(scenario: &Scenario, sensing: PaceSensing) -> (IrlConfig, Demonstrations) {
+    let config = IrlConfig {
+        pace: true,
+        pace_sensing: sensing,
+        prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
+        ..small_config()
+    };
+    (config, straight_demos_at(scenario, 6, paced_speed))
+}
+
 /// With `irl.pace`, each demonstrated walker senses their speed against
 /// their own pace (all at the population's reference), and the simulated
 /// walkers of the run's world draw a pace from the fitted ones.
 #[test]
 fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     let scenario = common::open_room();
-    let config = IrlConfig {
-        pace: true,
-        prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
-        ..small_config()
-    };
-    // Six walkers at 0.9 to 1.65 m/s, each keeping their speed.
-    let speed_of = |k: usize| 0.9 + 0.15 * k as f64;
-    let demos = straight_demos_at(&scenario, 6, speed_of);
+    let (config, demos) = paced_walkers(&scenario, PaceSensing::Speed);
     let model = IrlModel::fit(&demos, 0, &config).expect("fits");
     let pace = model.pace.clone().expect("the walkers keep paces");
-    let mean = (0..6).map(speed_of).sum::<f64>() / 6.0;
+    let mean = (0..6).map(paced_speed).sum::<f64>() / 6.0;
     assert!((pace.reference - mean).abs() < 1e-9, "{pace:?}");
     assert!((pace.range[0] - 0.9).abs() < 1e-9 && (pace.range[1] - 1.65).abs() < 1e-9, "{pace:?}");
     // Entering at their pace: the line is the identity, no residual.
@@ -224,26 +234,19 @@ fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
 #[test]
 fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     let scenario = common::open_room();
-    let config = IrlConfig {
-        pace: true,
-        pace_sensing: PaceSensing::SpeedAndDimension,
-        prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
-        ..small_config()
-    };
-    let speed_of = |k: usize| 0.9 + 0.15 * k as f64;
-    let demos = straight_demos_at(&scenario, 6, speed_of);
+    let (config, demos) = paced_walkers(&scenario, PaceSensing::SpeedAndDimension);
     let model = IrlModel::fit(&demos, 0, &config).expect("fits");
     let pace = model.pace.clone().expect("the walkers keep paces");
     assert!(pace.in_state() && !pace.in_reward());
     let plain_len = scenario.state_len();
     assert!(model.features.prototypes.centres.iter().all(|c| c.len() == plain_len));
     // Each demonstration ends its states with its own pace.
-    let mean = (0..6).map(speed_of).sum::<f64>() / 6.0;
+    let mean = (0..6).map(paced_speed).sum::<f64>() / 6.0;
     let sensed = demos.sensed_by(Some(&pace));
     for (k, demo) in sensed.demos.iter().enumerate() {
         for s in &demo.states {
             assert_eq!(s.len(), plain_len + 1);
-            assert!((f64::from(s.as_slice()[plain_len]) - speed_of(k)).abs() < 1e-5, "{s:?}");
+            assert!((f64::from(s.as_slice()[plain_len]) - paced_speed(k)).abs() < 1e-5, "{s:?}");
             assert!((f64::from(s.speed()) - mean).abs() < 1e-5, "{s:?}");
         }
     }
@@ -259,7 +262,7 @@ fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     assert!(reward_pace.in_reward());
     assert!(in_reward.features.prototypes.centres.iter().all(|c| c.len() == plain_len + 1));
     for (k, demo) in demos.sensed_by(Some(&reward_pace)).demos.iter().enumerate() {
-        assert!(demo.states.iter().all(|s| (f64::from(s.speed()) - speed_of(k)).abs() < 1e-5));
+        assert!(demo.states.iter().all(|s| (f64::from(s.speed()) - paced_speed(k)).abs() < 1e-5));
     }
     assert_eq!(scenario.q_spec().for_pace(Some(&reward_pace)).coder.dims(), plain_len + 1);
     let reward_only = reward_pace.clone().sensed_as(PaceSensing::RewardDimension);
