@@ -96,6 +96,12 @@ pub struct IrlConfig {
     /// the reward's prototypes alone (`reward_dimension`).
     #[serde(default)]
     pub pace_sensing: PaceSensing,
+    /// With `pace`: how much of a walker's difference from the mean
+    /// demonstrated pace they sense, in `(0, 1]`: a walker of pace `p`
+    /// senses the pace `reference + pace_share * (p - reference)`. 1 (the
+    /// default) senses it fully.
+    #[serde(default = "default_pace_share")]
+    pub pace_share: f64,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -156,6 +162,11 @@ pub struct IrlConfig {
 /// [`IrlConfig::wall_margin`]'s default, metres.
 fn default_wall_margin() -> f64 {
     0.2
+}
+
+/// [`IrlConfig::pace_share`]'s default: the pace sensed fully.
+fn default_pace_share() -> f64 {
+    1.0
 }
 
 /// [`IrlConfig::exploring_radius`]'s default, metres.
@@ -254,6 +265,7 @@ impl IrlConfig {
             speed_bands: 0,
             pace: false,
             pace_sensing: PaceSensing::Speed,
+            pace_share: default_pace_share(),
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -313,6 +325,7 @@ impl IrlConfig {
             speed_bands: 0,
             pace: false,
             pace_sensing: PaceSensing::Speed,
+            pace_share: default_pace_share(),
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -358,6 +371,12 @@ impl IrlConfig {
         }
         if !self.pace_sensing.is_speed() && !self.pace {
             return bad("pace_sensing needs pace = true: without paces there is none to sense".into());
+        }
+        if !(self.pace_share > 0.0 && self.pace_share <= 1.0) {
+            return bad(format!("pace_share must be a share in (0, 1], got {}", self.pace_share));
+        }
+        if self.pace_share != 1.0 && !self.pace {
+            return bad("pace_share needs pace = true: without paces there is none to share".into());
         }
         if self.speed_bands == 1 {
             return bad("speed_bands must be 0 (none) or at least 2: a band is as wide as the bands' spacing".into());

@@ -46,8 +46,11 @@ impl IrlModel {
         if demos.all_states().next().is_none() {
             return Err(IrlError::NoDemonstrations);
         }
-        let pace =
-            config.pace.then(|| PaceModel::fit(&demos.paces())).flatten().map(|p| p.sensed_as(config.pace_sensing));
+        let pace = config
+            .pace
+            .then(|| PaceModel::fit(&demos.paces()))
+            .flatten()
+            .map(|p| p.sensed_as(config.pace_sensing).sharing(config.pace_share));
         let plain = demos;
         let sensed = plain.sensed_by(pace.as_ref());
         let demos: &Demonstrations = &sensed;

@@ -336,6 +336,14 @@ pub(super) fn render(report: &Report<'_>) -> String {
                                              reward (`irl.pace_sensing = \"reward_dimension\"`)"
                 .to_string(),
         };
+        let sensing = if pace.share == 1.0 {
+            sensing
+        } else {
+            format!(
+                "{sensing}, their pace taken as {:.2} m/s plus {} of its difference from it (`irl.pace_share`)",
+                pace.reference, pace.share
+            )
+        };
         let _ = writeln!(
             s,
             "Walkers keep a pace (`irl.pace`, docs/irl.md \"Tried: a pace per walker\"): {sensing}; simulated walkers \

@@ -45,6 +45,18 @@ pub struct PaceModel {
     /// How a walker senses their pace (`irl.pace_sensing`).
     #[serde(default, skip_serializing_if = "PaceSensing::is_speed")]
     pub sensing: PaceSensing,
+    /// How much of a walker's difference from the reference pace they sense
+    /// (`irl.pace_share`): 1 senses their pace fully, 0 not at all.
+    #[serde(default = "full_share", skip_serializing_if = "is_full_share")]
+    pub share: f64,
+}
+
+fn full_share() -> f64 {
+    1.0
+}
+
+fn is_full_share(share: &f64) -> bool {
+    *share == 1.0
 }
 
 /// How a walker senses their pace.
@@ -148,6 +160,7 @@ impl PaceModel {
             range: span(|w| w.pace),
             entry_range: span(|w| w.entry_speed),
             sensing: PaceSensing::Speed,
+            share: full_share(),
         })
     }
 
@@ -155,6 +168,23 @@ impl PaceModel {
     pub fn sensed_as(mut self, sensing: PaceSensing) -> Self {
         self.sensing = sensing;
         self
+    }
+
+    /// This model with its walkers sensing `share` of their difference from
+    /// the reference pace.
+    pub fn sharing(mut self, share: f64) -> Self {
+        self.share = share;
+        self
+    }
+
+    /// The pace a walker of `pace` senses, moved towards the reference by
+    /// [`Self::share`].
+    pub fn sensed_pace(&self, pace: f64) -> f64 {
+        if self.share == 1.0 {
+            pace
+        } else {
+            self.reference + self.share * (pace - self.reference)
+        }
     }
 
     /// Whether the pace is a state dimension (after the walls).
@@ -174,6 +204,7 @@ impl PaceModel {
 
     /// What a walker of `pace` senses of it, as [`Self::sensing`] says.
     pub fn senses(&self, pace: f64) -> WalkerSenses {
+        let pace = self.sensed_pace(pace);
         WalkerSenses { speed_scale: self.speed_scale(pace), pace: self.in_state().then_some(pace) }
     }
 
@@ -220,6 +251,8 @@ impl PaceModel {
         .chain(&self.residuals)
         .all(|v| v.is_finite());
         finite
+            && self.share > 0.0
+            && self.share <= 1.0
             && self.reference > 0.0
             && self.range[0] > 0.0
             && self.range[0] <= self.range[1]
@@ -271,6 +304,24 @@ mod tests {
         // A strong relation on as few walks is kept.
         let walks = [walk(1.0, 1.11), walk(1.2, 1.29), walk(1.4, 1.52), walk(1.6, 1.69)];
         assert!(PaceModel::fit(&walks).unwrap().slope > 0.9);
+    }
+
+    #[test]
+    fn a_share_of_the_pace_is_sensed_nearer_the_reference() {
+        let walks = [walk(0.0, 1.0), walk(0.0, 1.2), walk(0.0, 1.6)];
+        let full = PaceModel::fit(&walks).unwrap();
+        assert_eq!(full.share, 1.0);
+        assert_eq!(full.sensed_pace(1.0), 1.0);
+        let half = full.clone().sharing(0.5);
+        let reference = full.reference;
+        assert!((half.sensed_pace(1.0) - (reference + 0.5 * (1.0 - reference))).abs() < 1e-12);
+        assert!((half.senses(1.0).speed_scale - reference / half.sensed_pace(1.0)).abs() < 1e-12);
+        assert!(half.senses(1.0).speed_scale < full.senses(1.0).speed_scale);
+        // A walker at the reference pace senses it whatever the share.
+        assert!((half.senses(reference).speed_scale - 1.0).abs() < 1e-12);
+        // Drawing is not affected: the share acts on sensing alone.
+        assert_eq!(half.draw(0.0, 0.1), full.draw(0.0, 0.1));
+        assert!(half.is_valid() && !full.clone().sharing(1.5).is_valid() && !full.sharing(0.0).is_valid());
     }
 
     #[test]

@@ -303,8 +303,16 @@ fn a_pace_dimension_is_sensed_by_every_walker_and_tiled_by_the_learned_q() {
     assert_eq!(loaded.q, q);
     assert!(QFunction::load_fitting(&dir.path().join(POLICY_Q_FILE), &scenario.q_spec()).is_err());
     // Sensing a pace without paces is refused.
-    let err = IrlConfig { pace: false, ..config }.validate().unwrap_err().to_string();
+    let err = IrlConfig { pace: false, ..config.clone() }.validate().unwrap_err().to_string();
     assert!(err.contains("pace_sensing"), "{err}");
+    // A pace share must be a share, and needs paces.
+    for share in [0.0, -0.5, 1.5, f64::NAN] {
+        let err = IrlConfig { pace_share: share, ..config.clone() }.validate().unwrap_err().to_string();
+        assert!(err.contains("pace_share"), "{share}: {err}");
+    }
+    let plain = IrlConfig { pace: false, pace_sensing: PaceSensing::Speed, pace_share: 0.5, ..config };
+    let err = plain.validate().unwrap_err().to_string();
+    assert!(err.contains("pace_share") && err.contains("pace = true"), "{err}");
 }
 
 /// A learned policy keeps its walkers' paces in `best/policy.json`, and a
@@ -320,12 +328,17 @@ fn a_learned_policy_saves_its_paces_and_refuses_broken_ones() {
     LearnedPolicy::save(dir.path(), &q, &settings).unwrap();
     let loaded = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap();
     assert_eq!(loaded.settings, settings);
+    assert!(!std::fs::read_to_string(dir.path().join(POLICY_FILE)).unwrap().contains("share"));
     // Without paces the file has no such field.
     let plain = PolicySettings { pace: None, ..settings.clone() };
     LearnedPolicy::save(dir.path(), &q, &plain).unwrap();
     let text = std::fs::read_to_string(dir.path().join(POLICY_FILE)).unwrap();
     assert!(!text.contains("pace"), "{text}");
     assert_eq!(LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap().settings.pace, None);
+    // A shared pace is saved with its share (a full one without, above).
+    let shared = PolicySettings { pace: Some(pace.clone().sharing(0.5)), ..settings.clone() };
+    LearnedPolicy::save(dir.path(), &q, &shared).unwrap();
+    assert_eq!(LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap().settings, shared);
     let broken = PolicySettings { pace: Some(PaceModel { reference: -1.0, ..pace }), ..settings };
     LearnedPolicy::save(dir.path(), &q, &broken).unwrap();
     let err = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap_err().to_string();

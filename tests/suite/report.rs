@@ -343,6 +343,58 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     assert_ne!(positions(&paced), positions(&plain), "contacts {paced_contacts} / {plain_contacts}");
 }
 
+/// `irl.pace_share` is kept with the policy's paces, said in the report,
+/// and applied when `pedirl rollout` walks the policy: the same Q-function
+/// with the share set back to 1 walks differently.
+#[test]
+fn a_study_with_a_pace_share_keeps_and_applies_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    pedirl()
+        .arg("run")
+        .args(TINY_STUDY)
+        .args(["--set", "irl.pace=true", "--set", "irl.pace_share=0.5", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let policy_file = out.join("best/policy.json");
+    let mut policy: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&policy_file).unwrap()).unwrap();
+    assert_eq!(policy["pace"]["share"].as_f64(), Some(0.5), "{policy}");
+    let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    assert!(report.contains("plus 0.5 of its difference from it (`irl.pace_share`)"), "{report}");
+
+    let full = dir.path().join("full");
+    std::fs::create_dir(&full).unwrap();
+    std::fs::copy(out.join("best/q.bin"), full.join("q.bin")).unwrap();
+    policy["pace"]["share"] = serde_json::json!(1.0);
+    std::fs::write(full.join("policy.json"), policy.to_string()).unwrap();
+    let rollout = |policy: &Path, name: &str| {
+        pedirl()
+            .args(["rollout", "--kind", "soft", "--episodes", "20", "--policy"])
+            .arg(policy)
+            .arg("--out")
+            .arg(dir.path().join(name))
+            .assert()
+            .success();
+        let paths = read_trajectories(&dir.path().join(name)).unwrap().trajectories;
+        paths.iter().map(|t| t.samples.iter().map(|s| s.position).collect::<Vec<_>>()).collect::<Vec<_>>()
+    };
+    assert_ne!(rollout(&out.join("best/q.bin"), "half.mcap"), rollout(&full.join("q.bin"), "full.mcap"));
+    // A share outside (0, 1] in the file is refused, naming it.
+    policy["pace"]["share"] = serde_json::json!(2.0);
+    std::fs::write(full.join("policy.json"), policy.to_string()).unwrap();
+    let refused = pedirl()
+        .args(["rollout", "--kind", "soft", "--episodes", "2", "--policy"])
+        .arg(full.join("q.bin"))
+        .arg("--out")
+        .arg(dir.path().join("bad.mcap"))
+        .assert()
+        .failure();
+    let stderr = String::from_utf8_lossy(&refused.get_output().stderr).to_string();
+    assert!(stderr.contains("policy.json"), "{stderr}");
+    assert!(!dir.path().join("bad.mcap").exists());
+}
+
 /// With the pace a state dimension (`irl.pace_sensing`, every kind) the
 /// saved policy's paces say so, the report too, and `pedirl rollout` of its
 /// `best/q.bin` senses the pace (the same
