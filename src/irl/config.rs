@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::prototypes::PrototypeConfig;
 use super::IrlError;
 use crate::learners::{ConvergenceRule, SoftQConfig};
-use crate::world::PaceSensing;
+use crate::world::{PaceModel, PaceSensing};
 
 /// Settings of an IRL run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -80,12 +80,13 @@ pub struct IrlConfig {
     /// alone is refused (a band is as wide as the bands' spacing).
     #[serde(default)]
     pub speed_bands: usize,
-    /// Walkers keep a pace (see [`PaceModel`](crate::world::PaceModel)):
+    /// Walkers keep a pace (see [`PaceModel`]):
     /// each demonstration's states sense their speed against the walk's
     /// median speed (or as `pace_sensing` says), and each simulated walker
     /// draws a pace from a line of
     /// the fitted demonstrations' paces on their entry speeds plus one of
-    /// their residuals. Off by default.
+    /// their residuals. Off by default (docs/irl.md, "Tried: a pace per
+    /// walker").
     #[serde(default)]
     pub pace: bool,
     /// With `pace`: how walkers sense it (see [`PaceSensing`]): their
@@ -166,7 +167,7 @@ fn default_wall_margin() -> f64 {
 
 /// [`IrlConfig::pace_share`]'s default: the pace sensed fully.
 fn default_pace_share() -> f64 {
-    1.0
+    PaceModel::FULL_SHARE
 }
 
 /// [`IrlConfig::exploring_radius`]'s default, metres.
@@ -242,7 +243,12 @@ impl IrlConfig {
         Self {
             iterations: 30,
             first_episodes: 3_000,
-            episodes: 600,
+            // 1,800: with 600 the warm-started learner stopped far from the
+            // soft-optimal policy for theta: the maze's corridor came only
+            // after a plateau of 10-25 iterations on the shortcut, and walls
+            // were touched in more than 1% of the steps in 5 of 40 runs
+            // (seeds 0-4); with 1,800 in none (docs/irl.md, change 15).
+            episodes: 1_800,
             warm_start: true,
             learning_rate: 0.6,
             learning_rate_decay: 0.05,
@@ -276,7 +282,7 @@ impl IrlConfig {
             // and on the longer corridors the learned pedestrian wandered
             // (uo-060-180-180: path length up to 1.34 times the real).
             soft_q: SoftQConfig { gamma: 0.97, uniform_start: true, shared_update: 1.0, ..SoftQConfig::default() },
-            // 600 episodes per iteration are below any sensible minimum.
+            // 1,800 episodes per iteration are below any sensible minimum.
             early_stop: None,
             episode_start: EpisodeStart::Demonstrated,
             exploring_starts: 0.0,
@@ -375,7 +381,7 @@ impl IrlConfig {
         if !(self.pace_share > 0.0 && self.pace_share <= 1.0) {
             return bad(format!("pace_share must be a share in (0, 1], got {}", self.pace_share));
         }
-        if self.pace_share != 1.0 && !self.pace {
+        if self.pace_share != PaceModel::FULL_SHARE && !self.pace {
             return bad("pace_share needs pace = true: without paces there is none to share".into());
         }
         if self.speed_bands == 1 {

@@ -6,7 +6,7 @@ use super::figures::{in_demo_units, other_features};
 use super::reward_map::map_speed;
 use super::{Report, TraceKind};
 use crate::analysis::compare::{PathComparison, Stats};
-use crate::world::PaceSensing;
+use crate::world::{PaceModel, PaceSensing};
 
 /// A metric for a table: four decimals, or scientific notation for the
 /// small values Procrustes disparities often are (which four decimals
@@ -336,7 +336,7 @@ pub(super) fn render(report: &Report<'_>) -> String {
                                              reward (`irl.pace_sensing = \"reward_dimension\"`)"
                 .to_string(),
         };
-        let sensing = if pace.share == 1.0 {
+        let sensing = if pace.share == PaceModel::FULL_SHARE {
             sensing
         } else {
             format!(

@@ -52,11 +52,11 @@ pub struct PaceModel {
 }
 
 fn full_share() -> f64 {
-    1.0
+    PaceModel::FULL_SHARE
 }
 
 fn is_full_share(share: &f64) -> bool {
-    *share == 1.0
+    *share == PaceModel::FULL_SHARE
 }
 
 /// How a walker senses their pace.
@@ -119,6 +119,9 @@ impl WalkerSenses {
 pub const SLOPE_T_MIN: f64 = 2.0;
 
 impl PaceModel {
+    /// [`Self::share`] of a walker sensing their pace fully.
+    pub const FULL_SHARE: f64 = 1.0;
+
     /// Fits the model to `walks`; `None` with fewer than two walks with a
     /// positive pace (no spread to learn).
     pub fn fit(walks: &[WalkPace]) -> Option<Self> {
@@ -180,7 +183,7 @@ impl PaceModel {
     /// The pace a walker of `pace` senses, moved towards the reference by
     /// [`Self::share`].
     pub fn sensed_pace(&self, pace: f64) -> f64 {
-        if self.share == 1.0 {
+        if self.share == Self::FULL_SHARE {
             pace
         } else {
             self.reference + self.share * (pace - self.reference)
