@@ -183,6 +183,9 @@ impl PaceModel {
     /// The pace a walker of `pace` senses, moved towards the reference by
     /// [`Self::share`].
     pub fn sensed_pace(&self, pace: f64) -> f64 {
+        // The full share returns `pace` itself: `reference + 1 * (pace -
+        // reference)` can differ in the last bit, and runs with it stay as
+        // they were before the share existed.
         if self.share == Self::FULL_SHARE {
             pace
         } else {

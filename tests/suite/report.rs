@@ -14,6 +14,18 @@ fn pedirl() -> Command {
     Command::cargo_bin("pedirl").expect("binary is built")
 }
 
+/// `pedirl rollout` of `policy` with its soft policy, `episodes` episodes
+/// recorded into `out`.
+fn soft_rollout(policy: &Path, episodes: u32, out: &Path) -> Command {
+    let mut command = pedirl();
+    command
+        .args(["rollout", "--kind", "soft", "--episodes", &episodes.to_string(), "--policy"])
+        .arg(policy)
+        .arg("--out")
+        .arg(out);
+    command
+}
+
 /// Rollouts of the final comparison in the tiny study.
 const COMPARE_ROLLOUTS: usize = 6;
 
@@ -323,13 +335,7 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     std::fs::create_dir(&alone).unwrap();
     std::fs::copy(out.join("best/q.bin"), alone.join("q.bin")).unwrap();
     let rollout = |policy: &Path, name: &str| {
-        let run = pedirl()
-            .args(["rollout", "--kind", "soft", "--episodes", "20", "--json", "--policy"])
-            .arg(policy)
-            .arg("--out")
-            .arg(dir.path().join(name))
-            .assert()
-            .success();
+        let run = soft_rollout(policy, 20, &dir.path().join(name)).arg("--json").assert().success();
         let json: serde_json::Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
         let paths = read_trajectories(&dir.path().join(name)).unwrap();
         (json["mean_wall_contacts"].as_f64().unwrap(), paths.trajectories)
@@ -369,13 +375,7 @@ fn a_study_with_a_pace_share_keeps_and_applies_it() {
     policy["pace"]["share"] = serde_json::json!(1.0);
     std::fs::write(full.join("policy.json"), policy.to_string()).unwrap();
     let rollout = |policy: &Path, name: &str| {
-        pedirl()
-            .args(["rollout", "--kind", "soft", "--episodes", "20", "--policy"])
-            .arg(policy)
-            .arg("--out")
-            .arg(dir.path().join(name))
-            .assert()
-            .success();
+        soft_rollout(policy, 20, &dir.path().join(name)).assert().success();
         let paths = read_trajectories(&dir.path().join(name)).unwrap().trajectories;
         paths.iter().map(|t| t.samples.iter().map(|s| s.position).collect::<Vec<_>>()).collect::<Vec<_>>()
     };
@@ -383,13 +383,7 @@ fn a_study_with_a_pace_share_keeps_and_applies_it() {
     // A share outside (0, 1] in the file is refused, naming it.
     policy["pace"]["share"] = serde_json::json!(2.0);
     std::fs::write(full.join("policy.json"), policy.to_string()).unwrap();
-    let refused = pedirl()
-        .args(["rollout", "--kind", "soft", "--episodes", "2", "--policy"])
-        .arg(full.join("q.bin"))
-        .arg("--out")
-        .arg(dir.path().join("bad.mcap"))
-        .assert()
-        .failure();
+    let refused = soft_rollout(&full.join("q.bin"), 2, &dir.path().join("bad.mcap")).assert().failure();
     let stderr = String::from_utf8_lossy(&refused.get_output().stderr).to_string();
     assert!(stderr.contains("policy.json"), "{stderr}");
     assert!(!dir.path().join("bad.mcap").exists());
@@ -423,22 +417,11 @@ fn pace_dimension_study(sensing: &str) {
     assert_eq!(policy["pace"]["sensing"], serde_json::Value::String(sensing.into()), "{policy}");
     let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
     assert!(report.contains(&format!("(`irl.pace_sensing = \"{sensing}\"`)")), "{report}");
-    pedirl()
-        .args(["rollout", "--kind", "soft", "--episodes", "5", "--policy"])
-        .arg(out.join("best/q.bin"))
-        .arg("--out")
-        .arg(dir.path().join("paced.mcap"))
-        .assert()
-        .success();
+    soft_rollout(&out.join("best/q.bin"), 5, &dir.path().join("paced.mcap")).assert().success();
     let alone = dir.path().join("alone");
     std::fs::create_dir(&alone).unwrap();
     std::fs::copy(out.join("best/q.bin"), alone.join("q.bin")).unwrap();
-    let lone = pedirl()
-        .args(["rollout", "--kind", "soft", "--episodes", "5", "--policy"])
-        .arg(alone.join("q.bin"))
-        .arg("--out")
-        .arg(dir.path().join("plain.mcap"))
-        .assert();
+    let lone = soft_rollout(&alone.join("q.bin"), 5, &dir.path().join("plain.mcap")).assert();
     if sensing == "reward_dimension" {
         // Its Q-function does not tile the pace: it fits the scenario.
         lone.success();
