@@ -582,9 +582,13 @@ fn resuming_with_other_demonstrations_is_refused() {
     changed.demos[1].actions[1] = Action::from_index(0).unwrap();
     let other = straight_demos(&scenario, 5);
     for (what, other) in [("fewer", &fewer), ("changed", &changed), ("other", &other)] {
+        // Each refused resume closes its lock in this process: the same
+        // window as after the kill (see `wait_until_unlocked`).
+        common::wait_until_unlocked(dir.path());
         let err = run_irl(&scenario, other, &params, dir.path(), true, &mut |_, _, _| {}).unwrap_err().to_string();
         assert!(err.contains("checkpoint.json") && err.contains("demonstrations differ"), "{what}: {err}");
     }
+    common::wait_until_unlocked(dir.path());
     run_irl(&scenario, &demos, &params, dir.path(), true, &mut |_, _, _| {}).unwrap();
 }
 

@@ -10,8 +10,8 @@ use pedirl::trajectory::TrajectorySet;
 use pedirl::world::Sensor;
 
 /// Waits until no one holds `dir`'s run lock, after a run "killed" by a
-/// panic inside this test process: its lock file was closed by the
-/// unwinding, but another test of this binary that spawns a process at
+/// panic inside this test process (or any run that ended in it): its lock
+/// file was closed by the unwinding, but another test of this binary that spawns a process at
 /// that moment forks a child that shares the open file (and so the lock)
 /// until the child's exec closes it. A resumed run started in that window
 /// would find the directory held; a real resume, a new process, cannot.
