@@ -70,7 +70,8 @@ pub struct IrlConfig {
     /// Add the wall-contact feature (see
     /// [`RewardFeatures::contact`](super::RewardFeatures::contact)): 1 while
     /// the body touches a wall. Its weight decays like the wall feature's
-    /// (`wall_weight_decay`).
+    /// (`wall_weight_decay`). On in the fast protocol (docs/irl.md, change
+    /// 16), off in `full` and `study`.
     #[serde(default)]
     pub contact_feature: bool,
     /// Number of speed-band features (see
@@ -85,8 +86,8 @@ pub struct IrlConfig {
     /// median speed (or as `pace_sensing` says), and each simulated walker
     /// draws a pace from a line of
     /// the fitted demonstrations' paces on their entry speeds plus one of
-    /// their residuals. Off by default (docs/irl.md, "Tried: a pace per
-    /// walker").
+    /// their residuals. On in the fast protocol (docs/irl.md, change 16),
+    /// off in `full` and `study`.
     #[serde(default)]
     pub pace: bool,
     /// With `pace`: how walkers sense it (see [`PaceSensing`]): their
@@ -136,7 +137,8 @@ pub struct IrlConfig {
     /// ([`ExploringStarts`](crate::world::spec::ExploringStarts)). The
     /// objective keeps the demonstrations' initial-state distribution; the
     /// learner only sees more of the states its policy may drift into.
-    /// Needs `episode_start = "demonstrated"`; 0 (the default) turns it off.
+    /// Needs `episode_start = "demonstrated"`; 0 turns it off. 0.2 in the
+    /// fast protocol (docs/irl.md, change 16), 0 in `full` and `study`.
     #[serde(default)]
     pub exploring_starts: f64,
     /// How far from the visited state an exploring start may lie, metres.
@@ -267,9 +269,17 @@ impl IrlConfig {
             action_features: true,
             wall_feature: true,
             wall_margin: default_wall_margin(),
-            contact_feature: false,
+            // Touching walls priced apart from passing close: the
+            // wall-proximity feature alone cannot tell the two where the
+            // demonstrators walk close to walls (boa-300-050-070), and with
+            // paces walls were touched in more than 1% of the steps in 14
+            // of 80 runs (docs/irl.md, change 16).
+            contact_feature: true,
             speed_bands: 0,
-            pace: false,
+            // Each walker keeps a pace: speed KS <= 0.2 in 57 of 80 runs
+            // without, as every rollout settled at the one speed the reward
+            // preferred where it walked (docs/irl.md, change 16).
+            pace: true,
             pace_sensing: PaceSensing::Speed,
             pace_share: default_pace_share(),
             holdout: HoldOut::Share(0.2),
@@ -285,7 +295,12 @@ impl IrlConfig {
             // 1,800 episodes per iteration are below any sensible minimum.
             early_stop: None,
             episode_start: EpisodeStart::Demonstrated,
-            exploring_starts: 0.0,
+            // A fifth of the forward learner's episodes start near states
+            // the demonstrations visit: with paces and the contact feature
+            // the maze's learner found the corridor the reward favoured
+            // only at iterations 13-29, and lost it again in the last ten
+            // iterations of 5 of 10 seeds (docs/irl.md, change 16).
+            exploring_starts: 0.2,
             exploring_radius: default_exploring_radius(),
             walk_score_walls: false,
             revisit_stuck: 0.0,
@@ -485,19 +500,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn exploring_starts_default_off_and_off_in_the_study() {
-        for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
-            assert_eq!(config.exploring_starts, 0.0);
-            assert!(!config.walk_score_walls);
+    fn change_16_is_on_in_fast_and_full_and_off_in_the_study() {
+        for config in [IrlConfig::fast(), IrlConfig::full()] {
+            assert_eq!(config.exploring_starts, 0.2);
+            assert!(config.pace && config.contact_feature && !config.walk_score_walls);
+            assert!(config.validate().is_ok());
         }
+        let study = IrlConfig::study();
+        assert_eq!(study.exploring_starts, 0.0);
+        assert!(!study.pace && !study.contact_feature && !study.walk_score_walls);
         // Settings and checkpoints written before the keys existed load
-        // with them off.
+        // with them off, as those runs ran.
         let mut json = serde_json::to_value(IrlConfig::fast()).unwrap();
         let object = json.as_object_mut().unwrap();
-        object.remove("exploring_starts");
-        object.remove("exploring_radius");
-        object.remove("walk_score_walls");
-        assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), IrlConfig::fast());
+        for key in ["exploring_starts", "exploring_radius", "walk_score_walls", "pace", "contact_feature"] {
+            object.remove(key);
+        }
+        let old = serde_json::from_value::<IrlConfig>(json).unwrap();
+        let before = IrlConfig { exploring_starts: 0.0, pace: false, contact_feature: false, ..IrlConfig::fast() };
+        assert_eq!(old, before);
     }
 
     #[test]

@@ -366,8 +366,8 @@ fn irl_runs_end_to_end_on_the_default_maze_and_resumes() {
     assert_eq!(report["features"]["iteration"], summary["irl"]["best"]["iteration"]);
     assert_eq!(
         report["features"]["features"],
-        16 + 1 + 1 + pedirl::irl::ACTION_FEATURES + 1,
-        "16 prototypes, the bias and goal features, the action features, the wall feature"
+        16 + 1 + 1 + pedirl::irl::ACTION_FEATURES + 1 + 1,
+        "16 prototypes, the bias and goal features, the action features, the wall and contact features"
     );
     let p = report["features"]["p"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&p), "{p}");

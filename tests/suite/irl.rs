@@ -146,8 +146,11 @@ fn demonstration_expectations_are_discounted_sums() {
 #[test]
 fn speed_bands_are_fitted_on_the_demonstrated_speeds_and_counted_in_f_demo() {
     let scenario = common::open_room();
+    // Without paces: with them each walker senses their own steady speed
+    // as the reference pace, and the sensed speeds would not spread.
     let config = IrlConfig {
         speed_bands: 3,
+        pace: false,
         prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() },
         ..small_config()
     };
