@@ -70,8 +70,8 @@ pub struct IrlConfig {
     /// Add the wall-contact feature (see
     /// [`RewardFeatures::contact`](super::RewardFeatures::contact)): 1 while
     /// the body touches a wall. Its weight decays like the wall feature's
-    /// (`wall_weight_decay`). On in the fast protocol (docs/irl.md, change
-    /// 16), off in `full` and `study`.
+    /// (`wall_weight_decay`). On in the fast and full protocols
+    /// (docs/irl.md, change 16), off in `study`.
     #[serde(default)]
     pub contact_feature: bool,
     /// Number of speed-band features (see
@@ -86,8 +86,8 @@ pub struct IrlConfig {
     /// median speed (or as `pace_sensing` says), and each simulated walker
     /// draws a pace from a line of
     /// the fitted demonstrations' paces on their entry speeds plus one of
-    /// their residuals. On in the fast protocol (docs/irl.md, change 16),
-    /// off in `full` and `study`.
+    /// their residuals. On in the fast and full protocols (docs/irl.md,
+    /// change 16), off in `study`.
     #[serde(default)]
     pub pace: bool,
     /// With `pace`: how walkers sense it (see [`PaceSensing`]): their
@@ -138,7 +138,7 @@ pub struct IrlConfig {
     /// objective keeps the demonstrations' initial-state distribution; the
     /// learner only sees more of the states its policy may drift into.
     /// Needs `episode_start = "demonstrated"`; 0 turns it off. 0.2 in the
-    /// fast protocol (docs/irl.md, change 16), 0 in `full` and `study`.
+    /// fast and full protocols (docs/irl.md, change 16), 0 in `study`.
     #[serde(default)]
     pub exploring_starts: f64,
     /// How far from the visited state an exploring start may lie, metres.
@@ -298,7 +298,7 @@ impl IrlConfig {
             // A fifth of the forward learner's episodes start near states
             // the demonstrations visit: with paces and the contact feature
             // the maze's learner found the corridor the reward favoured
-            // only at iterations 13-29, and lost it again in the last ten
+            // only at iterations 14-29, and lost it again in the last ten
             // iterations of 5 of 10 seeds (docs/irl.md, change 16).
             exploring_starts: 0.2,
             exploring_radius: default_exploring_radius(),
