@@ -11,10 +11,11 @@ use pedirl::world::Sensor;
 
 /// Waits until no one holds `dir`'s run lock, after a run "killed" by a
 /// panic inside this test process (or any run that ended in it): its lock
-/// file was closed by the unwinding, but another test of this binary that spawns a process at
-/// that moment forks a child that shares the open file (and so the lock)
-/// until the child's exec closes it. A resumed run started in that window
-/// would find the directory held; a real resume, a new process, cannot.
+/// file was closed by the unwinding, but another test of this binary that
+/// spawns a process at that moment forks a child that shares the open file
+/// (and so the lock) until the child's exec closes it. A resumed run
+/// started in that window would find the directory held; a real resume, a
+/// new process, cannot.
 pub fn wait_until_unlocked(dir: &Path) {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
     while pedirl::store::lock::DirLock::is_held(dir) {
