@@ -202,7 +202,8 @@ fn feature_comparison(dir: &Path, draws: usize, seed: u64) -> anyhow::Result<Fea
     let files = IrlFiles::new(dir);
     let model = files.load_model()?;
     let records = files.load_records()?;
-    best_feature_comparison(&model, &records, draws, seed).with_context(|| {
+    let best = files.load_best_reward()?.iteration;
+    best_feature_comparison(&model, &records, best, draws, seed).with_context(|| {
         format!("comparing feature expectations of {} ({})", dir.display(), files.iterations_jsonl().display())
     })
 }

@@ -147,9 +147,24 @@ pub struct IrlConfig {
     /// The walk score that picks the best iteration also counts walls: it
     /// is multiplied by the share of the iteration's rollout steps that end
     /// clear of every wall ([`clear_step_share`](super::records::clear_step_share);
-    /// demonstrators do not touch walls). Off by default and in `--study`.
+    /// demonstrators do not touch walls). On in the fast and full protocols
+    /// (docs/irl.md, change 17), off in `--study` and in run files written
+    /// before it.
     #[serde(default)]
     pub walk_score_walls: bool,
+    /// Walk scores this close count as a tie that the held-out
+    /// log-likelihood breaks: a later iteration becomes the best if its
+    /// walk score is higher by more than this, or if it is within this of
+    /// the highest walk score so far and explains the held-out
+    /// demonstrations' actions better
+    /// ([`BestIteration::select`](super::records::BestIteration::select)).
+    /// 0.01 in the fast and full protocols (change 17): once the rollouts
+    /// arrive with the demonstrated length the walk score differs between
+    /// iterations by less than its sampling noise over 200 rollouts, and
+    /// the exact maximum picked early, barely trained iterations. 0 (the
+    /// serde default, as before) takes the exact maximum.
+    #[serde(default)]
+    pub walk_score_tolerance: f64,
     /// Revisiting where the policy got stuck: the share of the forward
     /// learner's Soft Q episodes that start at the last state of a rollout
     /// of f_pi (of any earlier iteration of the run) that did not reach the
@@ -302,7 +317,13 @@ impl IrlConfig {
             // iterations of 5 of 10 seeds (docs/irl.md, change 16).
             exploring_starts: 0.2,
             exploring_radius: default_exploring_radius(),
-            walk_score_walls: false,
+            // The best iteration: the walk score counts walls and ties
+            // within 0.01 go to the held-out log-likelihood; the exact
+            // maximum picked iterations 2-5 in 4 of 80 runs, whose
+            // rollouts touched walls and strayed past the goal
+            // (docs/irl.md, change 17).
+            walk_score_walls: true,
+            walk_score_tolerance: 0.01,
             revisit_stuck: 0.0,
             seed: 0,
         }
@@ -350,6 +371,7 @@ impl IrlConfig {
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
+            walk_score_tolerance: 0.0,
             revisit_stuck: 0.0,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
@@ -404,6 +426,12 @@ impl IrlConfig {
         }
         if !(0.0..=1.0).contains(&self.revisit_stuck) {
             return bad(format!("revisit_stuck must be a share in [0, 1], got {}", self.revisit_stuck));
+        }
+        if !(0.0..1.0).contains(&self.walk_score_tolerance) {
+            return bad(format!(
+                "walk_score_tolerance must be a walk-score difference in [0, 1), got {}",
+                self.walk_score_tolerance
+            ));
         }
         if !(0.0..=1.0).contains(&self.exploring_starts) {
             return bad(format!("exploring_starts must be a share in [0, 1], got {}", self.exploring_starts));
@@ -503,7 +531,7 @@ mod tests {
     fn change_16_is_on_in_fast_and_full_and_off_in_the_study() {
         for config in [IrlConfig::fast(), IrlConfig::full()] {
             assert_eq!(config.exploring_starts, 0.2);
-            assert!(config.pace && config.contact_feature && !config.walk_score_walls);
+            assert!(config.pace && config.contact_feature);
             assert!(config.validate().is_ok());
         }
         let study = IrlConfig::study();
@@ -517,8 +545,38 @@ mod tests {
             object.remove(key);
         }
         let old = serde_json::from_value::<IrlConfig>(json).unwrap();
-        let before = IrlConfig { exploring_starts: 0.0, pace: false, contact_feature: false, ..IrlConfig::fast() };
+        let before = IrlConfig {
+            exploring_starts: 0.0,
+            pace: false,
+            contact_feature: false,
+            walk_score_walls: false,
+            ..IrlConfig::fast()
+        };
         assert_eq!(old, before);
+    }
+
+    #[test]
+    fn change_17_picks_with_walls_and_a_tolerance_in_fast_and_full_and_not_in_the_study() {
+        for config in [IrlConfig::fast(), IrlConfig::full()] {
+            assert!(config.walk_score_walls);
+            assert_eq!(config.walk_score_tolerance, 0.01);
+        }
+        let study = IrlConfig::study();
+        assert!(!study.walk_score_walls);
+        assert_eq!(study.walk_score_tolerance, 0.0);
+        // Run files written before change 17 pick as they did.
+        let mut json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        let object = json.as_object_mut().unwrap();
+        for key in ["walk_score_walls", "walk_score_tolerance"] {
+            object.remove(key);
+        }
+        let old = serde_json::from_value::<IrlConfig>(json).unwrap();
+        assert_eq!(old, IrlConfig { walk_score_walls: false, walk_score_tolerance: 0.0, ..IrlConfig::fast() });
+        for tolerance in [-0.01, 1.0, f64::NAN] {
+            let config = IrlConfig { walk_score_tolerance: tolerance, ..IrlConfig::fast() };
+            let message = config.validate().unwrap_err().to_string();
+            assert!(message.contains("walk_score_tolerance"), "{message}");
+        }
     }
 
     #[test]

@@ -80,10 +80,11 @@ pub fn walk_score(arrival_share: f64, mean_path_length: f64, demonstrated_path_l
 }
 
 /// The best iteration by the documented criterion: with held-out
-/// demonstrations, the highest [`walk_score`] against them (data the fit
-/// did not see; ties by their log-likelihood); without, the highest share
-/// of the loop's rollouts that take the demonstrated route and reach the
-/// goal. Remaining ties go to the smaller ||f_demo - f_pi||.
+/// demonstrations, the [`walk_score`] against them (data the fit did not
+/// see), with walk scores within a tolerance of each other decided by the
+/// held-out log-likelihood ([`BestIteration::select`]); without, the
+/// highest share of the loop's rollouts that take the demonstrated route
+/// and reach the goal. Remaining ties go to the smaller ||f_demo - f_pi||.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BestIteration {
     /// Iteration index.
@@ -103,11 +104,20 @@ pub struct BestIteration {
 }
 
 impl BestIteration {
-    /// The best of `records` by the documented criterion (None if empty).
-    pub fn select(records: &[IterationRecord]) -> Option<Self> {
+    /// The best of `records` (None if empty), taken in order as the run
+    /// takes them: an iteration replaces the best so far if its walk score
+    /// is higher by more than `tolerance`, or if it is within `tolerance`
+    /// of the highest walk score so far and has the higher held-out
+    /// log-likelihood (then the higher walk score, then the smaller
+    /// ||f_demo - f_pi||). The best so far thus always lies within
+    /// `tolerance` of the highest walk score, and the run never needs an
+    /// iteration it has passed (only the best's Q-function is kept). With
+    /// `tolerance` 0 this is the exact maximum with its ties broken the
+    /// same way. Without walk scores (no hold-out): the route share.
+    pub fn select(records: &[IterationRecord], tolerance: f64) -> Option<Self> {
         let mut best: Option<Self> = None;
-        for record in records {
-            if best.as_ref().is_none_or(|b| b.better(record)) {
+        for (i, record) in records.iter().enumerate() {
+            if best.as_ref().is_none_or(|b| b.better(record, &records[..i], tolerance)) {
                 best = Some(Self::of(record));
             }
         }
@@ -125,16 +135,24 @@ impl BestIteration {
         }
     }
 
-    pub(crate) fn better(&self, record: &IterationRecord) -> bool {
-        let key = |walk: Option<f64>, route: f64, ll: Option<f64>| match walk {
-            Some(w) => (w, ll.unwrap_or(f64::NEG_INFINITY)),
-            None => (route, 0.0),
-        };
-        let (score, tie) = key(record.holdout_walk_score, record.route_share, record.holdout_log_likelihood);
-        let (best, best_tie) = key(self.holdout_walk_score, self.route_share, self.holdout_log_likelihood);
-        score > best
-            || (score == best && tie > best_tie)
-            || (score == best && tie == best_tie && record.gradient_norm < self.gradient_norm)
+    /// Whether `record` replaces this best, given the `earlier` records
+    /// (those before it) and the tie tolerance of [`Self::select`].
+    pub(crate) fn better(&self, record: &IterationRecord, earlier: &[IterationRecord], tolerance: f64) -> bool {
+        let ll = |l: Option<f64>| l.unwrap_or(f64::NEG_INFINITY);
+        let outranks =
+            |score: f64, best: f64| score > best || (score == best && record.gradient_norm < self.gradient_norm);
+        match (record.holdout_walk_score, self.holdout_walk_score) {
+            (Some(score), Some(best)) => {
+                let top = earlier.iter().filter_map(|r| r.holdout_walk_score).fold(score, f64::max);
+                let (likelihood, best_likelihood) =
+                    (ll(record.holdout_log_likelihood), ll(self.holdout_log_likelihood));
+                score > best + tolerance
+                    || (score >= top - tolerance
+                        && (likelihood > best_likelihood || (likelihood == best_likelihood && outranks(score, best))))
+            }
+            // Without a hold-out: the route share, as in the reference study.
+            _ => outranks(record.route_share, self.route_share),
+        }
     }
 }
 
@@ -220,12 +238,54 @@ mod tests {
             record(1, Some(0.95), 0.95, Some(-30.0)),
             record(2, Some(0.90), 1.0, Some(-3.0)),
         ];
-        assert_eq!(BestIteration::select(&records).unwrap().iteration, 1);
+        assert_eq!(BestIteration::select(&records, 0.0).unwrap().iteration, 1);
+        assert_eq!(BestIteration::select(&records, 0.01).unwrap().iteration, 1, "0.05 apart is no tie");
         // Equal walk scores: the held-out likelihood breaks the tie.
         let tied = [record(0, Some(0.9), 1.0, Some(-9.0)), record(1, Some(0.9), 1.0, Some(-5.0))];
-        assert_eq!(BestIteration::select(&tied).unwrap().iteration, 1);
+        assert_eq!(BestIteration::select(&tied, 0.0).unwrap().iteration, 1);
         // Without a hold-out: the route share, as in the reference study.
         let plain = [record(0, None, 0.2, None), record(1, None, 0.7, None), record(2, None, 0.6, None)];
-        assert_eq!(BestIteration::select(&plain).unwrap().iteration, 1);
+        assert_eq!(BestIteration::select(&plain, 0.0).unwrap().iteration, 1);
+        assert_eq!(BestIteration::select(&plain, 0.2).unwrap().iteration, 1, "route shares know no tolerance");
+    }
+
+    #[test]
+    fn walk_scores_within_the_tolerance_go_to_the_held_out_likelihood() {
+        // An early iteration with the top walk score but a policy far more
+        // decisive than the walkers, then trained ones scoring about as well.
+        let records = [
+            record(0, Some(0.05), 0.1, Some(-4.4)),
+            record(5, Some(0.999), 1.0, Some(-71.6)),
+            record(6, Some(0.992), 1.0, Some(-56.6)),
+            record(26, Some(0.9923), 1.0, Some(-15.6)),
+            record(27, Some(0.97), 1.0, Some(-9.0)),
+        ];
+        assert_eq!(BestIteration::select(&records, 0.0).unwrap().iteration, 5, "the exact maximum");
+        let best = BestIteration::select(&records, 0.01).unwrap();
+        assert_eq!(best.iteration, 26, "within 0.01 of 0.999, the likeliest; 0.97 is too far below");
+        // The best stays within the tolerance of the highest walk score:
+        // a clearly better one replaces a likelier one...
+        let climbing = [
+            record(0, Some(0.990), 1.0, Some(-10.0)),
+            record(1, Some(0.995), 1.0, Some(-20.0)),
+            record(2, Some(1.0005), 1.0, Some(-30.0)),
+        ];
+        assert_eq!(BestIteration::select(&climbing, 0.01).unwrap().iteration, 2);
+        // ...and a likelier one must be close to the highest so far, not
+        // only to the best so far.
+        let sliding = [
+            record(0, Some(1.0), 1.0, Some(-30.0)),
+            record(1, Some(0.995), 1.0, Some(-20.0)),
+            record(2, Some(0.988), 1.0, Some(-10.0)),
+        ];
+        assert_eq!(BestIteration::select(&sliding, 0.01).unwrap().iteration, 1);
+        // What the run keeps equals what select picks, record by record.
+        let mut best: Option<BestIteration> = None;
+        for (i, r) in records.iter().enumerate() {
+            if best.as_ref().is_none_or(|b| b.better(r, &records[..i], 0.01)) {
+                best = Some(BestIteration::of(r));
+            }
+        }
+        assert_eq!(best, Some(BestIteration::select(&records, 0.01).unwrap()));
     }
 }

@@ -377,7 +377,7 @@ pub fn run_irl_locked(
         if config.revisit_stuck > 0.0 {
             state.stuck.extend(stuck);
         }
-        if state.best.as_ref().is_none_or(|b| b.better(&record)) {
+        if state.best.as_ref().is_none_or(|b| b.better(&record, &state.records, config.walk_score_tolerance)) {
             save_best(&files, &state.model, params, &record, &learned)?;
             state.best = Some(BestIteration::of(&record));
         }

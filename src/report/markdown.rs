@@ -105,9 +105,20 @@ pub(super) fn render(report: &Report<'_>) -> String {
     // Writing into a String cannot fail.
     let _ = writeln!(s, "# IRL study report: `{}`\n", r.scenario.name);
     let criterion = if h.log_likelihood_irl.is_some() {
-        "the highest walk score against the held-out demonstrations: the share of rollouts arriving by the \
-         demonstrated route times the agreement of their path length"
-            .to_string()
+        let irl = r.irl_config;
+        let walls = if irl.walk_score_walls { " times the share of their steps clear of walls" } else { "" };
+        let ties = if irl.walk_score_tolerance > 0.0 {
+            format!(
+                "; walk scores within {} of the highest count as a tie, which the held-out log-likelihood breaks",
+                irl.walk_score_tolerance
+            )
+        } else {
+            String::new()
+        };
+        format!(
+            "the highest walk score against the held-out demonstrations: the share of rollouts arriving by the \
+             demonstrated route times the agreement of their path length{walls}{ties}"
+        )
     } else {
         format!("highest share of rollouts on the demonstrated route `{route}` to the goal")
     };

@@ -10,7 +10,7 @@ use crate::analysis::compare::{
     compare_paths, FeatureComparison, PathComparison, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
 };
 use crate::analysis::AnalysisError;
-use crate::irl::{BestIteration, IrlModel, IterationRecord, LearnedReward};
+use crate::irl::{BestIteration, IrlConfig, IrlModel, IterationRecord, LearnedReward};
 use crate::learners::Evaluation;
 use crate::scenario::Scenario;
 use crate::trajectory::TrajectorySet;
@@ -55,6 +55,8 @@ pub struct StudyResults<'a> {
     pub records: &'a [IterationRecord],
     /// The best iteration's reward.
     pub reward: &'a LearnedReward,
+    /// The IRL settings the run used (how its best iteration was picked).
+    pub irl_config: &'a IrlConfig,
 }
 
 /// The numbers a study is summed up by.
@@ -120,9 +122,12 @@ pub enum StudyAnalysisError {
         /// Cause.
         source: AnalysisError,
     },
-    /// The run has no iteration records.
-    #[error("the run has no IRL iterations to report")]
-    NoIterations,
+    /// The best iteration (the one `best/` holds) has no record.
+    #[error("the best iteration {iteration} (best/reward.json) is not among the run's iteration records")]
+    MissingBest {
+        /// The best iteration.
+        iteration: u32,
+    },
     /// The best iteration's f_pi does not match f_demo.
     #[error("iteration {iteration} has {got} features but f_demo has {expected}")]
     FeatureCount {
@@ -150,13 +155,18 @@ pub struct StudyAnalysis {
     pub headline: Headline,
 }
 
-/// The best iteration of `records` and its f_pi, checked against f_demo.
+/// The record of the run's best iteration (the one `best/` holds, as the
+/// run picked it) and its f_pi, checked against f_demo.
 pub fn best_f_pi<'a>(
     model: &IrlModel,
     records: &'a [IterationRecord],
+    best_iteration: u32,
 ) -> Result<(BestIteration, &'a [f64]), StudyAnalysisError> {
-    let best = BestIteration::select(records).ok_or(StudyAnalysisError::NoIterations)?;
-    let f_pi = records.iter().find(|r| r.iteration == best.iteration).map(|r| r.f_pi.as_slice()).unwrap_or_default();
+    let record = records
+        .iter()
+        .find(|r| r.iteration == best_iteration)
+        .ok_or(StudyAnalysisError::MissingBest { iteration: best_iteration })?;
+    let (best, f_pi) = (BestIteration::of(record), record.f_pi.as_slice());
     let expected = model.f_demo.mean.len();
     if f_pi.len() != expected {
         return Err(StudyAnalysisError::FeatureCount { iteration: best.iteration, got: f_pi.len(), expected });
@@ -169,10 +179,11 @@ pub fn best_f_pi<'a>(
 pub fn best_feature_comparison(
     model: &IrlModel,
     records: &[IterationRecord],
+    best_iteration: u32,
     random_draws: usize,
     seed: u64,
 ) -> Result<FeatureComparison, StudyAnalysisError> {
-    let (best, f_pi) = best_f_pi(model, records)?;
+    let (best, f_pi) = best_f_pi(model, records, best_iteration)?;
     FeatureComparison::compute(&model.f_demo.mean, f_pi, best.iteration, random_draws, seed)
         .map_err(|source| StudyAnalysisError::Analysis { what: "P and P_random".into(), source })
 }
@@ -180,12 +191,14 @@ pub fn best_feature_comparison(
 impl StudyAnalysis {
     /// Compares the study's paths and feature expectations.
     pub fn compute(results: &StudyResults<'_>, config: &AnalysisConfig) -> Result<Self, StudyAnalysisError> {
-        let (best, _) = best_f_pi(results.model, results.records)?;
+        let best_iteration = results.reward.iteration;
+        let (best, _) = best_f_pi(results.model, results.records, best_iteration)?;
         let analysis = |what: &str| {
             let what = what.to_string();
             move |source| StudyAnalysisError::Analysis { what, source }
         };
-        let features = best_feature_comparison(results.model, results.records, config.random_draws, config.seed)?;
+        let features =
+            best_feature_comparison(results.model, results.records, best_iteration, config.random_draws, config.seed)?;
         let scenario = results.scenario;
         let baseline_vs_real = compare_paths(scenario, results.real, results.baseline_paths, config.points)
             .map_err(analysis("comparing the baseline's paths with the real traces"))?;

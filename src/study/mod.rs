@@ -670,6 +670,7 @@ impl StudyRun {
             model: &self.model,
             records: &self.records,
             reward: &self.reward,
+            irl_config: &self.summary.irl.config,
         }
     }
 }

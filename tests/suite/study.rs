@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use pedirl::irl::BestIteration;
 use pedirl::study::{OpenOptions, Protocol, Study, StudyConfig, StudyRun, StudySummary};
 
 /// A study small enough for a test on `scenario` (None: the default maze)
@@ -55,6 +56,11 @@ fn a_study_runs_writes_its_summary_and_opens_again() {
     let policy = run.learned_policy().unwrap();
     assert_eq!(policy.settings.temperature, config.irl.soft_q.temperature);
     assert_eq!(policy.settings.iteration, summary.irl.best.iteration);
+    // The run kept the iteration the documented rule picks from its
+    // records, and the report and `compare` read that one back.
+    let tolerance = config.irl.walk_score_tolerance;
+    assert_eq!(BestIteration::select(&run.records, tolerance), Some(summary.irl.best.clone()));
+    assert_eq!(run.reward.iteration, summary.irl.best.iteration);
     run.baseline_q().unwrap();
     let real = run.real().unwrap();
     assert!(!real.set.trajectories.is_empty());
