@@ -40,6 +40,15 @@ pub struct IrlConfig {
     /// readmits them.
     #[serde(default)]
     pub wall_weight_decay: Option<f64>,
+    /// The L2 penalty on the action features' weights alone (`None`: the
+    /// same `weight_decay` as every other weight; 0 in the fast and full
+    /// protocols, docs/irl.md, change 18; `None` in `study` and in run
+    /// files written before it). The policy chooses its actions, so it can
+    /// always match their demonstrated frequencies; a penalty that pulls
+    /// their weights towards 0 keeps it turning and changing speed where
+    /// no demonstrator does.
+    #[serde(default)]
+    pub action_weight_decay: Option<f64>,
     /// Monte-Carlo rollouts of the soft policy per iteration for f_pi and
     /// the behaviour statistics.
     pub rollouts: u64,
@@ -276,6 +285,14 @@ impl IrlConfig {
             // at 29). Over the 80 runs of docs/irl.md (change 14), steps
             // clear of walls >= 99% in 72 runs against 55.
             wall_weight_decay: Some(0.0),
+            // No penalty on the action weights either: the policy can
+            // always match how often the demonstrators change speed and
+            // heading, and with 0.2 it took changes no demonstrator takes
+            // (bo-360-050-050: 5.8 in f_pi against 0.04 in f_demo). Over
+            // the 80 runs of docs/irl.md (change 18) the calibrated
+            // held-out likelihood rose in 75 and the paths came at least
+            // as close as the baseline's in all 80 (before: 78).
+            action_weight_decay: Some(0.0),
             rollouts: 200,
             prototypes: PrototypeConfig::default(),
             sigma: None,
@@ -357,6 +374,7 @@ impl IrlConfig {
             learning_rate_decay: 0.0,
             weight_decay: 0.0,
             wall_weight_decay: None,
+            action_weight_decay: None,
             early_stop: None,
             holdout: HoldOut::default(),
             adaptive_step: false,
@@ -404,9 +422,13 @@ impl IrlConfig {
         if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
             return bad(format!("weight_decay must be non-negative, got {}", self.weight_decay));
         }
-        if let Some(decay) = self.wall_weight_decay {
-            if !(decay.is_finite() && decay >= 0.0) {
-                return bad(format!("wall_weight_decay must be non-negative, got {decay}"));
+        for (name, decay) in
+            [("wall_weight_decay", self.wall_weight_decay), ("action_weight_decay", self.action_weight_decay)]
+        {
+            if let Some(decay) = decay {
+                if !(decay.is_finite() && decay >= 0.0) {
+                    return bad(format!("{name} must be non-negative, got {decay}"));
+                }
             }
         }
         if !(self.wall_margin.is_finite() && self.wall_margin > 0.0) {
@@ -577,6 +599,20 @@ mod tests {
             let message = config.validate().unwrap_err().to_string();
             assert!(message.contains("walk_score_tolerance"), "{message}");
         }
+    }
+
+    #[test]
+    fn change_18_leaves_the_action_weights_undecayed_in_fast_and_full_and_not_in_the_study() {
+        for config in [IrlConfig::fast(), IrlConfig::full()] {
+            assert_eq!(config.action_weight_decay, Some(0.0));
+            assert_eq!(config.weight_decay, 0.2, "the other weights keep theirs");
+        }
+        assert_eq!(IrlConfig::study().action_weight_decay, None);
+        // Run files written before change 18 decay them as they did.
+        let mut json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        json.as_object_mut().unwrap().remove("action_weight_decay");
+        let old = serde_json::from_value::<IrlConfig>(json).unwrap();
+        assert_eq!(old, IrlConfig { action_weight_decay: None, ..IrlConfig::fast() });
     }
 
     #[test]

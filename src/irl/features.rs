@@ -284,6 +284,11 @@ impl RewardFeatures {
         self.goal.then(|| self.state_len())
     }
 
+    /// Indices of the action features (empty without them).
+    pub fn action_indices(&self) -> std::ops::Range<usize> {
+        self.action_offset()..self.wall_offset()
+    }
+
     /// Index of the first action feature.
     fn action_offset(&self) -> usize {
         self.state_len() + usize::from(self.goal)

@@ -153,13 +153,17 @@ pub struct NextStep {
 }
 
 /// The L2 penalty of each reward weight: `weight_decay`, and the wall
-/// features' own `wall_weight_decay` where one is set.
+/// and action features' own `wall_weight_decay` and `action_weight_decay`
+/// where one is set.
 fn weight_decays(params: &IrlParams, features: &RewardFeatures) -> Vec<f64> {
     let mut decays = vec![params.weight_decay; features.len()];
     if let Some(decay) = params.wall_weight_decay {
         for wall in [features.wall_index(), features.contact_index()].into_iter().flatten() {
             decays[wall] = decay;
         }
+    }
+    if let Some(decay) = params.action_weight_decay {
+        decays[features.action_indices()].fill(decay);
     }
     decays
 }
@@ -265,6 +269,35 @@ mod tests {
         assert_eq!(weight_decays(&params(Some(0.0)), &plain), vec![0.5; 3]);
         let gradient = penalised_gradient(&[1.0, 1.0, 1.0, 0.0], &[0.5; 4], &[2.0; 4], &[0.5, 0.5, 0.5, 0.0]);
         assert_eq!(gradient, vec![-0.5, -0.5, -0.5, -0.5]);
+    }
+
+    #[test]
+    fn the_action_weights_have_their_own_decay_when_one_is_set() {
+        use crate::irl::config::IrlConfig;
+        use crate::irl::features::ACTION_FEATURES;
+        use crate::irl::prototypes::{Prototypes, StateNormaliser};
+        let normaliser = StateNormaliser { mean: vec![0.0; 4], scale: vec![1.0; 4] };
+        let prototypes = Prototypes { normaliser, centres: vec![vec![0.0; 4], vec![1.0; 4]] };
+        // Two RBFs, the bias, the goal, the action features, the wall feature.
+        let features = RewardFeatures::new(prototypes, Some(1.0), true)
+            .with_goal_feature(true)
+            .with_action_features(true)
+            .with_wall_feature(Some(0.2));
+        assert_eq!(features.action_indices(), 4..4 + ACTION_FEATURES);
+        let params = |action_weight_decay| {
+            IrlConfig { weight_decay: 0.5, wall_weight_decay: Some(0.0), action_weight_decay, ..IrlConfig::fast() }
+                .check()
+                .expect("valid")
+        };
+        let mut expected = vec![0.5; 4 + ACTION_FEATURES];
+        expected.push(0.0);
+        assert_eq!(weight_decays(&params(None), &features), expected, "None: the shared decay");
+        expected[4..4 + ACTION_FEATURES].fill(0.1);
+        assert_eq!(weight_decays(&params(Some(0.1)), &features), expected);
+        // No action features: the setting has nothing to act on.
+        let plain = RewardFeatures::new(features.prototypes.clone(), Some(1.0), true);
+        assert!(plain.action_indices().is_empty());
+        assert_eq!(weight_decays(&params(Some(0.0)), &plain), vec![0.5; 3]);
     }
 
     #[test]

@@ -597,6 +597,11 @@ mod irl_options {
             assert!(err.to_string().contains("wall_weight_decay must be non-negative"), "{decay}: {err}");
         }
         irl_refuses(&["--set", "irl.wall_weight_decay=-1.0"], "wall_weight_decay must be non-negative");
+        for decay in [-0.1, f64::NAN, f64::INFINITY] {
+            let err = IrlConfig { action_weight_decay: Some(decay), ..IrlConfig::fast() }.validate().unwrap_err();
+            assert!(err.to_string().contains("action_weight_decay must be non-negative"), "{decay}: {err}");
+        }
+        irl_refuses(&["--set", "irl.action_weight_decay=-1.0"], "action_weight_decay must be non-negative");
         for shared_update in [-0.5, 1.5, f64::NAN] {
             let mut config = IrlConfig::fast();
             config.soft_q.shared_update = shared_update;
