@@ -8,11 +8,13 @@
 //! [`metrics`] resamples walked paths and measures them: shape, length,
 //! speed, time to goal, wall clearance, Fréchet and DTW distances.
 //! [`compare`] applies them to a set of learned paths against real traces
-//! and to an IRL run's feature expectations.
+//! and to an IRL run's feature expectations. [`shape`] rates a set of paths
+//! by their nearest reference in shape.
 
 pub mod compare;
 pub mod metrics;
 pub mod procrustes;
+pub mod shape;
 
 pub use procrustes::{curve_points, feature_curve_fit, procrustes, random_baseline, ProcrustesFit};
 

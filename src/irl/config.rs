@@ -174,6 +174,12 @@ pub struct IrlConfig {
     /// serde default, as before) takes the exact maximum.
     #[serde(default)]
     pub walk_score_tolerance: f64,
+    /// What decides between walk scores within `walk_score_tolerance`:
+    /// the held-out log-likelihood (the serde default, as before) or the
+    /// rollouts' path shape against the held-out demonstrations
+    /// ([`TieBreak`]).
+    #[serde(default)]
+    pub walk_score_tie_break: TieBreak,
     /// Revisiting where the policy got stuck: the share of the forward
     /// learner's Soft Q episodes that start at the last state of a rollout
     /// of f_pi (of any earlier iteration of the run) that did not reach the
@@ -243,6 +249,22 @@ impl HoldOut {
             _ => None,
         }
     }
+}
+
+/// What decides between iterations whose walk scores tie (within
+/// `walk_score_tolerance`) when the best iteration is picked; both are
+/// measured on the held-out demonstrations, which the fit does not see.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TieBreak {
+    /// The higher held-out log-likelihood per step (change 17).
+    #[default]
+    Likelihood,
+    /// The smaller mean Procrustes disparity of the arriving rollouts to
+    /// their nearest held-out demonstration (`holdout_procrustes`): once
+    /// iterations walk alike by arrival, length and walls, their paths'
+    /// shapes still differ between iterations.
+    PathShape,
 }
 
 /// Where IRL's episodes start.
@@ -341,6 +363,7 @@ impl IrlConfig {
             // (docs/irl.md, change 17).
             walk_score_walls: true,
             walk_score_tolerance: 0.01,
+            walk_score_tie_break: TieBreak::Likelihood,
             revisit_stuck: 0.0,
             seed: 0,
         }
@@ -390,6 +413,7 @@ impl IrlConfig {
             exploring_starts: 0.0,
             walk_score_walls: false,
             walk_score_tolerance: 0.0,
+            walk_score_tie_break: TieBreak::Likelihood,
             revisit_stuck: 0.0,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
@@ -448,6 +472,11 @@ impl IrlConfig {
         }
         if !(0.0..=1.0).contains(&self.revisit_stuck) {
             return bad(format!("revisit_stuck must be a share in [0, 1], got {}", self.revisit_stuck));
+        }
+        if self.walk_score_tie_break == TieBreak::PathShape && self.holdout == HoldOut::Share(0.0) {
+            return bad("walk_score_tie_break = \"path_shape\" needs held-out demonstrations (holdout above 0): \
+                        the shapes are measured against them"
+                .into());
         }
         if !(0.0..1.0).contains(&self.walk_score_tolerance) {
             return bad(format!(

@@ -9,7 +9,9 @@ use rand_pcg::Pcg64;
 use super::HoldOut;
 use crate::actions::Action;
 use crate::analysis::compare::Stats;
+use crate::analysis::shape::NearestShape;
 use crate::demos::replay::ReplaySet;
+use crate::geometry::Point;
 use crate::scenario::Scenario;
 use crate::seeds::mix64;
 use crate::world::{AgentState, PaceModel, StateVector, WalkPace};
@@ -43,6 +45,10 @@ pub struct Demonstration {
     /// empty when not known). Exploring starts are drawn around these
     /// (`irl.exploring_starts`).
     pub visited: Vec<AgentState>,
+    /// The walked positions through the first one in the goal, as a
+    /// simulated episode's path ends (empty when not known): the shape the
+    /// best iteration's pick can measure rollouts against.
+    pub path: Vec<Point>,
 }
 
 impl Demonstration {
@@ -97,6 +103,7 @@ impl Demonstrations {
                     path_length: Some(path_length),
                     start,
                     visited,
+                    path: walked.iter().map(|a| a.position).collect(),
                 });
             }
         }
@@ -198,6 +205,13 @@ impl Demonstrations {
     pub fn mean_path_length(&self) -> Option<f64> {
         let lengths: Vec<f64> = self.demos.iter().filter(|d| d.reached_goal).filter_map(|d| d.path_length).collect();
         (!lengths.is_empty()).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
+    }
+
+    /// The paths of the demonstrations that reach the goal, resampled to
+    /// `points` points, as references for [`NearestShape::mean_nearest`];
+    /// `None` when no such path is known.
+    pub fn shape_reference(&self, points: usize) -> Option<NearestShape> {
+        NearestShape::new(self.demos.iter().filter(|d| d.reached_goal).map(|d| d.path.as_slice()), points)
     }
 
     /// A fingerprint of everything IRL learns from here (states, actions,

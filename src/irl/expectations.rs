@@ -9,7 +9,7 @@ use super::config::EpisodeStart;
 use super::demonstrations::Demonstrations;
 use super::features::RewardFeatures;
 use crate::actions::Action;
-use crate::geometry::Route;
+use crate::geometry::{Point, Route};
 use crate::learners::policy::Softmax;
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use crate::learners::{EpisodeStats, Evaluation};
@@ -188,6 +188,10 @@ pub struct PolicyEstimate {
     /// episodes ran out, in rollout order.
     #[serde(skip)]
     pub stuck: Vec<AgentState>,
+    /// The paths of the rollouts that reached the goal (through their first
+    /// position in it), in rollout order.
+    #[serde(skip)]
+    pub arrived_paths: Vec<Vec<Point>>,
 }
 
 /// Runs `rollouts` episodes of the soft policy of `q` (temperature
@@ -206,7 +210,8 @@ pub fn estimate_policy(
 ) -> PolicyEstimate {
     let routes = &world.routes;
     let policy = Softmax { temperature };
-    let results: Vec<(EpisodeStats, Vec<f64>, Option<AgentState>)> = (0..rollouts)
+    type Rollout = (EpisodeStats, Vec<f64>, Result<Vec<Point>, AgentState>);
+    let results: Vec<Rollout> = (0..rollouts)
         .into_par_iter()
         .map_init(
             || (Env::new(&world.world), EpisodeRecorder::path_only()),
@@ -222,27 +227,32 @@ pub fn estimate_policy(
                     recorder,
                     &mut |state, action| sum.push(state, Some(action)),
                 );
-                let stuck = if stats.reached_goal() {
+                let end = if stats.reached_goal() {
                     sum.reach_goal();
-                    None
+                    Ok(recorder.path().to_vec())
                 } else {
-                    Some(*env.agent())
+                    Err(*env.agent())
                 };
-                (stats, sum.finish(), stuck)
+                (stats, sum.finish(), end)
             },
         )
         .collect();
     let mut stats = Vec::with_capacity(results.len());
     let mut sums = Vec::with_capacity(results.len());
     let mut stuck = Vec::new();
-    for (episode, sum, stood) in results {
+    let mut arrived_paths = Vec::new();
+    for (episode, sum, end) in results {
         stats.push(episode);
         sums.push(sum);
-        stuck.extend(stood);
+        match end {
+            Ok(path) => arrived_paths.push(path),
+            Err(stood) => stuck.push(stood),
+        }
     }
     PolicyEstimate {
         expectations: FeatureExpectations::from_episodes(&sums),
         evaluation: Evaluation::from_stats(&stats, routes),
         stuck,
+        arrived_paths,
     }
 }

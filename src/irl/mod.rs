@@ -24,14 +24,14 @@ pub mod run;
 pub mod solver;
 pub mod step;
 
-pub use config::{EpisodeStart, HoldOut, IrlConfig, IrlParams};
+pub use config::{EpisodeStart, HoldOut, IrlConfig, IrlParams, TieBreak};
 pub use demonstrations::{Demonstration, Demonstrations};
 pub use expectations::{estimate_policy, EpisodeWorld, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands, ACTION_FEATURES};
 pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
-pub use records::{BestIteration, IrlSummary, IterationRecord};
+pub use records::{BestIteration, IrlSummary, IterationRecord, PickRule};
 pub use run::{run_irl, run_irl_locked, IrlFiles, IrlProgressOnDisk, IrlRunError};
 pub use solver::{ForwardSolution, ForwardSolver, SoftQSolver};
 pub use step::IrlProblem;

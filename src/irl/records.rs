@@ -3,7 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::config::IrlConfig;
+use super::config::{IrlConfig, TieBreak};
+#[cfg(doc)]
+use crate::analysis::shape::NearestShape;
 
 /// What one iteration measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,6 +51,11 @@ pub struct IterationRecord {
     /// demonstrations ([`walk_score`]): the criterion of the best iteration.
     #[serde(default)]
     pub holdout_walk_score: Option<f64>,
+    /// Mean Procrustes disparity of the rollouts that reached the goal to
+    /// their nearest held-out demonstration ([`NearestShape`]; `None`
+    /// without a hold-out or without an arriving rollout).
+    #[serde(default)]
+    pub holdout_procrustes: Option<f64>,
 }
 
 /// Share of a policy's rollout steps that end clear of every wall
@@ -101,6 +108,43 @@ pub struct BestIteration {
     /// Its walk score against the held-out demonstrations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub holdout_walk_score: Option<f64>,
+    /// Its rollouts' mean shape distance to the held-out demonstrations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holdout_procrustes: Option<f64>,
+}
+
+/// How the best iteration is picked among iterations with walk scores:
+/// ties within `tolerance` of the highest walk score go to `tie_break`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PickRule {
+    /// Walk scores this close tie.
+    pub tolerance: f64,
+    /// What decides a tie.
+    pub tie_break: TieBreak,
+}
+
+impl PickRule {
+    /// The rule of `config` (`walk_score_tolerance`, `walk_score_tie_break`).
+    pub fn of(config: &IrlConfig) -> Self {
+        Self { tolerance: config.walk_score_tolerance, tie_break: config.walk_score_tie_break }
+    }
+
+    /// The exact maximum of the walk score, ties to the likelihood.
+    pub const EXACT: Self = Self { tolerance: 0.0, tie_break: TieBreak::Likelihood };
+
+    /// Ties within `tolerance` to the likelihood.
+    pub fn likelihood(tolerance: f64) -> Self {
+        Self { tolerance, tie_break: TieBreak::Likelihood }
+    }
+
+    /// How much `tie_break` prefers an iteration, higher is better; an
+    /// iteration without the measure ranks below every one with it.
+    fn preference(self, holdout_log_likelihood: Option<f64>, holdout_procrustes: Option<f64>) -> f64 {
+        match self.tie_break {
+            TieBreak::Likelihood => holdout_log_likelihood.unwrap_or(f64::NEG_INFINITY),
+            TieBreak::PathShape => holdout_procrustes.map_or(f64::NEG_INFINITY, |d| -d),
+        }
+    }
 }
 
 impl BestIteration {
@@ -108,16 +152,18 @@ impl BestIteration {
     /// takes them: an iteration replaces the best so far if its walk score
     /// is higher by more than `tolerance`, or if it is within `tolerance`
     /// of the highest walk score so far and has the higher held-out
-    /// log-likelihood (then the higher walk score, then the smaller
-    /// ||f_demo - f_pi||). The best so far thus always lies within
-    /// `tolerance` of the highest walk score, and the run never needs an
-    /// iteration it has passed (only the best's Q-function is kept). With
-    /// `tolerance` 0 this is the exact maximum with its ties broken the
-    /// same way. Without walk scores (no hold-out): the route share.
-    pub fn select(records: &[IterationRecord], tolerance: f64) -> Option<Self> {
+    /// log-likelihood, or with [`TieBreak::PathShape`] the smaller shape
+    /// distance to the held-out demonstrations (then the higher walk score,
+    /// then the smaller ||f_demo - f_pi||). The best so far thus always
+    /// lies within `tolerance` of the highest walk score, and the run never
+    /// needs an iteration it has passed (only the best's Q-function is
+    /// kept). With `tolerance` 0 this is the exact maximum with its ties
+    /// broken the same way. Without walk scores (no hold-out): the route
+    /// share.
+    pub fn select(records: &[IterationRecord], rule: PickRule) -> Option<Self> {
         let mut best: Option<Self> = None;
         for (i, record) in records.iter().enumerate() {
-            if best.as_ref().is_none_or(|b| b.better(record, &records[..i], tolerance)) {
+            if best.as_ref().is_none_or(|b| b.better(record, &records[..i], rule)) {
                 best = Some(Self::of(record));
             }
         }
@@ -132,23 +178,24 @@ impl BestIteration {
             success_rate: record.success_rate,
             holdout_log_likelihood: record.holdout_log_likelihood,
             holdout_walk_score: record.holdout_walk_score,
+            holdout_procrustes: record.holdout_procrustes,
         }
     }
 
     /// Whether `record` replaces this best, given the `earlier` records
-    /// (those before it) and the tie tolerance of [`Self::select`].
-    pub(crate) fn better(&self, record: &IterationRecord, earlier: &[IterationRecord], tolerance: f64) -> bool {
-        let ll = |l: Option<f64>| l.unwrap_or(f64::NEG_INFINITY);
+    /// (those before it) and the rule of [`Self::select`].
+    pub(crate) fn better(&self, record: &IterationRecord, earlier: &[IterationRecord], rule: PickRule) -> bool {
         let outranks =
             |score: f64, best: f64| score > best || (score == best && record.gradient_norm < self.gradient_norm);
+        let tolerance = rule.tolerance;
         match (record.holdout_walk_score, self.holdout_walk_score) {
             (Some(score), Some(best)) => {
                 let top = earlier.iter().filter_map(|r| r.holdout_walk_score).fold(score, f64::max);
-                let (likelihood, best_likelihood) =
-                    (ll(record.holdout_log_likelihood), ll(self.holdout_log_likelihood));
+                let preferred = rule.preference(record.holdout_log_likelihood, record.holdout_procrustes);
+                let best_preferred = rule.preference(self.holdout_log_likelihood, self.holdout_procrustes);
                 score > best + tolerance
                     || (score >= top - tolerance
-                        && (likelihood > best_likelihood || (likelihood == best_likelihood && outranks(score, best))))
+                        && (preferred > best_preferred || (preferred == best_preferred && outranks(score, best))))
             }
             // Without a hold-out: the route share, as in the reference study.
             _ => outranks(record.route_share, self.route_share),
@@ -213,6 +260,7 @@ mod tests {
             fit_log_likelihood: None,
             holdout_log_likelihood: ll,
             holdout_walk_score: walk,
+            holdout_procrustes: None,
         }
     }
 
@@ -238,15 +286,63 @@ mod tests {
             record(1, Some(0.95), 0.95, Some(-30.0)),
             record(2, Some(0.90), 1.0, Some(-3.0)),
         ];
-        assert_eq!(BestIteration::select(&records, 0.0).unwrap().iteration, 1);
-        assert_eq!(BestIteration::select(&records, 0.01).unwrap().iteration, 1, "0.05 apart is no tie");
+        assert_eq!(BestIteration::select(&records, PickRule::EXACT).unwrap().iteration, 1);
+        assert_eq!(
+            BestIteration::select(&records, PickRule::likelihood(0.01)).unwrap().iteration,
+            1,
+            "0.05 apart is no tie"
+        );
         // Equal walk scores: the held-out likelihood breaks the tie.
         let tied = [record(0, Some(0.9), 1.0, Some(-9.0)), record(1, Some(0.9), 1.0, Some(-5.0))];
-        assert_eq!(BestIteration::select(&tied, 0.0).unwrap().iteration, 1);
+        assert_eq!(BestIteration::select(&tied, PickRule::EXACT).unwrap().iteration, 1);
         // Without a hold-out: the route share, as in the reference study.
         let plain = [record(0, None, 0.2, None), record(1, None, 0.7, None), record(2, None, 0.6, None)];
-        assert_eq!(BestIteration::select(&plain, 0.0).unwrap().iteration, 1);
-        assert_eq!(BestIteration::select(&plain, 0.2).unwrap().iteration, 1, "route shares know no tolerance");
+        assert_eq!(BestIteration::select(&plain, PickRule::EXACT).unwrap().iteration, 1);
+        assert_eq!(
+            BestIteration::select(&plain, PickRule::likelihood(0.2)).unwrap().iteration,
+            1,
+            "route shares know no tolerance"
+        );
+    }
+
+    #[test]
+    fn with_the_path_shape_tie_break_ties_go_to_the_nearest_shape() {
+        let shaped = |iteration, walk, ll, shape| IterationRecord {
+            holdout_procrustes: shape,
+            ..record(iteration, Some(walk), 1.0, Some(ll))
+        };
+        let records = [
+            shaped(0, 0.05, -4.4, Some(9e-3)),
+            shaped(7, 0.996, -27.4, Some(4e-4)),
+            shaped(9, 0.999, -19.0, Some(7e-4)),
+            shaped(20, 0.990, -10.3, Some(3e-4)),
+            shaped(28, 0.993, -8.1, Some(9e-4)),
+            shaped(29, 0.993, -7.0, None),
+        ];
+        let rule = PickRule { tolerance: 0.01, tie_break: TieBreak::PathShape };
+        let best = BestIteration::select(&records, rule).unwrap();
+        assert_eq!(best.iteration, 20, "within 0.01 of 0.999, the nearest shape");
+        assert_eq!(best.holdout_procrustes, Some(3e-4));
+        assert_eq!(
+            BestIteration::select(&records, PickRule::likelihood(0.01)).unwrap().iteration,
+            29,
+            "the likeliest, shape unknown or not"
+        );
+        // The tolerance still bounds it: a nearer shape too far below the
+        // top walk score does not win.
+        let far = [shaped(0, 0.999, -9.0, Some(9e-4)), shaped(1, 0.95, -9.0, Some(1e-4))];
+        assert_eq!(BestIteration::select(&far, rule).unwrap().iteration, 0);
+        // An iteration whose shape is unknown ranks below one with a shape.
+        let unknown = [shaped(0, 0.999, -9.0, None), shaped(1, 0.999, -9.5, Some(9e-4))];
+        assert_eq!(BestIteration::select(&unknown, rule).unwrap().iteration, 1);
+        // What the run keeps equals what select picks, record by record.
+        let mut kept: Option<BestIteration> = None;
+        for (i, r) in records.iter().enumerate() {
+            if kept.as_ref().is_none_or(|b| b.better(r, &records[..i], rule)) {
+                kept = Some(BestIteration::of(r));
+            }
+        }
+        assert_eq!(kept, Some(best));
     }
 
     #[test]
@@ -260,8 +356,8 @@ mod tests {
             record(26, Some(0.9923), 1.0, Some(-15.6)),
             record(27, Some(0.97), 1.0, Some(-9.0)),
         ];
-        assert_eq!(BestIteration::select(&records, 0.0).unwrap().iteration, 5, "the exact maximum");
-        let best = BestIteration::select(&records, 0.01).unwrap();
+        assert_eq!(BestIteration::select(&records, PickRule::EXACT).unwrap().iteration, 5, "the exact maximum");
+        let best = BestIteration::select(&records, PickRule::likelihood(0.01)).unwrap();
         assert_eq!(best.iteration, 26, "within 0.01 of 0.999, the likeliest; 0.97 is too far below");
         // The best stays within the tolerance of the highest walk score:
         // a clearly better one replaces a likelier one...
@@ -270,7 +366,7 @@ mod tests {
             record(1, Some(0.995), 1.0, Some(-20.0)),
             record(2, Some(1.0005), 1.0, Some(-30.0)),
         ];
-        assert_eq!(BestIteration::select(&climbing, 0.01).unwrap().iteration, 2);
+        assert_eq!(BestIteration::select(&climbing, PickRule::likelihood(0.01)).unwrap().iteration, 2);
         // ...and a likelier one must be close to the highest so far, not
         // only to the best so far.
         let sliding = [
@@ -278,14 +374,14 @@ mod tests {
             record(1, Some(0.995), 1.0, Some(-20.0)),
             record(2, Some(0.988), 1.0, Some(-10.0)),
         ];
-        assert_eq!(BestIteration::select(&sliding, 0.01).unwrap().iteration, 1);
+        assert_eq!(BestIteration::select(&sliding, PickRule::likelihood(0.01)).unwrap().iteration, 1);
         // What the run keeps equals what select picks, record by record.
         let mut best: Option<BestIteration> = None;
         for (i, r) in records.iter().enumerate() {
-            if best.as_ref().is_none_or(|b| b.better(r, &records[..i], 0.01)) {
+            if best.as_ref().is_none_or(|b| b.better(r, &records[..i], PickRule::likelihood(0.01))) {
                 best = Some(BestIteration::of(r));
             }
         }
-        assert_eq!(best, Some(BestIteration::select(&records, 0.01).unwrap()));
+        assert_eq!(best, Some(BestIteration::select(&records, PickRule::likelihood(0.01)).unwrap()));
     }
 }

@@ -27,10 +27,11 @@ use super::demonstrations::Demonstrations;
 use super::expectations::EpisodeWorld;
 use super::features::RewardWeights;
 use super::model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings};
-use super::records::{BestIteration, IrlSummary, IterationRecord};
+use super::records::{BestIteration, IrlSummary, IterationRecord, PickRule};
 use super::solver::SoftQSolver;
 use super::step::{IrlProblem, Iteration, StepControl};
 use super::IrlError;
+use crate::analysis::compare::DEFAULT_POINTS;
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
 use crate::store::atomic::write_bytes_atomically;
@@ -359,6 +360,8 @@ pub fn run_irl_locked(
     let pace = state.model.pace.as_ref();
     let (fitted, held_out) = (fitted.sensed_by(pace), held_out.sensed_by(pace));
     let world = EpisodeWorld::new(scenario, config.episode_start, &fitted).with_pace(pace);
+    // Resampled as the comparison resamples paths.
+    let held_out_shape = held_out.shape_reference(DEFAULT_POINTS);
     // Only the forward learner starts exploring; f_pi's rollouts start as
     // `world` says.
     let training = world.world.clone().exploring(&fitted.visited(), config.exploring_starts, config.exploring_radius);
@@ -371,13 +374,20 @@ pub fn run_irl_locked(
             env = Env::new(&training.clone().revisiting(&state.stuck, config.revisit_stuck));
         }
         let start_q = warm.start(fresh);
-        let problem = IrlProblem { world: &world, params, model: &state.model, fitted: &fitted, held_out: &held_out };
+        let problem = IrlProblem {
+            world: &world,
+            params,
+            model: &state.model,
+            fitted: &fitted,
+            held_out: &held_out,
+            held_out_shape: held_out_shape.as_ref(),
+        };
         let Iteration { record, learned, accepted, stuck } =
             problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;
         if config.revisit_stuck > 0.0 {
             state.stuck.extend(stuck);
         }
-        if state.best.as_ref().is_none_or(|b| b.better(&record, &state.records, config.walk_score_tolerance)) {
+        if state.best.as_ref().is_none_or(|b| b.better(&record, &state.records, PickRule::of(config))) {
             save_best(&files, &state.model, params, &record, &learned)?;
             state.best = Some(BestIteration::of(&record));
         }
@@ -545,7 +555,7 @@ pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
 /// Column names of `iterations.csv`.
 const CSV_HEADER: &str = "iteration,learning_rate,episodes,train_steps,gradient_norm,f_pi_std_error_norm,\
 success_rate,route_share,mean_wall_contacts,mean_path_length,theta_norm,wall_time_s,fit_log_likelihood,\
-holdout_log_likelihood,holdout_walk_score";
+holdout_log_likelihood,holdout_walk_score,holdout_procrustes";
 
 /// An optional number as a CSV field (empty when absent).
 fn optional(value: Option<f64>) -> String {
@@ -560,7 +570,7 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
     let encode_error = |e: serde_json::Error| io_at(&jsonl_path)(std::io::Error::other(e));
     for r in records {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.iteration,
             r.learning_rate,
             r.episodes,
@@ -575,7 +585,8 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
             r.wall_time_s,
             optional(r.fit_log_likelihood),
             optional(r.holdout_log_likelihood),
-            optional(r.holdout_walk_score)
+            optional(r.holdout_walk_score),
+            optional(r.holdout_procrustes)
         ));
         jsonl.push_str(&serde_json::to_string(r).map_err(encode_error)?);
         jsonl.push('\n');

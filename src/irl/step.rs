@@ -12,6 +12,7 @@ use super::model::IrlModel;
 use super::records::{clear_step_share, walk_score, IterationRecord};
 use super::run::IrlRunError;
 use super::solver::ForwardSolver;
+use crate::analysis::shape::NearestShape;
 use crate::qfunction::QFunction;
 use crate::seeds::{episode_seed, mix64};
 use crate::world::{AgentState, Env};
@@ -32,6 +33,9 @@ pub struct IrlProblem<'a> {
     pub fitted: &'a Demonstrations,
     /// The held-out demonstrations (empty without a hold-out).
     pub held_out: &'a Demonstrations,
+    /// The held-out demonstrations' paths, to rate the rollouts' shape
+    /// against (`None` without a hold-out or without known paths).
+    pub held_out_shape: Option<&'a NearestShape>,
 }
 
 impl IrlProblem<'_> {
@@ -112,6 +116,9 @@ impl IrlProblem<'_> {
                 };
                 walk_score(arrival, evaluation.mean_success_path_length, demonstrated) * walls
             }),
+            holdout_procrustes: self
+                .held_out_shape
+                .and_then(|shape| shape.mean_nearest(estimate.arrived_paths.iter().map(Vec::as_slice))),
         };
         *theta = next;
         if !theta.all_finite() {

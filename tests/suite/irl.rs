@@ -9,6 +9,7 @@ use pedirl::irl::{
     RewardFeatures, ACTION_FEATURES,
 };
 use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, IrlRunError};
+use pedirl::irl::{BestIteration, IterationRecord, PickRule, TieBreak};
 use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
@@ -43,6 +44,10 @@ fn straight_demos_at(scenario: &Scenario, count: usize, speed_of: impl Fn(usize)
             })
             .collect();
         let states: Vec<StateVector> = visited.iter().map(|agent| sensor.observe(agent)).collect();
+        // The walked path ends with the first step into the goal.
+        let last = visited.last().map_or(start, |a| a.position);
+        let into_goal = [last[0] + step * heading.cos(), last[1] + step * heading.sin()];
+        let path: Vec<[f64; 2]> = visited.iter().map(|a| a.position).chain([into_goal]).collect();
         // Actions that differ from step to step, so every action feature
         // has something to count; the last one steps into the goal.
         let actions = (0..states.len()).map(|t| Action::from_index((7 * t + k) % 81).unwrap()).collect();
@@ -54,6 +59,7 @@ fn straight_demos_at(scenario: &Scenario, count: usize, speed_of: impl Fn(usize)
             path_length: None,
             start: Some(AgentState { position: start, speed, heading }),
             visited,
+            path,
         });
     }
     demos
@@ -430,6 +436,41 @@ fn irl_revisiting_stuck_rollouts_runs_reproducibly_and_resumes_bit_identically()
         q(revisited.path()) != q(plain.path()) || jsonl(revisited.path()) != jsonl(plain.path()),
         "revisiting changes the learner"
     );
+    runs_reproducibly_and_resumes_bit_identically(config);
+}
+
+/// With ties going to the path shape, every iteration whose rollouts
+/// arrive records their shape distance to the held-out walks, the run
+/// keeps the iteration the rule picks from those records, and it resumes
+/// bit-identically.
+#[test]
+fn irl_with_the_path_shape_tie_break_picks_by_the_held_out_shape_and_resumes_bit_identically() {
+    let config = IrlConfig { walk_score_tie_break: TieBreak::PathShape, ..small_config() };
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let (fitted, held_out) = demos.split(config.holdout, config.seed);
+    assert!(!fitted.demos.is_empty() && !held_out.demos.is_empty());
+    // A held-out walk is at shape distance 0 from itself, and a fitted
+    // straight walk at almost 0.
+    let shape = held_out.shape_reference(50).unwrap();
+    assert_eq!(shape.len(), held_out.demos.len());
+    assert!(shape.nearest(&held_out.demos[0].path).unwrap() < 1e-12);
+    assert!(shape.nearest(&fitted.demos[0].path).unwrap() < 1e-6);
+    let dir = tempfile::tempdir().unwrap();
+    let summary =
+        run_irl(&scenario, &demos, &config.clone().check().unwrap(), dir.path(), false, &mut |_, _, _| {}).unwrap();
+    let records: Vec<IterationRecord> = std::fs::read_to_string(dir.path().join("iterations.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    for r in &records {
+        let shape = r.holdout_procrustes;
+        assert_eq!(shape.is_some(), r.success_rate > 0.0, "iteration {}: {shape:?}", r.iteration);
+        assert!(shape.is_none_or(|d| (0.0..=1.0).contains(&d)), "iteration {}: {shape:?}", r.iteration);
+    }
+    assert!(records.iter().any(|r| r.holdout_procrustes.is_some()), "some iteration arrives");
+    assert_eq!(BestIteration::select(&records, PickRule::of(&config)), Some(summary.best));
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use pedirl::irl::BestIteration;
+use pedirl::irl::{BestIteration, PickRule};
 use pedirl::study::{OpenOptions, Protocol, Study, StudyConfig, StudyRun, StudySummary};
 
 /// A study small enough for a test on `scenario` (None: the default maze)
@@ -58,8 +58,7 @@ fn a_study_runs_writes_its_summary_and_opens_again() {
     assert_eq!(policy.settings.iteration, summary.irl.best.iteration);
     // The run kept the iteration the documented rule picks from its
     // records, and the report and `compare` read that one back.
-    let tolerance = config.irl.walk_score_tolerance;
-    assert_eq!(BestIteration::select(&run.records, tolerance), Some(summary.irl.best.clone()));
+    assert_eq!(BestIteration::select(&run.records, PickRule::of(&config.irl)), Some(summary.irl.best.clone()));
     assert_eq!(run.reward.iteration, summary.irl.best.iteration);
     run.baseline_q().unwrap();
     let real = run.real().unwrap();
