@@ -177,7 +177,8 @@ pub struct IrlConfig {
     /// What decides between walk scores within `walk_score_tolerance`:
     /// the held-out log-likelihood (the serde default, as before) or the
     /// rollouts' path shape against the held-out demonstrations
-    /// ([`TieBreak`]).
+    /// ([`TieBreak`]). Without a hold-out there are no walk scores and the
+    /// route share picks, so it does not matter.
     #[serde(default)]
     pub walk_score_tie_break: TieBreak,
     /// Revisiting where the policy got stuck: the share of the forward
@@ -257,13 +258,15 @@ impl HoldOut {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TieBreak {
-    /// The higher held-out log-likelihood per step (change 17).
+    /// The higher held-out log-likelihood per step (change 17; `--study`,
+    /// and run files written before change 19).
     #[default]
     Likelihood,
     /// The smaller mean Procrustes disparity of the arriving rollouts to
     /// their nearest held-out demonstration (`holdout_procrustes`): once
     /// iterations walk alike by arrival, length and walls, their paths'
-    /// shapes still differ between iterations.
+    /// shapes still differ between iterations. The fast and full
+    /// protocols' (docs/irl.md, change 19).
     PathShape,
 }
 
@@ -363,7 +366,11 @@ impl IrlConfig {
             // (docs/irl.md, change 17).
             walk_score_walls: true,
             walk_score_tolerance: 0.01,
-            walk_score_tie_break: TieBreak::Likelihood,
+            // Near ties go to the path shape against the held-out
+            // demonstrations: the likeliest of the near ties walked no
+            // closer to the people's paths than the others
+            // (docs/irl.md, change 19).
+            walk_score_tie_break: TieBreak::PathShape,
             revisit_stuck: 0.0,
             seed: 0,
         }
@@ -472,11 +479,6 @@ impl IrlConfig {
         }
         if !(0.0..=1.0).contains(&self.revisit_stuck) {
             return bad(format!("revisit_stuck must be a share in [0, 1], got {}", self.revisit_stuck));
-        }
-        if self.walk_score_tie_break == TieBreak::PathShape && self.holdout == HoldOut::Share(0.0) {
-            return bad("walk_score_tie_break = \"path_shape\" needs held-out demonstrations (holdout above 0): \
-                        the shapes are measured against them"
-                .into());
         }
         if !(0.0..1.0).contains(&self.walk_score_tolerance) {
             return bad(format!(
@@ -628,6 +630,23 @@ mod tests {
             let message = config.validate().unwrap_err().to_string();
             assert!(message.contains("walk_score_tolerance"), "{message}");
         }
+    }
+
+    #[test]
+    fn change_19_breaks_ties_by_the_path_shape_in_fast_and_full_and_not_in_the_study() {
+        for config in [IrlConfig::fast(), IrlConfig::full()] {
+            assert_eq!(config.walk_score_tie_break, TieBreak::PathShape);
+            config.validate().unwrap();
+        }
+        assert_eq!(IrlConfig::study().walk_score_tie_break, TieBreak::Likelihood);
+        // Run files written before change 19 pick as they did.
+        let mut json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        json.as_object_mut().unwrap().remove("walk_score_tie_break");
+        let old = serde_json::from_value::<IrlConfig>(json).unwrap();
+        assert_eq!(old, IrlConfig { walk_score_tie_break: TieBreak::Likelihood, ..IrlConfig::fast() });
+        // Without a hold-out there are no walk scores to tie, and the route
+        // share picks, whatever breaks ties.
+        IrlConfig { holdout: HoldOut::Share(0.0), ..IrlConfig::fast() }.validate().unwrap();
     }
 
     #[test]

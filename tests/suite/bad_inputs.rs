@@ -603,10 +603,6 @@ mod irl_options {
         }
         irl_refuses(&["--set", "irl.action_weight_decay=-1.0"], "action_weight_decay must be non-negative");
         irl_refuses(&["--set", "irl.walk_score_tie_break=bogus"], "irl.walk_score_tie_break");
-        irl_refuses(
-            &["--set", "irl.walk_score_tie_break=path_shape", "--set", "irl.holdout=0.0"],
-            "walk_score_tie_break = \"path_shape\" needs held-out demonstrations",
-        );
         for shared_update in [-0.5, 1.5, f64::NAN] {
             let mut config = IrlConfig::fast();
             config.soft_q.shared_update = shared_update;
