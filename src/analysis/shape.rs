@@ -82,7 +82,7 @@ mod tests {
         let shapes = NearestShape::new([straight.as_slice(), corner.as_slice()], 50).unwrap();
         assert_eq!(shapes.len(), 2);
         // The same shapes elsewhere, turned and scaled, are at distance 0.
-        let moved: Vec<Point> = straight.iter().map(|p| [3.0 + 0.0 * p[0], 1.0 + 2.0 * p[0]]).collect();
+        let moved: Vec<Point> = straight.iter().map(|p| [3.0, 1.0 + 2.0 * p[0]]).collect();
         assert!(shapes.nearest(&moved).unwrap() < 1e-12);
         let corner_moved: Vec<Point> = corner.iter().map(|p| [p[0] + 5.0, p[1] + 1.0]).collect();
         assert!(shapes.nearest(&corner_moved).unwrap() < 1e-12);

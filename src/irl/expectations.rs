@@ -194,6 +194,13 @@ pub struct PolicyEstimate {
     pub arrived_paths: Vec<Vec<Point>>,
 }
 
+/// How a rollout of [`estimate_policy`] ended: in the goal, with the path
+/// it walked, or short of it, where it stood.
+enum RolloutEnd {
+    Arrived(Vec<Point>),
+    Stuck(AgentState),
+}
+
 /// Runs `rollouts` episodes of the soft policy of `q` (temperature
 /// `temperature`) from the start distribution of `world`, in parallel
 /// over rayon's threads. Rollout `i` uses its own seed derived from
@@ -210,8 +217,7 @@ pub fn estimate_policy(
 ) -> PolicyEstimate {
     let routes = &world.routes;
     let policy = Softmax { temperature };
-    type Rollout = (EpisodeStats, Vec<f64>, Result<Vec<Point>, AgentState>);
-    let results: Vec<Rollout> = (0..rollouts)
+    let results: Vec<(EpisodeStats, Vec<f64>, RolloutEnd)> = (0..rollouts)
         .into_par_iter()
         .map_init(
             || (Env::new(&world.world), EpisodeRecorder::path_only()),
@@ -229,9 +235,9 @@ pub fn estimate_policy(
                 );
                 let end = if stats.reached_goal() {
                     sum.reach_goal();
-                    Ok(recorder.path().to_vec())
+                    RolloutEnd::Arrived(recorder.path().to_vec())
                 } else {
-                    Err(*env.agent())
+                    RolloutEnd::Stuck(*env.agent())
                 };
                 (stats, sum.finish(), end)
             },
@@ -245,8 +251,8 @@ pub fn estimate_policy(
         stats.push(episode);
         sums.push(sum);
         match end {
-            Ok(path) => arrived_paths.push(path),
-            Err(stood) => stuck.push(stood),
+            RolloutEnd::Arrived(path) => arrived_paths.push(path),
+            RolloutEnd::Stuck(stood) => stuck.push(stood),
         }
     }
     PolicyEstimate {
