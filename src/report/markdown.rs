@@ -6,6 +6,7 @@ use super::figures::{in_demo_units, other_features};
 use super::reward_map::map_speed;
 use super::{Report, TraceKind};
 use crate::analysis::compare::{PathComparison, Stats};
+use crate::irl::TieBreak;
 use crate::world::{PaceModel, PaceSensing};
 
 /// A metric for a table: four decimals, or scientific notation for the
@@ -108,8 +109,14 @@ pub(super) fn render(report: &Report<'_>) -> String {
         let irl = r.irl_config;
         let walls = if irl.walk_score_walls { " times the share of their steps clear of walls" } else { "" };
         let ties = if irl.walk_score_tolerance > 0.0 {
+            let breaker = match irl.walk_score_tie_break {
+                TieBreak::Likelihood => "the held-out log-likelihood",
+                TieBreak::PathShape => {
+                    "the rollouts' path shape (mean Procrustes distance to the nearest held-out demonstration)"
+                }
+            };
             format!(
-                "; walk scores within {} of the highest count as a tie, which the held-out log-likelihood breaks",
+                "; walk scores within {} of the highest count as a tie, which {breaker} breaks",
                 irl.walk_score_tolerance
             )
         } else {

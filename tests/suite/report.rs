@@ -149,11 +149,12 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
     }
     assert!(report.contains("## Metrics") && report.contains("| Procrustes to nearest synthetic"), "{report}");
     // It names how the best iteration was picked, as the run was set up
-    // (the fast protocol: walls counted, near ties to the likelihood).
+    // (the fast protocol: walls counted, near ties to the path shape).
     assert!(
         report.contains("times the share of their steps clear of walls; walk scores within 0.01 of the highest"),
         "{report}"
     );
+    assert!(report.contains("which the rollouts' path shape (mean Procrustes distance"), "{report}");
 
     // The default maze's demonstrations are `demos synth` walks: the
     // report says so and never calls them real.
