@@ -9,6 +9,7 @@ use rand_pcg::Pcg64;
 use super::HoldOut;
 use crate::actions::Action;
 use crate::analysis::compare::Stats;
+use crate::analysis::metrics::polyline_length;
 use crate::analysis::shape::NearestShape;
 use crate::demos::replay::ReplaySet;
 use crate::geometry::Point;
@@ -88,11 +89,7 @@ impl Demonstrations {
                 .collect();
             let start = visited.first().copied();
             // Through the first position in the goal, as a simulated path.
-            let walked = &demo.agents[..(end + 1).min(demo.agents.len())];
-            let path_length: f64 = walked
-                .windows(2)
-                .map(|w| (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1]))
-                .sum();
+            let path: Vec<Point> = demo.agents[..(end + 1).min(demo.agents.len())].iter().map(|a| a.position).collect();
             if !states.is_empty() {
                 let actions = demo.actions.iter().take(states.len()).copied().collect();
                 demos.push(Demonstration {
@@ -100,10 +97,10 @@ impl Demonstrations {
                     actions,
                     route: demo.stats.route.clone(),
                     reached_goal: reached,
-                    path_length: Some(path_length),
+                    path_length: Some(polyline_length(&path)),
                     start,
                     visited,
-                    path: walked.iter().map(|a| a.position).collect(),
+                    path,
                 });
             }
         }

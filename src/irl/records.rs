@@ -129,14 +129,6 @@ impl PickRule {
         Self { tolerance: config.walk_score_tolerance, tie_break: config.walk_score_tie_break }
     }
 
-    /// The exact maximum of the walk score, ties to the likelihood.
-    pub const EXACT: Self = Self { tolerance: 0.0, tie_break: TieBreak::Likelihood };
-
-    /// Ties within `tolerance` to the likelihood.
-    pub fn likelihood(tolerance: f64) -> Self {
-        Self { tolerance, tie_break: TieBreak::Likelihood }
-    }
-
     /// How much `tie_break` prefers an iteration, higher is better; an
     /// iteration without the measure ranks below every one with it.
     fn preference(self, holdout_log_likelihood: Option<f64>, holdout_procrustes: Option<f64>) -> f64 {
@@ -240,6 +232,16 @@ pub struct IrlSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    impl PickRule {
+        /// The exact maximum of the walk score, ties to the likelihood.
+        const EXACT: Self = Self { tolerance: 0.0, tie_break: TieBreak::Likelihood };
+
+        /// Ties within `tolerance` to the likelihood.
+        fn likelihood(tolerance: f64) -> Self {
+            Self { tolerance, tie_break: TieBreak::Likelihood }
+        }
+    }
 
     fn record(iteration: u32, walk: Option<f64>, route_share: f64, ll: Option<f64>) -> IterationRecord {
         IterationRecord {
