@@ -1,16 +1,21 @@
 //! Criterion benches of the hot path on the default maze: one environment
 //! step, Q(s, .) for all actions (with and without log-sum-exp), and one
 //! Sarsa(lambda) training step (environment step + policy + update) early
-//! and late in training.
+//! and late in training; and what the best iteration's pick measures once
+//! per IRL iteration: the path shape and the speeds of 200 rollouts against
+//! held-out walks.
 //!
 //! Run: `cargo bench --bench core`.
 
 use std::time::{Duration, Instant};
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
+use pedirl::analysis::shape::NearestShape;
+use pedirl::analysis::speeds::SpeedReference;
+use pedirl::geometry::Point;
 use pedirl::learners::policy::random_action;
 use pedirl::learners::{Learner, SarsaConfig, SarsaLambda};
 use pedirl::qfunction::QFunction;
@@ -112,5 +117,36 @@ fn sarsa(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, env_step, q_row_sum, sarsa);
+/// `n` walks of `steps` steps of 0.35 m (1.4 m/s at 0.25 s, HERMES' control
+/// step) along a 10 m corridor, each with its own lateral offset and sway.
+fn corridor_walks(n: usize, steps: usize, seed: u64) -> Vec<Vec<Point>> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let (offset, sway, phase): (f64, f64, f64) =
+                (rng.random_range(-0.6..0.6), rng.random_range(0.0..0.1), rng.random_range(0.0..6.3));
+            (0..=steps).map(|k| [0.35 * k as f64, offset + sway * (phase + 0.8 * k as f64).sin()]).collect()
+        })
+        .collect()
+}
+
+/// Per IRL iteration the pick rates the arriving rollouts (here 200, 30
+/// steps each) against the held-out walks (here 60, a fifth of the largest
+/// shared recording's selected walks).
+fn pick(c: &mut Criterion) {
+    let held_out = corridor_walks(60, 30, 3);
+    let rollouts = corridor_walks(200, 30, 4);
+    let mut group = c.benchmark_group("pick_per_iteration");
+    let shape = NearestShape::new(held_out.iter().map(Vec::as_slice), 50).expect("walks resample");
+    group.bench_function("path_shape_200_rollouts_60_held_out", |b| {
+        b.iter(|| black_box(shape.mean_nearest(rollouts.iter().map(Vec::as_slice))))
+    });
+    let speeds = SpeedReference::new(held_out.iter().map(Vec::as_slice), 0.25, 1.0).expect("walks are long enough");
+    group.bench_function("speed_ks_200_rollouts_60_held_out", |b| {
+        b.iter(|| black_box(speeds.ks(rollouts.iter().map(Vec::as_slice))))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, env_step, q_row_sum, sarsa, pick);
 criterion_main!(benches);

@@ -158,10 +158,29 @@ pub fn individual_speeds(trajectory: &Trajectory, frame_step: usize) -> Result<V
 /// consecutive samples. `None` with fewer than two samples or no positive
 /// time step.
 pub fn frame_step_for(trajectory: &Trajectory, window: f64) -> Option<usize> {
-    let interval = sample_interval(trajectory)?;
+    frame_step_of(sample_interval(trajectory)?, window)
+}
+
+/// The frame step n of [`frame_step_for`] for samples `interval` seconds
+/// apart: round(window / (2 interval)), at least 1; `None` when that is not
+/// a finite number.
+pub fn frame_step_of(interval: f64, window: f64) -> Option<usize> {
     // A ratio below 0.5 still needs one sample on each side.
     let steps = (window / (2.0 * interval)).round();
     (steps.is_finite()).then(|| (steps as usize).max(1))
+}
+
+/// [`individual_speeds`] of a path sampled every `interval` seconds (a
+/// simulated walk, one position per control step): the distance from
+/// position i - n to i + n over 2 n intervals. Empty for a path of at most
+/// 2 n positions or a non-positive interval.
+pub fn evenly_timed_speeds(path: &[Point], interval: f64, frame_step: usize) -> Vec<f64> {
+    let window = 2 * frame_step;
+    if frame_step == 0 || interval.is_nan() || interval <= 0.0 {
+        return Vec::new();
+    }
+    let seconds = window as f64 * interval;
+    path.windows(window + 1).map(|w| distance(w[0], w[window]) / seconds).filter(|v| v.is_finite()).collect()
 }
 
 /// Median time between consecutive samples, seconds; `None` with no positive

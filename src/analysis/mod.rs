@@ -9,12 +9,13 @@
 //! speed, time to goal, wall clearance, Fréchet and DTW distances.
 //! [`compare`] applies them to a set of learned paths against real traces
 //! and to an IRL run's feature expectations. [`shape`] rates a set of paths
-//! by their nearest reference in shape.
+//! by their nearest reference in shape, [`speeds`] by their pooled speeds.
 
 pub mod compare;
 pub mod metrics;
 pub mod procrustes;
 pub mod shape;
+pub mod speeds;
 
 pub use procrustes::{curve_points, feature_curve_fit, procrustes, random_baseline, ProcrustesFit};
 

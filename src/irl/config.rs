@@ -161,6 +161,14 @@ pub struct IrlConfig {
     /// before it.
     #[serde(default)]
     pub walk_score_walls: bool,
+    /// The walk score also counts speeds: it is multiplied by `1 - KS`
+    /// between the pooled individual speeds of the iteration's arriving
+    /// rollouts and the held-out demonstrations'
+    /// ([`speed_agreement`](super::records::speed_agreement)), measured
+    /// over the comparison's window. Off in `--study` and in run files
+    /// written before it (the serde default).
+    #[serde(default)]
+    pub walk_score_speed: bool,
     /// Walk scores this close count as a tie that the held-out
     /// log-likelihood breaks: a later iteration becomes the best if its
     /// walk score is higher by more than this, or if it is within this of
@@ -365,6 +373,7 @@ impl IrlConfig {
             // rollouts touched walls and strayed past the goal
             // (docs/irl.md, change 17).
             walk_score_walls: true,
+            walk_score_speed: false,
             walk_score_tolerance: 0.01,
             // Near ties go to the path shape against the held-out
             // demonstrations: the likeliest of the near ties walked no
@@ -419,6 +428,7 @@ impl IrlConfig {
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
+            walk_score_speed: false,
             walk_score_tolerance: 0.0,
             walk_score_tie_break: TieBreak::Likelihood,
             revisit_stuck: 0.0,
@@ -647,6 +657,18 @@ mod tests {
         // Without a hold-out there are no walk scores to tie, and the route
         // share picks, whatever breaks ties.
         IrlConfig { holdout: HoldOut::Share(0.0), ..IrlConfig::fast() }.validate().unwrap();
+    }
+
+    #[test]
+    fn speeds_stay_out_of_the_walk_score_unless_asked_for() {
+        for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
+            assert!(!config.walk_score_speed);
+        }
+        // Run files written before the option pick as they did.
+        let mut json = serde_json::to_value(IrlConfig { walk_score_speed: true, ..IrlConfig::fast() }).unwrap();
+        json.as_object_mut().unwrap().remove("walk_score_speed");
+        assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), IrlConfig::fast());
+        IrlConfig { walk_score_speed: true, ..IrlConfig::fast() }.validate().unwrap();
     }
 
     #[test]

@@ -11,6 +11,7 @@ use crate::actions::Action;
 use crate::analysis::compare::Stats;
 use crate::analysis::metrics::polyline_length;
 use crate::analysis::shape::NearestShape;
+use crate::analysis::speeds::SpeedReference;
 use crate::demos::replay::ReplaySet;
 use crate::geometry::Point;
 use crate::scenario::Scenario;
@@ -209,6 +210,14 @@ impl Demonstrations {
     /// `None` when no such path is known.
     pub fn shape_reference(&self, points: usize) -> Option<NearestShape> {
         NearestShape::new(self.demos.iter().filter(|d| d.reached_goal).map(|d| d.path.as_slice()), points)
+    }
+
+    /// The pooled individual speeds of the demonstrations that reach the
+    /// goal, their paths sampled every `interval` seconds and measured over
+    /// `window` seconds, as references for [`SpeedReference::ks`]; `None`
+    /// when no such path is long enough.
+    pub fn speed_reference(&self, interval: f64, window: f64) -> Option<SpeedReference> {
+        SpeedReference::new(self.demos.iter().filter(|d| d.reached_goal).map(|d| d.path.as_slice()), interval, window)
     }
 
     /// A fingerprint of everything IRL learns from here (states, actions,

@@ -31,7 +31,7 @@ pub use features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands, ACTI
 pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
-pub use records::{BestIteration, IrlSummary, IterationRecord, PickRule};
+pub use records::{speed_agreement, BestIteration, IrlSummary, IterationRecord, PickRule};
 pub use run::{run_irl, run_irl_locked, IrlFiles, IrlProgressOnDisk, IrlRunError};
 pub use solver::{ForwardSolution, ForwardSolver, SoftQSolver};
 pub use step::IrlProblem;

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::{IrlConfig, TieBreak};
 #[cfg(doc)]
-use crate::analysis::shape::NearestShape;
+use crate::analysis::{shape::NearestShape, speeds::SpeedReference};
 
 /// What one iteration measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,6 +56,12 @@ pub struct IterationRecord {
     /// without a hold-out or without an arriving rollout).
     #[serde(default)]
     pub holdout_procrustes: Option<f64>,
+    /// Kolmogorov-Smirnov statistic between the pooled individual speeds
+    /// of the rollouts that reached the goal and the held-out
+    /// demonstrations' ([`SpeedReference`]; `None` without a hold-out or
+    /// without an arriving rollout long enough for a speed).
+    #[serde(default)]
+    pub holdout_speed_ks: Option<f64>,
 }
 
 /// Share of a policy's rollout steps that end clear of every wall
@@ -67,6 +73,14 @@ pub fn clear_step_share(mean_wall_contacts: f64, mean_steps: f64) -> f64 {
     } else {
         1.0
     }
+}
+
+/// How alike the rollouts' speeds are to the held-out demonstrations', in
+/// [0, 1]: `1 - KS` of their pooled individual speeds (`holdout_speed_ks`);
+/// 1 when no speed could be measured. With `irl.walk_score_speed` the walk
+/// score is multiplied by it.
+pub fn speed_agreement(speed_ks: Option<f64>) -> f64 {
+    speed_ks.map_or(1.0, |ks| (1.0 - ks).clamp(0.0, 1.0))
 }
 
 /// How a policy's rollouts walk compared with demonstrations, in [0, 1]:
@@ -111,6 +125,9 @@ pub struct BestIteration {
     /// Its rollouts' mean shape distance to the held-out demonstrations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub holdout_procrustes: Option<f64>,
+    /// Its rollouts' speed KS against the held-out demonstrations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub holdout_speed_ks: Option<f64>,
 }
 
 /// How the best iteration is picked among iterations with walk scores:
@@ -171,6 +188,7 @@ impl BestIteration {
             holdout_log_likelihood: record.holdout_log_likelihood,
             holdout_walk_score: record.holdout_walk_score,
             holdout_procrustes: record.holdout_procrustes,
+            holdout_speed_ks: record.holdout_speed_ks,
         }
     }
 
@@ -263,6 +281,7 @@ mod tests {
             holdout_log_likelihood: ll,
             holdout_walk_score: walk,
             holdout_procrustes: None,
+            holdout_speed_ks: None,
         }
     }
 
@@ -277,6 +296,9 @@ mod tests {
         assert_eq!(clear_step_share(4.0, 40.0), 0.9);
         assert_eq!(clear_step_share(50.0, 40.0), 0.0, "clamped");
         assert_eq!(clear_step_share(0.0, 0.0), 1.0, "no steps, no contact");
+        assert_eq!(speed_agreement(Some(0.25)), 0.75);
+        assert_eq!(speed_agreement(Some(0.0)), 1.0);
+        assert_eq!(speed_agreement(None), 1.0, "no measured speed, no penalty");
     }
 
     #[test]

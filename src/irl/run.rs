@@ -31,7 +31,7 @@ use super::records::{BestIteration, IrlSummary, IterationRecord, PickRule};
 use super::solver::SoftQSolver;
 use super::step::{IrlProblem, Iteration, StepControl};
 use super::IrlError;
-use crate::analysis::compare::DEFAULT_POINTS;
+use crate::analysis::compare::{DEFAULT_POINTS, DEFAULT_SPEED_WINDOW};
 use crate::qfunction::{QFunction, QFunctionError};
 use crate::scenario::Scenario;
 use crate::store::atomic::write_bytes_atomically;
@@ -362,6 +362,8 @@ pub fn run_irl_locked(
     let world = EpisodeWorld::new(scenario, config.episode_start, &fitted).with_pace(pace);
     // Resampled as the comparison resamples paths.
     let held_out_shape = held_out.shape_reference(DEFAULT_POINTS);
+    // Speeds over the comparison's window, the paths one position per step.
+    let held_out_speeds = held_out.speed_reference(scenario.simulation.dt, DEFAULT_SPEED_WINDOW);
     // Only the forward learner starts exploring; f_pi's rollouts start as
     // `world` says.
     let training = world.world.clone().exploring(&fitted.visited(), config.exploring_starts, config.exploring_radius);
@@ -381,6 +383,7 @@ pub fn run_irl_locked(
             fitted: &fitted,
             held_out: &held_out,
             held_out_shape: held_out_shape.as_ref(),
+            held_out_speeds: held_out_speeds.as_ref(),
         };
         let Iteration { record, learned, accepted, stuck } =
             problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;
@@ -555,7 +558,7 @@ pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
 /// Column names of `iterations.csv`.
 const CSV_HEADER: &str = "iteration,learning_rate,episodes,train_steps,gradient_norm,f_pi_std_error_norm,\
 success_rate,route_share,mean_wall_contacts,mean_path_length,theta_norm,wall_time_s,fit_log_likelihood,\
-holdout_log_likelihood,holdout_walk_score,holdout_procrustes";
+holdout_log_likelihood,holdout_walk_score,holdout_procrustes,holdout_speed_ks";
 
 /// An optional number as a CSV field (empty when absent).
 fn optional(value: Option<f64>) -> String {
@@ -570,7 +573,7 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
     let encode_error = |e: serde_json::Error| io_at(&jsonl_path)(std::io::Error::other(e));
     for r in records {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.iteration,
             r.learning_rate,
             r.episodes,
@@ -586,7 +589,8 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
             optional(r.fit_log_likelihood),
             optional(r.holdout_log_likelihood),
             optional(r.holdout_walk_score),
-            optional(r.holdout_procrustes)
+            optional(r.holdout_procrustes),
+            optional(r.holdout_speed_ks)
         ));
         jsonl.push_str(&serde_json::to_string(r).map_err(encode_error)?);
         jsonl.push('\n');

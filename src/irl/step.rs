@@ -9,10 +9,11 @@ use super::expectations::{estimate_policy, EpisodeWorld};
 use super::features::{LinearReward, RewardFeatures, RewardWeights};
 use super::likelihood::log_likelihood;
 use super::model::IrlModel;
-use super::records::{clear_step_share, walk_score, IterationRecord};
+use super::records::{clear_step_share, speed_agreement, walk_score, IterationRecord};
 use super::run::IrlRunError;
 use super::solver::ForwardSolver;
 use crate::analysis::shape::NearestShape;
+use crate::analysis::speeds::SpeedReference;
 use crate::qfunction::QFunction;
 use crate::seeds::{episode_seed, mix64};
 use crate::world::{AgentState, Env};
@@ -36,6 +37,9 @@ pub struct IrlProblem<'a> {
     /// The held-out demonstrations' paths, to rate the rollouts' shape
     /// against (`None` without a hold-out or without known paths).
     pub held_out_shape: Option<&'a NearestShape>,
+    /// The held-out demonstrations' speeds, to rate the rollouts' speeds
+    /// against (`None` without a hold-out or without known paths).
+    pub held_out_speeds: Option<&'a SpeedReference>,
 }
 
 impl IrlProblem<'_> {
@@ -89,6 +93,8 @@ impl IrlProblem<'_> {
         };
         let (next, lr, accepted) = (step.theta, step.rate, step.accepted);
         let route = self.model.demonstrated_route.as_deref();
+        let holdout_speed_ks =
+            self.held_out_speeds.and_then(|speeds| speeds.ks(estimate.arrived_paths.iter().map(Vec::as_slice)));
         let record = IterationRecord {
             iteration: i,
             learning_rate: lr,
@@ -114,11 +120,13 @@ impl IrlProblem<'_> {
                 } else {
                     1.0
                 };
-                walk_score(arrival, evaluation.mean_success_path_length, demonstrated) * walls
+                let speed = if params.walk_score_speed { speed_agreement(holdout_speed_ks) } else { 1.0 };
+                walk_score(arrival, evaluation.mean_success_path_length, demonstrated) * walls * speed
             }),
             holdout_procrustes: self
                 .held_out_shape
                 .and_then(|shape| shape.mean_nearest(estimate.arrived_paths.iter().map(Vec::as_slice))),
+            holdout_speed_ks,
         };
         *theta = next;
         if !theta.all_finite() {

@@ -108,6 +108,7 @@ pub(super) fn render(report: &Report<'_>) -> String {
     let criterion = if h.log_likelihood_irl.is_some() {
         let irl = r.irl_config;
         let walls = if irl.walk_score_walls { " times the share of their steps clear of walls" } else { "" };
+        let speeds = if irl.walk_score_speed { " times one minus the KS statistic of their speeds" } else { "" };
         let ties = if irl.walk_score_tolerance > 0.0 {
             let breaker = match irl.walk_score_tie_break {
                 TieBreak::Likelihood => "the held-out log-likelihood",
@@ -124,7 +125,7 @@ pub(super) fn render(report: &Report<'_>) -> String {
         };
         format!(
             "the highest walk score against the held-out demonstrations: the share of rollouts arriving by the \
-             demonstrated route times the agreement of their path length{walls}{ties}"
+             demonstrated route times the agreement of their path length{walls}{speeds}{ties}"
         )
     } else {
         format!("highest share of rollouts on the demonstrated route `{route}` to the goal")

@@ -9,7 +9,7 @@ use pedirl::irl::{
     RewardFeatures, ACTION_FEATURES,
 };
 use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, IrlRunError};
-use pedirl::irl::{BestIteration, IterationRecord, PickRule, TieBreak};
+use pedirl::irl::{speed_agreement, BestIteration, IrlSummary, IterationRecord, PickRule, TieBreak};
 use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
@@ -456,14 +456,7 @@ fn irl_with_the_path_shape_tie_break_picks_by_the_held_out_shape_and_resumes_bit
     assert_eq!(shape.len(), held_out.demos.len());
     assert!(shape.nearest(&held_out.demos[0].path).unwrap() < 1e-12);
     assert!(shape.nearest(&fitted.demos[0].path).unwrap() < 1e-6);
-    let dir = tempfile::tempdir().unwrap();
-    let summary =
-        run_irl(&scenario, &demos, &config.clone().check().unwrap(), dir.path(), false, &mut |_, _, _| {}).unwrap();
-    let records: Vec<IterationRecord> = std::fs::read_to_string(dir.path().join("iterations.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let (_dir, summary, records) = run_recorded(&scenario, &demos, &config);
     for r in &records {
         let shape = r.holdout_procrustes;
         assert_eq!(shape.is_some(), r.success_rate > 0.0, "iteration {}: {shape:?}", r.iteration);
@@ -472,6 +465,60 @@ fn irl_with_the_path_shape_tie_break_picks_by_the_held_out_shape_and_resumes_bit
     assert!(records.iter().any(|r| r.holdout_procrustes.is_some()), "some iteration arrives");
     assert_eq!(BestIteration::select(&records, PickRule::of(&config)), Some(summary.best));
     runs_reproducibly_and_resumes_bit_identically(config);
+}
+
+/// Every iteration whose rollouts arrive records their speed KS against
+/// the held-out walks; with speeds in the walk score the training is the
+/// same and each walk score is the plain one times `1 - KS`, and the run
+/// keeps the iteration the rule picks from those records.
+#[test]
+fn irl_with_speeds_in_the_walk_score_scales_it_by_the_held_out_speed_agreement() {
+    let plain_config = small_config();
+    let config = IrlConfig { walk_score_speed: true, ..small_config() };
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let (_, held_out) = demos.split(config.holdout, config.seed);
+    // A held-out walk's speeds are at KS 0 from their own pool.
+    let speeds = held_out.speed_reference(scenario.simulation.dt, 1.0).unwrap();
+    let own: Vec<&[[f64; 2]]> = held_out.demos.iter().map(|d| d.path.as_slice()).collect();
+    assert_eq!(speeds.ks(own), Some(0.0));
+    let run = |config: &IrlConfig| {
+        let (dir, summary, records) = run_recorded(&scenario, &demos, config);
+        let csv = std::fs::read_to_string(dir.path().join("iterations.csv")).unwrap();
+        assert!(csv.lines().next().unwrap().ends_with(",holdout_procrustes,holdout_speed_ks"), "{csv}");
+        (summary, records)
+    };
+    let (_, plain) = run(&plain_config);
+    let (summary, scaled) = run(&config);
+    assert_eq!(plain.len(), scaled.len());
+    for (p, s) in plain.iter().zip(&scaled) {
+        assert_eq!((p.theta.clone(), p.f_pi.clone()), (s.theta.clone(), s.f_pi.clone()), "the same training");
+        assert_eq!(p.holdout_speed_ks, s.holdout_speed_ks);
+        let ks = s.holdout_speed_ks;
+        assert_eq!(ks.is_some(), s.success_rate > 0.0, "iteration {}: {ks:?}", s.iteration);
+        assert!(ks.is_none_or(|d| (0.0..=1.0).contains(&d)), "iteration {}: {ks:?}", s.iteration);
+        let expected = p.holdout_walk_score.map(|w| w * speed_agreement(ks));
+        assert_eq!(s.holdout_walk_score, expected, "iteration {}", s.iteration);
+    }
+    assert!(scaled.iter().any(|r| r.holdout_speed_ks.is_some_and(|ks| ks > 0.0)), "speeds differ somewhere");
+    assert_eq!(BestIteration::select(&scaled, PickRule::of(&config)), Some(summary.best));
+}
+
+/// Runs IRL into a fresh directory and reads back its iteration records.
+fn run_recorded(
+    scenario: &Scenario,
+    demos: &Demonstrations,
+    config: &IrlConfig,
+) -> (tempfile::TempDir, IrlSummary, Vec<IterationRecord>) {
+    let dir = tempfile::tempdir().unwrap();
+    let summary =
+        run_irl(scenario, demos, &config.clone().check().unwrap(), dir.path(), false, &mut |_, _, _| {}).unwrap();
+    let records = std::fs::read_to_string(dir.path().join("iterations.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (dir, summary, records)
 }
 
 fn runs_reproducibly_and_resumes_bit_identically(config: IrlConfig) {
