@@ -209,7 +209,7 @@ impl Demonstrations {
     /// `points` points, as references for [`NearestShape::mean_nearest`];
     /// `None` when no such path is known.
     pub fn shape_reference(&self, points: usize) -> Option<NearestShape> {
-        NearestShape::new(self.demos.iter().filter(|d| d.reached_goal).map(|d| d.path.as_slice()), points)
+        NearestShape::new(self.arrived_paths(), points)
     }
 
     /// The pooled individual speeds of the demonstrations that reach the
@@ -217,7 +217,12 @@ impl Demonstrations {
     /// `window` seconds, as references for [`SpeedReference::ks`]; `None`
     /// when no such path is long enough.
     pub fn speed_reference(&self, interval: f64, window: f64) -> Option<SpeedReference> {
-        SpeedReference::new(self.demos.iter().filter(|d| d.reached_goal).map(|d| d.path.as_slice()), interval, window)
+        SpeedReference::new(self.arrived_paths(), interval, window)
+    }
+
+    /// The paths of the demonstrations that reach the goal.
+    fn arrived_paths(&self) -> impl Iterator<Item = &[Point]> {
+        self.demos.iter().filter(|d| d.reached_goal).map(|d| d.path.as_slice())
     }
 
     /// A fingerprint of everything IRL learns from here (states, actions,
