@@ -4,18 +4,28 @@
 #
 #   docs/recordings.sh NAME [pedirl run flags ...]
 #   docs/recordings.sh NAME crossval [pedirl crossval flags ...]
+#   docs/recordings.sh NAME jupedsim
 #   docs/recordings.sh list
 #
-# NAME is one of the seven recordings below; the flags after it go to
+# NAME is one of the seven recordings below, or one of the three opposite
+# flows of the bi-directional ones (bo-050-opp, bo-075-opp, boa-opp); the flags after it go to
 # `pedirl run` (e.g. --full, --seed 1), or with `crossval` to
-# `pedirl crossval` (k-fold cross-validation, e.g. --folds 5). Runs from any directory: the
+# `pedirl crossval` (k-fold cross-validation, e.g. --folds 5). With
+# `jupedsim` (HERMES recordings only) it runs JuPedSim's
+# CollisionFreeSpeedModel and AnticipationVelocityModel, each with the
+# default and the real walkers' desired speeds, in the scenario's walkable
+# area from the selected walkers' first positions
+# (tests/peer/jupedsim_hermes_bo.py, docs/ecosystem.md) and compares each
+# with the real traces: runs/jupedsim-NAME/MODEL-SPEED.json, with the
+# Python in $PEDIRL_JUPEDSIM_PYTHON (default python3) that has jupedsim
+# and pedpy. Runs from any directory: the
 # scenarios are the shipped ones, by name. The data is read from
 # $PEDIRL_HERMES_DIR (default ../shared/data/hermes beside the repository)
 # and $PEDIRL_ETH_DIR (default ../shared/data/eth-univ); $PEDIRL (default
 # the repository's target/release/pedirl) is the binary. Writes, in the
 # working directory, runs/NAME.mcap (the imported traces),
 # runs/replay-NAME/ (the replay check) and runs/study-NAME/ (or
-# runs/crossval-NAME/).
+# runs/crossval-NAME/ or runs/jupedsim-NAME/).
 set -eu
 
 REPO=$(cd "$(dirname "$0")/.." && pwd)
@@ -33,6 +43,9 @@ bo-050 juelich $HERMES/bo-360-050-050.txt hermes-bo
 bo-075 juelich $HERMES/bo-360-075-075.txt hermes-bo-075
 boa juelich $HERMES/boa-300-050-070.txt hermes-boa
 eth-univ eth $ETH/obsmat.txt eth-univ
+bo-050-opp juelich $HERMES/bo-360-050-050.txt hermes-bo-opposite
+bo-075-opp juelich $HERMES/bo-360-075-075.txt hermes-bo-075-opposite
+boa-opp juelich $HERMES/boa-300-050-070.txt hermes-boa-opposite
 EOF
 }
 
@@ -56,7 +69,25 @@ mkdir -p runs
 "$PEDIRL" scenario check "$scenario"
 "$PEDIRL" import --format "$format" "$recording" --scenario "$scenario" --out "runs/$name.mcap"
 "$PEDIRL" replay --scenario "$scenario" --traces "runs/$name.mcap" --out "runs/replay-$name"
-if [ "${1:-}" = crossval ]; then
+if [ "${1:-}" = jupedsim ]; then
+	[ "$format" = juelich ] || { echo "jupedsim: HERMES recordings only (the script simulates at most 120 s, less than the ETH scene lasts)" >&2; exit 2; }
+	python=${PEDIRL_JUPEDSIM_PYTHON:-python3}
+	out=runs/jupedsim-$name
+	mkdir -p "$out"
+	"$PEDIRL" scenario wkt "$scenario" --out "$out/area.wkt"
+	"$PEDIRL" export --format pedpy-txt "runs/$name.mcap" --scenario "$scenario" --selected --out "$out/starts.txt"
+	# The goal disc, x y radius, from the shipped scenario file.
+	goal=$("$python" -c 'import sys, tomllib; g = tomllib.load(open(sys.argv[1], "rb"))["goal"]; print(*g["center"], g["radius"])' "$REPO/assets/$scenario.toml")
+	for model in cfsm avm; do
+		for speed in default real; do
+			# shellcheck disable=SC2086 # the goal is three words
+			"$python" "$REPO/tests/peer/jupedsim_hermes_bo.py" --wkt "$out/area.wkt" --starts "$out/starts.txt" \
+				--goal $goal --model "$model" --desired-speed "$speed" --out "$out/$model-$speed.sqlite"
+			"$PEDIRL" import --format jupedsim-sqlite "$out/$model-$speed.sqlite" --scenario "$scenario" --out "$out/$model-$speed.mcap"
+			"$PEDIRL" compare --scenario "$scenario" --real "runs/$name.mcap" --learned "$out/$model-$speed.mcap" --out "$out/$model-$speed.json"
+		done
+	done
+elif [ "${1:-}" = crossval ]; then
 	shift
 	"$PEDIRL" crossval --scenario "$scenario" --demos "runs/$name.mcap" --out "runs/crossval-$name" "$@"
 else

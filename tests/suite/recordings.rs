@@ -1,5 +1,6 @@
 //! The scenarios of the further real recordings (issue 13): four HERMES
-//! runs and the ETH univ scene. For each, the checks `replay.rs` makes of
+//! runs and the ETH univ scene, and the opposite flows of the three
+//! bi-directional HERMES runs. For each, the checks `replay.rs` makes of
 //! the first two HERMES scenarios: the scenario validates, the import and
 //! the scenario's `[demo_selection]` keep the expected walks, no recorded
 //! position lies inside a wall, no selected walk penetrates a wall by more
@@ -83,6 +84,32 @@ const RECORDINGS: &[Recording] = &[
         selected: 36,
         route: ("right_lane", 0.9),
     },
+    // The opposite flows: the other direction of travel of each
+    // bi-directional run, in its arena turned by a half turn. They keep to
+    // their right-hand lane as the first flows do.
+    Recording {
+        scenario: "assets/hermes-bo-opposite.toml",
+        source: Source::Hermes("bo-360-050-050.txt"),
+        pedestrians: 118,
+        selected: 57,
+        route: ("right_lane", 0.9),
+    },
+    Recording {
+        scenario: "assets/hermes-bo-075-opposite.toml",
+        source: Source::Hermes("bo-360-075-075.txt"),
+        pedestrians: 136,
+        selected: 56,
+        route: ("right_lane", 0.9),
+    },
+    // boa's other right-hand stream: 31 of its 35 walks keep the right-hand
+    // lane, 4 change sides.
+    Recording {
+        scenario: "assets/hermes-boa-opposite.toml",
+        source: Source::Hermes("boa-300-050-070.txt"),
+        pedestrians: 135,
+        selected: 35,
+        route: ("right_lane", 0.85),
+    },
     // Walks from the open left-hand side to the building's entrance.
     Recording {
         scenario: "assets/eth-univ.toml",
@@ -151,5 +178,45 @@ fn check(r: &Recording) {
 fn every_recording_replays_in_its_scenario_without_penetration() {
     for r in RECORDINGS {
         check(r);
+    }
+}
+
+/// Each opposite-flow scenario is its first flow's arena turned by a half
+/// turn about the corridor's centre: the same walls, body, control step,
+/// tile coding and lane test, and a frame in which every recorded position
+/// lands on the half turn of where the first flow's frame puts it.
+#[test]
+fn the_opposite_flows_walk_in_their_first_flows_arena_turned_by_a_half_turn() {
+    // (first flow, opposite flow, the corridor's centre)
+    let pairs = [
+        ("assets/hermes-bo.toml", "assets/hermes-bo-opposite.toml", [8.6, 3.7]),
+        ("assets/hermes-bo-075.toml", "assets/hermes-bo-075-opposite.toml", [8.6, 3.7]),
+        ("assets/hermes-boa.toml", "assets/hermes-boa-opposite.toml", [8.6, 3.6]),
+    ];
+    let close = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9;
+    for (first, opposite, [cx, cy]) in pairs {
+        let (a, b) = (load(first), load(opposite));
+        let turned = |p: [f64; 2]| [2.0 * cx - p[0], 2.0 * cy - p[1]];
+        assert_eq!(a.walls.len(), b.walls.len(), "{opposite}");
+        for (wa, wb) in a.walls.iter().zip(&b.walls) {
+            assert_eq!(wa.thickness, wb.thickness, "{opposite}");
+            assert_eq!(wa.points.len(), wb.points.len(), "{opposite}");
+            for (&p, &q) in wa.points.iter().zip(&wb.points) {
+                assert!(close(turned(p), q), "{opposite}: wall point {q:?} is not {p:?} turned");
+            }
+        }
+        // The lanes are the flow's own: right-hand is right-hand again.
+        assert_eq!(a.routes, b.routes, "{opposite}");
+        assert_eq!(a.goal.radius, b.goal.radius, "{opposite}");
+        assert_eq!(a.agent, b.agent, "{opposite}");
+        assert_eq!(a.simulation, b.simulation, "{opposite}");
+        assert_eq!(a.tile_coding, b.tile_coding, "{opposite}");
+        assert_eq!(a.reward, b.reward, "{opposite}");
+        // Centimetres, as in the Juelich files.
+        for recorded in [[0.0, 0.0], [150.0, -700.0], [297.0, 650.0]] {
+            let p = a.demo_transform.apply_point(recorded, 0.01);
+            let q = b.demo_transform.apply_point(recorded, 0.01);
+            assert!(close(turned(p), q), "{opposite}: {recorded:?} lands at {q:?}, not at {p:?} turned");
+        }
     }
 }
