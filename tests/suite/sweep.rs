@@ -279,6 +279,16 @@ fn the_recordings_sweep_of_the_docs_plans() {
         .success();
     let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
     assert!(stdout.contains("planned 200 tasks (8 tasks x 1 setting x 5 seeds x 5 folds)"), "{stdout}");
+    let out = dir.path().join("opposite");
+    let assert = pedirl()
+        .current_dir(repo(""))
+        .env("PEDIRL_HERMES_DIR", hermes.parent().unwrap())
+        .args(["sweep", "plan", "docs/sweeps/opposite-flows.toml", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    assert!(stdout.contains("planned 30 tasks (3 tasks x 1 setting x 10 seeds)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
