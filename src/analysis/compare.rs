@@ -13,8 +13,8 @@ use serde::Serialize;
 
 use super::metrics::{
     clear_samples, cut_at_goal, discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance,
-    path_length_ratio, polyline_length, positions, resample_by_arc_length, time_to_goal, windowed_speeds,
-    MAX_PATH_POINTS, MIN_PATH_POINTS,
+    path_length_ratio, polyline_length, positions, resample_by_arc_length, time_to_goal, wall_clearances,
+    windowed_speeds, MAX_PATH_POINTS, MIN_PATH_POINTS,
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
 use super::AnalysisError;
@@ -189,6 +189,10 @@ pub struct RealSpread {
     /// Share of all samples of the real traces clear of every wall
     /// (clearance >= 0; `None` without walls).
     pub clear_sample_share: Option<f64>,
+    /// KS statistic of the pooled wall clearances of the real traces at
+    /// even positions against those at odd positions (file order), as
+    /// [`Self::speed_ks_halves`] for speeds; `None` without walls.
+    pub clearance_ks_halves: Option<f64>,
     /// Per real trace, the Fréchet distance to its nearest other trace.
     pub frechet_nearest_other: Option<Stats>,
     /// Per real trace, the DTW distance to its nearest other trace.
@@ -225,6 +229,13 @@ pub struct LearnedSummary {
     /// of steps" measure, where the smallest clearance of 200 paths only
     /// tells whether any one step of any path touched.
     pub clear_sample_share: Option<f64>,
+    /// KS statistic of the pooled wall clearances of all learned paths
+    /// (every sample's, as in [`Self::clear_sample_share`]) against those
+    /// of all real traces; `None` without walls. How far from the walls
+    /// the walkers keep, as a distribution: a set of paths that all keep
+    /// one lane of a corridor the people spread over differs here even
+    /// when each path's shape is like a person's.
+    pub clearance_ks_pooled: Option<f64>,
     /// Fréchet distance to the nearest real trace.
     pub frechet_nearest_real: Option<Stats>,
     /// DTW distance to the nearest real trace.
@@ -397,6 +408,11 @@ pub fn compare_paths_with(
         goal_share: share(paths.iter().filter(|p| p.time_to_goal.is_some()).count(), paths.len()),
         min_wall_clearance: Stats::of(paths.iter().filter_map(|p| p.min_wall_clearance)),
         clear_sample_share: pooled_share(paths.iter().map(|p| p.clear_samples)),
+        clearance_ks_pooled: ks_statistic(
+            &pooled_clearances(&learned_p, &walls, radius),
+            &pooled_clearances(&real_p, &walls, radius),
+        )
+        .ok(),
         frechet_nearest_real: Stats::of(paths.iter().map(|p| p.frechet_nearest_real)),
         dtw_nearest_real: Stats::of(paths.iter().map(|p| p.dtw_nearest_real)),
     };
@@ -420,6 +436,16 @@ pub fn compare_paths_with(
 /// The individual speeds of a group, pooled over its trajectories.
 fn pooled<'a>(group: impl IntoIterator<Item = &'a Prepared>) -> Vec<f64> {
     group.into_iter().flat_map(|p| p.speeds.iter().copied()).collect()
+}
+
+/// The wall clearances of every sample of a group, pooled over its
+/// trajectories (cut at the goal).
+fn pooled_clearances<'a>(
+    group: impl IntoIterator<Item = &'a Prepared>,
+    walls: &[crate::geometry::Wall],
+    radius: f64,
+) -> Vec<f64> {
+    group.into_iter().flat_map(|p| wall_clearances(&p.positions, walls, radius)).collect()
 }
 
 /// Mean of `a` over mean of `b`; `None` when either is empty or `b`'s mean
@@ -520,6 +546,11 @@ fn real_spread(
         clear_sample_share: pooled_share(
             real.iter().map(|r| clear_samples(&r.positions, &walls, scenario.agent.radius)),
         ),
+        clearance_ks_halves: ks_statistic(
+            &pooled_clearances(real.iter().skip(1).step_by(2), &walls, scenario.agent.radius),
+            &pooled_clearances(real.iter().step_by(2), &walls, scenario.agent.radius),
+        )
+        .ok(),
         frechet_nearest_other: Stats::of(frechet),
         dtw_nearest_other: Stats::of(dtw_nearest),
     })
@@ -625,6 +656,29 @@ mod tests {
         assert!(compare_paths(&scenario, &real, &learned, 1).is_err());
         let bad_window = ComparisonConfig { speed_window: 0.0, ..ComparisonConfig::with_points(11) };
         assert!(compare_paths_with(&scenario, &real, &learned, &bad_window).is_err());
+    }
+
+    #[test]
+    fn walkers_that_all_keep_one_lane_differ_in_their_wall_clearances_from_walkers_that_spread() {
+        let scenario = Scenario::default_maze().unwrap();
+        // Along the maze's lower corridor (outer wall at y = 0, inner wall
+        // from y = 3.9 at x 4 .. 10), at 0.6 m, 1.2 m and 1.8 m from the
+        // outer wall, away from the goal (x = 12.5).
+        let lane = |y: f64| -> Vec<Point> { (0..7).map(|k| [4.5 + k as f64, y]).collect() };
+        let (near, middle, far) = (lane(0.6), lane(1.2), lane(1.8));
+        let real = set(&[&near, &middle, &far, &middle]);
+        let c = compare_paths(&scenario, &real, &set(&[&near, &middle, &far, &middle]), 11).unwrap();
+        assert_eq!(c.learned.clearance_ks_pooled, Some(0.0));
+        // All in one lane: a quarter of the real samples are there, so the
+        // KS statistic of the pooled clearances is 3/4 (the lane nearest
+        // the wall, whose clearances all lie below the others').
+        let one_lane = compare_paths(&scenario, &real, &set(&[&near, &near, &near]), 11).unwrap();
+        assert_eq!(one_lane.learned.clearance_ks_pooled, Some(0.75));
+        // Each path's shape is a real walker's all the same.
+        assert!(one_lane.learned.procrustes_nearest_real.unwrap().max < 1e-12);
+        // Real halves: near and far (even) against middle twice (odd): the
+        // middle lies between the two, half the even samples below it.
+        assert_eq!(c.real_spread.clearance_ks_halves, Some(0.5));
     }
 
     /// `path` resampled to the comparison's point count.

@@ -245,7 +245,7 @@ fn print_report(report: &CompareReport) -> Result<(), super::StdoutError> {
 /// The metrics, learned paths beside the real traces measured the same way
 /// (the distances of each real trace to its nearest other one).
 fn print_table(c: &PathComparison) -> Result<(), super::StdoutError> {
-    const NAME: usize = 32;
+    const NAME: usize = 34;
     const COLUMN: usize = 10;
     let s = &c.learned;
     let r = &c.real_spread;
@@ -287,6 +287,7 @@ fn print_table(c: &PathComparison) -> Result<(), super::StdoutError> {
     let scalars = [
         ("pooled speed KS (real: halves)", s.speed_ks_pooled, r.speed_ks_halves),
         ("mean speed ratio (real: halves)", s.mean_speed_ratio, r.mean_speed_ratio_halves),
+        ("pooled clearance KS (real: halves)", s.clearance_ks_pooled, r.clearance_ks_halves),
         ("reached the goal (share)", Some(s.goal_share), Some(r.goal_share)),
     ];
     for (name, learned, real) in scalars {

@@ -84,6 +84,12 @@ fn metric_rows(baseline: &PathComparison, irl: &PathComparison, kind: TraceKind)
             irl.learned.clear_sample_share.map_or("-".into(), percent_tenths),
             real.clear_sample_share.map_or("-".into(), percent_tenths),
         ),
+        row(
+            &format!("wall clearance KS vs {k}, pooled ({k}: one half vs the other)"),
+            baseline.learned.clearance_ks_pooled.map_or("-".into(), number),
+            irl.learned.clearance_ks_pooled.map_or("-".into(), number),
+            real.clearance_ks_halves.map_or("-".into(), number),
+        ),
         both(
             &format!("Frechet to nearest {k} (m) ({k}: nearest other)"),
             &|c| c.learned.frechet_nearest_real,

@@ -38,6 +38,10 @@ pub struct Measures {
     /// Share of the IRL paths' samples clear of every wall (clearance >= 0).
     #[serde(default)]
     pub clear_steps: Option<f64>,
+    /// KS statistic of the pooled wall clearances, IRL against real
+    /// (absent in results written before it was measured).
+    #[serde(default)]
+    pub clearance_ks: Option<f64>,
     /// Mean Procrustes disparity of IRL paths to their nearest real trace.
     pub procrustes_irl: Option<f64>,
     /// The same for the baseline's paths.
@@ -117,6 +121,7 @@ impl Measures {
             speed_ks: irl.learned.speed_ks_pooled,
             min_clearance: irl.learned.min_wall_clearance.map(|s| s.min),
             clear_steps: irl.learned.clear_sample_share,
+            clearance_ks: irl.learned.clearance_ks_pooled,
             procrustes_irl: h.procrustes_irl_vs_real,
             procrustes_baseline: h.procrustes_baseline_vs_real,
             procrustes_real: h.procrustes_real_vs_real,

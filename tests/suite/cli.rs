@@ -434,6 +434,7 @@ fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
     let learned = &paths["learned"];
     assert!((learned["path_length_ratio"]["mean"].as_f64().unwrap() - 1.0).abs() < 1e-12);
     assert_eq!(learned["speed_ks_pooled"].as_f64().unwrap(), 0.0);
+    assert_eq!(learned["clearance_ks_pooled"].as_f64().unwrap(), 0.0);
     assert_eq!(learned["mean_speed_ratio"].as_f64().unwrap(), 1.0);
     assert_eq!(learned["goal_share"].as_f64().unwrap(), 1.0);
     // Beside them, the real traces against their nearest other: not zero.
@@ -442,6 +443,10 @@ fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
         assert!(spread[key]["min"].as_f64().unwrap() > 0.0, "{key}: {spread}");
     }
     assert!(text.contains("real traces, each against its nearest other"), "{text}");
+    // Two halves of the demonstrations keep different distances from the
+    // walls by chance, and the table says how far.
+    assert!(spread["clearance_ks_halves"].as_f64().unwrap() > 0.0, "{spread}");
+    assert!(text.contains("pooled clearance KS (real: halves)"), "{text}");
 }
 
 #[test]
