@@ -252,43 +252,31 @@ fn the_recordings_sweep_of_the_docs_plans() {
         }
     }
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("plan");
     let hermes = common::hermes_file(common::HERMES_BO).unwrap();
     let eth = common::eth_file("obsmat.txt").unwrap();
-    let assert = pedirl()
-        .current_dir(repo(""))
-        .env("PEDIRL_HERMES_DIR", hermes.parent().unwrap())
-        .env("PEDIRL_ETH_DIR", eth.parent().unwrap())
-        .args(["sweep", "plan", "docs/sweeps/recordings.toml", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
-    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    // Plans a sweep file of docs/sweeps into `name`; what it prints.
+    let plan = |file: &str, name: &str| -> String {
+        let assert = pedirl()
+            .current_dir(repo(""))
+            .env("PEDIRL_HERMES_DIR", hermes.parent().unwrap())
+            .env("PEDIRL_ETH_DIR", eth.parent().unwrap())
+            .args(["sweep", "plan", &format!("docs/sweeps/{file}"), "--out"])
+            .arg(dir.path().join(name))
+            .assert()
+            .success();
+        String::from_utf8_lossy(&assert.get_output().stdout).into_owned()
+    };
+    let stdout = plan("recordings.toml", "plan");
     assert!(stdout.contains("planned 40 tasks (8 tasks x 1 setting x 5 seeds)"), "{stdout}");
-    let plan: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("tasks.json")).unwrap()).unwrap();
-    assert_eq!(plan["tasks"].as_array().unwrap().len(), 40);
-    let out = dir.path().join("crossval");
-    let assert = pedirl()
-        .current_dir(repo(""))
-        .env("PEDIRL_HERMES_DIR", hermes.parent().unwrap())
-        .env("PEDIRL_ETH_DIR", eth.parent().unwrap())
-        .args(["sweep", "plan", "docs/sweeps/crossval.toml", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
-    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    let tasks: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("plan/tasks.json")).unwrap()).unwrap();
+    assert_eq!(tasks["tasks"].as_array().unwrap().len(), 40);
+    let stdout = plan("crossval.toml", "crossval");
     assert!(stdout.contains("planned 200 tasks (8 tasks x 1 setting x 5 seeds x 5 folds)"), "{stdout}");
-    let out = dir.path().join("opposite");
-    let assert = pedirl()
-        .current_dir(repo(""))
-        .env("PEDIRL_HERMES_DIR", hermes.parent().unwrap())
-        .args(["sweep", "plan", "docs/sweeps/opposite-flows.toml", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
-    let stdout = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    let stdout = plan("opposite-flows.toml", "opposite");
     assert!(stdout.contains("planned 30 tasks (3 tasks x 1 setting x 10 seeds)"), "{stdout}");
+    let stdout = plan("opposite-flows-full.toml", "opposite-full");
+    assert!(stdout.contains("planned 3 tasks (3 tasks x 1 setting x 1 seed)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
