@@ -17,7 +17,8 @@
 # area from the selected walkers' first positions
 # (tests/peer/jupedsim_hermes_bo.py, docs/ecosystem.md) and compares each
 # with the real traces: runs/jupedsim-NAME/MODEL-SPEED.json, with the
-# Python in $PEDIRL_JUPEDSIM_PYTHON (default python3) that has jupedsim
+# Python (3.11 or newer: it reads the scenario with tomllib) in
+# $PEDIRL_JUPEDSIM_PYTHON (default python3) that has jupedsim
 # and pedpy. Runs from any directory: the
 # scenarios are the shipped ones, by name. The data is read from
 # $PEDIRL_HERMES_DIR (default ../shared/data/hermes beside the repository)
