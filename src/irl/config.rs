@@ -113,6 +113,20 @@ pub struct IrlConfig {
     /// default) senses it fully.
     #[serde(default = "default_pace_share")]
     pub pace_share: f64,
+    /// With `pace`: walkers also keep a lane (see
+    /// [`LaneModel`](crate::world::LaneModel)): each
+    /// demonstration's states sense the wall distances against the walk's
+    /// median nearest-wall distance, and each simulated walker draws the
+    /// clearance they keep from a line of the fitted demonstrations'
+    /// clearances on their entry clearances plus one of their residuals.
+    /// Off by default (docs/irl.md, "Tried: a lane per walker").
+    #[serde(default)]
+    pub lane: bool,
+    /// With `lane`: how much of a walker's difference from the mean
+    /// demonstrated clearance they sense, in `(0, 1]` (as `pace_share`
+    /// for paces). 1 (the default) senses it fully.
+    #[serde(default = "default_lane_share")]
+    pub lane_share: f64,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -204,6 +218,11 @@ pub struct IrlConfig {
 /// [`IrlConfig::wall_margin`]'s default, metres.
 fn default_wall_margin() -> f64 {
     0.2
+}
+
+/// [`IrlConfig::lane_share`]'s default: the clearance sensed fully.
+fn default_lane_share() -> f64 {
+    crate::world::LaneModel::FULL_SHARE
 }
 
 /// [`IrlConfig::pace_share`]'s default: the pace sensed fully.
@@ -347,6 +366,8 @@ impl IrlConfig {
             pace: true,
             pace_sensing: PaceSensing::Speed,
             pace_share: default_pace_share(),
+            lane: false,
+            lane_share: default_lane_share(),
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -425,6 +446,8 @@ impl IrlConfig {
             pace: false,
             pace_sensing: PaceSensing::Speed,
             pace_share: default_pace_share(),
+            lane: false,
+            lane_share: default_lane_share(),
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -483,6 +506,15 @@ impl IrlConfig {
         }
         if self.pace_share != PaceModel::FULL_SHARE && !self.pace {
             return bad("pace_share needs pace = true: without paces there is none to share".into());
+        }
+        if self.lane && !self.pace {
+            return bad("lane needs pace = true: a walker's lane is sensed with their pace".into());
+        }
+        if !(self.lane_share > 0.0 && self.lane_share <= 1.0) {
+            return bad(format!("lane_share must be a share in (0, 1], got {}", self.lane_share));
+        }
+        if self.lane_share != crate::world::LaneModel::FULL_SHARE && !self.lane {
+            return bad("lane_share needs lane = true: without lanes there is none to share".into());
         }
         if self.speed_bands == 1 {
             return bad("speed_bands must be 0 (none) or at least 2: a band is as wide as the bands' spacing".into());

@@ -16,7 +16,7 @@ use crate::demos::replay::ReplaySet;
 use crate::geometry::Point;
 use crate::scenario::Scenario;
 use crate::seeds::mix64;
-use crate::world::{AgentState, PaceModel, StateVector, WalkPace};
+use crate::world::{AgentState, PaceModel, StateVector, WalkPreference};
 
 /// Salt of the held-out split's seed stream.
 const HOLDOUT_STREAM: u64 = 0x0401_d0a7;
@@ -56,10 +56,19 @@ pub struct Demonstration {
 impl Demonstration {
     /// The walker's entry speed and pace (the median speed over the
     /// states visited); `None` without visited states.
-    pub fn walk_pace(&self) -> Option<WalkPace> {
-        let entry_speed = self.visited.first()?.speed;
-        let pace = Stats::of(self.visited.iter().map(|a| a.speed))?.median;
-        Some(WalkPace { entry_speed, pace })
+    pub fn walk_pace(&self) -> Option<WalkPreference> {
+        let entry = self.visited.first()?.speed;
+        let preferred = Stats::of(self.visited.iter().map(|a| a.speed))?.median;
+        Some(WalkPreference { entry, preferred })
+    }
+
+    /// The walker's entry clearance and the clearance they keep (the
+    /// median nearest-wall distance over the states, contact read as 0);
+    /// `None` without walls sensed.
+    pub fn walk_lane(&self) -> Option<WalkPreference> {
+        let entry = f64::from(self.states.first()?.nearest_wall_distance()?);
+        let preferred = Stats::of(self.states.iter().filter_map(|s| s.nearest_wall_distance().map(f64::from)))?.median;
+        Some(WalkPreference { entry, preferred })
     }
 }
 
@@ -109,8 +118,14 @@ impl Demonstrations {
     }
 
     /// The walks' entry speeds and paces, for [`PaceModel::fit`].
-    pub fn paces(&self) -> Vec<WalkPace> {
+    pub fn paces(&self) -> Vec<WalkPreference> {
         self.demos.iter().filter_map(Demonstration::walk_pace).collect()
+    }
+
+    /// The walks' entry and kept wall clearances, for
+    /// [`LaneModel::fit`](crate::world::LaneModel::fit).
+    pub fn lanes(&self) -> Vec<WalkPreference> {
+        self.demos.iter().filter_map(Demonstration::walk_lane).collect()
     }
 
     /// These demonstrations as their walkers sense them against their own
@@ -118,7 +133,9 @@ impl Demonstrations {
     /// reference over the walk's pace (a walk without visited states keeps
     /// its speeds, at the reference pace; no scaling when walkers sense
     /// their plain speed), the walk's pace appended when it is a state
-    /// dimension; these very demonstrations without a model.
+    /// dimension, and with a lane model its wall distances scaled by the
+    /// reference clearance over the walk's own; these very demonstrations
+    /// without a model.
     pub fn sensed_by(&self, pace: Option<&PaceModel>) -> Cow<'_, Self> {
         let Some(pace) = pace else {
             return Cow::Borrowed(self);
@@ -127,7 +144,9 @@ impl Demonstrations {
             .demos
             .iter()
             .map(|demo| {
-                let senses = pace.senses(demo.walk_pace().map_or(pace.reference, |w| w.pace));
+                let walk_pace = demo.walk_pace().map_or(pace.reference(), |w| w.preferred);
+                let clearance = demo.walk_lane().map(|w| w.preferred);
+                let senses = pace.senses(walk_pace, clearance);
                 Demonstration { states: demo.states.iter().map(|s| senses.sense(s)).collect(), ..demo.clone() }
             })
             .collect();

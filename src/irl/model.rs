@@ -14,7 +14,7 @@ use super::run::{io_at, IrlRunError};
 use super::IrlError;
 use crate::learners::Softmax;
 use crate::qfunction::{QFunction, QFunctionSpec};
-use crate::world::{PaceModel, StateVector};
+use crate::world::{LaneModel, PaceModel, StateVector};
 
 /// The fitted model: what turns states into rewards, and the target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,11 +46,11 @@ impl IrlModel {
         if demos.all_states().next().is_none() {
             return Err(IrlError::NoDemonstrations);
         }
-        let pace = config
-            .pace
-            .then(|| PaceModel::fit(&demos.paces()))
-            .flatten()
-            .map(|p| p.sensed_as(config.pace_sensing).sharing(config.pace_share));
+        let pace = config.pace.then(|| PaceModel::fit(&demos.paces())).flatten().map(|p| {
+            let lane =
+                config.lane.then(|| LaneModel::fit(&demos.lanes())).flatten().map(|l| l.sharing(config.lane_share));
+            p.sensed_as(config.pace_sensing).sharing(config.pace_share).with_lane(lane)
+        });
         let plain = demos;
         let sensed = plain.sensed_by(pace.as_ref());
         let demos: &Demonstrations = &sensed;
@@ -180,7 +180,8 @@ impl LearnedPolicy {
             return Err(IrlRunError::Parse {
                 file: path.display().to_string(),
                 line: None,
-                message: "pace: paces must be positive and finite, the range ordered".into(),
+                message: "pace: paces (and lane clearances) must be positive and finite, the ranges ordered, the shares in (0, 1]"
+                    .into(),
             });
         }
         let q_path = dir.join(POLICY_Q_FILE);

@@ -339,20 +339,20 @@ pub(super) fn render(report: &Report<'_>) -> String {
         kind.traces()
     );
     if let Some(pace) = &r.model.pace {
-        let line = if pace.slope == 0.0 {
+        let line = if pace.line.slope == 0.0 {
             "not from their entry speed (no significant slope)".to_string()
         } else {
-            format!("{} m/s of pace per m/s of entry speed, plus a demonstrated residual", number(pace.slope))
+            format!("{} m/s of pace per m/s of entry speed, plus a demonstrated residual", number(pace.line.slope))
         };
         let sensing = match pace.sensing {
             PaceSensing::Speed => format!(
                 "each senses their speed times {:.2} m/s (the mean demonstrated pace) over their own",
-                pace.reference
+                pace.reference()
             ),
             PaceSensing::SpeedAndDimension => format!(
                 "each senses their speed times {:.2} m/s (the mean demonstrated pace) over their own, and the \
                  learned Q-function their pace as a state dimension (`irl.pace_sensing = \"speed_and_dimension\"`)",
-                pace.reference
+                pace.reference()
             ),
             PaceSensing::Dimension => "each senses their plain speed and their pace as a state dimension of the \
                                        reward and the Q-function (`irl.pace_sensing = \"dimension\"`)"
@@ -366,14 +366,15 @@ pub(super) fn render(report: &Report<'_>) -> String {
         } else {
             format!(
                 "{sensing}, their pace taken as {:.2} m/s plus {} of its difference from it (`irl.pace_share`)",
-                pace.reference, pace.share
+                pace.reference(),
+                pace.share
             )
         };
         let _ = writeln!(
             s,
             "Walkers keep a pace (`irl.pace`, docs/irl.md \"Tried: a pace per walker\"): {sensing}; simulated walkers \
              draw theirs within {:.2}-{:.2} m/s, {line}.\n",
-            pace.range[0], pace.range[1]
+            pace.line.range[0], pace.line.range[1]
         );
     }
     let _ = writeln!(s, "## Metrics\n");

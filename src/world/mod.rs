@@ -1,8 +1,10 @@
 //! The simulated world: rapier2d physics, the agent's senses and a
 //! gymnasium-like `reset` / `step` interface that learners and tests share.
 
+pub mod lane;
 pub mod pace;
 pub mod physics;
+pub mod preference;
 pub mod sensing;
 pub mod spec;
 pub mod state;
@@ -10,8 +12,10 @@ pub mod state;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
-pub use pace::{PaceModel, PaceSensing, WalkPace, WalkerSenses};
+pub use lane::LaneModel;
+pub use pace::{PaceModel, PaceSensing, WalkerSenses};
 pub use physics::{Physics, PhysicsStep};
+pub use preference::{PreferenceLine, WalkPreference};
 pub use sensing::{Sensor, WallReading};
 pub use spec::WorldSpec;
 pub use state::{feature_names, state_len, AgentState, StateVector, MAX_SENSED_WALLS};
@@ -112,12 +116,19 @@ impl Env {
     pub fn reset(&mut self, seed: u64) -> StateVector {
         let mut rng = Pcg64::seed_from_u64(seed);
         let agent = self.draw_start(&self.spec.start, &mut rng);
-        // Drawn after the start, so worlds without paces draw as before.
-        let senses = self
-            .spec
-            .pace
-            .as_ref()
-            .map_or(WalkerSenses::PLAIN, |pace| pace.senses(pace.draw(agent.speed, rng.random::<f64>())));
+        // Drawn after the start, so worlds without paces draw as before;
+        // the lane after the pace, so worlds without lanes too.
+        let senses = match self.spec.pace.as_deref() {
+            None => WalkerSenses::PLAIN,
+            Some(model) => {
+                let pace = model.draw(agent.speed, rng.random::<f64>());
+                let clearance = model.lane.as_ref().map(|lane| {
+                    let entry = self.sensor.wall_readings(agent.position).first().map_or(f64::INFINITY, |r| r.distance);
+                    lane.draw(entry.max(0.0), rng.random::<f64>())
+                });
+                model.senses(pace, clearance)
+            }
+        };
         self.start_episode(agent, senses)
     }
 

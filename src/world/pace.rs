@@ -12,43 +12,76 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::lane::LaneModel;
+use super::preference::{PreferenceLine, WalkPreference};
 use super::state::StateVector;
 
-/// One demonstrated walk as the pace model learns from it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WalkPace {
-    /// Speed at the walk's first state, m/s.
-    pub entry_speed: f64,
-    /// The walker's pace: the median speed over the walk, m/s.
-    pub pace: f64,
-}
-
 /// Paces of demonstrated walkers: a least-squares line of pace on entry
-/// speed and the walks' residuals about it, drawn from at random.
+/// speed and the walks' residuals about it, drawn from at random; with
+/// `irl.lane`, their wall clearances too ([`LaneModel`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "PaceFile", into = "PaceFile")]
 pub struct PaceModel {
-    /// The mean demonstrated pace, m/s: a walker at their own pace senses
-    /// this speed.
-    pub reference: f64,
-    /// Pace at entry speed 0, m/s.
-    pub intercept: f64,
-    /// Pace gained per m/s of entry speed.
-    pub slope: f64,
-    /// Each demonstrated walk's pace minus the line's, m/s.
-    pub residuals: Vec<f64>,
-    /// Slowest and fastest demonstrated pace, m/s; drawn paces stay in it.
-    pub range: [f64; 2],
-    /// Slowest and fastest demonstrated entry speed, m/s: the line is not
-    /// extended past them.
-    pub entry_range: [f64; 2],
+    /// Paces (m/s) on entry speeds (m/s); its reference is the mean
+    /// demonstrated pace, which a walker at their own pace senses.
+    pub line: PreferenceLine,
     /// How a walker senses their pace (`irl.pace_sensing`).
-    #[serde(default, skip_serializing_if = "PaceSensing::is_speed")]
     pub sensing: PaceSensing,
     /// How much of a walker's difference from the reference pace they sense
     /// (`irl.pace_share`): 1 senses their pace fully, 0 not at all.
-    #[serde(default = "full_share", skip_serializing_if = "is_full_share")]
     pub share: f64,
+    /// The wall clearance each walker keeps, with `irl.lane`.
+    pub lane: Option<LaneModel>,
+}
+
+/// [`PaceModel`] as `best/policy.json` and the checkpoints hold it: the
+/// line's numbers flat beside the sensing, as before the line was a type.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PaceFile {
+    reference: f64,
+    intercept: f64,
+    slope: f64,
+    residuals: Vec<f64>,
+    range: [f64; 2],
+    entry_range: [f64; 2],
+    #[serde(default, skip_serializing_if = "PaceSensing::is_speed")]
+    sensing: PaceSensing,
+    #[serde(default = "full_share", skip_serializing_if = "is_full_share")]
+    share: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    lane: Option<LaneModel>,
+}
+
+impl From<PaceFile> for PaceModel {
+    fn from(f: PaceFile) -> Self {
+        let line = PreferenceLine {
+            reference: f.reference,
+            intercept: f.intercept,
+            slope: f.slope,
+            residuals: f.residuals,
+            range: f.range,
+            entry_range: f.entry_range,
+        };
+        Self { line, sensing: f.sensing, share: f.share, lane: f.lane }
+    }
+}
+
+impl From<PaceModel> for PaceFile {
+    fn from(m: PaceModel) -> Self {
+        let PreferenceLine { reference, intercept, slope, residuals, range, entry_range } = m.line;
+        Self {
+            reference,
+            intercept,
+            slope,
+            residuals,
+            range,
+            entry_range,
+            sensing: m.sensing,
+            share: m.share,
+            lane: m.lane,
+        }
+    }
 }
 
 fn full_share() -> f64 {
@@ -88,23 +121,27 @@ impl PaceSensing {
     }
 }
 
-/// What a walker of some pace senses of it: the factor on their sensed
-/// speed, and the pace appended to their state when it is a dimension.
+/// What a walker of some pace (and lane) senses of it: the factors on
+/// their sensed speed and wall distances, and the pace appended to their
+/// state when it is a dimension.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkerSenses {
     /// What the sensed speed is multiplied by.
     pub speed_scale: f64,
+    /// What the sensed wall distances are multiplied by (see
+    /// [`LaneModel`]).
+    pub wall_scale: f64,
     /// The pace (m/s) appended after the walls, if it is a dimension.
     pub pace: Option<f64>,
 }
 
 impl WalkerSenses {
-    /// A walker without a pace: plain speed, nothing appended.
-    pub const PLAIN: Self = Self { speed_scale: 1.0, pace: None };
+    /// A walker without a pace: plain speed and walls, nothing appended.
+    pub const PLAIN: Self = Self { speed_scale: 1.0, wall_scale: 1.0, pace: None };
 
     /// `state`, sensed plainly, as this walker senses it.
     pub fn sense(&self, state: &StateVector) -> StateVector {
-        let state = state.with_speed_scaled(self.speed_scale);
+        let state = state.with_speed_scaled(self.speed_scale).with_walls_scaled(self.wall_scale);
         match self.pace {
             Some(pace) => state.with_pace(pace),
             None => state,
@@ -112,59 +149,20 @@ impl WalkerSenses {
     }
 }
 
-/// How many standard errors the line's slope must lie from 0 to be kept
-/// (about the 95% two-sided level): a slope that noise could give, as from
-/// walks that all start at rest, would spread paces by noise in entry
-/// speeds.
-pub const SLOPE_T_MIN: f64 = 2.0;
-
 impl PaceModel {
     /// [`Self::share`] of a walker sensing their pace fully.
     pub const FULL_SHARE: f64 = 1.0;
 
-    /// Fits the model to `walks`; `None` with fewer than two walks with a
-    /// positive pace (no spread to learn).
-    pub fn fit(walks: &[WalkPace]) -> Option<Self> {
-        let walks: Vec<WalkPace> =
-            walks.iter().copied().filter(|w| w.pace.is_finite() && w.pace > 0.0 && w.entry_speed.is_finite()).collect();
-        if walks.len() < 2 {
-            return None;
-        }
-        let n = walks.len() as f64;
-        let mean_entry = walks.iter().map(|w| w.entry_speed).sum::<f64>() / n;
-        let reference = walks.iter().map(|w| w.pace).sum::<f64>() / n;
-        let covariance: f64 = walks.iter().map(|w| (w.entry_speed - mean_entry) * (w.pace - reference)).sum();
-        let entry_variance: f64 = walks.iter().map(|w| (w.entry_speed - mean_entry).powi(2)).sum();
-        let pace_variance: f64 = walks.iter().map(|w| (w.pace - reference).powi(2)).sum();
-        // The slope's t statistic from the correlation r:
-        // t = r sqrt((n - 2) / (1 - r^2)); flat unless it is significant.
-        let r2 = if entry_variance > 0.0 && pace_variance > 0.0 {
-            covariance * covariance / (entry_variance * pace_variance)
-        } else {
-            0.0
-        };
-        // Two walks always lie on a line: no degree of freedom to test it.
-        let t2 = match n {
-            n if n <= 2.0 => 0.0,
-            n if r2 < 1.0 => r2 * (n - 2.0) / (1.0 - r2),
-            _ => f64::INFINITY,
-        };
-        let slope = if r2 > 0.0 && t2 >= SLOPE_T_MIN * SLOPE_T_MIN { covariance / entry_variance } else { 0.0 };
-        let intercept = reference - slope * mean_entry;
-        let residuals = walks.iter().map(|w| w.pace - (intercept + slope * w.entry_speed)).collect();
-        let span = |value: fn(&WalkPace) -> f64| {
-            walks.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], w| [lo.min(value(w)), hi.max(value(w))])
-        };
-        Some(Self {
-            reference,
-            intercept,
-            slope,
-            residuals,
-            range: span(|w| w.pace),
-            entry_range: span(|w| w.entry_speed),
-            sensing: PaceSensing::Speed,
-            share: full_share(),
-        })
+    /// Fits the model to `walks` (entry speed, median speed); `None` with
+    /// fewer than two walks with a positive pace (no spread to learn).
+    pub fn fit(walks: &[WalkPreference]) -> Option<Self> {
+        let line = PreferenceLine::fit(walks)?;
+        Some(Self { line, sensing: PaceSensing::Speed, share: full_share(), lane: None })
+    }
+
+    /// The mean demonstrated pace, m/s.
+    pub fn reference(&self) -> f64 {
+        self.line.reference
     }
 
     /// This model with its walkers sensing their pace as `sensing` says.
@@ -180,6 +178,13 @@ impl PaceModel {
         self
     }
 
+    /// This model with its walkers keeping a wall clearance drawn from
+    /// `lane` (`None`: they sense the walls plainly).
+    pub fn with_lane(mut self, lane: Option<LaneModel>) -> Self {
+        self.lane = lane;
+        self
+    }
+
     /// The pace a walker of `pace` senses, moved towards the reference by
     /// [`Self::share`].
     pub fn sensed_pace(&self, pace: f64) -> f64 {
@@ -189,7 +194,7 @@ impl PaceModel {
         if self.share == Self::FULL_SHARE {
             pace
         } else {
-            self.reference + self.share * (pace - self.reference)
+            self.line.reference + self.share * (pace - self.line.reference)
         }
     }
 
@@ -208,10 +213,16 @@ impl PaceModel {
         matches!(self.sensing, PaceSensing::SpeedAndDimension | PaceSensing::Dimension)
     }
 
-    /// What a walker of `pace` senses of it, as [`Self::sensing`] says.
-    pub fn senses(&self, pace: f64) -> WalkerSenses {
+    /// What a walker of `pace` senses of it, as [`Self::sensing`] says,
+    /// and of the walls, keeping `clearance` (metres; plain walls without
+    /// a lane model or a clearance).
+    pub fn senses(&self, pace: f64, clearance: Option<f64>) -> WalkerSenses {
         let pace = self.sensed_pace(pace);
-        WalkerSenses { speed_scale: self.speed_scale(pace), pace: self.in_state().then_some(pace) }
+        let wall_scale = match (&self.lane, clearance) {
+            (Some(lane), Some(clearance)) => lane.wall_scale(clearance),
+            _ => 1.0,
+        };
+        WalkerSenses { speed_scale: self.speed_scale(pace), wall_scale, pace: self.in_state().then_some(pace) }
     }
 
     /// Whether walkers sense their speed against their pace.
@@ -223,19 +234,14 @@ impl PaceModel {
     /// nearest demonstrated entry speed) plus the residual picked by `draw`
     /// (uniform in `[0, 1)`), kept within the demonstrated paces.
     pub fn draw(&self, entry_speed: f64, draw: f64) -> f64 {
-        let residual = match self.residuals.len() {
-            0 => 0.0,
-            n => self.residuals[((draw * n as f64) as usize).min(n - 1)],
-        };
-        let entry = entry_speed.clamp(self.entry_range[0], self.entry_range[1]);
-        (self.intercept + self.slope * entry + residual).clamp(self.range[0], self.range[1])
+        self.line.draw(entry_speed, draw)
     }
 
     /// What a walker of `pace` multiplies their speed by to sense it (1
     /// when they sense their plain speed).
     pub fn speed_scale(&self, pace: f64) -> f64 {
         if pace > 0.0 && self.scales_speed() {
-            self.reference / pace
+            self.line.reference / pace
         } else {
             1.0
         }
@@ -244,25 +250,10 @@ impl PaceModel {
     /// Whether every number is finite and the paces positive (a model read
     /// from a file).
     pub fn is_valid(&self) -> bool {
-        let finite = [
-            self.reference,
-            self.intercept,
-            self.slope,
-            self.range[0],
-            self.range[1],
-            self.entry_range[0],
-            self.entry_range[1],
-        ]
-        .iter()
-        .chain(&self.residuals)
-        .all(|v| v.is_finite());
-        finite
+        self.line.is_valid()
             && self.share > 0.0
             && self.share <= 1.0
-            && self.reference > 0.0
-            && self.range[0] > 0.0
-            && self.range[0] <= self.range[1]
-            && self.entry_range[0] <= self.entry_range[1]
+            && self.lane.as_ref().is_none_or(LaneModel::is_valid)
     }
 }
 
@@ -270,46 +261,19 @@ impl PaceModel {
 mod tests {
     use super::*;
 
-    fn walk(entry_speed: f64, pace: f64) -> WalkPace {
-        WalkPace { entry_speed, pace }
+    fn walk(entry: f64, pace: f64) -> WalkPreference {
+        WalkPreference { entry, preferred: pace }
     }
 
     #[test]
-    fn a_pace_follows_the_entry_speed_and_spreads_by_the_residuals() {
+    fn a_walker_senses_their_speed_against_their_pace() {
         let walks = [walk(1.0, 1.1), walk(1.2, 1.3), walk(1.4, 1.5), walk(1.6, 1.7)];
         let model = PaceModel::fit(&walks).unwrap();
-        assert!((model.reference - 1.4).abs() < 1e-12);
-        assert!((model.slope - 1.0).abs() < 1e-12 && (model.intercept - 0.1).abs() < 1e-12);
-        assert!(model.residuals.iter().all(|r| r.abs() < 1e-12));
+        assert!((model.reference() - 1.4).abs() < 1e-12);
         assert!((model.draw(1.2, 0.5) - 1.3).abs() < 1e-12);
-        // The line stops at the demonstrated entry speeds.
-        assert!((model.draw(3.0, 0.5) - 1.7).abs() < 1e-12);
-        assert!((model.draw(0.0, 0.5) - 1.1).abs() < 1e-12);
         assert!((model.speed_scale(1.1) - 1.4 / 1.1).abs() < 1e-12);
-    }
-
-    #[test]
-    fn walks_starting_at_rest_draw_the_demonstrated_paces() {
-        let walks = [walk(0.0, 1.0), walk(0.0, 1.2), walk(0.0, 1.6)];
-        let model = PaceModel::fit(&walks).unwrap();
-        assert_eq!(model.slope, 0.0);
-        let drawn: Vec<f64> = [0.1, 0.5, 0.9].iter().map(|&u| model.draw(0.0, u)).collect();
-        for (d, want) in drawn.iter().zip([1.0, 1.2, 1.6]) {
-            assert!((d - want).abs() < 1e-12, "{drawn:?}");
-        }
-    }
-
-    #[test]
-    fn a_slope_noise_could_give_is_left_flat() {
-        // Paces unrelated to entry speeds that hardly differ (walks that
-        // start at rest): r = 0.26 on 4 walks, t = 0.38.
-        let walks = [walk(0.10, 1.0), walk(0.11, 1.6), walk(0.12, 1.0), walk(0.13, 1.4)];
-        let model = PaceModel::fit(&walks).unwrap();
-        assert_eq!(model.slope, 0.0);
-        assert!((model.intercept - model.reference).abs() < 1e-12);
-        // A strong relation on as few walks is kept.
-        let walks = [walk(1.0, 1.11), walk(1.2, 1.29), walk(1.4, 1.52), walk(1.6, 1.69)];
-        assert!(PaceModel::fit(&walks).unwrap().slope > 0.9);
+        // Without a lane the walls are sensed plainly, clearance or not.
+        assert_eq!(model.senses(1.1, Some(0.3)).wall_scale, 1.0);
     }
 
     #[test]
@@ -319,23 +283,23 @@ mod tests {
         assert_eq!(full.share, 1.0);
         assert_eq!(full.sensed_pace(1.0), 1.0);
         let half = full.clone().sharing(0.5);
-        let reference = full.reference;
+        let reference = full.reference();
         assert!((half.sensed_pace(1.0) - (reference + 0.5 * (1.0 - reference))).abs() < 1e-12);
-        assert!((half.senses(1.0).speed_scale - reference / half.sensed_pace(1.0)).abs() < 1e-12);
-        assert!(half.senses(1.0).speed_scale < full.senses(1.0).speed_scale);
+        assert!((half.senses(1.0, None).speed_scale - reference / half.sensed_pace(1.0)).abs() < 1e-12);
+        assert!(half.senses(1.0, None).speed_scale < full.senses(1.0, None).speed_scale);
         // A walker at the reference pace senses it whatever the share.
-        assert!((half.senses(reference).speed_scale - 1.0).abs() < 1e-12);
+        assert!((half.senses(reference, None).speed_scale - 1.0).abs() < 1e-12);
         // Drawing is not affected: the share acts on sensing alone.
         assert_eq!(half.draw(0.0, 0.1), full.draw(0.0, 0.1));
         assert!(half.is_valid() && !full.clone().sharing(1.5).is_valid() && !full.sharing(0.0).is_valid());
     }
 
     #[test]
-    fn too_few_walks_fit_no_model() {
-        assert!(PaceModel::fit(&[]).is_none());
-        assert!(PaceModel::fit(&[walk(1.0, 1.2), walk(1.0, 0.0)]).is_none());
-        let two = PaceModel::fit(&[walk(1.0, 1.2), walk(1.1, 1.3)]).unwrap();
-        assert!(two.is_valid());
-        assert_eq!(two.slope, 0.0, "two walks test no line");
+    fn the_file_keeps_the_line_flat_and_reads_back() {
+        let model = PaceModel::fit(&[walk(1.0, 1.2), walk(1.1, 1.3)]).unwrap();
+        let text = serde_json::to_string(&model).unwrap();
+        assert!(text.starts_with("{\"reference\":") && !text.contains("line") && !text.contains("lane"), "{text}");
+        assert_eq!(serde_json::from_str::<PaceModel>(&text).unwrap(), model);
+        assert!(serde_json::from_str::<PaceModel>(&text.replace("slope", "slop")).is_err());
     }
 }

@@ -88,9 +88,9 @@ impl Sensor {
         (dy.atan2(dx), dx.hypot(dy))
     }
 
-    /// Senses as a walker of `senses` from now on: speeds multiplied by
-    /// its scale, its pace (if any) appended to every state (see
-    /// [`PaceModel`](super::PaceModel)).
+    /// Senses as a walker of `senses` from now on: speeds and wall
+    /// distances multiplied by its scales, its pace (if any) appended to
+    /// every state (see [`PaceModel`](super::PaceModel)).
     pub fn set_pace(&mut self, senses: WalkerSenses) {
         self.senses = senses;
     }
@@ -144,16 +144,20 @@ impl Sensor {
     }
 
     /// The state vector: speed (times the speed scale), heading relative
-    /// to the goal line, goal distance, then (distance, angle) of each of
-    /// the k nearest walls, and the walker's pace if it is sensed.
+    /// to the goal line, goal distance, then (distance times the wall
+    /// scale, angle) of each of the k nearest walls, and the walker's pace
+    /// if it is sensed.
     pub fn observe(&mut self, agent: &AgentState) -> StateVector {
         let (goal_direction, goal_distance) = self.goal_frame(agent.position);
         let goal_angle = wrap_angle(agent.heading - goal_direction);
         let mut state = StateVector::new(agent.speed * self.senses.speed_scale, goal_angle, goal_distance);
+        let wall_scale = self.senses.wall_scale;
         for r in self.readings_towards(agent.position, goal_direction) {
             // Contact reads as distance 0: penetration depth is not a
             // feature a pedestrian perceives.
-            state.push_wall(r.distance.max(0.0), r.angle);
+            // Scaled by the walker's lane (1 without one), so contact
+            // still reads as 0.
+            state.push_wall(r.distance.max(0.0) * wall_scale, r.angle);
         }
         match self.senses.pace {
             Some(pace) => state.with_pace(pace),

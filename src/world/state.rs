@@ -99,6 +99,17 @@ impl StateVector {
         self
     }
 
+    /// This state with its wall distances multiplied by `scale` (a walker
+    /// sensing the walls against the clearance they keep; see
+    /// [`LaneModel`](super::LaneModel)).
+    pub fn with_walls_scaled(mut self, scale: f64) -> Self {
+        let walls_end = self.len - usize::from(self.paced);
+        for k in (OWN_FEATURES..walls_end).step_by(2) {
+            self.values[k] = (f64::from(self.values[k]) * scale) as f32;
+        }
+        self
+    }
+
     /// This state with the walker's pace (m/s) appended as its last
     /// dimension, after the walls (see
     /// [`PaceSensing`](super::PaceSensing)).

@@ -13,7 +13,9 @@ use pedirl::irl::{speed_agreement, BestIteration, IrlSummary, IterationRecord, P
 use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
-use pedirl::world::{AgentState, Env, PaceModel, PaceSensing, Sensor, StateVector, WalkPace};
+use pedirl::world::{
+    AgentState, Env, LaneModel, PaceModel, PaceSensing, PreferenceLine, Sensor, StateVector, WalkPreference,
+};
 
 /// Straight walks from near the start to the goal at 1.2 m/s, sensed in
 /// the scenario: stand-ins for replayed demonstrations.
@@ -206,10 +208,10 @@ fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     let model = IrlModel::fit(&demos, 0, &config).expect("fits");
     let pace = model.pace.clone().expect("the walkers keep paces");
     let mean = (0..6).map(paced_speed).sum::<f64>() / 6.0;
-    assert!((pace.reference - mean).abs() < 1e-9, "{pace:?}");
-    assert!((pace.range[0] - 0.9).abs() < 1e-9 && (pace.range[1] - 1.65).abs() < 1e-9, "{pace:?}");
+    assert!((pace.reference() - mean).abs() < 1e-9, "{pace:?}");
+    assert!((pace.line.range[0] - 0.9).abs() < 1e-9 && (pace.line.range[1] - 1.65).abs() < 1e-9, "{pace:?}");
     // Entering at their pace: the line is the identity, no residual.
-    assert!((pace.slope - 1.0).abs() < 1e-9 && pace.intercept.abs() < 1e-9, "{pace:?}");
+    assert!((pace.line.slope - 1.0).abs() < 1e-9 && pace.line.intercept.abs() < 1e-9, "{pace:?}");
     // Every demonstrated state is sensed at the reference pace.
     let sensed = demos.sensed_by(Some(&pace));
     assert!(sensed.all_states().all(|s| (f64::from(s.speed()) - mean).abs() < 1e-5));
@@ -232,6 +234,92 @@ fn paces_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     let step = paced.step(Action::from_index(40).unwrap());
     assert!((f64::from(step.state.speed()) - paced.agent().speed * mean / 1.2).abs() < 1e-5);
     assert!((f64::from(paced.reset_to(start).speed()) - 1.2).abs() < 1e-6);
+}
+
+/// The median nearest-wall distance over a walk's states.
+fn kept_clearance(demo: &Demonstration) -> f64 {
+    let mut distances: Vec<f64> = demo.states.iter().filter_map(|s| s.nearest_wall_distance().map(f64::from)).collect();
+    distances.sort_by(f64::total_cmp);
+    let n = distances.len();
+    if n % 2 == 1 {
+        distances[n / 2]
+    } else {
+        (distances[n / 2 - 1] + distances[n / 2]) / 2.0
+    }
+}
+
+/// With `irl.lane`, each demonstrated walker senses the walls against the
+/// clearance they keep (all at the population's reference), contact still
+/// reads as 0, and a simulated walker senses them scaled by the reference
+/// over a clearance drawn for it within the demonstrated ones.
+#[test]
+fn lanes_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
+    let scenario = common::open_room();
+    let (config, demos) = paced_walkers(&scenario, PaceSensing::Speed);
+    let config = IrlConfig { lane: true, ..config };
+    let model = IrlModel::fit(&demos, 0, &config).expect("fits");
+    let pace = model.pace.clone().expect("the walkers keep paces");
+    let lane = pace.lane.clone().expect("and lanes");
+    let kept: Vec<f64> = demos.demos.iter().map(kept_clearance).collect();
+    let reference = kept.iter().sum::<f64>() / kept.len() as f64;
+    assert!((lane.line.reference - reference).abs() < 1e-6, "{lane:?}");
+    assert!(kept.iter().any(|&c| (c - reference).abs() > 0.01), "the walks keep different clearances: {kept:?}");
+    // Every demonstrated walk keeps the reference clearance as sensed,
+    // each of its wall distances scaled alike.
+    let sensed = demos.sensed_by(Some(&pace));
+    for (plain, sensed) in demos.demos.iter().zip(&sensed.demos) {
+        assert!((kept_clearance(sensed) - reference).abs() < 1e-5, "{sensed:?}");
+        let scale = reference / kept_clearance(plain);
+        for (p, s) in plain.states.iter().zip(&sensed.states) {
+            let (p, s) = (p.as_slice(), s.as_slice());
+            for k in [3, 5] {
+                assert!((f64::from(s[k]) - scale * f64::from(p[k])).abs() < 1e-5, "{p:?} {s:?}");
+            }
+            assert_eq!((p[4], p[6]), (s[4], s[6]), "angles are not scaled");
+        }
+    }
+    assert_eq!(StateVector::new(1.0, 0.0, 2.0).with_walls_scaled(2.0).as_slice(), &[1.0, 0.0, 2.0]);
+    let mut touching = StateVector::new(1.0, 0.0, 2.0);
+    touching.push_wall(0.0, 0.5);
+    assert_eq!(touching.with_walls_scaled(3.0).nearest_wall_distance(), Some(0.0), "contact reads as 0");
+    // Lanes change what the reward is fitted on; without them there is none.
+    let unlaned = IrlModel::fit(&demos, 0, &IrlConfig { lane: false, ..config.clone() }).expect("fits");
+    assert_eq!(unlaned.pace.as_ref().and_then(|p| p.lane.as_ref()), None);
+    assert_ne!(unlaned.f_demo, model.f_demo);
+
+    // Simulated walkers from one start sense its walls scaled by the
+    // reference over a clearance drawn within the demonstrated ones, not
+    // all the same one, and plainly without lanes.
+    let start = AgentState { position: [1.0, 1.0], speed: 1.2, heading: 0.0 };
+    let world = scenario.world().starting_from(&[start]);
+    let plain_distance = f64::from(Env::new(&world.clone().with_pace(unlaned.pace.as_ref())).reset(7).as_slice()[3]);
+    let mut laned = Env::new(&world.with_pace(Some(&pace)));
+    let mut scales = Vec::new();
+    for seed in 0..12 {
+        let scale = f64::from(laned.reset(seed).as_slice()[3]) / plain_distance;
+        let clearance = reference / scale;
+        assert!(clearance > lane.line.range[0] - 1e-4 && clearance < lane.line.range[1] + 1e-4, "{clearance}");
+        // The scale lasts the episode.
+        let step = laned.step(Action::from_index(40).unwrap());
+        let plain_now = Sensor::new(&scenario.wall_segments(), scenario.goal, scenario.agent.radius, 2)
+            .wall_readings(laned.agent().position)[0]
+            .distance;
+        assert!((f64::from(step.state.as_slice()[3]) - scale * plain_now).abs() < 1e-4);
+        scales.push(scale);
+    }
+    assert!(scales.iter().any(|s| (s - scales[0]).abs() > 1e-3), "one lane for every walker: {scales:?}");
+
+    // Lanes are sensed with paces, and a share of them in (0, 1].
+    let err = IrlConfig { pace: false, ..config.clone() }.validate().unwrap_err().to_string();
+    assert!(err.contains("lane") && err.contains("pace = true"), "{err}");
+    for share in [0.0, 1.5, f64::NAN] {
+        let err = IrlConfig { lane_share: share, ..config.clone() }.validate().unwrap_err().to_string();
+        assert!(err.contains("lane_share"), "{share}: {err}");
+    }
+    let err = IrlConfig { lane: false, lane_share: 0.5, ..config.clone() }.validate().unwrap_err().to_string();
+    assert!(err.contains("lane_share") && err.contains("lane = true"), "{err}");
+    let half = IrlModel::fit(&demos, 0, &IrlConfig { lane_share: 0.5, ..config }).expect("fits");
+    assert_eq!(half.pace.and_then(|p| p.lane).map(|l| l.share), Some(0.5));
 }
 
 /// With a pace dimension the walker's pace is the state's last value: the
@@ -331,7 +419,7 @@ fn a_learned_policy_saves_its_paces_and_refuses_broken_ones() {
     let scenario = common::open_room();
     let dir = tempfile::tempdir().unwrap();
     let q = QFunction::new(&scenario.q_spec());
-    let walks = [WalkPace { entry_speed: 1.0, pace: 1.1 }, WalkPace { entry_speed: 1.4, pace: 1.5 }];
+    let walks = [WalkPreference { entry: 1.0, preferred: 1.1 }, WalkPreference { entry: 1.4, preferred: 1.5 }];
     let pace = PaceModel::fit(&walks).unwrap();
     let settings = PolicySettings { iteration: 3, temperature: 1.0, pace: Some(pace.clone()) };
     LearnedPolicy::save(dir.path(), &q, &settings).unwrap();
@@ -348,7 +436,22 @@ fn a_learned_policy_saves_its_paces_and_refuses_broken_ones() {
     let shared = PolicySettings { pace: Some(pace.clone().sharing(0.5)), ..settings.clone() };
     LearnedPolicy::save(dir.path(), &q, &shared).unwrap();
     assert_eq!(LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap().settings, shared);
-    let broken = PolicySettings { pace: Some(PaceModel { reference: -1.0, ..pace }), ..settings };
+    // Lanes are saved with the paces, and a broken one is refused too.
+    let lanes = [WalkPreference { entry: 0.2, preferred: 0.3 }, WalkPreference { entry: 0.5, preferred: 0.6 }];
+    let lane = LaneModel::fit(&lanes).unwrap().sharing(0.5);
+    let laned = PolicySettings { pace: Some(pace.clone().with_lane(Some(lane.clone()))), ..settings.clone() };
+    LearnedPolicy::save(dir.path(), &q, &laned).unwrap();
+    assert!(std::fs::read_to_string(dir.path().join(POLICY_FILE)).unwrap().contains("lane"));
+    assert_eq!(LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap().settings, laned);
+    let broken_lane = LaneModel { line: PreferenceLine { range: [-0.1, 0.6], ..lane.line.clone() }, ..lane };
+    let broken = PolicySettings { pace: Some(pace.clone().with_lane(Some(broken_lane))), ..settings.clone() };
+    LearnedPolicy::save(dir.path(), &q, &broken).unwrap();
+    let err = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap_err().to_string();
+    assert!(err.contains(POLICY_FILE) && err.contains("pace"), "{err}");
+    let broken = PolicySettings {
+        pace: Some(PaceModel { line: PreferenceLine { reference: -1.0, ..pace.line }, ..pace }),
+        ..settings
+    };
     LearnedPolicy::save(dir.path(), &q, &broken).unwrap();
     let err = LearnedPolicy::load(dir.path(), &scenario.q_spec()).unwrap_err().to_string();
     assert!(err.contains(POLICY_FILE) && err.contains("pace"), "{err}");
