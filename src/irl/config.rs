@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::prototypes::PrototypeConfig;
 use super::IrlError;
 use crate::learners::{ConvergenceRule, SoftQConfig};
-use crate::world::{PaceModel, PaceSensing};
+use crate::world::{LaneSensing, PaceModel, PaceSensing};
 
 /// Settings of an IRL run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -127,6 +127,14 @@ pub struct IrlConfig {
     /// for paces). 1 (the default) senses it fully.
     #[serde(default = "default_lane_share")]
     pub lane_share: f64,
+    /// With `lane`: how walkers sense the walls against their clearance
+    /// (see [`LaneSensing`]): every wall distance scaled by the mean
+    /// clearance over their own (`scale`, the default), or the walls
+    /// plainly and the nearest one's distance minus their clearance as a
+    /// state dimension of the reward and the Q-function (`offset`, which
+    /// needs `pace_sensing = "speed"`: a state holds one such dimension).
+    #[serde(default)]
+    pub lane_sensing: LaneSensing,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -368,6 +376,7 @@ impl IrlConfig {
             pace_share: default_pace_share(),
             lane: false,
             lane_share: default_lane_share(),
+            lane_sensing: LaneSensing::Scale,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -448,6 +457,7 @@ impl IrlConfig {
             pace_share: default_pace_share(),
             lane: false,
             lane_share: default_lane_share(),
+            lane_sensing: LaneSensing::Scale,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -515,6 +525,14 @@ impl IrlConfig {
         }
         if self.lane_share != crate::world::LaneModel::FULL_SHARE && !self.lane {
             return bad("lane_share needs lane = true: without lanes there is none to share".into());
+        }
+        if !self.lane_sensing.is_scale() && !self.lane {
+            return bad("lane_sensing needs lane = true: without lanes there is none to sense".into());
+        }
+        if self.lane_sensing == LaneSensing::Offset && !self.pace_sensing.is_speed() {
+            return bad("lane_sensing = \"offset\" needs pace_sensing = \"speed\": a state holds one walker's own \
+                        dimension, the pace or the lane offset"
+                .into());
         }
         if self.speed_bands == 1 {
             return bad("speed_bands must be 0 (none) or at least 2: a band is as wide as the bands' spacing".into());

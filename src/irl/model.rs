@@ -14,7 +14,7 @@ use super::run::{io_at, IrlRunError};
 use super::IrlError;
 use crate::learners::Softmax;
 use crate::qfunction::{QFunction, QFunctionSpec};
-use crate::world::{LaneModel, PaceModel, StateVector};
+use crate::world::{LaneModel, OwnDimension, PaceModel, StateVector};
 
 /// The fitted model: what turns states into rewards, and the target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -47,8 +47,11 @@ impl IrlModel {
             return Err(IrlError::NoDemonstrations);
         }
         let pace = config.pace.then(|| PaceModel::fit(&demos.paces())).flatten().map(|p| {
-            let lane =
-                config.lane.then(|| LaneModel::fit(&demos.lanes())).flatten().map(|l| l.sharing(config.lane_share));
+            let lane = config
+                .lane
+                .then(|| LaneModel::fit(&demos.lanes()))
+                .flatten()
+                .map(|l| l.sharing(config.lane_share).sensed_as(config.lane_sensing));
             p.sensed_as(config.pace_sensing).sharing(config.pace_share).with_lane(lane)
         });
         let plain = demos;
@@ -59,10 +62,13 @@ impl IrlModel {
         // pace moves the demonstrated speeds together, and normalised by
         // their narrower spread the RBFs would tell speeds apart more finely
         // than positions.
-        // A pace the reward sees is one more normalised dimension.
-        let normaliser = match &pace {
-            Some(p) if !p.in_reward() => StateNormaliser::fit(&plain.all_states().copied().collect::<Vec<_>>()),
-            _ => StateNormaliser::fit(&all),
+        // A pace the reward sees is one more normalised dimension (its
+        // speeds are plain); a lane offset too, after the plain spreads.
+        let plain_spread = || StateNormaliser::fit(&plain.all_states().copied().collect::<Vec<_>>());
+        let normaliser = match pace.as_ref().filter(|p| p.in_reward()).and_then(PaceModel::own_dimension) {
+            None => plain_spread(),
+            Some(OwnDimension::Pace) => StateNormaliser::fit(&all),
+            Some(OwnDimension::LaneOffset) => plain_spread().extended_by(&StateNormaliser::fit(&all)),
         };
         let prototypes = Prototypes::fit_normalised(&all, normaliser, &config.prototypes)?;
         let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();

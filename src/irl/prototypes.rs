@@ -56,6 +56,15 @@ impl StateNormaliser {
     pub fn dims(&self) -> usize {
         self.mean.len()
     }
+
+    /// This normalisation with the features `other` has past this one's
+    /// appended (the states' own dimension, normalised by its own spread).
+    pub fn extended_by(mut self, other: &Self) -> Self {
+        let dims = self.dims();
+        self.mean.extend(other.mean.iter().skip(dims));
+        self.scale.extend(other.scale.iter().skip(dims));
+        self
+    }
 }
 
 /// K-means settings.

@@ -13,7 +13,8 @@ pub use tiles::{TileCoder, MAX_TILINGS};
 
 pub use config::{FeatureWidths, TileCodingConfig};
 
-use crate::world::{PaceModel, StateVector};
+use crate::world::state::OWN_FEATURES;
+use crate::world::{OwnDimension, PaceModel, StateVector};
 
 /// A tile coder and the weight table it indexes.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,14 +52,19 @@ impl QFunctionSpec {
         Self { coder, table_rows: config.table_rows, scenario_fingerprint, scenario_name: scenario_name.to_string() }
     }
 
-    /// This spec for walkers keeping `pace`: one more dimension, tiled at
-    /// the speed's width (paces are speeds), when the pace is a state
-    /// dimension of the Q-function ([`PaceModel::in_q`]); unchanged
-    /// otherwise.
+    /// This spec for walkers keeping `pace`: one more dimension when the
+    /// walker's own dimension is one of the Q-function's
+    /// ([`PaceModel::in_q`]), tiled at the speed's width for a pace and at
+    /// the nearest wall distance's for a lane offset (both are of their
+    /// kind); unchanged otherwise.
     pub fn for_pace(mut self, pace: Option<&PaceModel>) -> Self {
-        if pace.is_some_and(PaceModel::in_q) {
+        if let Some(own) = pace.filter(|p| p.in_q()).and_then(PaceModel::own_dimension) {
             let mut widths = self.coder.widths().to_vec();
-            widths.push(widths.first().copied().unwrap_or(1.0));
+            let like = match own {
+                OwnDimension::Pace => 0,
+                OwnDimension::LaneOffset => OWN_FEATURES,
+            };
+            widths.push(widths.get(like).or(widths.first()).copied().unwrap_or(1.0));
             self.coder = TileCoder::new(self.coder.tilings(), &widths, self.coder.rows());
         }
         self

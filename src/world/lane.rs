@@ -3,10 +3,10 @@
 //!
 //! Real walkers in a corridor keep the lane they enter in; one learned
 //! reward over the sensed wall distances would have every walker seek the
-//! one clearance it rewards most. With a [`LaneModel`] a walker who keeps a
-//! clearance `c` senses every wall distance `d` as `d * reference / c`, so
-//! each is at ease at their own clearance, as [`PaceModel`](super::PaceModel)
-//! has each at ease at their own pace. Contact still reads as 0.
+//! one clearance it rewards most. With a [`LaneModel`] each walker keeps a
+//! clearance `c` of their own and senses the walls against it, as
+//! [`PaceModel`](super::PaceModel) has each at ease at their own pace:
+//! [`LaneSensing`] says how.
 
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +25,32 @@ pub struct LaneModel {
     /// sense (`irl.lane_share`): 1 senses their clearance fully.
     #[serde(default = "full_share", skip_serializing_if = "is_full_share")]
     pub share: f64,
+    /// How a walker senses the walls against their clearance
+    /// (`irl.lane_sensing`).
+    #[serde(default, skip_serializing_if = "LaneSensing::is_scale")]
+    pub sensing: LaneSensing,
+}
+
+/// How a walker senses the walls against the clearance they keep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LaneSensing {
+    /// Every wall distance `d` as `d * reference / c`, so that each walker
+    /// is at ease at their own clearance in one learned reward; contact
+    /// still reads as 0.
+    #[default]
+    Scale,
+    /// The walls plainly, and the nearest wall's distance minus `c` (the
+    /// lane offset) as a state dimension after them that the reward's
+    /// prototypes and the Q-function both see.
+    Offset,
+}
+
+impl LaneSensing {
+    /// True for [`LaneSensing::Scale`], the default.
+    pub fn is_scale(&self) -> bool {
+        *self == Self::Scale
+    }
 }
 
 fn full_share() -> f64 {
@@ -42,7 +68,13 @@ impl LaneModel {
     /// Fits the model to `walks` (entry clearance, median clearance);
     /// `None` with fewer than two walks that keep a positive clearance.
     pub fn fit(walks: &[WalkPreference]) -> Option<Self> {
-        PreferenceLine::fit(walks).map(|line| Self { line, share: Self::FULL_SHARE })
+        PreferenceLine::fit(walks).map(|line| Self { line, share: Self::FULL_SHARE, sensing: LaneSensing::Scale })
+    }
+
+    /// This model with its walkers sensing the walls as `sensing` says.
+    pub fn sensed_as(mut self, sensing: LaneSensing) -> Self {
+        self.sensing = sensing;
+        self
     }
 
     /// This model with its walkers sensing `share` of their difference
@@ -58,18 +90,35 @@ impl LaneModel {
         self.line.draw(entry, draw)
     }
 
-    /// What a walker keeping `clearance` multiplies wall distances by to
-    /// sense them: the reference over the clearance moved towards it by
-    /// [`Self::share`] (1 for a clearance that is not positive).
-    pub fn wall_scale(&self, clearance: f64) -> f64 {
+    /// The clearance a walker keeping `clearance` senses: moved towards
+    /// the reference by [`Self::share`].
+    pub fn sensed_clearance(&self, clearance: f64) -> f64 {
         let reference = self.line.reference;
-        let sensed =
-            if self.share == Self::FULL_SHARE { clearance } else { reference + self.share * (clearance - reference) };
-        if sensed > 0.0 {
-            reference / sensed
+        if self.share == Self::FULL_SHARE {
+            clearance
+        } else {
+            reference + self.share * (clearance - reference)
+        }
+    }
+
+    /// What a walker keeping `clearance` multiplies wall distances by to
+    /// sense them: with [`LaneSensing::Scale`] the reference over their
+    /// sensed clearance, otherwise (or for a clearance that is not
+    /// positive) 1.
+    pub fn wall_scale(&self, clearance: f64) -> f64 {
+        let sensed = self.sensed_clearance(clearance);
+        if self.sensing.is_scale() && sensed > 0.0 {
+            self.line.reference / sensed
         } else {
             1.0
         }
+    }
+
+    /// The clearance whose difference to the nearest wall a walker keeping
+    /// `clearance` senses as a state dimension (with
+    /// [`LaneSensing::Offset`]).
+    pub fn offset_clearance(&self, clearance: f64) -> Option<f64> {
+        (self.sensing == LaneSensing::Offset).then(|| self.sensed_clearance(clearance))
     }
 
     /// Whether every number is finite, the clearances positive and the
@@ -101,6 +150,10 @@ mod tests {
         let half = lane.clone().sharing(0.5);
         assert!((half.wall_scale(0.25) - reference / (reference + 0.5 * (0.25 - reference))).abs() < 1e-12);
         assert!(1.0 < half.wall_scale(0.25) && half.wall_scale(0.25) < lane.wall_scale(0.25));
-        assert!(!lane.clone().sharing(0.0).is_valid() && !lane.sharing(1.5).is_valid());
+        assert!(!lane.clone().sharing(0.0).is_valid() && !lane.clone().sharing(1.5).is_valid());
+        assert_eq!(lane.offset_clearance(0.25), None);
+        // Sensing the offset, the walls are not scaled.
+        let offset = lane.sensed_as(LaneSensing::Offset);
+        assert_eq!((offset.wall_scale(0.25), offset.offset_clearance(0.25)), (1.0, Some(0.25)));
     }
 }

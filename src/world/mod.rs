@@ -12,8 +12,8 @@ pub mod state;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
-pub use lane::LaneModel;
-pub use pace::{PaceModel, PaceSensing, WalkerSenses};
+pub use lane::{LaneModel, LaneSensing};
+pub use pace::{OwnDimension, PaceModel, PaceSensing, WalkerSenses};
 pub use physics::{Physics, PhysicsStep};
 pub use preference::{PreferenceLine, WalkPreference};
 pub use sensing::{Sensor, WallReading};

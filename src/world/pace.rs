@@ -122,8 +122,8 @@ impl PaceSensing {
 }
 
 /// What a walker of some pace (and lane) senses of it: the factors on
-/// their sensed speed and wall distances, and the pace appended to their
-/// state when it is a dimension.
+/// their sensed speed and wall distances, and their own dimension appended
+/// to their state when they sense one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkerSenses {
     /// What the sensed speed is multiplied by.
@@ -133,20 +133,38 @@ pub struct WalkerSenses {
     pub wall_scale: f64,
     /// The pace (m/s) appended after the walls, if it is a dimension.
     pub pace: Option<f64>,
+    /// The clearance (m) whose difference to the nearest wall is appended
+    /// after the walls, with [`LaneSensing::Offset`](super::LaneSensing).
+    pub lane_clearance: Option<f64>,
 }
 
 impl WalkerSenses {
     /// A walker without a pace: plain speed and walls, nothing appended.
-    pub const PLAIN: Self = Self { speed_scale: 1.0, wall_scale: 1.0, pace: None };
+    pub const PLAIN: Self = Self { speed_scale: 1.0, wall_scale: 1.0, pace: None, lane_clearance: None };
 
     /// `state`, sensed plainly, as this walker senses it.
     pub fn sense(&self, state: &StateVector) -> StateVector {
-        let state = state.with_speed_scaled(self.speed_scale).with_walls_scaled(self.wall_scale);
-        match self.pace {
-            Some(pace) => state.with_pace(pace),
-            None => state,
+        self.append_own(state.with_speed_scaled(self.speed_scale).with_walls_scaled(self.wall_scale))
+    }
+
+    /// `state`, sensed with this walker's scales, with their own dimension
+    /// (pace or lane offset) appended, if they sense one.
+    pub fn append_own(&self, state: StateVector) -> StateVector {
+        match (self.pace, self.lane_clearance) {
+            (Some(pace), _) => state.with_pace(pace),
+            (None, Some(clearance)) => state.with_lane_offset(clearance),
+            (None, None) => state,
         }
     }
+}
+
+/// The dimension a walker appends to their state after the walls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OwnDimension {
+    /// Their pace, m/s ([`PaceSensing`] other than `speed`).
+    Pace,
+    /// Their lane offset, m ([`LaneSensing::Offset`](super::LaneSensing)).
+    LaneOffset,
 }
 
 impl PaceModel {
@@ -203,14 +221,37 @@ impl PaceModel {
         self.sensing != PaceSensing::Speed
     }
 
-    /// Whether the reward's prototypes see the pace dimension.
-    pub fn in_reward(&self) -> bool {
-        matches!(self.sensing, PaceSensing::Dimension | PaceSensing::RewardDimension)
+    /// Whether walkers sense their lane offset as a state dimension.
+    fn lane_offset(&self) -> bool {
+        self.lane.as_ref().is_some_and(|lane| lane.sensing == super::LaneSensing::Offset)
     }
 
-    /// Whether the learned Q-function tiles the pace dimension.
+    /// The walker's own dimension after the walls, if there is one: the
+    /// pace when it is sensed as one, else the lane offset.
+    pub fn own_dimension(&self) -> Option<OwnDimension> {
+        if self.in_state() {
+            Some(OwnDimension::Pace)
+        } else {
+            self.lane_offset().then_some(OwnDimension::LaneOffset)
+        }
+    }
+
+    /// Whether the reward's prototypes see the walker's own dimension.
+    pub fn in_reward(&self) -> bool {
+        match self.own_dimension() {
+            Some(OwnDimension::Pace) => matches!(self.sensing, PaceSensing::Dimension | PaceSensing::RewardDimension),
+            Some(OwnDimension::LaneOffset) => true,
+            None => false,
+        }
+    }
+
+    /// Whether the learned Q-function tiles the walker's own dimension.
     pub fn in_q(&self) -> bool {
-        matches!(self.sensing, PaceSensing::SpeedAndDimension | PaceSensing::Dimension)
+        match self.own_dimension() {
+            Some(OwnDimension::Pace) => matches!(self.sensing, PaceSensing::SpeedAndDimension | PaceSensing::Dimension),
+            Some(OwnDimension::LaneOffset) => true,
+            None => false,
+        }
     }
 
     /// What a walker of `pace` senses of it, as [`Self::sensing`] says,
@@ -218,11 +259,16 @@ impl PaceModel {
     /// a lane model or a clearance).
     pub fn senses(&self, pace: f64, clearance: Option<f64>) -> WalkerSenses {
         let pace = self.sensed_pace(pace);
-        let wall_scale = match (&self.lane, clearance) {
-            (Some(lane), Some(clearance)) => lane.wall_scale(clearance),
-            _ => 1.0,
+        let (wall_scale, lane_clearance) = match (&self.lane, clearance) {
+            (Some(lane), Some(clearance)) => (lane.wall_scale(clearance), lane.offset_clearance(clearance)),
+            _ => (1.0, None),
         };
-        WalkerSenses { speed_scale: self.speed_scale(pace), wall_scale, pace: self.in_state().then_some(pace) }
+        WalkerSenses {
+            speed_scale: self.speed_scale(pace),
+            wall_scale,
+            pace: self.in_state().then_some(pace),
+            lane_clearance,
+        }
     }
 
     /// Whether walkers sense their speed against their pace.

@@ -159,10 +159,7 @@ impl Sensor {
             // still reads as 0.
             state.push_wall(r.distance.max(0.0) * wall_scale, r.angle);
         }
-        match self.senses.pace {
-            Some(pace) => state.with_pace(pace),
-            None => state,
-        }
+        self.senses.append_own(state)
     }
 
     /// Edge-to-surface distance of the nearest wall at the last reading

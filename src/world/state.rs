@@ -8,8 +8,9 @@ pub const MAX_SENSED_WALLS: usize = 8;
 pub const OWN_FEATURES: usize = 3;
 /// Longest state vector of the agent's own features and the walls.
 const MAX_WALLS_END: usize = OWN_FEATURES + 2 * MAX_SENSED_WALLS;
-/// Longest state vector: the walls, then a walker's pace when it is a
-/// state dimension (see [`PaceSensing`](super::PaceSensing)).
+/// Longest state vector: the walls, then one dimension of the walker's own
+/// when they sense one: their pace (see [`PaceSensing`](super::PaceSensing))
+/// or their lane offset (see [`LaneSensing`](super::LaneSensing)).
 pub const MAX_STATE_LEN: usize = MAX_WALLS_END + 1;
 
 /// State vector length for `nearest_walls` sensed walls.
@@ -40,12 +41,14 @@ impl AgentState {
 ///
 /// Layout: `[speed, goal_angle, goal_distance, wall_distance_1,
 /// wall_angle_1, ..., wall_distance_k, wall_angle_k]`, nearest wall first;
-/// a walker who senses their pace as a state dimension appends it last.
+/// a walker who senses their pace or lane offset as a state dimension
+/// appends it last.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StateVector {
     values: [f32; MAX_STATE_LEN],
     len: usize,
-    // Whether the last value is a walker's pace rather than a wall's.
+    // Whether the last value is the walker's own (a pace or a lane offset)
+    // rather than a wall's.
     paced: bool,
 }
 
@@ -113,9 +116,21 @@ impl StateVector {
     /// This state with the walker's pace (m/s) appended as its last
     /// dimension, after the walls (see
     /// [`PaceSensing`](super::PaceSensing)).
-    pub fn with_pace(mut self, pace: f64) -> Self {
+    pub fn with_pace(self, pace: f64) -> Self {
+        self.with_walker_value(pace)
+    }
+
+    /// This state with the walker's lane offset appended as its last
+    /// dimension: the nearest wall's distance minus `clearance`, the one
+    /// they keep (0 without walls; see [`LaneSensing`](super::LaneSensing)).
+    pub fn with_lane_offset(self, clearance: f64) -> Self {
+        let offset = self.nearest_wall_distance().map_or(0.0, |d| f64::from(d) - clearance);
+        self.with_walker_value(offset)
+    }
+
+    fn with_walker_value(mut self, value: f64) -> Self {
         if !self.paced && self.len < MAX_STATE_LEN {
-            self.values[self.len] = pace as f32;
+            self.values[self.len] = value as f32;
             self.len += 1;
             self.paced = true;
         }
@@ -181,5 +196,12 @@ mod tests {
         }
         assert_eq!(full.len(), state_len(MAX_SENSED_WALLS));
         assert_eq!(full.with_pace(1.0).len(), MAX_STATE_LEN);
+        // A lane offset takes the same place: the nearest wall's distance
+        // minus the clearance kept.
+        let offset = state.with_lane_offset(0.2);
+        assert_eq!(offset.as_slice(), &[1.0, 0.25, 3.0, 0.5, -0.5, 0.3]);
+        assert_eq!(offset.nearest_wall_distance(), Some(0.5));
+        assert_eq!(offset.with_pace(1.0), offset, "one own dimension at most");
+        assert_eq!(StateVector::new(1.0, 0.0, 3.0).with_lane_offset(0.2).as_slice(), &[1.0, 0.0, 3.0, 0.0]);
     }
 }

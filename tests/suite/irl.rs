@@ -14,7 +14,8 @@ use pedirl::irl::{LearnedPolicy, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 use pedirl::qfunction::QFunction;
 use pedirl::scenario::Scenario;
 use pedirl::world::{
-    AgentState, Env, LaneModel, PaceModel, PaceSensing, PreferenceLine, Sensor, StateVector, WalkPreference,
+    AgentState, Env, LaneModel, LaneSensing, OwnDimension, PaceModel, PaceSensing, PreferenceLine, Sensor, StateVector,
+    WalkPreference,
 };
 
 /// Straight walks from near the start to the goal at 1.2 m/s, sensed in
@@ -309,6 +310,42 @@ fn lanes_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     }
     assert!(scales.iter().any(|s| (s - scales[0]).abs() > 1e-3), "one lane for every walker: {scales:?}");
 
+    // Sensed as an offset, the walls are plain and the nearest one's
+    // distance minus the walk's clearance comes last, seen by the reward
+    // (normalised by its own spread, the rest by the plain states') and
+    // tiled by the Q-function at the wall distance's width.
+    let offset_config = IrlConfig { lane_sensing: LaneSensing::Offset, ..config.clone() };
+    let offset = IrlModel::fit(&demos, 0, &offset_config).expect("fits");
+    let offset_pace = offset.pace.clone().unwrap();
+    assert_eq!(offset_pace.own_dimension(), Some(OwnDimension::LaneOffset));
+    assert!(offset_pace.in_reward() && offset_pace.in_q());
+    let plain_len = scenario.state_len();
+    let sensed = demos.sensed_by(Some(&offset_pace));
+    for (plain, sensed) in demos.demos.iter().zip(&sensed.demos) {
+        let kept = kept_clearance(plain);
+        for (p, s) in plain.states.iter().zip(&sensed.states) {
+            assert_eq!(s.len(), plain_len + 1);
+            assert_eq!(&s.as_slice()[1..plain_len], &p.as_slice()[1..plain_len], "walls plain");
+            let want = f64::from(p.nearest_wall_distance().unwrap()) - kept;
+            assert!((f64::from(s.as_slice()[plain_len]) - want).abs() < 1e-5, "{s:?}");
+        }
+    }
+    let normaliser = &offset.features.prototypes.normaliser;
+    assert_eq!(normaliser.dims(), plain_len + 1);
+    assert_eq!(&normaliser.scale[..plain_len], &unlaned.features.prototypes.normaliser.scale[..]);
+    let widths = scenario.q_spec().for_pace(Some(&offset_pace)).coder.widths().to_vec();
+    assert_eq!((widths.len(), widths[plain_len]), (plain_len + 1, widths[3]));
+    let start_world = scenario.world().starting_from(&[start]).with_pace(Some(&offset_pace));
+    let mut env = Env::new(&start_world);
+    let state = env.reset(3);
+    assert_eq!(state.len(), plain_len + 1);
+    assert_eq!(&state.as_slice()[3..plain_len], &Env::new(&scenario.world()).reset_to(start).as_slice()[3..]);
+    let clearance = f64::from(state.nearest_wall_distance().unwrap()) - f64::from(state.as_slice()[plain_len]);
+    assert!(clearance > lane.line.range[0] - 1e-4 && clearance < lane.line.range[1] + 1e-4, "{clearance}");
+    let dimension = IrlConfig { pace_sensing: PaceSensing::Dimension, ..offset_config };
+    let err = dimension.validate().unwrap_err().to_string();
+    assert!(err.contains("lane_sensing") && err.contains("pace_sensing"), "{err}");
+
     // Lanes are sensed with paces, and a share of them in (0, 1].
     let err = IrlConfig { pace: false, ..config.clone() }.validate().unwrap_err().to_string();
     assert!(err.contains("lane") && err.contains("pace = true"), "{err}");
@@ -318,6 +355,9 @@ fn lanes_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     }
     let err = IrlConfig { lane: false, lane_share: 0.5, ..config.clone() }.validate().unwrap_err().to_string();
     assert!(err.contains("lane_share") && err.contains("lane = true"), "{err}");
+    let unlaned_offset = IrlConfig { lane: false, lane_sensing: LaneSensing::Offset, ..config.clone() };
+    let err = unlaned_offset.validate().unwrap_err().to_string();
+    assert!(err.contains("lane_sensing") && err.contains("lane = true"), "{err}");
     let half = IrlModel::fit(&demos, 0, &IrlConfig { lane_share: 0.5, ..config }).expect("fits");
     assert_eq!(half.pace.and_then(|p| p.lane).map(|l| l.share), Some(0.5));
 }
