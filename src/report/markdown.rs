@@ -7,7 +7,7 @@ use super::reward_map::map_speed;
 use super::{Report, TraceKind};
 use crate::analysis::compare::{PathComparison, Stats};
 use crate::irl::TieBreak;
-use crate::world::{PaceModel, PaceSensing};
+use crate::world::{LaneModel, LaneSensing, PaceModel, PaceSensing};
 
 /// A metric for a table: four decimals, or scientific notation for the
 /// small values Procrustes disparities often are (which four decimals
@@ -376,6 +376,9 @@ pub(super) fn render(report: &Report<'_>) -> String {
              draw theirs within {:.2}-{:.2} m/s, {line}.\n",
             pace.line.range[0], pace.line.range[1]
         );
+        if let Some(lane) = &pace.lane {
+            let _ = writeln!(s, "{}\n", lane_line(lane));
+        }
     }
     let _ = writeln!(s, "## Metrics\n");
     let _ = writeln!(
@@ -411,4 +414,39 @@ pub(super) fn render(report: &Report<'_>) -> String {
         let _ = writeln!(s, "{line}");
     }
     s
+}
+
+/// The report's line on the walkers' lanes (`irl.lane`).
+fn lane_line(lane: &LaneModel) -> String {
+    let reference = lane.line.reference;
+    let sensing = match lane.sensing {
+        LaneSensing::Scale => {
+            format!("each senses the walls' distances times {reference:.2} m (the mean kept clearance) over their own")
+        }
+        LaneSensing::Offset => format!(
+            "each senses the walls plainly and the nearest one's distance minus their own clearance as a state \
+             dimension (`irl.lane_sensing = \"offset\"`; mean kept clearance {reference:.2} m)"
+        ),
+    };
+    let sensing = if lane.share == LaneModel::FULL_SHARE {
+        sensing
+    } else {
+        format!(
+            "{sensing}, their clearance taken as {reference:.2} m plus {} of its difference from it (`irl.lane_share`)",
+            lane.share
+        )
+    };
+    let line = if lane.line.slope == 0.0 {
+        "not from their entry clearance (no significant slope)".to_string()
+    } else {
+        format!(
+            "{} m of kept clearance per m of entry clearance, plus a demonstrated residual",
+            number(lane.line.slope)
+        )
+    };
+    format!(
+        "Walkers keep a lane (`irl.lane`, docs/irl.md \"Tried: a lane per walker\"): {sensing}; simulated walkers draw \
+         the clearance they keep (body edge to the nearest wall) within {:.2}-{:.2} m, {line}.",
+        lane.line.range[0], lane.line.range[1]
+    )
 }

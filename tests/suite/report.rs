@@ -396,6 +396,43 @@ fn a_study_with_a_pace_share_keeps_and_applies_it() {
     assert!(!dir.path().join("bad.mcap").exists());
 }
 
+/// A study whose walkers keep lanes (`irl.lane`) saves them with the
+/// paces, says so in its report, and `pedirl rollout` walks its policy with
+/// them: sensing the lane offset, the Q-function tiles one more dimension,
+/// and the same Q-function without the lanes in its `policy.json` is
+/// refused.
+#[test]
+fn a_study_with_lanes_keeps_them_in_its_policy_report_and_rollouts() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, sensing) in [("scale", "scale"), ("offset", "offset")] {
+        let out = dir.path().join(name);
+        let sensing_key = format!("irl.lane_sensing=\"{sensing}\"");
+        pedirl()
+            .arg("run")
+            .args(TINY_STUDY)
+            .args(["--set", "irl.pace=true", "--set", "irl.lane=true", "--set", &sensing_key, "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        let policy_file = out.join("best/policy.json");
+        let mut policy: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&policy_file).unwrap()).unwrap();
+        assert!(policy["pace"]["lane"]["line"]["reference"].as_f64().is_some_and(|c| c > 0.0), "{policy}");
+        let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+        assert!(report.contains("Walkers keep a lane (`irl.lane`"), "{report}");
+        assert_eq!(report.contains("`irl.lane_sensing = \"offset\"`"), sensing == "offset", "{report}");
+        soft_rollout(&out.join("best/q.bin"), 4, &dir.path().join(format!("{name}.mcap"))).assert().success();
+        if sensing == "offset" {
+            policy["pace"].as_object_mut().unwrap().remove("lane");
+            std::fs::write(&policy_file, policy.to_string()).unwrap();
+            let refused = soft_rollout(&out.join("best/q.bin"), 2, &dir.path().join("bad.mcap")).assert().failure();
+            let stderr = String::from_utf8_lossy(&refused.get_output().stderr).to_string();
+            assert!(stderr.contains("q.bin"), "{stderr}");
+            assert!(!dir.path().join("bad.mcap").exists());
+        }
+    }
+}
+
 /// With the pace a state dimension (`irl.pace_sensing`, every kind) the
 /// saved policy's paces say so, the report too, and `pedirl rollout` of its
 /// `best/q.bin` senses the pace (the same
