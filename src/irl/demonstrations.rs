@@ -133,9 +133,10 @@ impl Demonstrations {
     /// reference over the walk's pace (a walk without visited states keeps
     /// its speeds, at the reference pace; no scaling when walkers sense
     /// their plain speed), the walk's pace appended when it is a state
-    /// dimension, and with a lane model its wall distances scaled by the
-    /// reference clearance over the walk's own; these very demonstrations
-    /// without a model.
+    /// dimension, and with a lane model its walls sensed against the
+    /// walk's own kept clearance (scaled, or the offset appended, as the
+    /// model's [`LaneSensing`](crate::world::LaneSensing) says); these very
+    /// demonstrations without a model.
     pub fn sensed_by(&self, pace: Option<&PaceModel>) -> Cow<'_, Self> {
         let Some(pace) = pace else {
             return Cow::Borrowed(self);
