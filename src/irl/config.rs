@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::prototypes::PrototypeConfig;
 use super::IrlError;
 use crate::learners::{ConvergenceRule, SoftQConfig};
+use crate::world::preference::is_share;
 use crate::world::{LaneSensing, PaceModel, PaceSensing};
 
 /// Settings of an IRL run.
@@ -511,7 +512,7 @@ impl IrlConfig {
         if !self.pace_sensing.is_speed() && !self.pace {
             return bad("pace_sensing needs pace = true: without paces there is none to sense".into());
         }
-        if !(self.pace_share > 0.0 && self.pace_share <= 1.0) {
+        if !is_share(self.pace_share) {
             return bad(format!("pace_share must be a share in (0, 1], got {}", self.pace_share));
         }
         if self.pace_share != PaceModel::FULL_SHARE && !self.pace {
@@ -520,7 +521,7 @@ impl IrlConfig {
         if self.lane && !self.pace {
             return bad("lane needs pace = true: a walker's lane is sensed with their pace".into());
         }
-        if !(self.lane_share > 0.0 && self.lane_share <= 1.0) {
+        if !is_share(self.lane_share) {
             return bad(format!("lane_share must be a share in (0, 1], got {}", self.lane_share));
         }
         if self.lane_share != crate::world::LaneModel::FULL_SHARE && !self.lane {

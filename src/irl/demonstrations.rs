@@ -146,7 +146,8 @@ impl Demonstrations {
             .iter()
             .map(|demo| {
                 let walk_pace = demo.walk_pace().map_or(pace.reference(), |w| w.preferred);
-                let clearance = demo.walk_lane().map(|w| w.preferred);
+                // A walk's lane is measured only for a model that has lanes.
+                let clearance = pace.lane.as_ref().and_then(|_| demo.walk_lane()).map(|w| w.preferred);
                 let senses = pace.senses(walk_pace, clearance);
                 Demonstration { states: demo.states.iter().map(|s| senses.sense(s)).collect(), ..demo.clone() }
             })

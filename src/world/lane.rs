@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::preference::{PreferenceLine, WalkPreference};
+use super::preference::{full_share, is_full_share, is_share, PreferenceLine, WalkPreference, FULL_SHARE};
 
 /// Wall clearances of demonstrated walkers: a least-squares line of the
 /// clearance a walk keeps (its median nearest-wall distance) on the one it
@@ -53,17 +53,9 @@ impl LaneSensing {
     }
 }
 
-fn full_share() -> f64 {
-    LaneModel::FULL_SHARE
-}
-
-fn is_full_share(share: &f64) -> bool {
-    *share == LaneModel::FULL_SHARE
-}
-
 impl LaneModel {
     /// [`Self::share`] of a walker sensing their clearance fully.
-    pub const FULL_SHARE: f64 = 1.0;
+    pub const FULL_SHARE: f64 = FULL_SHARE;
 
     /// Fits the model to `walks` (entry clearance, median clearance);
     /// `None` with fewer than two walks that keep a positive clearance.
@@ -93,12 +85,7 @@ impl LaneModel {
     /// The clearance a walker keeping `clearance` senses: moved towards
     /// the reference by [`Self::share`].
     pub fn sensed_clearance(&self, clearance: f64) -> f64 {
-        let reference = self.line.reference;
-        if self.share == Self::FULL_SHARE {
-            clearance
-        } else {
-            reference + self.share * (clearance - reference)
-        }
+        self.line.sensed(clearance, self.share)
     }
 
     /// What a walker keeping `clearance` multiplies wall distances by to
@@ -124,7 +111,7 @@ impl LaneModel {
     /// Whether every number is finite, the clearances positive and the
     /// share in `(0, 1]`.
     pub fn is_valid(&self) -> bool {
-        self.line.is_valid() && self.share > 0.0 && self.share <= 1.0
+        self.line.is_valid() && is_share(self.share)
     }
 }
 

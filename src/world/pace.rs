@@ -13,7 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::lane::LaneModel;
-use super::preference::{PreferenceLine, WalkPreference};
+use super::preference::{full_share, is_full_share, is_share, PreferenceLine, WalkPreference, FULL_SHARE};
 use super::state::StateVector;
 
 /// Paces of demonstrated walkers: a least-squares line of pace on entry
@@ -82,14 +82,6 @@ impl From<PaceModel> for PaceFile {
             lane: m.lane,
         }
     }
-}
-
-fn full_share() -> f64 {
-    PaceModel::FULL_SHARE
-}
-
-fn is_full_share(share: &f64) -> bool {
-    *share == PaceModel::FULL_SHARE
 }
 
 /// How a walker senses their pace.
@@ -169,7 +161,7 @@ pub enum OwnDimension {
 
 impl PaceModel {
     /// [`Self::share`] of a walker sensing their pace fully.
-    pub const FULL_SHARE: f64 = 1.0;
+    pub const FULL_SHARE: f64 = FULL_SHARE;
 
     /// Fits the model to `walks` (entry speed, median speed); `None` with
     /// fewer than two walks with a positive pace (no spread to learn).
@@ -206,14 +198,7 @@ impl PaceModel {
     /// The pace a walker of `pace` senses, moved towards the reference by
     /// [`Self::share`].
     pub fn sensed_pace(&self, pace: f64) -> f64 {
-        // The full share returns `pace` itself: `reference + 1 * (pace -
-        // reference)` can differ in the last bit, and runs with it stay as
-        // they were before the share existed.
-        if self.share == Self::FULL_SHARE {
-            pace
-        } else {
-            self.line.reference + self.share * (pace - self.line.reference)
-        }
+        self.line.sensed(pace, self.share)
     }
 
     /// Whether the pace is a state dimension (after the walls).
@@ -296,10 +281,7 @@ impl PaceModel {
     /// Whether every number is finite and the paces positive (a model read
     /// from a file).
     pub fn is_valid(&self) -> bool {
-        self.line.is_valid()
-            && self.share > 0.0
-            && self.share <= 1.0
-            && self.lane.as_ref().is_none_or(LaneModel::is_valid)
+        self.line.is_valid() && is_share(self.share) && self.lane.as_ref().is_none_or(LaneModel::is_valid)
     }
 }
 

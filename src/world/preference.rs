@@ -11,6 +11,25 @@ use serde::{Deserialize, Serialize};
 /// values.
 pub const SLOPE_T_MIN: f64 = 2.0;
 
+/// The share of a walker's difference from the reference they sense when
+/// they sense all of it (`irl.pace_share`, `irl.lane_share`).
+pub const FULL_SHARE: f64 = 1.0;
+
+/// Serde default of a share: [`FULL_SHARE`].
+pub(super) fn full_share() -> f64 {
+    FULL_SHARE
+}
+
+/// Whether a share is [`FULL_SHARE`] (left out of files).
+pub(super) fn is_full_share(share: &f64) -> bool {
+    *share == FULL_SHARE
+}
+
+/// Whether `share` is a share in `(0, 1]`.
+pub fn is_share(share: f64) -> bool {
+    share > 0.0 && share <= 1.0
+}
+
 /// One demonstrated walk: the value it enters with and the preference it
 /// keeps (both positive for a preference that scales what is sensed).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,6 +118,19 @@ impl PreferenceLine {
         };
         let entry = entry.clamp(self.entry_range[0], self.entry_range[1]);
         (self.intercept + self.slope * entry + residual).clamp(self.range[0], self.range[1])
+    }
+
+    /// The preference a walker keeping `preferred` senses: moved towards
+    /// the reference by `share` (see [`FULL_SHARE`]).
+    pub fn sensed(&self, preferred: f64, share: f64) -> f64 {
+        // The full share returns `preferred` itself: `reference + 1 *
+        // (preferred - reference)` can differ in the last bit, and runs with
+        // it stay as they were before the share existed.
+        if share == FULL_SHARE {
+            preferred
+        } else {
+            self.reference + share * (preferred - self.reference)
+        }
     }
 
     /// Whether every number is finite and the preferences positive (a line
