@@ -12,13 +12,13 @@
 use serde::Serialize;
 
 use super::metrics::{
-    clear_samples, cut_at_goal, discrete_frechet, dtw, ks_statistic, mean, mean_path, min_wall_clearance,
-    path_length_ratio, polyline_length, positions, resample_by_arc_length, time_to_goal, wall_clearances,
-    windowed_speeds, MAX_PATH_POINTS, MIN_PATH_POINTS,
+    count_clear, cut_at_goal, discrete_frechet, dtw, ks_statistic, mean, mean_path, path_length_ratio, polyline_length,
+    positions, resample_by_arc_length, time_to_goal, wall_clearances, windowed_speeds, MAX_PATH_POINTS,
+    MIN_PATH_POINTS,
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
 use super::AnalysisError;
-use crate::geometry::{routes::classify, Disc, Point};
+use crate::geometry::{routes::classify, Disc, Point, Wall};
 use crate::scenario::Scenario;
 use crate::trajectory::{Trajectory, TrajectorySet};
 
@@ -287,18 +287,29 @@ struct Prepared {
     speeds: Vec<f64>,
     /// Effective speed window, seconds (None without time steps).
     speed_window: Option<f64>,
+    /// Wall clearance of each of `positions` (empty without walls),
+    /// measured once for every clearance measure.
+    clearances: Vec<f64>,
+}
+
+/// Where the paths are measured: the goal they are cut at, and the walls
+/// and body their clearances are measured with.
+struct Arena<'a> {
+    goal: &'a Disc,
+    walls: &'a [Wall],
+    radius: f64,
 }
 
 fn prepare(
     set: &TrajectorySet,
-    goal: &Disc,
+    arena: &Arena<'_>,
     config: &ComparisonConfig,
 ) -> Result<(Vec<Prepared>, Vec<Skipped>), AnalysisError> {
     config.validate()?;
     let mut kept = Vec::new();
     let mut skipped = Vec::new();
     for t in &set.trajectories {
-        let cut = cut_at_goal(t, goal);
+        let cut = cut_at_goal(t, arena.goal);
         let pos = positions(&cut);
         match resample_by_arc_length(&pos, config.points) {
             Ok(resampled) => {
@@ -307,6 +318,7 @@ fn prepare(
                     speed_window: speeds.as_ref().map(|s| s.window),
                     speeds: speeds.map(|s| s.speeds).unwrap_or_default(),
                     trajectory: cut,
+                    clearances: wall_clearances(&pos, arena.walls, arena.radius).collect(),
                     positions: pos,
                     resampled,
                 })
@@ -350,13 +362,13 @@ pub fn compare_paths_with(
     learned: &TrajectorySet,
     config: &ComparisonConfig,
 ) -> Result<PathComparison, AnalysisError> {
-    let (real_p, real_skipped) = prepare(real, &scenario.goal, config)?;
-    let (learned_p, learned_skipped) = prepare(learned, &scenario.goal, config)?;
+    let walls = scenario.wall_segments();
+    let arena = Arena { goal: &scenario.goal, walls: &walls, radius: scenario.agent.radius };
+    let (real_p, real_skipped) = prepare(real, &arena, config)?;
+    let (learned_p, learned_skipped) = prepare(learned, &arena, config)?;
     if real_p.is_empty() {
         return Err(AnalysisError::Empty { what: "the set of usable real traces" });
     }
-    let walls = scenario.wall_segments();
-    let radius = scenario.agent.radius;
     let routes = scenario.routes();
     let real_paths: Vec<Vec<Point>> = real_p.iter().map(|r| r.resampled.clone()).collect();
     let mean_real = mean_path(&real_paths)?;
@@ -388,8 +400,8 @@ pub fn compare_paths_with(
             path_length_ratio: path_length_ratio(&l.positions, real_length)?,
             mean_speed: mean(&l.speeds),
             time_to_goal: time_to_goal(&l.trajectory, &scenario.goal),
-            min_wall_clearance: min_wall_clearance(&l.positions, &walls, radius),
-            clear_samples: clear_samples(&l.positions, &walls, radius),
+            min_wall_clearance: l.min_clearance(),
+            clear_samples: count_clear(l.clearances.iter().copied()),
             frechet_nearest_real: frechet,
             dtw_nearest_real: dtw_min,
         });
@@ -408,11 +420,7 @@ pub fn compare_paths_with(
         goal_share: share(paths.iter().filter(|p| p.time_to_goal.is_some()).count(), paths.len()),
         min_wall_clearance: Stats::of(paths.iter().filter_map(|p| p.min_wall_clearance)),
         clear_sample_share: pooled_share(paths.iter().map(|p| p.clear_samples)),
-        clearance_ks_pooled: ks_statistic(
-            &pooled_clearances(&learned_p, &walls, radius),
-            &pooled_clearances(&real_p, &walls, radius),
-        )
-        .ok(),
+        clearance_ks_pooled: ks_statistic(&pooled_clearances(&learned_p), &pooled_clearances(&real_p)).ok(),
         frechet_nearest_real: Stats::of(paths.iter().map(|p| p.frechet_nearest_real)),
         dtw_nearest_real: Stats::of(paths.iter().map(|p| p.dtw_nearest_real)),
     };
@@ -440,12 +448,15 @@ fn pooled<'a>(group: impl IntoIterator<Item = &'a Prepared>) -> Vec<f64> {
 
 /// The wall clearances of every sample of a group, pooled over its
 /// trajectories (cut at the goal).
-fn pooled_clearances<'a>(
-    group: impl IntoIterator<Item = &'a Prepared>,
-    walls: &[crate::geometry::Wall],
-    radius: f64,
-) -> Vec<f64> {
-    group.into_iter().flat_map(|p| wall_clearances(&p.positions, walls, radius)).collect()
+fn pooled_clearances<'a>(group: impl IntoIterator<Item = &'a Prepared>) -> Vec<f64> {
+    group.into_iter().flat_map(|p| p.clearances.iter().copied()).collect()
+}
+
+impl Prepared {
+    /// The smallest wall clearance along the path (`None` without walls).
+    fn min_clearance(&self) -> Option<f64> {
+        self.clearances.iter().copied().min_by(f64::total_cmp)
+    }
 }
 
 /// Mean of `a` over mean of `b`; `None` when either is empty or `b`'s mean
@@ -520,7 +531,6 @@ fn real_spread(
         .iter()
         .map(|r| procrustes(mean_real, &r.resampled, false).map(|f| f.disparity))
         .collect::<Result<Vec<_>, _>>()?;
-    let walls = scenario.wall_segments();
     // Two halves of the real walkers, alternately in file order: the
     // chance difference between two real groups.
     let even = pooled(real.iter().step_by(2));
@@ -540,15 +550,11 @@ fn real_spread(
         speed_window: Stats::of(real.iter().filter_map(|r| r.speed_window)),
         goal_share: share(reach.len(), n),
         time_to_goal: Stats::of(reach),
-        min_wall_clearance: Stats::of(
-            real.iter().filter_map(|r| min_wall_clearance(&r.positions, &walls, scenario.agent.radius)),
-        ),
-        clear_sample_share: pooled_share(
-            real.iter().map(|r| clear_samples(&r.positions, &walls, scenario.agent.radius)),
-        ),
+        min_wall_clearance: Stats::of(real.iter().filter_map(Prepared::min_clearance)),
+        clear_sample_share: pooled_share(real.iter().map(|r| count_clear(r.clearances.iter().copied()))),
         clearance_ks_halves: ks_statistic(
-            &pooled_clearances(real.iter().skip(1).step_by(2), &walls, scenario.agent.radius),
-            &pooled_clearances(real.iter().step_by(2), &walls, scenario.agent.radius),
+            &pooled_clearances(real.iter().skip(1).step_by(2)),
+            &pooled_clearances(real.iter().step_by(2)),
         )
         .ok(),
         frechet_nearest_other: Stats::of(frechet),

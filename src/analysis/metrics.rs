@@ -279,10 +279,11 @@ pub fn wall_clearances<'a>(path: &'a [Point], walls: &'a [Wall], agent_radius: f
     path.iter().filter_map(move |&p| walls.iter().map(|w| w.surface_distance(p) - agent_radius).min_by(f64::total_cmp))
 }
 
-/// Samples of `path` whose body is clear of every wall (clearance >= 0)
-/// and samples with a clearance at all: (clear, measured).
-pub fn clear_samples(path: &[Point], walls: &[Wall], agent_radius: f64) -> (usize, usize) {
-    wall_clearances(path, walls, agent_radius).fold((0, 0), |(clear, all), c| (clear + usize::from(c >= 0.0), all + 1))
+/// Of `clearances` (as [`wall_clearances`] gives them), the samples whose
+/// body is clear of every wall (clearance >= 0) and all of them: (clear,
+/// measured).
+pub fn count_clear(clearances: impl IntoIterator<Item = f64>) -> (usize, usize) {
+    clearances.into_iter().fold((0, 0), |(clear, all), c| (clear + usize::from(c >= 0.0), all + 1))
 }
 
 /// Discrete Fréchet distance (Eiter and Mannila 1994): the shortest leash
@@ -440,8 +441,8 @@ mod tests {
         assert_eq!(min_wall_clearance(&positions(&t), &[], 0.25), None);
         // Body edges at 0.9 - 0.25 - y: 0.65, 0.05, -0.05 (inside), 0.15.
         let near = [[0.0, 0.0], [0.0, 0.6], [0.0, 0.7], [0.0, 0.5]];
-        assert_eq!(clear_samples(&near, &walls, 0.25), (3, 4));
-        assert_eq!(clear_samples(&near, &[], 0.25), (0, 0));
+        assert_eq!(count_clear(wall_clearances(&near, &walls, 0.25)), (3, 4));
+        assert_eq!(count_clear(wall_clearances(&near, &[], 0.25)), (0, 0));
     }
 
     #[test]
