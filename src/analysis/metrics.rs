@@ -302,7 +302,7 @@ pub fn dtw(a: &[Point], b: &[Point]) -> Result<f64, AnalysisError> {
 }
 
 /// The dynamic programme both Fréchet and DTW share: cell (i, j) combines
-/// the distance of a[i] and b[j] with the best of its three predecessors.
+/// the distance of `a[i]` and `b[j]` with the best of its three predecessors.
 fn coupling(a: &[Point], b: &[Point], combine: impl Fn(f64, f64) -> f64) -> Result<f64, AnalysisError> {
     if a.is_empty() || b.is_empty() {
         return Err(AnalysisError::Empty { what: "a path to align" });

@@ -2,7 +2,7 @@
 //! distance of the reference study and the trajectory metrics pedestrian
 //! researchers read.
 //!
-//! [`procrustes`] fits one 2-D point set onto another (translation, uniform
+//! [`procrustes`](mod@procrustes) fits one 2-D point set onto another (translation, uniform
 //! scaling, rotation) and gives scipy's standardised disparity; it also
 //! treats feature-expectation vectors as curves, as the study does.
 //! [`metrics`] resamples walked paths and measures them: shape, length,

@@ -7,7 +7,7 @@
 //! derives both, per trajectory:
 //!
 //! 1. **Resample** to the scenario's control step `dt` with
-//!    [`resample`](crate::demos::resample::resample) (smoothing as in
+//!    [`resample`] (smoothing as in
 //!    [`ReplayOptions::smoothing`]). Trajectories shorter than one step (or
 //!    with a single sample) cannot be replayed; they are listed as
 //!    [`SkippedTrajectory`] rather than failing the whole set.

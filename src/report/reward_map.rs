@@ -149,7 +149,7 @@ fn cells(scenario: &Scenario, config: &RewardMapConfig) -> Cells {
 }
 
 /// `R_theta` at the centre of every cell over the walls' bounding box, for
-/// an agent there walking at [`map_speed`] in the demonstrations' direction
+/// an agent there walking at `map_speed` in the demonstrations' direction
 /// of travel at that place (see [`travel_headings`]; straight at the goal
 /// centre when the demonstrations have no steps) and keeping its speed and
 /// heading (the action features' reference), sensed as the simulator

@@ -8,7 +8,7 @@
 //! [`local`] runner or a Slurm array task, see [`slurm`]) runs the same
 //! `pedirl sweep task DIR --index I`, which resumes an unfinished run and
 //! skips a finished one. [`status`] reads the task folders (and the Slurm
-//! queue), [`collect`] aggregates the finished tasks into `sweep.csv`,
+//! queue), [`collect`](mod@collect) aggregates the finished tasks into `sweep.csv`,
 //! `sweep.md` and box plots.
 
 pub mod collect;

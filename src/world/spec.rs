@@ -67,7 +67,7 @@ pub enum GoalSensing {
     #[default]
     StraightLine,
     /// The shortest path a body of the agent's radius can walk to the goal
-    /// centre ([`PathField`](crate::geometry::path_field::PathField), on a
+    /// centre ([`PathField`], on a
     /// grid of [`PATH_FIELD_CELL`]): the straight line where the goal is
     /// in sight, round the walls' ends where it is not.
     WalkablePath,

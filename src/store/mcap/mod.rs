@@ -1,4 +1,4 @@
-//! MCAP trajectory files: a [`TrajectorySet`] written as JSON messages that
+//! MCAP trajectory files: a [`TrajectorySet`](crate::trajectory::TrajectorySet) written as JSON messages that
 //! pedirl reads back bit-exactly and that Foxglove can play.
 //!
 //! Layout (see `docs/formats.md` for the full description):
