@@ -17,6 +17,7 @@ use super::metrics::{
     MIN_PATH_POINTS,
 };
 use super::procrustes::{feature_curve_fit, procrustes, random_baseline};
+use super::shape::shape_energy_distance;
 use super::AnalysisError;
 use crate::geometry::{routes::classify, Disc, Point, Wall};
 use crate::scenario::Scenario;
@@ -193,6 +194,11 @@ pub struct RealSpread {
     /// even positions against those at odd positions (file order), as
     /// [`Self::speed_ks_halves`] for speeds; `None` without walls.
     pub clearance_ks_halves: Option<f64>,
+    /// The shape energy distance between the real traces at odd and at
+    /// even positions (file order), as [`LearnedSummary::shape_energy`]
+    /// measures the learned paths: how far two groups of real walkers
+    /// differ in shape by chance; `None` with fewer than four traces.
+    pub shape_energy_halves: Option<f64>,
     /// Per real trace, the Fréchet distance to its nearest other trace.
     pub frechet_nearest_other: Option<Stats>,
     /// Per real trace, the DTW distance to its nearest other trace.
@@ -236,6 +242,12 @@ pub struct LearnedSummary {
     /// one lane of a corridor the people spread over differs here even
     /// when each path's shape is like a person's.
     pub clearance_ks_pooled: Option<f64>,
+    /// Energy distance in shape between the learned paths and the real
+    /// traces, as distributions (see
+    /// [`shape_energy_distance`](super::shape::shape_energy_distance)): 0
+    /// when they spread alike; a set of walks all alike is far from
+    /// people who spread, however near each walk is to one person's path.
+    pub shape_energy: Option<f64>,
     /// Fréchet distance to the nearest real trace.
     pub frechet_nearest_real: Option<Stats>,
     /// DTW distance to the nearest real trace.
@@ -370,7 +382,7 @@ pub fn compare_paths_with(
         return Err(AnalysisError::Empty { what: "the set of usable real traces" });
     }
     let routes = scenario.routes();
-    let real_paths: Vec<Vec<Point>> = real_p.iter().map(|r| r.resampled.clone()).collect();
+    let real_paths = resampled(&real_p);
     let mean_real = mean_path(&real_paths)?;
     let real_speeds = pooled(&real_p);
     let real_length = mean(&real_p.iter().map(|r| polyline_length(&r.positions)).collect::<Vec<_>>())
@@ -421,6 +433,7 @@ pub fn compare_paths_with(
         min_wall_clearance: Stats::of(paths.iter().filter_map(|p| p.min_wall_clearance)),
         clear_sample_share: pooled_share(paths.iter().map(|p| p.clear_samples)),
         clearance_ks_pooled: ks_statistic(&pooled_clearances(&learned_p), &pooled_clearances(&real_p)).ok(),
+        shape_energy: shape_energy_distance(&resampled(&learned_p), &real_paths)?,
         frechet_nearest_real: Stats::of(paths.iter().map(|p| p.frechet_nearest_real)),
         dtw_nearest_real: Stats::of(paths.iter().map(|p| p.dtw_nearest_real)),
     };
@@ -439,6 +452,11 @@ pub fn compare_paths_with(
         routes: route_shares,
         paths,
     })
+}
+
+/// The resampled paths of a group.
+fn resampled<'a>(group: impl IntoIterator<Item = &'a Prepared>) -> Vec<Vec<Point>> {
+    group.into_iter().map(|p| p.resampled.clone()).collect()
 }
 
 /// The individual speeds of a group, pooled over its trajectories.
@@ -557,6 +575,10 @@ fn real_spread(
             &pooled_clearances(real.iter().step_by(2)),
         )
         .ok(),
+        shape_energy_halves: shape_energy_distance(
+            &resampled(real.iter().skip(1).step_by(2)),
+            &resampled(real.iter().step_by(2)),
+        )?,
         frechet_nearest_other: Stats::of(frechet),
         dtw_nearest_other: Stats::of(dtw_nearest),
     })

@@ -288,6 +288,7 @@ fn print_table(c: &PathComparison) -> Result<(), super::StdoutError> {
         ("pooled speed KS (real: halves)", s.speed_ks_pooled, r.speed_ks_halves),
         ("mean speed ratio (real: halves)", s.mean_speed_ratio, r.mean_speed_ratio_halves),
         ("pooled clearance KS (real: halves)", s.clearance_ks_pooled, r.clearance_ks_halves),
+        ("shape energy distance (real: halves)", s.shape_energy, r.shape_energy_halves),
         ("reached the goal (share)", Some(s.goal_share), Some(r.goal_share)),
     ];
     for (name, learned, real) in scalars {

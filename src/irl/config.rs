@@ -136,6 +136,14 @@ pub struct IrlConfig {
     /// needs `pace_sensing = "speed"`: a state holds one such dimension).
     #[serde(default)]
     pub lane_sensing: LaneSensing,
+    /// With `pace`: each walker heads for a destination of their own in
+    /// the goal ([`DestinationModel`](crate::world::DestinationModel)),
+    /// the end of the walk of one of this many demonstrated states
+    /// nearest to where they start; each demonstration senses the goal
+    /// line towards where it entered the goal. 0 (the default): every
+    /// walker heads for the goal's centre.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub destination_neighbours: usize,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -227,6 +235,10 @@ pub struct IrlConfig {
 /// [`IrlConfig::wall_margin`]'s default, metres.
 fn default_wall_margin() -> f64 {
     0.2
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// [`IrlConfig::lane_share`]'s default: the clearance sensed fully.
@@ -378,6 +390,7 @@ impl IrlConfig {
             lane: false,
             lane_share: default_lane_share(),
             lane_sensing: LaneSensing::Scale,
+            destination_neighbours: 0,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -459,6 +472,7 @@ impl IrlConfig {
             lane: false,
             lane_share: default_lane_share(),
             lane_sensing: LaneSensing::Scale,
+            destination_neighbours: 0,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -520,6 +534,11 @@ impl IrlConfig {
         }
         if self.lane && !self.pace {
             return bad("lane needs pace = true: a walker's lane is sensed with their pace".into());
+        }
+        if self.destination_neighbours > 0 && !self.pace {
+            return bad(
+                "destination_neighbours needs pace = true: a walker's destination is drawn with their pace".into()
+            );
         }
         if !is_share(self.lane_share) {
             return bad(format!("lane_share must be a share in (0, 1], got {}", self.lane_share));

@@ -128,6 +128,16 @@ impl Demonstrations {
         self.demos.iter().filter_map(Demonstration::walk_lane).collect()
     }
 
+    /// The walks that reach the goal: their positions and where they
+    /// entered it, for [`DestinationModel::fit`](crate::world::DestinationModel::fit).
+    pub fn destinations(&self) -> Vec<(Vec<Point>, Point)> {
+        self.demos
+            .iter()
+            .filter(|d| d.reached_goal && !d.visited.is_empty())
+            .filter_map(|d| Some((d.visited.iter().map(|a| a.position).collect(), *d.path.last()?)))
+            .collect()
+    }
+
     /// These demonstrations as their walkers sense them against their own
     /// pace (see [`PaceModel`]): each state's speed scaled by the model's
     /// reference over the walk's pace (a walk without visited states keeps
@@ -149,7 +159,22 @@ impl Demonstrations {
                 // A walk's lane is measured only for a model that has lanes.
                 let clearance = pace.lane.as_ref().and_then(|_| demo.walk_lane()).map(|w| w.preferred);
                 let senses = pace.senses(walk_pace, clearance);
-                Demonstration { states: demo.states.iter().map(|s| senses.sense(s)).collect(), ..demo.clone() }
+                // With destinations, a walk that reached the goal heads for
+                // where it entered it.
+                let end = demo.path.last().filter(|_| pace.destination.is_some() && demo.reached_goal);
+                let states = match end {
+                    Some(end) if demo.visited.len() == demo.states.len() => demo
+                        .states
+                        .iter()
+                        .zip(&demo.visited)
+                        .map(|(s, v)| {
+                            let (dx, dy) = (end[0] - v.position[0], end[1] - v.position[1]);
+                            senses.sense(&s.towards(v.heading, dy.atan2(dx), dx.hypot(dy)))
+                        })
+                        .collect(),
+                    _ => demo.states.iter().map(|s| senses.sense(s)).collect(),
+                };
+                Demonstration { states, ..demo.clone() }
             })
             .collect();
         Cow::Owned(Self { demos })

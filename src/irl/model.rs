@@ -14,7 +14,7 @@ use super::run::{io_at, IrlRunError};
 use super::IrlError;
 use crate::learners::Softmax;
 use crate::qfunction::{QFunction, QFunctionSpec};
-use crate::world::{LaneModel, OwnDimension, PaceModel, StateVector};
+use crate::world::{DestinationModel, LaneModel, OwnDimension, PaceModel, StateVector};
 
 /// The fitted model: what turns states into rewards, and the target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,7 +52,8 @@ impl IrlModel {
                 .then(|| LaneModel::fit(&demos.lanes()))
                 .flatten()
                 .map(|l| l.sharing(config.lane_share).sensed_as(config.lane_sensing));
-            p.sensed_as(config.pace_sensing).sharing(config.pace_share).with_lane(lane)
+            let destination = DestinationModel::fit(&demos.destinations(), config.destination_neighbours);
+            p.sensed_as(config.pace_sensing).sharing(config.pace_share).with_lane(lane).with_destination(destination)
         });
         let plain = demos;
         let sensed = plain.sensed_by(pace.as_ref());

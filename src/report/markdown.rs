@@ -90,6 +90,12 @@ fn metric_rows(baseline: &PathComparison, irl: &PathComparison, kind: TraceKind)
             irl.learned.clearance_ks_pooled.map_or("-".into(), number),
             real.clearance_ks_halves.map_or("-".into(), number),
         ),
+        row(
+            &format!("shape energy distance vs {k} ({k}: one half vs the other)"),
+            baseline.learned.shape_energy.map_or("-".into(), number),
+            irl.learned.shape_energy.map_or("-".into(), number),
+            real.shape_energy_halves.map_or("-".into(), number),
+        ),
         both(
             &format!("Frechet to nearest {k} (m) ({k}: nearest other)"),
             &|c| c.learned.frechet_nearest_real,
@@ -378,6 +384,17 @@ pub(super) fn render(report: &Report<'_>) -> String {
         );
         if let Some(lane) = &pace.lane {
             let _ = writeln!(s, "{}\n", lane_line(lane));
+        }
+        if let Some(destination) = &pace.destination {
+            let _ = writeln!(
+                s,
+                "Walkers head for a destination of their own (`irl.destination_neighbours`, docs/irl.md \"Tried: a \
+                 destination per walker\"): each demonstration senses the goal line towards where it entered the goal; \
+                 a simulated walker towards the end of the walk of one of the {} of the {} demonstrated states nearest \
+                 to their start.\n",
+                destination.neighbours,
+                destination.places.len()
+            );
         }
     }
     let _ = writeln!(s, "## Metrics\n");

@@ -55,7 +55,7 @@ fn m(r: &TaskResult) -> &Measures {
 }
 
 /// The measures of the tables, in order.
-const COLUMNS: [Column; 16] = [
+const COLUMNS: [Column; 17] = [
     column("success", "success", |r| Some(m(r).success_irl), Format::Percent, true),
     column("route", "route", |r| Some(m(r).route_irl), Format::Percent, true),
     column("length_ratio", "length ratio", |r| m(r).length_ratio, Format::Fixed(2), true),
@@ -65,6 +65,7 @@ const COLUMNS: [Column; 16] = [
     column("min_clearance_m", "min clearance, m", |r| m(r).min_clearance, Format::Fixed(3), false),
     column("clear_steps", "steps clear of walls", |r| m(r).clear_steps, Format::PercentTenths, false),
     column("clearance_ks", "clearance KS", |r| m(r).clearance_ks, Format::Fixed(2), false),
+    column("shape_energy", "shape energy", |r| m(r).shape_energy, Format::Scientific, false),
     column("procrustes_irl", "Procrustes IRL", |r| m(r).procrustes_irl, Format::Scientific, true),
     column("procrustes_baseline", "Procrustes baseline", |r| m(r).procrustes_baseline, Format::Scientific, false),
     column("procrustes_real", "Procrustes real vs real", |r| m(r).procrustes_real, Format::Scientific, false),

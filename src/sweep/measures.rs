@@ -42,6 +42,10 @@ pub struct Measures {
     /// (absent in results written before it was measured).
     #[serde(default)]
     pub clearance_ks: Option<f64>,
+    /// Energy distance in shape, IRL paths against real traces (absent in
+    /// results written before it was measured).
+    #[serde(default)]
+    pub shape_energy: Option<f64>,
     /// Mean Procrustes disparity of IRL paths to their nearest real trace.
     pub procrustes_irl: Option<f64>,
     /// The same for the baseline's paths.
@@ -122,6 +126,7 @@ impl Measures {
             min_clearance: irl.learned.min_wall_clearance.map(|s| s.min),
             clear_steps: irl.learned.clear_sample_share,
             clearance_ks: irl.learned.clearance_ks_pooled,
+            shape_energy: irl.learned.shape_energy,
             procrustes_irl: h.procrustes_irl_vs_real,
             procrustes_baseline: h.procrustes_baseline_vs_real,
             procrustes_real: h.procrustes_real_vs_real,

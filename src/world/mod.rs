@@ -1,6 +1,7 @@
 //! The simulated world: rapier2d physics, the agent's senses and a
 //! gymnasium-like `reset` / `step` interface that learners and tests share.
 
+pub mod destination;
 pub mod lane;
 pub mod pace;
 pub mod physics;
@@ -12,6 +13,7 @@ pub mod state;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
+pub use destination::DestinationModel;
 pub use lane::{LaneModel, LaneSensing};
 pub use pace::{OwnDimension, PaceModel, PaceSensing, WalkerSenses};
 pub use physics::{Physics, PhysicsStep};
@@ -126,7 +128,10 @@ impl Env {
                     let entry = self.sensor.wall_readings(agent.position).first().map_or(f64::INFINITY, |r| r.distance);
                     lane.draw(entry.max(0.0), rng.random::<f64>())
                 });
-                model.senses(pace, clearance)
+                let mut senses = model.senses(pace, clearance);
+                // Drawn last, so worlds without destinations draw as before.
+                senses.destination = model.destination.as_ref().map(|d| d.draw(agent.position, rng.random::<f64>()));
+                senses
             }
         };
         self.start_episode(agent, senses)

@@ -12,9 +12,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::destination::DestinationModel;
 use super::lane::LaneModel;
 use super::preference::{full_share, is_full_share, is_share, PreferenceLine, WalkPreference, FULL_SHARE};
 use super::state::StateVector;
+use crate::geometry::Point;
 
 /// Paces of demonstrated walkers: a least-squares line of pace on entry
 /// speed and the walks' residuals about it, drawn from at random; with
@@ -32,6 +34,8 @@ pub struct PaceModel {
     pub share: f64,
     /// The wall clearance each walker keeps, with `irl.lane`.
     pub lane: Option<LaneModel>,
+    /// Where each walker heads for in the goal, with `irl.destination`.
+    pub destination: Option<DestinationModel>,
 }
 
 /// [`PaceModel`] as `best/policy.json` and the checkpoints hold it: the
@@ -51,6 +55,8 @@ struct PaceFile {
     share: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     lane: Option<LaneModel>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    destination: Option<DestinationModel>,
 }
 
 impl From<PaceFile> for PaceModel {
@@ -63,7 +69,7 @@ impl From<PaceFile> for PaceModel {
             range: f.range,
             entry_range: f.entry_range,
         };
-        Self { line, sensing: f.sensing, share: f.share, lane: f.lane }
+        Self { line, sensing: f.sensing, share: f.share, lane: f.lane, destination: f.destination }
     }
 }
 
@@ -80,6 +86,7 @@ impl From<PaceModel> for PaceFile {
             sensing: m.sensing,
             share: m.share,
             lane: m.lane,
+            destination: m.destination,
         }
     }
 }
@@ -128,11 +135,16 @@ pub struct WalkerSenses {
     /// The clearance (m) whose difference to the nearest wall is appended
     /// after the walls, with [`LaneSensing::Offset`](super::LaneSensing).
     pub lane_clearance: Option<f64>,
+    /// Where the walker heads for in the goal, if they have a destination
+    /// of their own ([`DestinationModel`](super::DestinationModel)): the
+    /// goal line runs there instead of to the goal's centre.
+    pub destination: Option<Point>,
 }
 
 impl WalkerSenses {
     /// A walker without a pace: plain speed and walls, nothing appended.
-    pub const PLAIN: Self = Self { speed_scale: 1.0, wall_scale: 1.0, pace: None, lane_clearance: None };
+    pub const PLAIN: Self =
+        Self { speed_scale: 1.0, wall_scale: 1.0, pace: None, lane_clearance: None, destination: None };
 
     /// `state`, sensed plainly, as this walker senses it.
     pub fn sense(&self, state: &StateVector) -> StateVector {
@@ -167,7 +179,7 @@ impl PaceModel {
     /// fewer than two walks with a positive pace (no spread to learn).
     pub fn fit(walks: &[WalkPreference]) -> Option<Self> {
         let line = PreferenceLine::fit(walks)?;
-        Some(Self { line, sensing: PaceSensing::Speed, share: full_share(), lane: None })
+        Some(Self { line, sensing: PaceSensing::Speed, share: full_share(), lane: None, destination: None })
     }
 
     /// The mean demonstrated pace, m/s.
@@ -192,6 +204,13 @@ impl PaceModel {
     /// `lane` (`None`: they sense the walls plainly).
     pub fn with_lane(mut self, lane: Option<LaneModel>) -> Self {
         self.lane = lane;
+        self
+    }
+
+    /// This model with its walkers heading for a destination drawn from
+    /// `destination` (`None`: for the goal's centre).
+    pub fn with_destination(mut self, destination: Option<DestinationModel>) -> Self {
+        self.destination = destination;
         self
     }
 
@@ -253,6 +272,7 @@ impl PaceModel {
             wall_scale,
             pace: self.in_state().then_some(pace),
             lane_clearance,
+            destination: None,
         }
     }
 
@@ -281,7 +301,10 @@ impl PaceModel {
     /// Whether every number is finite and the paces positive (a model read
     /// from a file).
     pub fn is_valid(&self) -> bool {
-        self.line.is_valid() && is_share(self.share) && self.lane.as_ref().is_none_or(LaneModel::is_valid)
+        self.line.is_valid()
+            && is_share(self.share)
+            && self.lane.as_ref().is_none_or(LaneModel::is_valid)
+            && self.destination.as_ref().is_none_or(DestinationModel::is_valid)
     }
 }
 

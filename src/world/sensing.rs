@@ -148,7 +148,13 @@ impl Sensor {
     /// scale, angle) of each of the k nearest walls, and the walker's pace
     /// if it is sensed.
     pub fn observe(&mut self, agent: &AgentState) -> StateVector {
-        let (goal_direction, goal_distance) = self.goal_frame(agent.position);
+        let (goal_direction, goal_distance) = match self.senses.destination {
+            Some(d) => {
+                let (dx, dy) = (d[0] - agent.position[0], d[1] - agent.position[1]);
+                (dy.atan2(dx), dx.hypot(dy))
+            }
+            None => self.goal_frame(agent.position),
+        };
         let goal_angle = wrap_angle(agent.heading - goal_direction);
         let mut state = StateVector::new(agent.speed * self.senses.speed_scale, goal_angle, goal_distance);
         let wall_scale = self.senses.wall_scale;

@@ -113,6 +113,23 @@ impl StateVector {
         self
     }
 
+    /// This state as a walker heading for `direction` (radians, the goal
+    /// `distance` metres away) senses it, where it was sensed towards
+    /// another goal line by a walker of `heading`: the goal angle and
+    /// distance replaced, every wall's angle turned by the change of the
+    /// goal line (see [`DestinationModel`](super::DestinationModel)).
+    pub fn towards(mut self, heading: f64, direction: f64, distance: f64) -> Self {
+        let old_direction = heading - f64::from(self.values[1]);
+        let turn = old_direction - direction;
+        self.values[1] = crate::actions::wrap_angle(heading - direction) as f32;
+        self.values[2] = distance as f32;
+        let walls_end = self.len - usize::from(self.paced);
+        for k in (OWN_FEATURES + 1..walls_end).step_by(2) {
+            self.values[k] = crate::actions::wrap_angle(f64::from(self.values[k]) + turn) as f32;
+        }
+        self
+    }
+
     /// This state with the walker's pace (m/s) appended as its last
     /// dimension, after the walls (see
     /// [`PaceSensing`](super::PaceSensing)).

@@ -253,6 +253,59 @@ fn kept_clearance(demo: &Demonstration) -> f64 {
 /// clearance they keep (all at the population's reference), contact still
 /// reads as 0, and a simulated walker senses them scaled by the reference
 /// over a clearance drawn for it within the demonstrated ones.
+/// With `irl.destination_neighbours`, each demonstration senses the goal
+/// line towards where it entered the goal, and a simulated walker heads for
+/// where a walk that passed near their start went.
+#[test]
+fn destinations_are_where_the_walks_entered_the_goal_and_drawn_from_the_walks_near_the_start() {
+    let scenario = common::open_room();
+    let (config, demos) = paced_walkers(&scenario, PaceSensing::Speed);
+    let config = IrlConfig { destination_neighbours: 2, ..config };
+    let model = IrlModel::fit(&demos, 0, &config).expect("fits");
+    let pace = model.pace.clone().expect("the walkers keep paces");
+    let destinations = pace.destination.clone().expect("and destinations");
+    assert_eq!(destinations.neighbours, 2);
+    assert_eq!(destinations.places.len(), demos.visited().len());
+    // Each demonstrated state now heads for its walk's own end: towards
+    // it the goal angle is 0 (they walk straight at it) and the distance
+    // to it is the rest of the walk.
+    let sensed = demos.sensed_by(Some(&pace));
+    for (plain, sensed) in demos.demos.iter().zip(&sensed.demos) {
+        let end = *plain.path.last().unwrap();
+        for (agent, state) in plain.visited.iter().zip(&sensed.states) {
+            let rest = (end[0] - agent.position[0]).hypot(end[1] - agent.position[1]);
+            assert!(f64::from(state.goal_angle()).abs() < 1e-4, "{state:?}");
+            assert!((f64::from(state.goal_distance()) - rest).abs() < 1e-4, "{state:?} {rest}");
+        }
+    }
+    // The walks start 6 cm apart and head for the goal's centre from
+    // different sides, so their ends differ: each walker of one start
+    // heads for the end of one of the two walks that passed nearest.
+    let start = demos.demos[0].visited[0];
+    let ends: Vec<[f64; 2]> = demos.demos.iter().map(|d| *d.path.last().unwrap()).collect();
+    let world = scenario.world().starting_from(&[start]).with_pace(Some(&pace));
+    let mut env = Env::new(&world);
+    let mut drawn = Vec::new();
+    for seed in 0..16 {
+        let state = env.reset(seed);
+        let goal_distance = f64::from(state.goal_distance());
+        let end = ends
+            .iter()
+            .position(|e| ((e[0] - start.position[0]).hypot(e[1] - start.position[1]) - goal_distance).abs() < 1e-4)
+            .expect("a walk's end");
+        drawn.push(end);
+    }
+    drawn.sort_unstable();
+    drawn.dedup();
+    assert_eq!(drawn, vec![0, 1], "the ends of the two walks nearest to the first one's start");
+    // Without destinations, the goal line runs to the centre.
+    let central = IrlModel::fit(&demos, 0, &IrlConfig { destination_neighbours: 0, ..config.clone() }).expect("fits");
+    assert_eq!(central.pace.as_ref().and_then(|p| p.destination.as_ref()), None);
+    assert_ne!(central.f_demo, model.f_demo);
+    let bad = IrlConfig { pace: false, destination_neighbours: 2, ..config };
+    assert!(bad.validate().unwrap_err().to_string().contains("destination_neighbours needs pace"));
+}
+
 #[test]
 fn lanes_are_fitted_on_the_demonstrated_walks_and_drawn_by_simulated_walkers() {
     let scenario = common::open_room();

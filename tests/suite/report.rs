@@ -433,6 +433,42 @@ fn a_study_with_lanes_keeps_them_in_its_policy_report_and_rollouts() {
     }
 }
 
+/// A study whose walkers head for destinations of their own
+/// (`irl.destination_neighbours`) saves them with the paces, says so in its
+/// report, and `pedirl rollout` walks its policy towards them: the same
+/// Q-function without them in its `policy.json` walks other paths.
+#[test]
+fn a_study_with_destinations_keeps_them_in_its_policy_report_and_rollouts() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    pedirl()
+        .arg("run")
+        .args(TINY_STUDY)
+        .args(["--set", "irl.pace=true", "--set", "irl.destination_neighbours=3", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let policy_file = out.join("best/policy.json");
+    let mut policy: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&policy_file).unwrap()).unwrap();
+    let destination = &policy["pace"]["destination"];
+    assert_eq!(destination["neighbours"].as_u64(), Some(3), "{policy}");
+    let places = destination["places"].as_array().map_or(0, Vec::len);
+    assert!(places > 10 && destination["ends"].as_array().map(Vec::len) == Some(places), "{destination}");
+    let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    assert!(report.contains("Walkers head for a destination of their own"), "{report}");
+    assert!(report.contains("shape energy distance"), "{report}");
+    let rollouts = |name: &str| {
+        let file = dir.path().join(name);
+        soft_rollout(&out.join("best/q.bin"), 4, &file).assert().success();
+        std::fs::read(file).unwrap()
+    };
+    let towards_destinations = rollouts("destinations.mcap");
+    assert_eq!(rollouts("again.mcap"), towards_destinations, "the same seed walks the same paths");
+    policy["pace"].as_object_mut().unwrap().remove("destination");
+    std::fs::write(&policy_file, policy.to_string()).unwrap();
+    assert_ne!(rollouts("centre.mcap"), towards_destinations, "without destinations the walkers head elsewhere");
+}
+
 /// With the pace a state dimension (`irl.pace_sensing`, every kind) the
 /// saved policy's paces say so, the report too, and `pedirl rollout` of its
 /// `best/q.bin` senses the pace (the same

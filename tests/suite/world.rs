@@ -115,6 +115,32 @@ fn sensed_features_match_hand_computed_values() {
 }
 
 #[test]
+fn a_walker_with_a_destination_senses_the_goal_line_and_the_walls_towards_it() {
+    use pedirl::world::{StateVector, WalkerSenses};
+    let scenario = corridor(1.8, 0.25);
+    let mut env = Env::new(&scenario.world());
+    let agent = AgentState { position: [1.5, 1.8], speed: 0.7, heading: 0.3 };
+    let plain = env.reset_to(agent);
+    let destination = [2.6, 3.3];
+    env.sensor_mut().set_pace(WalkerSenses { destination: Some(destination), ..WalkerSenses::PLAIN });
+    let sensed = env.sensor_mut().observe(&agent);
+    let s: Vec<f64> = sensed.as_slice().iter().map(|&v| f64::from(v)).collect();
+    let direction = (3.3f64 - 1.8).atan2(2.6 - 1.5);
+    assert!((s[1] - (0.3 - direction)).abs() < 1e-5, "goal angle {}", s[1]);
+    assert!((s[2] - 1.1f64.hypot(1.5)).abs() < 1e-5, "goal distance {}", s[2]);
+    // The nearest wall (the left one, due -x) now lies at its angle from the new goal line.
+    assert!((s[4] - (PI - direction)).abs() < 1e-5, "wall angle {}", s[4]);
+    // A demonstration's state, sensed towards the goal's centre, turned towards the
+    // destination, is what the walker heading there senses.
+    let turned: StateVector = plain.towards(agent.heading, direction, 1.1f64.hypot(1.5));
+    for (a, b) in turned.as_slice().iter().zip(sensed.as_slice()) {
+        assert!((a - b).abs() < 1e-5, "{:?} against {:?}", turned.as_slice(), sensed.as_slice());
+    }
+    assert_eq!(plain.as_slice()[0], sensed.as_slice()[0]);
+    assert_eq!(plain.as_slice()[3], sensed.as_slice()[3], "wall distances do not depend on the goal");
+}
+
+#[test]
 fn episode_ends_at_the_goal_with_the_goal_reward() {
     let scenario = corridor(1.0, 0.25);
     let mut env = Env::new(&scenario.world());
