@@ -244,7 +244,7 @@ pub struct LearnedSummary {
     pub clearance_ks_pooled: Option<f64>,
     /// Energy distance in shape between the learned paths and the real
     /// traces, as distributions (see
-    /// [`shape_energy_distance`](super::shape::shape_energy_distance)): 0
+    /// [`shape_energy_distance`]): 0
     /// when they spread alike; a set of walks all alike is far from
     /// people who spread, however near each walk is to one person's path.
     pub shape_energy: Option<f64>,

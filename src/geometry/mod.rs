@@ -54,6 +54,12 @@ impl Disc {
     }
 }
 
+/// Direction (radians) and distance (metres) of `to` seen from `from`.
+pub fn bearing(from: Point, to: Point) -> (f64, f64) {
+    let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+    (dy.atan2(dx), dx.hypot(dy))
+}
+
 /// The bounding box of the walls' centre lines, `[x_min, y_min, x_max,
 /// y_max]` (infinite and empty without walls).
 pub fn walls_extent(walls: &[Wall]) -> [f64; 4] {

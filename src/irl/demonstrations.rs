@@ -13,7 +13,7 @@ use crate::analysis::metrics::polyline_length;
 use crate::analysis::shape::NearestShape;
 use crate::analysis::speeds::SpeedReference;
 use crate::demos::replay::ReplaySet;
-use crate::geometry::Point;
+use crate::geometry::{bearing, Point};
 use crate::scenario::Scenario;
 use crate::seeds::mix64;
 use crate::world::{AgentState, PaceModel, StateVector, WalkPreference};
@@ -168,8 +168,8 @@ impl Demonstrations {
                         .iter()
                         .zip(&demo.visited)
                         .map(|(s, v)| {
-                            let (dx, dy) = (end[0] - v.position[0], end[1] - v.position[1]);
-                            senses.sense(&s.towards(v.heading, dy.atan2(dx), dx.hypot(dy)))
+                            let (direction, distance) = bearing(v.position, *end);
+                            senses.sense(&s.towards(v.heading, direction, distance))
                         })
                         .collect(),
                     _ => demo.states.iter().map(|s| senses.sense(s)).collect(),

@@ -136,7 +136,7 @@ pub struct WalkerSenses {
     /// after the walls, with [`LaneSensing::Offset`](super::LaneSensing).
     pub lane_clearance: Option<f64>,
     /// Where the walker heads for in the goal, if they have a destination
-    /// of their own ([`DestinationModel`](super::DestinationModel)): the
+    /// of their own ([`DestinationModel`]): the
     /// goal line runs there instead of to the goal's centre.
     pub destination: Option<Point>,
 }

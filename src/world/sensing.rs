@@ -12,7 +12,7 @@ use super::spec::WorldSpec;
 use super::state::{AgentState, StateVector, MAX_SENSED_WALLS};
 use crate::actions::wrap_angle;
 use crate::geometry::path_field::PathField;
-use crate::geometry::{Disc, Wall};
+use crate::geometry::{bearing, Disc, Wall};
 
 /// One sensed wall: distance from the agent's edge to the wall's surface
 /// and the angle of the wall's nearest point relative to the goal line
@@ -84,8 +84,7 @@ impl Sensor {
         if let Some(path) = self.goal_paths.as_ref().and_then(|field| field.path_from(position)) {
             return (path.direction, path.distance);
         }
-        let (dx, dy) = (self.goal.center[0] - position[0], self.goal.center[1] - position[1]);
-        (dy.atan2(dx), dx.hypot(dy))
+        bearing(position, self.goal.center)
     }
 
     /// Senses as a walker of `senses` from now on: speeds and wall
@@ -148,11 +147,10 @@ impl Sensor {
     /// scale, angle) of each of the k nearest walls, and the walker's pace
     /// if it is sensed.
     pub fn observe(&mut self, agent: &AgentState) -> StateVector {
+        // A walker with a destination of their own heads for it; the others
+        // for the goal's centre.
         let (goal_direction, goal_distance) = match self.senses.destination {
-            Some(d) => {
-                let (dx, dy) = (d[0] - agent.position[0], d[1] - agent.position[1]);
-                (dy.atan2(dx), dx.hypot(dy))
-            }
+            Some(destination) => bearing(agent.position, destination),
             None => self.goal_frame(agent.position),
         };
         let goal_angle = wrap_angle(agent.heading - goal_direction);
