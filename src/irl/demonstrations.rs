@@ -62,6 +62,12 @@ impl Demonstration {
         Some(WalkPreference { entry, preferred })
     }
 
+    /// Where the walk entered the goal (its first position there), if it
+    /// did: the walker's destination.
+    pub fn goal_entry(&self) -> Option<Point> {
+        self.path.last().copied().filter(|_| self.reached_goal)
+    }
+
     /// The walker's entry clearance and the clearance they keep (the
     /// median nearest-wall distance over the states, contact read as 0);
     /// `None` without walls sensed.
@@ -133,8 +139,8 @@ impl Demonstrations {
     pub fn destinations(&self) -> Vec<(Vec<Point>, Point)> {
         self.demos
             .iter()
-            .filter(|d| d.reached_goal && !d.visited.is_empty())
-            .filter_map(|d| Some((d.visited.iter().map(|a| a.position).collect(), *d.path.last()?)))
+            .filter(|d| !d.visited.is_empty())
+            .filter_map(|d| Some((d.visited.iter().map(|a| a.position).collect(), d.goal_entry()?)))
             .collect()
     }
 
@@ -161,14 +167,14 @@ impl Demonstrations {
                 let senses = pace.senses(walk_pace, clearance);
                 // With destinations, a walk that reached the goal heads for
                 // where it entered it.
-                let end = demo.path.last().filter(|_| pace.destination.is_some() && demo.reached_goal);
+                let end = pace.destination.as_ref().and_then(|_| demo.goal_entry());
                 let states = match end {
                     Some(end) if demo.visited.len() == demo.states.len() => demo
                         .states
                         .iter()
                         .zip(&demo.visited)
                         .map(|(s, v)| {
-                            let (direction, distance) = bearing(v.position, *end);
+                            let (direction, distance) = bearing(v.position, end);
                             senses.sense(&s.towards(v.heading, direction, distance))
                         })
                         .collect(),

@@ -34,7 +34,8 @@ pub struct PaceModel {
     pub share: f64,
     /// The wall clearance each walker keeps, with `irl.lane`.
     pub lane: Option<LaneModel>,
-    /// Where each walker heads for in the goal, with `irl.destination`.
+    /// Where each walker heads for in the goal, with
+    /// `irl.destination_neighbours`.
     pub destination: Option<DestinationModel>,
 }
 

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::actions::wrap_angle;
+
 /// Most walls a state vector can hold (k in the scenario is at most this).
 pub const MAX_SENSED_WALLS: usize = 8;
 /// Features before the wall pairs: speed, goal angle, goal distance.
@@ -106,8 +108,7 @@ impl StateVector {
     /// sensing the walls against the clearance they keep; see
     /// [`LaneModel`](super::LaneModel)).
     pub fn with_walls_scaled(mut self, scale: f64) -> Self {
-        let walls_end = self.len - usize::from(self.paced);
-        for k in (OWN_FEATURES..walls_end).step_by(2) {
+        for k in (OWN_FEATURES..self.walls_end()).step_by(2) {
             self.values[k] = (f64::from(self.values[k]) * scale) as f32;
         }
         self
@@ -121,11 +122,10 @@ impl StateVector {
     pub fn towards(mut self, heading: f64, direction: f64, distance: f64) -> Self {
         let old_direction = heading - f64::from(self.values[1]);
         let turn = old_direction - direction;
-        self.values[1] = crate::actions::wrap_angle(heading - direction) as f32;
+        self.values[1] = wrap_angle(heading - direction) as f32;
         self.values[2] = distance as f32;
-        let walls_end = self.len - usize::from(self.paced);
-        for k in (OWN_FEATURES + 1..walls_end).step_by(2) {
-            self.values[k] = crate::actions::wrap_angle(f64::from(self.values[k]) + turn) as f32;
+        for k in (OWN_FEATURES + 1..self.walls_end()).step_by(2) {
+            self.values[k] = wrap_angle(f64::from(self.values[k]) + turn) as f32;
         }
         self
     }
@@ -145,6 +145,11 @@ impl StateVector {
         self.with_walker_value(offset)
     }
 
+    // Where the walls end: before the walker's own dimension, if any.
+    fn walls_end(&self) -> usize {
+        self.len - usize::from(self.paced)
+    }
+
     fn with_walker_value(mut self, value: f64) -> Self {
         if !self.paced && self.len < MAX_STATE_LEN {
             self.values[self.len] = value as f32;
@@ -156,8 +161,7 @@ impl StateVector {
 
     /// Distance to the nearest sensed wall, metres (`None` without walls).
     pub fn nearest_wall_distance(&self) -> Option<f32> {
-        let walls_end = self.len - usize::from(self.paced);
-        (walls_end > OWN_FEATURES).then(|| self.values[OWN_FEATURES])
+        (self.walls_end() > OWN_FEATURES).then(|| self.values[OWN_FEATURES])
     }
 
     /// Heading relative to the goal line, radians.

@@ -26,6 +26,19 @@ fn soft_rollout(policy: &Path, episodes: u32, out: &Path) -> Command {
     command
 }
 
+/// A `pedirl rollout` of `policy` that must be refused: it fails, writes
+/// nothing to `out`, and its stderr is returned.
+fn refused_rollout(policy: &Path, out: &Path) -> String {
+    let refused = soft_rollout(policy, 2, out).assert().failure();
+    assert!(!out.exists(), "nothing written for a refused policy");
+    String::from_utf8_lossy(&refused.get_output().stderr).to_string()
+}
+
+/// A study's saved `best/policy.json`, as JSON.
+fn read_policy(file: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap()
+}
+
 /// Rollouts of the final comparison in the tiny study.
 const COMPARE_ROLLOUTS: usize = 6;
 
@@ -328,8 +341,7 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
     pedirl().arg("run").args(TINY_STUDY).args(["--set", "irl.pace=true", "--out"]).arg(&out).assert().success();
-    let policy: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("best/policy.json")).unwrap()).unwrap();
+    let policy = read_policy(&out.join("best/policy.json"));
     let pace = &policy["pace"];
     let (reference, lo, hi) =
         (pace["reference"].as_f64().unwrap(), pace["range"][0].as_f64().unwrap(), pace["range"][1].as_f64().unwrap());
@@ -371,7 +383,7 @@ fn a_study_with_a_pace_share_keeps_and_applies_it() {
         .assert()
         .success();
     let policy_file = out.join("best/policy.json");
-    let mut policy: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&policy_file).unwrap()).unwrap();
+    let mut policy = read_policy(&policy_file);
     assert_eq!(policy["pace"]["share"].as_f64(), Some(0.5), "{policy}");
     let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
     assert!(report.contains("plus 0.5 of its difference from it (`irl.pace_share`)"), "{report}");
@@ -390,10 +402,8 @@ fn a_study_with_a_pace_share_keeps_and_applies_it() {
     // A share outside (0, 1] in the file is refused, naming it.
     policy["pace"]["share"] = serde_json::json!(2.0);
     std::fs::write(full.join("policy.json"), policy.to_string()).unwrap();
-    let refused = soft_rollout(&full.join("q.bin"), 2, &dir.path().join("bad.mcap")).assert().failure();
-    let stderr = String::from_utf8_lossy(&refused.get_output().stderr).to_string();
+    let stderr = refused_rollout(&full.join("q.bin"), &dir.path().join("bad.mcap"));
     assert!(stderr.contains("policy.json"), "{stderr}");
-    assert!(!dir.path().join("bad.mcap").exists());
 }
 
 /// A study whose walkers keep lanes (`irl.lane`) saves them with the
@@ -415,8 +425,7 @@ fn a_study_with_lanes_keeps_them_in_its_policy_report_and_rollouts() {
             .assert()
             .success();
         let policy_file = out.join("best/policy.json");
-        let mut policy: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&policy_file).unwrap()).unwrap();
+        let mut policy = read_policy(&policy_file);
         assert!(policy["pace"]["lane"]["line"]["reference"].as_f64().is_some_and(|c| c > 0.0), "{policy}");
         let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
         assert!(report.contains("Walkers keep a lane (`irl.lane`"), "{report}");
@@ -425,10 +434,8 @@ fn a_study_with_lanes_keeps_them_in_its_policy_report_and_rollouts() {
         if sensing == "offset" {
             policy["pace"].as_object_mut().unwrap().remove("lane");
             std::fs::write(&policy_file, policy.to_string()).unwrap();
-            let refused = soft_rollout(&out.join("best/q.bin"), 2, &dir.path().join("bad.mcap")).assert().failure();
-            let stderr = String::from_utf8_lossy(&refused.get_output().stderr).to_string();
+            let stderr = refused_rollout(&out.join("best/q.bin"), &dir.path().join("bad.mcap"));
             assert!(stderr.contains("q.bin"), "{stderr}");
-            assert!(!dir.path().join("bad.mcap").exists());
         }
     }
 }
@@ -449,7 +456,7 @@ fn a_study_with_destinations_keeps_them_in_its_policy_report_and_rollouts() {
         .assert()
         .success();
     let policy_file = out.join("best/policy.json");
-    let mut policy: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&policy_file).unwrap()).unwrap();
+    let mut policy = read_policy(&policy_file);
     let destination = &policy["pace"]["destination"];
     assert_eq!(destination["neighbours"].as_u64(), Some(3), "{policy}");
     let places = destination["places"].as_array().map_or(0, Vec::len);
@@ -492,8 +499,7 @@ fn pace_dimension_study(sensing: &str) {
         .arg(&out)
         .assert()
         .success();
-    let policy: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("best/policy.json")).unwrap()).unwrap();
+    let policy = read_policy(&out.join("best/policy.json"));
     assert_eq!(policy["pace"]["sensing"], serde_json::Value::String(sensing.into()), "{policy}");
     let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
     assert!(report.contains(&format!("(`irl.pace_sensing = \"{sensing}\"`)")), "{report}");
