@@ -1,4 +1,4 @@
-//! `pedirl sweep plan|run|slurm|status|collect|task`: sweeps of studies
+//! `pedirl sweep plan|run|slurm|status|collect|remeasure|task`: sweeps of studies
 //! over recordings, settings and seeds (docs/sweeps.md).
 
 use std::path::PathBuf;
@@ -12,7 +12,7 @@ use pedirl::sweep::file::LoadedSweep;
 use pedirl::sweep::local::{LocalEvent, LocalRunner};
 use pedirl::sweep::slurm::{self, SlurmOptions};
 use pedirl::sweep::task::run_import;
-use pedirl::sweep::{collect, Plan, SweepStatus, TaskResult, TaskState};
+use pedirl::sweep::{collect, remeasure, Plan, SweepStatus, TaskResult, TaskState};
 
 #[derive(Debug, Subcommand)]
 pub enum SweepCommand {
@@ -31,6 +31,10 @@ pub enum SweepCommand {
     /// Aggregate the finished tasks into sweep.csv, tasks.csv, sweep.md and
     /// box plots.
     Collect(CollectArgs),
+    /// Measure the finished tasks again from their run folders with this
+    /// binary (fills in measures added after they ran) and rewrite their
+    /// result.json; collect afterwards.
+    Remeasure(RemeasureArgs),
     /// Run one task (what `sweep run` and every Slurm array task run):
     /// import, then `pedirl run` into DIR/tasks/NAME/run, resuming an
     /// interrupted run; a finished task is skipped.
@@ -104,6 +108,12 @@ pub struct CollectArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct RemeasureArgs {
+    /// Sweep folder.
+    dir: PathBuf,
+}
+
+#[derive(Debug, Args)]
 pub struct TaskArgs {
     /// Sweep folder.
     dir: PathBuf,
@@ -119,6 +129,7 @@ pub fn run(cmd: SweepCommand) -> anyhow::Result<()> {
         SweepCommand::Slurm(args) => submit(args),
         SweepCommand::Status(args) => status(args),
         SweepCommand::Collect(args) => collect_results(args),
+        SweepCommand::Remeasure(args) => remeasure_results(args),
         SweepCommand::Task(args) => task(args),
     }
 }
@@ -271,6 +282,39 @@ fn collect_results(args: CollectArgs) -> anyhow::Result<()> {
     for f in &collected.figures {
         outln!("  figure:  {}", f.display());
     }
+    Ok(())
+}
+
+fn remeasure_results(args: RemeasureArgs) -> anyhow::Result<()> {
+    let plan = Plan::read(&args.dir)?;
+    let finished = plan.tasks.iter().filter(|t| plan.files(t).is_done()).count();
+    let bar = super::progress_bar(finished as u64, "tasks");
+    let mut measured = 0;
+    let done = remeasure(&plan, |task| {
+        bar.set_position(measured);
+        bar.set_message(task.name.clone());
+        measured += 1;
+    });
+    bar.finish_and_clear();
+    let done = done?;
+    outln!(
+        "measured {} finished tasks of {} again; {} not finished",
+        done.remeasured,
+        plan.tasks.len(),
+        done.unfinished
+    );
+    if done.changed.is_empty() {
+        outln!("  every measure as before");
+    } else {
+        for (measure, tasks) in &done.changed {
+            if tasks.len() == done.remeasured {
+                outln!("  {measure} changed in all {} tasks", tasks.len());
+            } else {
+                outln!("  {measure} changed in {} tasks: {}", tasks.len(), tasks.join(", "));
+            }
+        }
+    }
+    outln!("  aggregate with `pedirl sweep collect {}`", args.dir.display());
     Ok(())
 }
 

@@ -9,13 +9,15 @@
 //! `pedirl sweep task DIR --index I`, which resumes an unfinished run and
 //! skips a finished one. [`status`] reads the task folders (and the Slurm
 //! queue), [`collect`](mod@collect) aggregates the finished tasks into `sweep.csv`,
-//! `sweep.md` and box plots.
+//! `sweep.md` and box plots; [`remeasure`](mod@remeasure) fills in measures
+//! added after the tasks ran.
 
 pub mod collect;
 pub mod file;
 pub mod local;
 pub mod measures;
 pub mod plan;
+pub mod remeasure;
 pub mod slurm;
 pub mod status;
 pub mod task;
@@ -24,6 +26,7 @@ pub use collect::{collect, Collected};
 pub use file::{ImportSpec, SweepFile, TaskSpec};
 pub use measures::{Measures, TaskResult};
 pub use plan::{ImportStep, Plan, PlannedTask};
+pub use remeasure::{remeasure, Remeasured};
 pub use status::{SweepStatus, TaskState, TaskStatus};
 pub use task::TaskFiles;
 

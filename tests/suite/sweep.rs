@@ -170,6 +170,21 @@ fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
     let row = reader.records().next().unwrap().unwrap();
     let median: f64 = row[headers.iter().position(|h| h == "success_median").unwrap()].parse().unwrap();
     assert_eq!(median, (seeds[0] + seeds[1]) / 2.0);
+
+    // A stale measure (as a result written before a measure changed) is
+    // measured again from the run folder, named, and nothing else moves.
+    let result_path = out.join("tasks/000-maze-irl.learning_rate=0.3-s3/result.json");
+    let original: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&result_path).unwrap()).unwrap();
+    let mut stale = original.clone();
+    stale["measures"]["speed_ks"] = serde_json::json!(9.0);
+    std::fs::write(&result_path, serde_json::to_vec_pretty(&stale).unwrap()).unwrap();
+    let remeasured = pedirl().arg("sweep").arg("remeasure").arg(&out).assert().success();
+    let stdout = String::from_utf8_lossy(&remeasured.get_output().stdout).into_owned();
+    assert!(stdout.contains("measured 4 finished tasks of 4 again"), "{stdout}");
+    assert!(stdout.contains("speed_ks changed in 1 tasks: 000-maze-irl.learning_rate=0.3-s3\n"), "{stdout}");
+    assert_eq!(stdout.matches(" changed in ").count(), 1, "only the stale measure changed: {stdout}");
+    let restored: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&result_path).unwrap()).unwrap();
+    assert_eq!(restored, original);
 }
 
 /// With `folds = k` every seed runs once per fold, and `collect` pools
