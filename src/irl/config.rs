@@ -144,6 +144,13 @@ pub struct IrlConfig {
     /// walker heads for the goal's centre.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub destination_neighbours: usize,
+    /// With `destination_neighbours`: how far past where a walk entered
+    /// the goal its destination lies, metres along the walk's last step
+    /// (0, the default: the entry itself). A destination on the goal's
+    /// edge swings sideways as a walker comes alongside it; one further
+    /// on stays ahead until the walker is in the goal.
+    #[serde(default, skip_serializing_if = "is_zero_metres")]
+    pub destination_beyond: f64,
     /// The demonstrations held out of the fit: a share drawn with the seed
     /// (`holdout = 0.2`) or one fold of a partition
     /// (`holdout = { fold = 1, folds = 5 }`, what `pedirl crossval` runs).
@@ -239,6 +246,10 @@ fn default_wall_margin() -> f64 {
 
 fn is_zero(n: &usize) -> bool {
     *n == 0
+}
+
+fn is_zero_metres(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// [`IrlConfig::lane_share`]'s default: the clearance sensed fully.
@@ -391,6 +402,7 @@ impl IrlConfig {
             lane_share: default_lane_share(),
             lane_sensing: LaneSensing::Scale,
             destination_neighbours: 0,
+            destination_beyond: 0.0,
             holdout: HoldOut::Share(0.2),
             adaptive_step: false,
             // gamma 0.97: a look-ahead of 1 / (1 - gamma) = 33 control steps
@@ -473,6 +485,7 @@ impl IrlConfig {
             lane_share: default_lane_share(),
             lane_sensing: LaneSensing::Scale,
             destination_neighbours: 0,
+            destination_beyond: 0.0,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
             walk_score_walls: false,
@@ -538,6 +551,15 @@ impl IrlConfig {
         if self.destination_neighbours > 0 && !self.pace {
             return bad(
                 "destination_neighbours needs pace = true: a walker's destination is drawn with their pace".into()
+            );
+        }
+        if !(self.destination_beyond.is_finite() && self.destination_beyond >= 0.0) {
+            return bad(format!("destination_beyond must be a distance >= 0 m, got {}", self.destination_beyond));
+        }
+        if self.destination_beyond != 0.0 && self.destination_neighbours == 0 {
+            return bad(
+                "destination_beyond needs destination_neighbours > 0: without destinations there is none to move"
+                    .into(),
             );
         }
         if !is_share(self.lane_share) {

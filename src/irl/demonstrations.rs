@@ -63,9 +63,23 @@ impl Demonstration {
     }
 
     /// Where the walk entered the goal (its first position there), if it
-    /// did: the walker's destination.
+    /// did.
     pub fn goal_entry(&self) -> Option<Point> {
         self.path.last().copied().filter(|_| self.reached_goal)
+    }
+
+    /// The walker's destination: where the walk entered the goal, moved on
+    /// `beyond` metres along its last step (the entry itself when the walk
+    /// has no step to go by); `None` if it did not reach the goal.
+    pub fn destination(&self, beyond: f64) -> Option<Point> {
+        let entry = self.goal_entry()?;
+        let last_step = self.path.iter().rev().nth(1).map(|&before| bearing(before, entry));
+        Some(match last_step {
+            Some((direction, length)) if length > 0.0 => {
+                [entry[0] + beyond * direction.cos(), entry[1] + beyond * direction.sin()]
+            }
+            _ => entry,
+        })
     }
 
     /// The walker's entry clearance and the clearance they keep (the
@@ -134,13 +148,14 @@ impl Demonstrations {
         self.demos.iter().filter_map(Demonstration::walk_lane).collect()
     }
 
-    /// The walks that reach the goal: their positions and where they
+    /// The walks that reach the goal: their positions and their
+    /// [`Demonstration::destination`]s `beyond` metres past where they
     /// entered it, for [`DestinationModel::fit`](crate::world::DestinationModel::fit).
-    pub fn destinations(&self) -> Vec<(Vec<Point>, Point)> {
+    pub fn destinations(&self, beyond: f64) -> Vec<(Vec<Point>, Point)> {
         self.demos
             .iter()
             .filter(|d| !d.visited.is_empty())
-            .filter_map(|d| Some((d.visited.iter().map(|a| a.position).collect(), d.goal_entry()?)))
+            .filter_map(|d| Some((d.visited.iter().map(|a| a.position).collect(), d.destination(beyond)?)))
             .collect()
     }
 
@@ -166,8 +181,8 @@ impl Demonstrations {
                 let clearance = pace.lane.as_ref().and_then(|_| demo.walk_lane()).map(|w| w.preferred);
                 let senses = pace.senses(walk_pace, clearance);
                 // With destinations, a walk that reached the goal heads for
-                // where it entered it.
-                let end = pace.destination.as_ref().and_then(|_| demo.goal_entry());
+                // its own, by the model's rule.
+                let end = pace.destination.as_ref().and_then(|model| demo.destination(model.beyond));
                 let states = match end {
                     Some(end) if demo.visited.len() == demo.states.len() => demo
                         .states
@@ -316,5 +331,22 @@ impl Demonstrations {
             }
         }
         best.map(|(n, _)| n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_destination_lies_past_the_goal_entry_along_the_last_step() {
+        let walk = |path: Vec<Point>, reached_goal| Demonstration { path, reached_goal, ..Demonstration::default() };
+        let entered = walk(vec![[0.0, 0.0], [3.0, 0.0], [3.0, 4.0]], true);
+        assert_eq!(entered.destination(0.0), Some([3.0, 4.0]));
+        let past = entered.destination(1.0).unwrap();
+        assert!((past[0] - 3.0).abs() < 1e-12 && (past[1] - 5.0).abs() < 1e-12, "{past:?}");
+        // No step to go by: the entry itself; no goal reached: none.
+        assert_eq!(walk(vec![[2.0, 1.0]], true).destination(1.0), Some([2.0, 1.0]));
+        assert_eq!(walk(vec![[0.0, 0.0], [3.0, 0.0]], false).destination(1.0), None);
     }
 }

@@ -52,7 +52,8 @@ impl IrlModel {
                 .then(|| LaneModel::fit(&demos.lanes()))
                 .flatten()
                 .map(|l| l.sharing(config.lane_share).sensed_as(config.lane_sensing));
-            let destination = DestinationModel::fit(&demos.destinations(), config.destination_neighbours);
+            let beyond = config.destination_beyond;
+            let destination = DestinationModel::fit(&demos.destinations(beyond), config.destination_neighbours, beyond);
             p.sensed_as(config.pace_sensing).sharing(config.pace_share).with_lane(lane).with_destination(destination)
         });
         let plain = demos;

@@ -386,12 +386,17 @@ pub(super) fn render(report: &Report<'_>) -> String {
             let _ = writeln!(s, "{}\n", lane_line(lane));
         }
         if let Some(destination) = &pace.destination {
+            let place = if destination.beyond == 0.0 {
+                "where it entered the goal".to_string()
+            } else {
+                format!("{} m past where it entered the goal (`irl.destination_beyond`)", destination.beyond)
+            };
             let _ = writeln!(
                 s,
                 "Walkers head for a destination of their own (`irl.destination_neighbours`, docs/irl.md \"Tried: a \
-                 destination per walker\"): each demonstration senses the goal line towards where it entered the goal; \
-                 a simulated walker towards the end of the walk of one of the {} of the {} demonstrated states nearest \
-                 to their start.\n",
+                 destination per walker\"): each demonstration senses the goal line towards {place}; a simulated \
+                 walker towards the end of the walk of one of the {} of the {} demonstrated states nearest to their \
+                 start.\n",
                 destination.neighbours,
                 destination.places.len()
             );

@@ -22,12 +22,17 @@ pub struct DestinationModel {
     /// How many of the nearest places a destination is drawn among
     /// (`irl.destination_neighbours`).
     pub neighbours: usize,
+    /// How far past where its walk entered the goal each end lies, metres
+    /// (`irl.destination_beyond`; absent in models saved before it).
+    #[serde(default)]
+    pub beyond: f64,
 }
 
 impl DestinationModel {
-    /// Fits the model to `walks` (each walk's positions and where it
-    /// entered the goal); `None` without a walk or with `neighbours` 0.
-    pub fn fit(walks: &[(Vec<Point>, Point)], neighbours: usize) -> Option<Self> {
+    /// Fits the model to `walks` (each walk's positions and its
+    /// destination, `beyond` metres past where it entered the goal); `None`
+    /// without a walk or with `neighbours` 0.
+    pub fn fit(walks: &[(Vec<Point>, Point)], neighbours: usize, beyond: f64) -> Option<Self> {
         let (mut places, mut ends) = (Vec::new(), Vec::new());
         for (positions, end) in walks {
             for p in positions {
@@ -35,7 +40,7 @@ impl DestinationModel {
                 ends.push(*end);
             }
         }
-        (!places.is_empty() && neighbours > 0).then_some(Self { places, ends, neighbours })
+        (!places.is_empty() && neighbours > 0).then_some(Self { places, ends, neighbours, beyond })
     }
 
     /// The destination of a walker starting at `position`: the end of the
@@ -60,6 +65,8 @@ impl DestinationModel {
         !self.places.is_empty()
             && self.places.len() == self.ends.len()
             && self.neighbours > 0
+            && self.beyond.is_finite()
+            && self.beyond >= 0.0
             && self.places.iter().chain(&self.ends).all(|p| p[0].is_finite() && p[1].is_finite())
     }
 }
@@ -75,14 +82,14 @@ mod tests {
             (vec![[0.0, 1.0], [1.0, 1.0]], [5.0, 1.0]),
             (vec![[0.0, 2.0], [1.0, 2.0]], [5.0, 2.0]),
         ];
-        let one = DestinationModel::fit(&walks, 1).unwrap();
+        let one = DestinationModel::fit(&walks, 1, 0.0).unwrap();
         assert_eq!(one.draw([0.2, 1.9], 0.99), [5.0, 2.0]);
         assert_eq!(one.draw([0.9, 0.1], 0.0), [5.0, 0.0]);
-        let three = DestinationModel::fit(&walks, 3).unwrap();
+        let three = DestinationModel::fit(&walks, 3, 0.0).unwrap();
         // The three nearest places of [0.5, 0.1]: two of the first walk, one of the second.
         let drawn: Vec<Point> = [0.0, 0.5, 0.9].iter().map(|&u| three.draw([0.5, 0.1], u)).collect();
         assert_eq!(drawn, vec![[5.0, 0.0], [5.0, 0.0], [5.0, 1.0]]);
-        assert!(DestinationModel::fit(&walks, 0).is_none());
-        assert!(DestinationModel::fit(&[], 3).is_none());
+        assert!(DestinationModel::fit(&walks, 0, 0.0).is_none());
+        assert!(DestinationModel::fit(&[], 3, 0.0).is_none());
     }
 }

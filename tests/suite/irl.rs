@@ -278,6 +278,20 @@ fn destinations_are_where_the_walks_entered_the_goal_and_drawn_from_the_walks_ne
             assert!((f64::from(state.goal_distance()) - rest).abs() < 1e-4, "{state:?} {rest}");
         }
     }
+    // With `destination_beyond` the destination lies that far on along
+    // the walk's last step: straight ahead still, and further.
+    let beyond = IrlModel::fit(&demos, 0, &IrlConfig { destination_beyond: 0.5, ..config.clone() }).expect("fits");
+    let pace_beyond = beyond.pace.clone().expect("paces");
+    assert_eq!(pace_beyond.destination.as_ref().map(|d| d.beyond), Some(0.5));
+    let sensed_beyond = demos.sensed_by(Some(&pace_beyond));
+    for (plain, sensed) in demos.demos.iter().zip(&sensed_beyond.demos) {
+        let end = *plain.path.last().unwrap();
+        for (agent, state) in plain.visited.iter().zip(&sensed.states) {
+            let rest = (end[0] - agent.position[0]).hypot(end[1] - agent.position[1]) + 0.5;
+            assert!(f64::from(state.goal_angle()).abs() < 1e-3, "{state:?}");
+            assert!((f64::from(state.goal_distance()) - rest).abs() < 1e-3, "{state:?} {rest}");
+        }
+    }
     // The walks start 6 cm apart and head for the goal's centre from
     // different sides, so their ends differ: each walker of one start
     // heads for the end of one of the two walks that passed nearest.
@@ -302,8 +316,12 @@ fn destinations_are_where_the_walks_entered_the_goal_and_drawn_from_the_walks_ne
     let central = IrlModel::fit(&demos, 0, &IrlConfig { destination_neighbours: 0, ..config.clone() }).expect("fits");
     assert_eq!(central.pace.as_ref().and_then(|p| p.destination.as_ref()), None);
     assert_ne!(central.f_demo, model.f_demo);
-    let bad = IrlConfig { pace: false, destination_neighbours: 2, ..config };
+    let bad = IrlConfig { pace: false, destination_neighbours: 2, ..config.clone() };
     assert!(bad.validate().unwrap_err().to_string().contains("destination_neighbours needs pace"));
+    let bad = IrlConfig { destination_neighbours: 0, destination_beyond: 1.0, ..config.clone() };
+    assert!(bad.validate().unwrap_err().to_string().contains("destination_beyond needs destination_neighbours"));
+    let bad = IrlConfig { destination_beyond: -1.0, ..config };
+    assert!(bad.validate().unwrap_err().to_string().contains("destination_beyond must be a distance"));
 }
 
 #[test]

@@ -451,7 +451,8 @@ fn a_study_with_destinations_keeps_them_in_its_policy_report_and_rollouts() {
     pedirl()
         .arg("run")
         .args(TINY_STUDY)
-        .args(["--set", "irl.pace=true", "--set", "irl.destination_neighbours=3", "--out"])
+        .args(["--set", "irl.pace=true", "--set", "irl.destination_neighbours=3"])
+        .args(["--set", "irl.destination_beyond=0.5", "--out"])
         .arg(&out)
         .assert()
         .success();
@@ -459,10 +460,12 @@ fn a_study_with_destinations_keeps_them_in_its_policy_report_and_rollouts() {
     let mut policy = read_policy(&policy_file);
     let destination = &policy["pace"]["destination"];
     assert_eq!(destination["neighbours"].as_u64(), Some(3), "{policy}");
+    assert_eq!(destination["beyond"].as_f64(), Some(0.5), "{policy}");
     let places = destination["places"].as_array().map_or(0, Vec::len);
     assert!(places > 10 && destination["ends"].as_array().map(Vec::len) == Some(places), "{destination}");
     let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
     assert!(report.contains("Walkers head for a destination of their own"), "{report}");
+    assert!(report.contains("0.5 m past where it entered the goal"), "{report}");
     assert!(report.contains("shape energy distance"), "{report}");
     let rollouts = |name: &str| {
         let file = dir.path().join(name);
