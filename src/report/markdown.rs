@@ -181,6 +181,14 @@ pub(super) fn render(report: &Report<'_>) -> String {
                     percent(h.success_irl),
                     percent(h.success_baseline)
                 )
+            } else if f.best_is_iteration_0 {
+                format!(
+                    "**No**: the best iteration is iteration 0 (theta = 0), before any step towards the \
+                     demonstrations; treat the numbers below as those of a policy that did not learn from them. It \
+                     reaches the goal in {} of fresh rollouts (the baseline {}).",
+                    percent(h.success_irl),
+                    percent(h.success_baseline)
+                )
             } else {
                 format!(
                     "**No**: the learned policy does not explain the held-out demonstrations' actions better than \

@@ -140,13 +140,14 @@ impl CrossValidationSummary {
     /// Whether IRL learned, on the pooled likelihoods: the calibrated one
     /// (or the acting one, when not calibrated) beats uniform choice, the
     /// baseline and iteration 0, as [`Fidelity::irl_learned`] asks of one
-    /// split.
+    /// split, and no fold's best iteration is iteration 0 itself.
     pub fn irl_learned(&self) -> bool {
-        self.irl_calibrated.or(self.irl).is_some_and(|irl| {
-            irl > self.uniform
-                && self.baseline.is_none_or(|b| irl > b)
-                && self.irl_iteration_0.is_none_or(|first| irl > first)
-        })
+        !self.per_fold.iter().any(|f| f.fidelity.best_is_iteration_0)
+            && self.irl_calibrated.or(self.irl).is_some_and(|irl| {
+                irl > self.uniform
+                    && self.baseline.is_none_or(|b| irl > b)
+                    && self.irl_iteration_0.is_none_or(|first| irl > first)
+            })
     }
 
     /// Folds whose own verdict is "learned".

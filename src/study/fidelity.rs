@@ -33,16 +33,22 @@ pub struct Fidelity {
     pub irl_iteration_0: Option<f64>,
     /// The baseline's Q-function at its best temperature on the same data.
     pub baseline: Option<LogLikelihood>,
+    /// Whether the best iteration is iteration 0 itself (theta = 0), which
+    /// learned nothing from the demonstrations whatever its likelihood:
+    /// calibrated, it may beat its own value at the acting temperature.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub best_is_iteration_0: bool,
 }
 
 impl Fidelity {
-    /// The likelihoods of `irl` (at `temperature`, and calibrated on
-    /// `fitted`) and `baseline` on `held_out`; `iteration_0` is the first
-    /// iteration's recorded value.
+    /// The likelihoods of `irl` (the Q-function of iteration
+    /// `best_iteration`, at `temperature`, and calibrated on `fitted`) and
+    /// `baseline` on `held_out`; `iteration_0` is the first iteration's
+    /// recorded value.
     pub fn measure(
         fitted: &Demonstrations,
         held_out: &Demonstrations,
-        (irl, temperature): (&QFunction, f64),
+        (irl, temperature, best_iteration): (&QFunction, f64, u32),
         baseline: &QFunction,
         baseline_held_out: &Demonstrations,
         iteration_0: Option<f64>,
@@ -57,6 +63,7 @@ impl Fidelity {
             irl_calibrated,
             irl_iteration_0: iteration_0,
             baseline: best_log_likelihood(baseline, baseline_held_out),
+            best_is_iteration_0: best_iteration == 0,
         }
     }
 
@@ -64,13 +71,14 @@ impl Fidelity {
     /// the held-out demonstrations
     /// better than uniform choice, better than the baseline does, and
     /// better than the first iteration's policy (theta = 0: a best iteration
-    /// 0 learned nothing from the demonstrations).
+    /// 0 learned nothing from the demonstrations, and is never "learned").
     pub fn irl_learned(&self) -> bool {
-        self.irl_calibrated.or(self.irl).is_some_and(|irl| {
-            irl.per_step > self.uniform
-                && self.baseline.is_none_or(|b| irl.per_step > b.per_step)
-                && self.irl_iteration_0.is_none_or(|first| irl.per_step > first)
-        })
+        !self.best_is_iteration_0
+            && self.irl_calibrated.or(self.irl).is_some_and(|irl| {
+                irl.per_step > self.uniform
+                    && self.baseline.is_none_or(|b| irl.per_step > b.per_step)
+                    && self.irl_iteration_0.is_none_or(|first| irl.per_step > first)
+            })
     }
 }
 
@@ -91,6 +99,7 @@ mod tests {
             irl_calibrated: None,
             irl_iteration_0: Some(iteration_0),
             baseline: ll(baseline),
+            best_is_iteration_0: false,
         }
     }
 
@@ -108,5 +117,10 @@ mod tests {
         assert!(sharp.irl_learned(), "ranks the held-out actions well once calibrated");
         let wrong = Fidelity { irl_calibrated: ll(-4.6), ..fidelity(-2.0, -4.3, -4.0) };
         assert!(!wrong.irl_learned(), "calibrated, it explains them worse than uniform");
+        // Calibrated, iteration 0 beats its own value at the acting
+        // temperature; it still learned nothing from the demonstrations.
+        let first = Fidelity { irl_calibrated: ll(-4.30), best_is_iteration_0: true, ..fidelity(-4.39, -4.39, -4.39) };
+        assert!(!first.irl_learned());
+        assert!(Fidelity { best_is_iteration_0: false, ..first }.irl_learned());
     }
 }

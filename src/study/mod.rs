@@ -455,7 +455,7 @@ impl Study {
         let pace = learned.settings.pace.as_ref();
         let fidelity = (!held_out.is_empty()).then(|| {
             let (sensed_fitted, sensed_held_out) = (fitted.sensed_by(pace), held_out.sensed_by(pace));
-            let irl = (&learned.q, temperature);
+            let irl = (&learned.q, temperature, learned.settings.iteration);
             Fidelity::measure(&sensed_fitted, &sensed_held_out, irl, &baseline_q, &held_out, iteration_0)
         });
         let irl_best = record_rollouts(

@@ -521,3 +521,20 @@ fn pace_dimension_study(sensing: &str) {
     assert!(err.contains("q.bin") && err.contains("tile coding"), "{err}");
     assert!(!dir.path().join("plain.mcap").exists(), "nothing written for a refused policy");
 }
+
+/// A study whose best iteration is iteration 0 (here the only one: theta
+/// = 0, before any step towards the demonstrations) learned nothing from
+/// them, whatever its likelihood calibrated: the verdict says so.
+#[test]
+fn a_best_iteration_0_is_reported_as_not_learned() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let mut args = TINY_STUDY;
+    args[1] = "1";
+    pedirl().arg("run").args(args).arg("--out").arg(&out).assert().success();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["fidelity"]["best_is_iteration_0"].as_bool(), Some(true), "{summary}");
+    let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    assert!(report.contains("**No**: the best iteration is iteration 0 (theta = 0)"), "{report}");
+}

@@ -292,6 +292,12 @@ fn the_recordings_sweep_of_the_docs_plans() {
     assert!(stdout.contains("planned 30 tasks (3 tasks x 1 setting x 10 seeds)"), "{stdout}");
     let stdout = plan("opposite-flows-full.toml", "opposite-full");
     assert!(stdout.contains("planned 3 tasks (3 tasks x 1 setting x 1 seed)"), "{stdout}");
+    for (file, name) in [("destination-own.toml", "own"), ("untrained.toml", "untrained")] {
+        let stdout = plan(file, name);
+        assert!(stdout.contains("planned 24 tasks (8 tasks x 1 setting x 3 seeds)"), "{file}: {stdout}");
+    }
+    let stdout = plan("destination-beyond.toml", "beyond");
+    assert!(stdout.contains("planned 48 tasks (8 tasks x 2 settings x 3 seeds)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
