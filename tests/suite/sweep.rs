@@ -298,6 +298,8 @@ fn the_recordings_sweep_of_the_docs_plans() {
     }
     let stdout = plan("destination-beyond.toml", "beyond");
     assert!(stdout.contains("planned 48 tasks (8 tasks x 2 settings x 3 seeds)"), "{stdout}");
+    let stdout = plan("destination-beyond-seeds-3-4.toml", "beyond-3-4");
+    assert!(stdout.contains("planned 16 tasks (8 tasks x 1 setting x 2 seeds)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
