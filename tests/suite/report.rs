@@ -39,6 +39,13 @@ fn read_policy(file: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap()
 }
 
+/// `pedirl run` of the tiny study into `out`, with each of `settings`
+/// (`KEY=VALUE`) as a `--set`; it must succeed.
+fn run_tiny_study(out: &Path, settings: &[&str]) {
+    let sets = settings.iter().flat_map(|setting| ["--set", setting]);
+    pedirl().arg("run").args(TINY_STUDY).args(sets).arg("--out").arg(out).assert().success();
+}
+
 /// Rollouts of the final comparison in the tiny study.
 const COMPARE_ROLLOUTS: usize = 6;
 
@@ -340,7 +347,7 @@ fn report_on_a_missing_or_garbage_directory_names_the_file() {
 fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
-    pedirl().arg("run").args(TINY_STUDY).args(["--set", "irl.pace=true", "--out"]).arg(&out).assert().success();
+    run_tiny_study(&out, &["irl.pace=true"]);
     let policy = read_policy(&out.join("best/policy.json"));
     let pace = &policy["pace"];
     let (reference, lo, hi) =
@@ -375,13 +382,7 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
 fn a_study_with_a_pace_share_keeps_and_applies_it() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
-    pedirl()
-        .arg("run")
-        .args(TINY_STUDY)
-        .args(["--set", "irl.pace=true", "--set", "irl.pace_share=0.5", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
+    run_tiny_study(&out, &["irl.pace=true", "irl.pace_share=0.5"]);
     let policy_file = out.join("best/policy.json");
     let mut policy = read_policy(&policy_file);
     assert_eq!(policy["pace"]["share"].as_f64(), Some(0.5), "{policy}");
@@ -417,13 +418,7 @@ fn a_study_with_lanes_keeps_them_in_its_policy_report_and_rollouts() {
     for (name, sensing) in [("scale", "scale"), ("offset", "offset")] {
         let out = dir.path().join(name);
         let sensing_key = format!("irl.lane_sensing=\"{sensing}\"");
-        pedirl()
-            .arg("run")
-            .args(TINY_STUDY)
-            .args(["--set", "irl.pace=true", "--set", "irl.lane=true", "--set", &sensing_key, "--out"])
-            .arg(&out)
-            .assert()
-            .success();
+        run_tiny_study(&out, &["irl.pace=true", "irl.lane=true", &sensing_key]);
         let policy_file = out.join("best/policy.json");
         let mut policy = read_policy(&policy_file);
         assert!(policy["pace"]["lane"]["line"]["reference"].as_f64().is_some_and(|c| c > 0.0), "{policy}");
@@ -448,14 +443,7 @@ fn a_study_with_lanes_keeps_them_in_its_policy_report_and_rollouts() {
 fn a_study_with_destinations_keeps_them_in_its_policy_report_and_rollouts() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
-    pedirl()
-        .arg("run")
-        .args(TINY_STUDY)
-        .args(["--set", "irl.pace=true", "--set", "irl.destination_neighbours=3"])
-        .args(["--set", "irl.destination_beyond=0.5", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
+    run_tiny_study(&out, &["irl.pace=true", "irl.destination_neighbours=3", "irl.destination_beyond=0.5"]);
     let policy_file = out.join("best/policy.json");
     let mut policy = read_policy(&policy_file);
     let destination = &policy["pace"]["destination"];
@@ -495,13 +483,7 @@ fn pace_dimension_study(sensing: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("study");
     let setting = format!("irl.pace_sensing={sensing}");
-    pedirl()
-        .arg("run")
-        .args(TINY_STUDY)
-        .args(["--set", "irl.pace=true", "--set", &setting, "--out"])
-        .arg(&out)
-        .assert()
-        .success();
+    run_tiny_study(&out, &["irl.pace=true", &setting]);
     let policy = read_policy(&out.join("best/policy.json"));
     assert_eq!(policy["pace"]["sensing"], serde_json::Value::String(sensing.into()), "{policy}");
     let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
