@@ -7,8 +7,9 @@
 #   docs/recordings.sh NAME jupedsim
 #   docs/recordings.sh list
 #
-# NAME is one of the seven recordings below, or one of the three opposite
-# flows of the bi-directional ones (bo-050-opp, bo-075-opp, boa-opp); the flags after it go to
+# NAME is one of the seven recordings below, or one of the opposite flows
+# of the three bi-directional ones (bo-050-opp, bo-075-opp, boa-opp) and of
+# the ETH scene (eth-univ-out); the flags after it go to
 # `pedirl run` (e.g. --full, --seed 1), or with `crossval` to
 # `pedirl crossval` (k-fold cross-validation, e.g. --folds 5). With
 # `jupedsim` (HERMES recordings only) it runs JuPedSim's
@@ -47,6 +48,7 @@ eth-univ eth $ETH/obsmat.txt eth-univ
 bo-050-opp juelich $HERMES/bo-360-050-050.txt hermes-bo-opposite
 bo-075-opp juelich $HERMES/bo-360-075-075.txt hermes-bo-075-opposite
 boa-opp juelich $HERMES/boa-300-050-070.txt hermes-boa-opposite
+eth-univ-out eth $ETH/obsmat.txt eth-univ-out
 EOF
 }
 

@@ -220,6 +220,20 @@ pub struct IrlConfig {
     /// serde default, as before) takes the exact maximum.
     #[serde(default)]
     pub walk_score_tolerance: f64,
+    /// Widens `walk_score_tolerance` to the sampling noise of what the walk
+    /// score compares with: the relative standard error of the held-out
+    /// demonstrations' mean path length
+    /// ([`mean_path_length_relative_error`](super::Demonstrations::mean_path_length_relative_error)),
+    /// when it is larger. Walks of one length (a corridor) keep the
+    /// tolerance; walks of many lengths (an open scene, where 16 held-out
+    /// walks give their mean length to within 1.7%) no longer let a
+    /// barely trained iteration win by a length agreement that the choice
+    /// of held-out walks decides. Off by default (the serde default, and
+    /// not written when off): tried over the runs whose tolerance it widens
+    /// and left off (docs/irl.md, "Tried: the tolerance at the held-out
+    /// walks' noise").
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub walk_score_noise_tolerance: bool,
     /// What decides between walk scores within `walk_score_tolerance`:
     /// the held-out log-likelihood (the serde default, as before) or the
     /// rollouts' path shape against the held-out demonstrations
@@ -431,6 +445,10 @@ impl IrlConfig {
             walk_score_walls: true,
             walk_score_speed: false,
             walk_score_tolerance: 0.01,
+            // Not widened to the held-out walks' noise: it mends one run
+            // and breaks two (docs/irl.md, "Tried: the tolerance at the
+            // held-out walks' noise").
+            walk_score_noise_tolerance: false,
             // Near ties go to the path shape against the held-out
             // demonstrations: the likeliest of the near ties walked no
             // closer to the people's paths than the others
@@ -491,6 +509,7 @@ impl IrlConfig {
             walk_score_walls: false,
             walk_score_speed: false,
             walk_score_tolerance: 0.0,
+            walk_score_noise_tolerance: false,
             walk_score_tie_break: TieBreak::Likelihood,
             revisit_stuck: 0.0,
             soft_q: SoftQConfig {
@@ -732,6 +751,20 @@ mod tests {
             let message = config.validate().unwrap_err().to_string();
             assert!(message.contains("walk_score_tolerance"), "{message}");
         }
+    }
+
+    #[test]
+    fn the_noise_tolerance_is_off_and_unwritten_by_default_and_round_trips_when_on() {
+        for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
+            assert!(!config.walk_score_noise_tolerance);
+            // Off, run files are written as before it existed.
+            let json = serde_json::to_value(&config).unwrap();
+            assert!(json.get("walk_score_noise_tolerance").is_none(), "{json}");
+        }
+        let on = IrlConfig { walk_score_noise_tolerance: true, ..IrlConfig::fast() };
+        let json = serde_json::to_value(&on).unwrap();
+        assert_eq!(json["walk_score_noise_tolerance"], serde_json::json!(true));
+        assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), on);
     }
 
     #[test]

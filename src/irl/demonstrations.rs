@@ -272,6 +272,19 @@ impl Demonstrations {
         (!lengths.is_empty()).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
     }
 
+    /// The standard error of [`Self::mean_path_length`] relative to it: the
+    /// sample standard deviation of the lengths over their mean and the
+    /// square root of their number (`None` with fewer than two lengths).
+    /// How far a rollouts' mean length may lie from the demonstrations'
+    /// by the choice of demonstrations alone.
+    pub fn mean_path_length_relative_error(&self) -> Option<f64> {
+        let lengths: Vec<f64> = self.demos.iter().filter(|d| d.reached_goal).filter_map(|d| d.path_length).collect();
+        let n = lengths.len() as f64;
+        let mean = lengths.iter().sum::<f64>() / n;
+        let variance = lengths.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (lengths.len() >= 2 && mean > 0.0).then(|| variance.sqrt() / mean / n.sqrt())
+    }
+
     /// The paths of the demonstrations that reach the goal, resampled to
     /// `points` points, as references for [`NearestShape::mean_nearest`];
     /// `None` when no such path is known.
@@ -348,5 +361,26 @@ mod tests {
         // No step to go by: the entry itself; no goal reached: none.
         assert_eq!(walk(vec![[2.0, 1.0]], true).destination(1.0), Some([2.0, 1.0]));
         assert_eq!(walk(vec![[0.0, 0.0], [3.0, 0.0]], false).destination(1.0), None);
+    }
+
+    #[test]
+    fn the_relative_error_of_the_mean_length_is_the_spread_over_the_mean_and_root_n() {
+        let walks = |lengths: &[(f64, bool)]| Demonstrations {
+            demos: lengths
+                .iter()
+                .map(|&(l, reached_goal)| Demonstration {
+                    path_length: Some(l),
+                    reached_goal,
+                    ..Demonstration::default()
+                })
+                .collect(),
+        };
+        // Lengths 9, 10 and 11 (sd 1, mean 10), and one that missed the goal.
+        let error =
+            walks(&[(9.0, true), (10.0, true), (11.0, true), (30.0, false)]).mean_path_length_relative_error().unwrap();
+        assert!((error - 0.1 / 3f64.sqrt()).abs() < 1e-12, "{error}");
+        assert_eq!(walks(&[(10.0, true), (10.0, true)]).mean_path_length_relative_error(), Some(0.0));
+        assert_eq!(walks(&[(10.0, true), (12.0, false)]).mean_path_length_relative_error(), None, "one length");
+        assert_eq!(walks(&[]).mean_path_length_relative_error(), None);
     }
 }

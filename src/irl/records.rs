@@ -141,9 +141,13 @@ pub struct PickRule {
 }
 
 impl PickRule {
-    /// The rule of `config` (`walk_score_tolerance`, `walk_score_tie_break`).
-    pub fn of(config: &IrlConfig) -> Self {
-        Self { tolerance: config.walk_score_tolerance, tie_break: config.walk_score_tie_break }
+    /// The rule of `config` (`walk_score_tolerance`, `walk_score_tie_break`)
+    /// for a run whose held-out demonstrations' mean path length has the
+    /// relative standard error `length_error`: with
+    /// `walk_score_noise_tolerance`, the tolerance is at least that.
+    pub fn of(config: &IrlConfig, length_error: Option<f64>) -> Self {
+        let noise = if config.walk_score_noise_tolerance { length_error.unwrap_or(0.0) } else { 0.0 };
+        Self { tolerance: config.walk_score_tolerance.max(noise), tie_break: config.walk_score_tie_break }
     }
 
     /// How much `tie_break` prefers an iteration, higher is better; an
@@ -229,6 +233,11 @@ pub struct IrlSummary {
     pub route_share_last_10: f64,
     /// Mean success rate over the last 10 (or fewer) iterations.
     pub success_rate_last_10: f64,
+    /// Walk scores this close tied when the best iteration was picked
+    /// ([`PickRule::of`]); absent without a hold-out and in summaries
+    /// written before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pick_tolerance: Option<f64>,
     /// Demonstrated route.
     pub demonstrated_route: Option<String>,
     /// Demonstrations and their states.
@@ -245,6 +254,18 @@ pub struct IrlSummary {
     pub seconds_per_iteration: f64,
     /// Settings.
     pub config: IrlConfig,
+}
+
+impl IrlSummary {
+    /// The rule the run picked its best iteration by: its settings' tie
+    /// break and the tolerance it recorded (its settings' without a
+    /// record).
+    pub fn pick_rule(&self) -> PickRule {
+        PickRule {
+            tolerance: self.pick_tolerance.unwrap_or(self.config.walk_score_tolerance),
+            tie_break: self.config.walk_score_tie_break,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -327,6 +348,26 @@ mod tests {
             1,
             "route shares know no tolerance"
         );
+    }
+
+    #[test]
+    fn the_noise_of_the_held_out_mean_length_widens_the_tolerance() {
+        let shaped = |iteration, walk, shape| IterationRecord {
+            holdout_procrustes: Some(shape),
+            ..record(iteration, Some(walk), 1.0, Some(-9.0))
+        };
+        // The ETH scene's other flow, seed 0: an early iteration agrees in
+        // length by chance, later ones walk closer in shape 2% off the
+        // held-out walks' mean length.
+        let records = [shaped(4, 0.988, 4.3e-3), shaped(12, 0.9968, 1.5e-2), shaped(21, 0.9862, 3.2e-3)];
+        let config = IrlConfig { walk_score_noise_tolerance: true, ..IrlConfig::fast() };
+        assert_eq!(PickRule::of(&config, Some(0.004)).tolerance, 0.01, "the noise below the tolerance keeps it");
+        assert_eq!(PickRule::of(&config, None).tolerance, 0.01);
+        let noisy = PickRule::of(&config, Some(0.0118));
+        assert_eq!(noisy.tolerance, 0.0118);
+        assert_eq!(BestIteration::select(&records, PickRule::of(&config, Some(0.004))).unwrap().iteration, 4);
+        assert_eq!(BestIteration::select(&records, noisy).unwrap().iteration, 21);
+        assert_eq!(PickRule::of(&IrlConfig::fast(), Some(0.0118)).tolerance, 0.01, "off, the noise is not counted");
     }
 
     #[test]

@@ -362,6 +362,7 @@ pub fn run_irl_locked(
     let world = EpisodeWorld::new(scenario, config.episode_start, &fitted).with_pace(pace);
     // Resampled as the comparison resamples paths.
     let held_out_shape = held_out.shape_reference(DEFAULT_POINTS);
+    let pick = PickRule::of(config, held_out.mean_path_length_relative_error());
     // Speeds over the comparison's window, the paths one position per step.
     let held_out_speeds = held_out.speed_reference(scenario.simulation.dt, DEFAULT_SPEED_WINDOW);
     // Only the forward learner starts exploring; f_pi's rollouts start as
@@ -390,7 +391,7 @@ pub fn run_irl_locked(
         if config.revisit_stuck > 0.0 {
             state.stuck.extend(stuck);
         }
-        if state.best.as_ref().is_none_or(|b| b.better(&record, &state.records, PickRule::of(config))) {
+        if state.best.as_ref().is_none_or(|b| b.better(&record, &state.records, pick)) {
             save_best(&files, &state.model, params, &record, &learned)?;
             state.best = Some(BestIteration::of(&record));
         }
@@ -416,6 +417,7 @@ pub fn run_irl_locked(
         best,
         route_share_last_10: mean(&|r| r.route_share),
         success_rate_last_10: mean(&|r| r.success_rate),
+        pick_tolerance: held_out.mean_path_length().map(|_| pick.tolerance),
         demonstrated_route: state.model.demonstrated_route.clone(),
         demonstrations: state.model.demonstrations,
         demonstration_states: state.model.demonstration_states,

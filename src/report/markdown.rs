@@ -121,17 +121,24 @@ pub(super) fn render(report: &Report<'_>) -> String {
         let irl = r.irl_config;
         let walls = if irl.walk_score_walls { " times the share of their steps clear of walls" } else { "" };
         let speeds = if irl.walk_score_speed { " times one minus the KS statistic of their speeds" } else { "" };
-        let ties = if irl.walk_score_tolerance > 0.0 {
+        let tolerance = r.pick_tolerance.unwrap_or(irl.walk_score_tolerance);
+        let ties = if tolerance > 0.0 {
             let breaker = match irl.walk_score_tie_break {
                 TieBreak::Likelihood => "the held-out log-likelihood",
                 TieBreak::PathShape => {
                     "the rollouts' path shape (mean Procrustes distance to the nearest held-out demonstration)"
                 }
             };
-            format!(
-                "; walk scores within {} of the highest count as a tie, which {breaker} breaks",
-                irl.walk_score_tolerance
-            )
+            let within = if tolerance > irl.walk_score_tolerance {
+                format!(
+                    "{tolerance:.4} (the relative standard error of the held-out demonstrations' mean path length, \
+                     larger than `walk_score_tolerance` = {})",
+                    irl.walk_score_tolerance
+                )
+            } else {
+                tolerance.to_string()
+            };
+            format!("; walk scores within {within} of the highest count as a tie, which {breaker} breaks")
         } else {
             String::new()
         };

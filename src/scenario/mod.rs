@@ -37,7 +37,7 @@ pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../assets/maze.toml");
 
 /// The scenarios shipped in `assets/`, embedded by file stem, so that
 /// `--scenario NAME` works from any directory.
-pub const SHIPPED_SCENARIOS: [(&str, &str); 11] = [
+pub const SHIPPED_SCENARIOS: [(&str, &str); 12] = [
     ("maze", DEFAULT_SCENARIO_TOML),
     ("hermes-uo", include_str!("../../assets/hermes-uo.toml")),
     ("hermes-uo-060", include_str!("../../assets/hermes-uo-060.toml")),
@@ -49,6 +49,7 @@ pub const SHIPPED_SCENARIOS: [(&str, &str); 11] = [
     ("hermes-bo-075-opposite", include_str!("../../assets/hermes-bo-075-opposite.toml")),
     ("hermes-boa-opposite", include_str!("../../assets/hermes-boa-opposite.toml")),
     ("eth-univ", include_str!("../../assets/eth-univ.toml")),
+    ("eth-univ-out", include_str!("../../assets/eth-univ-out.toml")),
 ];
 
 /// Name used in messages for the embedded default scenario.

@@ -57,6 +57,9 @@ pub struct StudyResults<'a> {
     pub reward: &'a LearnedReward,
     /// The IRL settings the run used (how its best iteration was picked).
     pub irl_config: &'a IrlConfig,
+    /// Walk scores this close tied when the best iteration was picked
+    /// (`None` without a hold-out, or from a run before it was recorded).
+    pub pick_tolerance: Option<f64>,
 }
 
 /// The numbers a study is summed up by.

@@ -671,6 +671,7 @@ impl StudyRun {
             records: &self.records,
             reward: &self.reward,
             irl_config: &self.summary.irl.config,
+            pick_tolerance: self.summary.irl.pick_tolerance,
         }
     }
 }

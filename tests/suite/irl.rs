@@ -677,7 +677,11 @@ fn irl_with_the_path_shape_tie_break_picks_by_the_held_out_shape_and_resumes_bit
         assert!(shape.is_none_or(|d| (0.0..=1.0).contains(&d)), "iteration {}: {shape:?}", r.iteration);
     }
     assert!(records.iter().any(|r| r.holdout_procrustes.is_some()), "some iteration arrives");
-    assert_eq!(BestIteration::select(&records, PickRule::of(&config)), Some(summary.best));
+    // The tolerance is recorded where walk scores pick.
+    assert_eq!(summary.pick_tolerance.is_some(), records.iter().any(|r| r.holdout_walk_score.is_some()));
+    let rule = PickRule::of(&config, held_out.mean_path_length_relative_error());
+    assert_eq!(summary.pick_rule(), rule);
+    assert_eq!(BestIteration::select(&records, rule), Some(summary.best));
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 
@@ -715,7 +719,11 @@ fn irl_with_speeds_in_the_walk_score_scales_it_by_the_held_out_speed_agreement()
         assert_eq!(s.holdout_walk_score, expected, "iteration {}", s.iteration);
     }
     assert!(scaled.iter().any(|r| r.holdout_speed_ks.is_some_and(|ks| ks > 0.0)), "speeds differ somewhere");
-    assert_eq!(BestIteration::select(&scaled, PickRule::of(&config)), Some(summary.best));
+    // The tolerance is recorded where walk scores pick.
+    assert_eq!(summary.pick_tolerance.is_some(), scaled.iter().any(|r| r.holdout_walk_score.is_some()));
+    let rule = PickRule::of(&config, held_out.mean_path_length_relative_error());
+    assert_eq!(summary.pick_rule(), rule);
+    assert_eq!(BestIteration::select(&scaled, rule), Some(summary.best));
 }
 
 /// Runs IRL into a fresh directory and reads back its iteration records.

@@ -1,6 +1,6 @@
 //! The scenarios of the further real recordings (issue 13): four HERMES
 //! runs and the ETH univ scene, and the opposite flows of the three
-//! bi-directional HERMES runs. For each, the checks `replay.rs` makes of
+//! bi-directional HERMES runs and of the ETH scene. For each, the checks `replay.rs` makes of
 //! the first two HERMES scenarios: the scenario validates, the import and
 //! the scenario's `[demo_selection]` keep the expected walks, no recorded
 //! position lies inside a wall, no selected walk penetrates a wall by more
@@ -117,6 +117,15 @@ const RECORDINGS: &[Recording] = &[
         pedestrians: 360,
         selected: 144,
         route: ("to_entrance", 0.95),
+    },
+    // Its other main flow, out of the entrance and across the open
+    // left-hand side (added after the defaults were chosen).
+    Recording {
+        scenario: "assets/eth-univ-out.toml",
+        source: Source::Eth("obsmat.txt"),
+        pedestrians: 360,
+        selected: 81,
+        route: ("out_of_scene", 0.95),
     },
 ];
 

@@ -5,16 +5,23 @@
 
 use std::path::{Path, PathBuf};
 
-use pedirl::irl::{BestIteration, PickRule};
-use pedirl::study::{OpenOptions, Protocol, Study, StudyConfig, StudyRun, StudySummary};
+use pedirl::irl::{BestIteration, IrlConfig};
+use pedirl::study::{OpenOptions, Protocol, ReplayedDemonstrations, Study, StudyConfig, StudyRun, StudySummary};
 
 /// A study small enough for a test on `scenario` (None: the default maze)
 /// with the shipped maze demonstrations.
 fn tiny(scenario: Option<&Path>) -> StudyConfig {
-    let file =
-        "seed = 4\ncompare_rollouts = 5\n[irl]\niterations = 2\nfirst_episodes = 120\nepisodes = 40\nrollouts = 4\n\
-         [irl.prototypes]\ncount = 10\n[baseline.training]\nepisodes = 150\n";
-    let mut config = StudyConfig::layered(Some(Protocol::Fast), Some((file, "tiny.toml")), toml::Table::new()).unwrap();
+    tiny_with_seed(scenario, 4)
+}
+
+/// [`tiny`] with another seed.
+fn tiny_with_seed(scenario: Option<&Path>, seed: u64) -> StudyConfig {
+    let file = format!(
+        "seed = {seed}\ncompare_rollouts = 5\n[irl]\niterations = 2\nfirst_episodes = 120\nepisodes = 40\nrollouts = 4\n\
+         [irl.prototypes]\ncount = 10\n[baseline.training]\nepisodes = 150\n"
+    );
+    let mut config =
+        StudyConfig::layered(Some(Protocol::Fast), Some((&file, "tiny.toml")), toml::Table::new()).unwrap();
     config.scenario = scenario.map(Path::to_path_buf);
     config.demos = Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap"));
     config
@@ -58,7 +65,7 @@ fn a_study_runs_writes_its_summary_and_opens_again() {
     assert_eq!(policy.settings.iteration, summary.irl.best.iteration);
     // The run kept the iteration the documented rule picks from its
     // records, and the report and `compare` read that one back.
-    assert_eq!(BestIteration::select(&run.records, PickRule::of(&config.irl)), Some(summary.irl.best.clone()));
+    assert_eq!(BestIteration::select(&run.records, summary.irl.pick_rule()), Some(summary.irl.best.clone()));
     assert_eq!(run.reward.iteration, summary.irl.best.iteration);
     run.baseline_q().unwrap();
     let real = run.real().unwrap();
@@ -127,4 +134,32 @@ fn a_folder_holding_another_seeds_baseline_is_refused() {
     let err = Study::new(other_budget, false).unwrap().run(&out, false, &mut |_| {}).unwrap_err().to_string();
     assert!(err.contains("150 episodes, asked for 160"), "{err}");
     assert_eq!(std::fs::read(out.join("baseline/q.bin")).unwrap(), q_before, "the baseline is untouched");
+}
+
+/// With `irl.walk_score_noise_tolerance`, the best iteration's tolerance is
+/// the held-out walks' noise where that is larger than
+/// `walk_score_tolerance`: on the maze's synthetic walks, seed 0 holds out
+/// six whose mean length is known to within 1.4%, seed 4 six known to
+/// within 0.6%. Off (the default), it is `walk_score_tolerance`.
+#[test]
+fn the_pick_tolerance_is_the_noise_of_the_held_out_walks_where_it_is_larger() {
+    let demos_file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap");
+    let scenario = pedirl::scenario::Scenario::default_maze().unwrap();
+    let demos = ReplayedDemonstrations::load(&scenario, &demos_file).unwrap().demonstrations(&scenario);
+    for (seed, widened) in [(0, true), (4, false)] {
+        let off = tiny_with_seed(None, seed);
+        let config =
+            StudyConfig { irl: IrlConfig { walk_score_noise_tolerance: true, ..off.irl.clone() }, ..off.clone() };
+        let (_, held_out) = demos.split(config.irl.holdout, config.irl.seed);
+        let noise = held_out.mean_path_length_relative_error().unwrap();
+        assert_eq!(noise > config.irl.walk_score_tolerance, widened, "seed {seed}: {noise}");
+        let dir = tempfile::tempdir().unwrap();
+        let (summary, _lock) =
+            Study::new(config.clone(), false).unwrap().run(&dir.path().join("study"), false, &mut |_| {}).unwrap();
+        assert_eq!(summary.irl.pick_tolerance, Some(noise.max(config.irl.walk_score_tolerance)), "seed {seed}");
+        let dir = tempfile::tempdir().unwrap();
+        let (summary, _lock) =
+            Study::new(off, false).unwrap().run(&dir.path().join("study"), false, &mut |_| {}).unwrap();
+        assert_eq!(summary.irl.pick_tolerance, Some(0.01), "seed {seed}, off");
+    }
 }

@@ -300,6 +300,10 @@ fn the_recordings_sweep_of_the_docs_plans() {
     assert!(stdout.contains("planned 48 tasks (8 tasks x 2 settings x 3 seeds)"), "{stdout}");
     let stdout = plan("destination-beyond-seeds-3-4.toml", "beyond-3-4");
     assert!(stdout.contains("planned 16 tasks (8 tasks x 1 setting x 2 seeds)"), "{stdout}");
+    let stdout = plan("eth-out.toml", "eth-out");
+    assert!(stdout.contains("planned 10 tasks (1 task x 1 setting x 10 seeds)"), "{stdout}");
+    let stdout = plan("noise-tolerance.toml", "noise-tolerance");
+    assert!(stdout.contains("planned 50 tasks (5 tasks x 1 setting x 10 seeds)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
