@@ -12,7 +12,7 @@
 # the ETH scene (eth-univ-out); the flags after it go to
 # `pedirl run` (e.g. --full, --seed 1), or with `crossval` to
 # `pedirl crossval` (k-fold cross-validation, e.g. --folds 5). With
-# `jupedsim` (HERMES recordings only) it runs JuPedSim's
+# `jupedsim` it runs JuPedSim's
 # CollisionFreeSpeedModel and AnticipationVelocityModel, each with the
 # default and the real walkers' desired speeds, in the scenario's walkable
 # area from the selected walkers' first positions
@@ -73,19 +73,28 @@ mkdir -p runs
 "$PEDIRL" import --format "$format" "$recording" --scenario "$scenario" --out "runs/$name.mcap"
 "$PEDIRL" replay --scenario "$scenario" --traces "runs/$name.mcap" --out "runs/replay-$name"
 if [ "${1:-}" = jupedsim ]; then
-	[ "$format" = juelich ] || { echo "jupedsim: HERMES recordings only (the script simulates at most 120 s, less than the ETH scene lasts)" >&2; exit 2; }
+	# The HERMES runs last under a minute, the ETH scene's walkers enter
+	# over about 13 minutes.
+	# The ETH annotation's times lie on a 15 fps grid (frame numbers over
+	# 15), which PedPy's text format needs spelt out.
+	case $format in
+	eth) max_seconds=900 rate="--frame-rate 15" ;;
+	*) max_seconds=120 rate="" ;;
+	esac
 	python=${PEDIRL_JUPEDSIM_PYTHON:-python3}
 	out=runs/jupedsim-$name
 	mkdir -p "$out"
 	"$PEDIRL" scenario wkt "$scenario" --out "$out/area.wkt"
-	"$PEDIRL" export --format pedpy-txt "runs/$name.mcap" --scenario "$scenario" --selected --out "$out/starts.txt"
+	# shellcheck disable=SC2086 # the rate is two words or none
+	"$PEDIRL" export --format pedpy-txt "runs/$name.mcap" --scenario "$scenario" --selected $rate --out "$out/starts.txt"
 	# The goal disc, x y radius, from the shipped scenario file.
 	goal=$("$python" -c 'import sys, tomllib; g = tomllib.load(open(sys.argv[1], "rb"))["goal"]; print(*g["center"], g["radius"])' "$REPO/assets/$scenario.toml")
 	for model in cfsm avm; do
 		for speed in default real; do
 			# shellcheck disable=SC2086 # the goal is three words
 			"$python" "$REPO/tests/peer/jupedsim_hermes_bo.py" --wkt "$out/area.wkt" --starts "$out/starts.txt" \
-				--goal $goal --model "$model" --desired-speed "$speed" --out "$out/$model-$speed.sqlite"
+				--goal $goal --model "$model" --desired-speed "$speed" --max-seconds "$max_seconds" \
+				--out "$out/$model-$speed.sqlite"
 			"$PEDIRL" import --format jupedsim-sqlite "$out/$model-$speed.sqlite" --scenario "$scenario" --out "$out/$model-$speed.mcap"
 			"$PEDIRL" compare --scenario "$scenario" --real "runs/$name.mcap" --learned "$out/$model-$speed.mcap" --out "$out/$model-$speed.json"
 		done

@@ -31,7 +31,8 @@ MODELS = {
 # JuPedSim's defaults: 0.01 s steps, every 4th written (25 fps).
 DT = 0.01
 EVERY_NTH_FRAME = 4
-# Agents still walking after this long are left where they are.
+# Agents still walking after this long (simulated seconds from the first
+# agent's entry; --max-seconds) are left where they are.
 MAX_SECONDS = 120.0
 # Segments of the goal disc's polygon.
 GOAL_SEGMENTS = 32
@@ -54,6 +55,13 @@ def main():
         choices=["default", "real"],
         default="default",
         help="the model's default desired speed, or each pedestrian's mean recorded speed",
+    )
+    ap.add_argument(
+        "--max-seconds",
+        type=float,
+        default=MAX_SECONDS,
+        help="simulated seconds from the first agent's entry after which agents still walking are left "
+        "(the HERMES runs last under a minute; the ETH scene's walkers enter over about 13 minutes)",
     )
     ap.add_argument("--out", type=pathlib.Path, required=True)
     args = ap.parse_args()
@@ -81,7 +89,7 @@ def main():
     journey = sim.add_journey(jps.JourneyDescription([exit_id]))
     t0 = pending[0][0]
     added, delays = 0, []
-    while (pending or sim.agent_count() > 0) and sim.elapsed_time() < MAX_SECONDS:
+    while (pending or sim.agent_count() > 0) and sim.elapsed_time() < args.max_seconds:
         waiting = []
         for due, position, real_speed in pending:
             if due - t0 > sim.elapsed_time():
