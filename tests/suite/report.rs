@@ -375,6 +375,35 @@ fn a_study_with_paces_keeps_them_in_its_policy_report_and_rollouts() {
     assert_ne!(positions(&paced), positions(&plain), "contacts {paced_contacts} / {plain_contacts}");
 }
 
+/// The tolerance the best iteration was picked with is in `summary.json`
+/// and the report: `walk_score_tolerance` as it is, and with
+/// `irl.walk_score_noise_tolerance` the held-out walks' noise where that is
+/// larger (the tiny study's six held-out maze walks give their mean length
+/// to within 0.85%, above a tolerance of 0.005).
+#[test]
+fn the_report_names_the_tolerance_the_best_iteration_was_picked_with() {
+    let read_json =
+        |file: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap() };
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain");
+    run_tiny_study(&plain, &["irl.walk_score_tolerance=0.005"]);
+    let summary = read_json(&plain.join("summary.json"));
+    assert_eq!(summary["irl"]["pick_tolerance"].as_f64(), Some(0.005));
+    let report = std::fs::read_to_string(plain.join("report/report.md")).unwrap();
+    assert!(report.contains("walk scores within 0.005 of the highest count as a tie"), "{report}");
+    let noisy = dir.path().join("noisy");
+    run_tiny_study(&noisy, &["irl.walk_score_tolerance=0.005", "irl.walk_score_noise_tolerance=true"]);
+    let summary = read_json(&noisy.join("summary.json"));
+    let tolerance = summary["irl"]["pick_tolerance"].as_f64().unwrap();
+    assert!(tolerance > 0.005 && tolerance < 0.02, "{tolerance}");
+    let report = std::fs::read_to_string(noisy.join("report/report.md")).unwrap();
+    let said = format!(
+        "walk scores within {tolerance:.4} (the relative standard error of the held-out demonstrations' mean path \
+         length, larger than `walk_score_tolerance` = 0.005) of the highest"
+    );
+    assert!(report.contains(&said), "{said}\n{report}");
+}
+
 /// `irl.pace_share` is kept with the policy's paces, said in the report,
 /// and applied when `pedirl rollout` walks the policy: the same Q-function
 /// with the share set back to 1 walks differently.
