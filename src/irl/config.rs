@@ -234,6 +234,17 @@ pub struct IrlConfig {
     /// walks' noise").
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub walk_score_noise_tolerance: bool,
+    /// Rates each iteration against the held-out demonstrations (walk
+    /// score, `holdout_procrustes`, `holdout_speed_ks`) on `rollouts` more
+    /// rollouts that start from the held-out walks' own starts, instead of
+    /// on f_pi's, which start from the fitted walks': where a walk's length
+    /// depends on where it starts (an open scene) the held-out walks' mean
+    /// length is then held against walks from the same starts. The
+    /// training is the same. Off by default (the serde default, and not
+    /// written when off; docs/irl.md, "Tried: rating from the held-out
+    /// starts").
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub walk_score_held_out_starts: bool,
     /// What decides between walk scores within `walk_score_tolerance`:
     /// the held-out log-likelihood (the serde default, as before) or the
     /// rollouts' path shape against the held-out demonstrations
@@ -449,6 +460,7 @@ impl IrlConfig {
             // and breaks two (docs/irl.md, "Tried: the tolerance at the
             // held-out walks' noise").
             walk_score_noise_tolerance: false,
+            walk_score_held_out_starts: false,
             // Near ties go to the path shape against the held-out
             // demonstrations: the likeliest of the near ties walked no
             // closer to the people's paths than the others
@@ -510,6 +522,7 @@ impl IrlConfig {
             walk_score_speed: false,
             walk_score_tolerance: 0.0,
             walk_score_noise_tolerance: false,
+            walk_score_held_out_starts: false,
             walk_score_tie_break: TieBreak::Likelihood,
             revisit_stuck: 0.0,
             soft_q: SoftQConfig {
@@ -754,17 +767,22 @@ mod tests {
     }
 
     #[test]
-    fn the_noise_tolerance_is_off_and_unwritten_by_default_and_round_trips_when_on() {
+    fn the_tried_pick_options_are_off_and_unwritten_by_default_and_round_trip_when_on() {
         for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
-            assert!(!config.walk_score_noise_tolerance);
-            // Off, run files are written as before it existed.
+            assert!(!config.walk_score_noise_tolerance && !config.walk_score_held_out_starts);
+            // Off, run files are written as before they existed.
             let json = serde_json::to_value(&config).unwrap();
-            assert!(json.get("walk_score_noise_tolerance").is_none(), "{json}");
+            for key in ["walk_score_noise_tolerance", "walk_score_held_out_starts"] {
+                assert!(json.get(key).is_none(), "{key}: {json}");
+            }
         }
-        let on = IrlConfig { walk_score_noise_tolerance: true, ..IrlConfig::fast() };
-        let json = serde_json::to_value(&on).unwrap();
-        assert_eq!(json["walk_score_noise_tolerance"], serde_json::json!(true));
-        assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), on);
+        let noise = IrlConfig { walk_score_noise_tolerance: true, ..IrlConfig::fast() };
+        let starts = IrlConfig { walk_score_held_out_starts: true, ..IrlConfig::fast() };
+        for (key, on) in [("walk_score_noise_tolerance", noise), ("walk_score_held_out_starts", starts)] {
+            let json = serde_json::to_value(&on).unwrap();
+            assert_eq!(json[key], serde_json::json!(true));
+            assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), on);
+        }
     }
 
     #[test]

@@ -360,6 +360,8 @@ pub fn run_irl_locked(
     let pace = state.model.pace.as_ref();
     let (fitted, held_out) = (fitted.sensed_by(pace), held_out.sensed_by(pace));
     let world = EpisodeWorld::new(scenario, config.episode_start, &fitted).with_pace(pace);
+    let held_out_world = (config.walk_score_held_out_starts && !held_out.demos.is_empty())
+        .then(|| EpisodeWorld::new(scenario, config.episode_start, &held_out).with_pace(pace));
     // Resampled as the comparison resamples paths.
     let held_out_shape = held_out.shape_reference(DEFAULT_POINTS);
     let pick = PickRule::of(config, held_out.mean_path_length_relative_error());
@@ -385,6 +387,7 @@ pub fn run_irl_locked(
             held_out: &held_out,
             held_out_shape: held_out_shape.as_ref(),
             held_out_speeds: held_out_speeds.as_ref(),
+            held_out_world: held_out_world.as_ref(),
         };
         let Iteration { record, learned, accepted, stuck } =
             problem.iterate(i, &solver, &mut env, start_q, &mut state.theta, &mut state.step)?;

@@ -21,6 +21,7 @@ use crate::world::{AgentState, Env};
 /// Salts of the seed streams of one iteration.
 const TRAIN_STREAM: u64 = 0x7a1_0001;
 const ROLLOUT_STREAM: u64 = 0x7a1_0002;
+const HELD_OUT_ROLLOUT_STREAM: u64 = 0x7a1_0003;
 
 /// What stays fixed over the iterations of a run.
 pub struct IrlProblem<'a> {
@@ -40,6 +41,10 @@ pub struct IrlProblem<'a> {
     /// The held-out demonstrations' speeds, to rate the rollouts' speeds
     /// against (`None` without a hold-out or without known paths).
     pub held_out_speeds: Option<&'a SpeedReference>,
+    /// Where the rollouts rated against the held-out demonstrations start
+    /// (`irl.walk_score_held_out_starts`: their own starts); `None`: f_pi's
+    /// rollouts, from [`Self::world`]'s starts, are rated.
+    pub held_out_world: Option<&'a EpisodeWorld>,
 }
 
 impl IrlProblem<'_> {
@@ -93,8 +98,16 @@ impl IrlProblem<'_> {
         };
         let (next, lr, accepted) = (step.theta, step.rate, step.accepted);
         let route = self.model.demonstrated_route.as_deref();
+        // Rated against the held-out walks: f_pi's rollouts, or as many
+        // again from the held-out walks' own starts.
+        let from_held_out_starts = self.held_out_world.map(|world| {
+            let seed = mix64(episode_seed(params.seed, u64::from(i)) ^ HELD_OUT_ROLLOUT_STREAM);
+            let features = &self.model.features;
+            estimate_policy(world, &learned, params.temperature(), features, params.gamma(), params.rollouts, seed)
+        });
+        let rated = from_held_out_starts.as_ref().unwrap_or(&estimate);
         let holdout_speed_ks =
-            self.held_out_speeds.and_then(|speeds| speeds.ks(estimate.arrived_paths.iter().map(Vec::as_slice)));
+            self.held_out_speeds.and_then(|speeds| speeds.ks(rated.arrived_paths.iter().map(Vec::as_slice)));
         let record = IterationRecord {
             iteration: i,
             learning_rate: lr,
@@ -113,7 +126,7 @@ impl IrlProblem<'_> {
             fit_log_likelihood,
             holdout_log_likelihood: log_likelihood(&learned, params.temperature(), self.held_out).map(|l| l.per_step),
             holdout_walk_score: self.held_out.mean_path_length().map(|demonstrated| {
-                let evaluation = &estimate.evaluation;
+                let evaluation = &rated.evaluation;
                 let arrival = route.map_or(evaluation.success_rate, |r| evaluation.route_goal_share(r));
                 let walls = if params.walk_score_walls {
                     clear_step_share(evaluation.mean_wall_contacts, evaluation.mean_steps)
@@ -125,7 +138,7 @@ impl IrlProblem<'_> {
             }),
             holdout_procrustes: self
                 .held_out_shape
-                .and_then(|shape| shape.mean_nearest(estimate.arrived_paths.iter().map(Vec::as_slice))),
+                .and_then(|shape| shape.mean_nearest(rated.arrived_paths.iter().map(Vec::as_slice))),
             holdout_speed_ks,
         };
         *theta = next;

@@ -685,6 +685,35 @@ fn irl_with_the_path_shape_tie_break_picks_by_the_held_out_shape_and_resumes_bit
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 
+/// With `irl.walk_score_held_out_starts` the training is the same, and what
+/// is rated against the held-out walks comes from other rollouts (from the
+/// held-out walks' starts): the held-out shape differs in some iteration,
+/// and the run keeps the iteration the rule picks from its records.
+#[test]
+fn irl_rated_from_the_held_out_starts_trains_alike_and_rates_other_rollouts() {
+    let plain_config = small_config();
+    let config = IrlConfig { walk_score_held_out_starts: true, ..small_config() };
+    let scenario = common::open_room();
+    let demos = straight_demos(&scenario, 4);
+    let (_, held_out) = demos.split(config.holdout, config.seed);
+    let (_, _, plain) = run_recorded(&scenario, &demos, &plain_config);
+    let (_, summary, rated) = run_recorded(&scenario, &demos, &config);
+    assert_eq!(plain.len(), rated.len());
+    for (p, r) in plain.iter().zip(&rated) {
+        assert_eq!((p.theta.clone(), p.f_pi.clone()), (r.theta.clone(), r.f_pi.clone()), "the same training");
+        assert_eq!((p.success_rate, p.mean_path_length), (r.success_rate, r.mean_path_length), "f_pi's rollouts");
+    }
+    assert!(
+        plain.iter().zip(&rated).any(|(p, r)| p.holdout_procrustes != r.holdout_procrustes),
+        "other rollouts are rated: {:?} against {:?}",
+        plain.iter().map(|r| r.holdout_procrustes).collect::<Vec<_>>(),
+        rated.iter().map(|r| r.holdout_procrustes).collect::<Vec<_>>()
+    );
+    let rule = PickRule::of(&config, held_out.mean_path_length_relative_error());
+    assert_eq!(BestIteration::select(&rated, rule), Some(summary.best));
+    runs_reproducibly_and_resumes_bit_identically(config);
+}
+
 /// Every iteration whose rollouts arrive records their speed KS against
 /// the held-out walks; with speeds in the walk score the training is the
 /// same and each walk score is the plain one times `1 - KS`, and the run

@@ -304,6 +304,10 @@ fn the_recordings_sweep_of_the_docs_plans() {
     assert!(stdout.contains("planned 10 tasks (1 task x 1 setting x 10 seeds)"), "{stdout}");
     let stdout = plan("noise-tolerance.toml", "noise-tolerance");
     assert!(stdout.contains("planned 50 tasks (5 tasks x 1 setting x 10 seeds)"), "{stdout}");
+    let stdout = plan("held-out-starts.toml", "held-out-starts");
+    assert!(stdout.contains("planned 20 tasks (2 tasks x 1 setting x 10 seeds)"), "{stdout}");
+    let stdout = plan("held-out-starts-corridors.toml", "held-out-starts-corridors");
+    assert!(stdout.contains("planned 15 tasks (3 tasks x 1 setting x 5 seeds)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
