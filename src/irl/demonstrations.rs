@@ -268,8 +268,13 @@ impl Demonstrations {
     /// Mean path length of the demonstrations that reach the goal, metres
     /// (`None` when none does or lengths are not known).
     pub fn mean_path_length(&self) -> Option<f64> {
-        let lengths: Vec<f64> = self.demos.iter().filter(|d| d.reached_goal).filter_map(|d| d.path_length).collect();
+        let lengths = self.arrived_path_lengths();
         (!lengths.is_empty()).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
+    }
+
+    /// The path lengths of the demonstrations that reach the goal, metres.
+    fn arrived_path_lengths(&self) -> Vec<f64> {
+        self.demos.iter().filter(|d| d.reached_goal).filter_map(|d| d.path_length).collect()
     }
 
     /// The standard error of [`Self::mean_path_length`] relative to it: the
@@ -278,7 +283,7 @@ impl Demonstrations {
     /// How far a rollouts' mean length may lie from the demonstrations'
     /// by the choice of demonstrations alone.
     pub fn mean_path_length_relative_error(&self) -> Option<f64> {
-        let lengths: Vec<f64> = self.demos.iter().filter(|d| d.reached_goal).filter_map(|d| d.path_length).collect();
+        let lengths = self.arrived_path_lengths();
         let n = lengths.len() as f64;
         let mean = lengths.iter().sum::<f64>() / n;
         let variance = lengths.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / (n - 1.0);

@@ -677,11 +677,7 @@ fn irl_with_the_path_shape_tie_break_picks_by_the_held_out_shape_and_resumes_bit
         assert!(shape.is_none_or(|d| (0.0..=1.0).contains(&d)), "iteration {}: {shape:?}", r.iteration);
     }
     assert!(records.iter().any(|r| r.holdout_procrustes.is_some()), "some iteration arrives");
-    // The tolerance is recorded where walk scores pick.
-    assert_eq!(summary.pick_tolerance.is_some(), records.iter().any(|r| r.holdout_walk_score.is_some()));
-    let rule = PickRule::of(&config, held_out.mean_path_length_relative_error());
-    assert_eq!(summary.pick_rule(), rule);
-    assert_eq!(BestIteration::select(&records, rule), Some(summary.best));
+    assert_picked_by_its_rule(&config, &held_out, summary, &records);
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 
@@ -709,8 +705,7 @@ fn irl_rated_from_the_held_out_starts_trains_alike_and_rates_other_rollouts() {
         plain.iter().map(|r| r.holdout_procrustes).collect::<Vec<_>>(),
         rated.iter().map(|r| r.holdout_procrustes).collect::<Vec<_>>()
     );
-    let rule = PickRule::of(&config, held_out.mean_path_length_relative_error());
-    assert_eq!(BestIteration::select(&rated, rule), Some(summary.best));
+    assert_picked_by_its_rule(&config, &held_out, summary, &rated);
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 
@@ -748,11 +743,22 @@ fn irl_with_speeds_in_the_walk_score_scales_it_by_the_held_out_speed_agreement()
         assert_eq!(s.holdout_walk_score, expected, "iteration {}", s.iteration);
     }
     assert!(scaled.iter().any(|r| r.holdout_speed_ks.is_some_and(|ks| ks > 0.0)), "speeds differ somewhere");
-    // The tolerance is recorded where walk scores pick.
-    assert_eq!(summary.pick_tolerance.is_some(), scaled.iter().any(|r| r.holdout_walk_score.is_some()));
-    let rule = PickRule::of(&config, held_out.mean_path_length_relative_error());
+    assert_picked_by_its_rule(&config, &held_out, summary, &scaled);
+}
+
+/// The run kept the iteration the documented rule picks from its
+/// `records`, the rule of `config` for its `held_out` walks, and recorded
+/// that rule's tolerance where walk scores pick.
+fn assert_picked_by_its_rule(
+    config: &IrlConfig,
+    held_out: &Demonstrations,
+    summary: IrlSummary,
+    records: &[IterationRecord],
+) {
+    assert_eq!(summary.pick_tolerance.is_some(), records.iter().any(|r| r.holdout_walk_score.is_some()));
+    let rule = PickRule::of(config, held_out.mean_path_length_relative_error());
     assert_eq!(summary.pick_rule(), rule);
-    assert_eq!(BestIteration::select(&scaled, rule), Some(summary.best));
+    assert_eq!(BestIteration::select(records, rule), Some(summary.best));
 }
 
 /// Runs IRL into a fresh directory and reads back its iteration records.

@@ -286,28 +286,24 @@ fn the_recordings_sweep_of_the_docs_plans() {
     let tasks: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("plan/tasks.json")).unwrap()).unwrap();
     assert_eq!(tasks["tasks"].as_array().unwrap().len(), 40);
-    let stdout = plan("crossval.toml", "crossval");
-    assert!(stdout.contains("planned 200 tasks (8 tasks x 1 setting x 5 seeds x 5 folds)"), "{stdout}");
-    let stdout = plan("opposite-flows.toml", "opposite");
-    assert!(stdout.contains("planned 30 tasks (3 tasks x 1 setting x 10 seeds)"), "{stdout}");
-    let stdout = plan("opposite-flows-full.toml", "opposite-full");
-    assert!(stdout.contains("planned 3 tasks (3 tasks x 1 setting x 1 seed)"), "{stdout}");
-    for (file, name) in [("destination-own.toml", "own"), ("untrained.toml", "untrained")] {
-        let stdout = plan(file, name);
-        assert!(stdout.contains("planned 24 tasks (8 tasks x 1 setting x 3 seeds)"), "{file}: {stdout}");
+    // Each sweep file of the docs, and what planning it prints.
+    let planned = [
+        ("crossval.toml", "200 tasks (8 tasks x 1 setting x 5 seeds x 5 folds)"),
+        ("opposite-flows.toml", "30 tasks (3 tasks x 1 setting x 10 seeds)"),
+        ("opposite-flows-full.toml", "3 tasks (3 tasks x 1 setting x 1 seed)"),
+        ("destination-own.toml", "24 tasks (8 tasks x 1 setting x 3 seeds)"),
+        ("untrained.toml", "24 tasks (8 tasks x 1 setting x 3 seeds)"),
+        ("destination-beyond.toml", "48 tasks (8 tasks x 2 settings x 3 seeds)"),
+        ("destination-beyond-seeds-3-4.toml", "16 tasks (8 tasks x 1 setting x 2 seeds)"),
+        ("eth-out.toml", "10 tasks (1 task x 1 setting x 10 seeds)"),
+        ("noise-tolerance.toml", "50 tasks (5 tasks x 1 setting x 10 seeds)"),
+        ("held-out-starts.toml", "20 tasks (2 tasks x 1 setting x 10 seeds)"),
+        ("held-out-starts-corridors.toml", "15 tasks (3 tasks x 1 setting x 5 seeds)"),
+    ];
+    for (file, tasks) in planned {
+        let stdout = plan(file, file.trim_end_matches(".toml"));
+        assert!(stdout.contains(&format!("planned {tasks}")), "{file}: {stdout}");
     }
-    let stdout = plan("destination-beyond.toml", "beyond");
-    assert!(stdout.contains("planned 48 tasks (8 tasks x 2 settings x 3 seeds)"), "{stdout}");
-    let stdout = plan("destination-beyond-seeds-3-4.toml", "beyond-3-4");
-    assert!(stdout.contains("planned 16 tasks (8 tasks x 1 setting x 2 seeds)"), "{stdout}");
-    let stdout = plan("eth-out.toml", "eth-out");
-    assert!(stdout.contains("planned 10 tasks (1 task x 1 setting x 10 seeds)"), "{stdout}");
-    let stdout = plan("noise-tolerance.toml", "noise-tolerance");
-    assert!(stdout.contains("planned 50 tasks (5 tasks x 1 setting x 10 seeds)"), "{stdout}");
-    let stdout = plan("held-out-starts.toml", "held-out-starts");
-    assert!(stdout.contains("planned 20 tasks (2 tasks x 1 setting x 10 seeds)"), "{stdout}");
-    let stdout = plan("held-out-starts-corridors.toml", "held-out-starts-corridors");
-    assert!(stdout.contains("planned 15 tasks (3 tasks x 1 setting x 5 seeds)"), "{stdout}");
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
