@@ -279,6 +279,9 @@ fn collect_results(args: CollectArgs) -> anyhow::Result<()> {
     if let Some(path) = &collected.crossval_csv {
         outln!("  crossval: {} (per recording, setting and seed, pooled over its folds)", path.display());
     }
+    if let Some(path) = &collected.iterations_csv {
+        outln!("  iterations: {} (every iteration of the runs with iteration_fidelity)", path.display());
+    }
     for f in &collected.figures {
         outln!("  figure:  {}", f.display());
     }

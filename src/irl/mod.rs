@@ -32,7 +32,7 @@ pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelih
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
 pub use records::{speed_agreement, BestIteration, IrlSummary, IterationRecord, PickRule};
-pub use run::{run_irl, run_irl_locked, IrlFiles, IrlProgressOnDisk, IrlRunError};
+pub use run::{run_irl, run_irl_locked, IrlFiles, IrlProgressOnDisk, IrlRunError, IterationObserver};
 pub use solver::{ForwardSolution, ForwardSolver, SoftQSolver};
 pub use step::IrlProblem;
 

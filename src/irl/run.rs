@@ -76,6 +76,14 @@ pub enum IrlRunError {
         /// What is wrong.
         message: String,
     },
+    /// An [`IterationObserver`] could not measure an iteration.
+    #[error("iteration {iteration}: {message}")]
+    Observer {
+        /// Iteration.
+        iteration: u32,
+        /// What failed.
+        message: String,
+    },
     /// A quantity became NaN or infinite.
     #[error("iteration {iteration}: {quantity} diverged (NaN or infinite); {hint}")]
     Diverged {
@@ -251,6 +259,27 @@ impl IrlFiles {
 /// Progress callback: (iteration done, total, its record).
 pub type IrlProgress<'a> = dyn FnMut(u32, u32, &IterationRecord) + 'a;
 
+/// Looks at every iteration's learned policy while the run goes on: a
+/// diagnostic that does not change the run (the study's per-iteration
+/// fidelity, which needs each iteration's Q-function, of which the run
+/// keeps only the best).
+pub trait IterationObserver {
+    /// Before the first iteration this invocation runs: `first` is 0 for a
+    /// fresh run and the checkpoint's iteration on resume (what was
+    /// observed from `first` on is to be observed again).
+    fn starting(&mut self, first: u32) -> Result<(), IrlRunError>;
+    /// After iteration `record.iteration` of the run fitted as `model`, with
+    /// its Q-function acting as `settings` say, before the run checkpoints
+    /// past it.
+    fn iterated(
+        &mut self,
+        model: &IrlModel,
+        record: &IterationRecord,
+        q: &QFunction,
+        settings: &PolicySettings,
+    ) -> Result<(), IrlRunError>;
+}
+
 /// Runs IRL on `scenario` from `demos` into `dir` (or resumes there).
 pub fn run_irl(
     scenario: &Scenario,
@@ -263,12 +292,13 @@ pub fn run_irl(
     std::fs::create_dir_all(dir).map_err(io_at(dir))?;
     // Held until the run returns: a second run into `dir` fails at once.
     let lock = DirLock::acquire(dir)?;
-    run_irl_locked(&lock, scenario, demos, params, resume, progress)
+    run_irl_locked(&lock, scenario, demos, params, resume, progress, None)
 }
 
 /// [`run_irl`] in the directory of `lock`, which the caller holds (the
 /// study keeps it across the baseline and the final comparison as well):
-/// the checkpointed driver around [`IrlProblem::iterate`].
+/// the checkpointed driver around [`IrlProblem::iterate`]; `observer`, when
+/// given, sees every iteration's policy.
 pub fn run_irl_locked(
     lock: &DirLock,
     scenario: &Scenario,
@@ -276,6 +306,7 @@ pub fn run_irl_locked(
     params: &IrlParams,
     resume: bool,
     progress: &mut IrlProgress<'_>,
+    mut observer: Option<&mut dyn IterationObserver>,
 ) -> Result<IrlSummary, IrlRunError> {
     let config = params.config();
     let dir = lock.dir();
@@ -374,6 +405,9 @@ pub fn run_irl_locked(
     let fresh = || QFunction::filled(&q_spec, config.soft_q.initial_value());
     // Only the step control rejects steps, so only it needs a copy kept.
     let mut warm = WarmStart::new(q, config.warm_start, config.adaptive_step);
+    if let Some(observer) = observer.as_deref_mut() {
+        observer.starting(first)?;
+    }
     for i in first..config.iterations {
         if config.revisit_stuck > 0.0 && !state.stuck.is_empty() {
             env = Env::new(&training.clone().revisiting(&state.stuck, config.revisit_stuck));
@@ -397,6 +431,9 @@ pub fn run_irl_locked(
         if state.best.as_ref().is_none_or(|b| b.better(&record, &state.records, pick)) {
             save_best(&files, &state.model, params, &record, &learned)?;
             state.best = Some(BestIteration::of(&record));
+        }
+        if let Some(observer) = observer.as_deref_mut() {
+            observer.iterated(&state.model, &record, &learned, &policy_settings(&state.model, params, &record))?;
         }
         progress(i + 1, config.iterations, &record);
         state.records.push(record);
@@ -540,9 +577,7 @@ fn save_best(
 ) -> Result<(), IrlRunError> {
     let dir = files.best_dir();
     std::fs::create_dir_all(&dir).map_err(io_at(&dir))?;
-    let settings =
-        PolicySettings { iteration: record.iteration, temperature: params.temperature(), pace: model.pace.clone() };
-    LearnedPolicy::save(&dir, q, &settings)?;
+    LearnedPolicy::save(&dir, q, &policy_settings(model, params, record))?;
     let reward = LearnedReward {
         iteration: record.iteration,
         features: model.features.clone(),
@@ -552,6 +587,11 @@ fn save_best(
     let path = dir.join(REWARD_FILE.name());
     let json = serde_json::to_vec_pretty(&reward).map_err(|e| io_at(&path)(std::io::Error::other(e)))?;
     write_bytes_atomically(&path, &json).map_err(io_at(&path))
+}
+
+/// How the Q-function of `record`'s iteration acts.
+fn policy_settings(model: &IrlModel, params: &IrlParams, record: &IterationRecord) -> PolicySettings {
+    PolicySettings { iteration: record.iteration, temperature: params.temperature(), pace: model.pace.clone() }
 }
 
 /// Maps an I/O error on `path` to [`IrlRunError::Io`] naming the file.

@@ -7,6 +7,7 @@ use super::reward_map::map_speed;
 use super::{Report, TraceKind};
 use crate::analysis::compare::{PathComparison, Stats};
 use crate::irl::TieBreak;
+use crate::study::{Criterion, FidelityCriteria, FidelityMeasures, FidelityOutcome};
 use crate::world::{LaneModel, LaneSensing, PaceModel, PaceSensing};
 
 /// A metric for a table: four decimals, or scientific notation for the
@@ -278,6 +279,28 @@ pub(super) fn render(report: &Report<'_>) -> String {
         opt(h.p_iteration_0)
     );
 
+    let paths = FidelityMeasures::of(&report.irl_vs_real);
+    let outcome = FidelityOutcome {
+        success: h.success_irl,
+        route: h.route.as_ref().map(|_| h.route_share_irl),
+        paths: &paths,
+        procrustes: h.procrustes_irl_vs_real,
+        procrustes_baseline: h.procrustes_baseline_vs_real,
+    };
+    let criteria = FidelityCriteria::default();
+    let failed = criteria.failed(&outcome);
+    let verdict = if failed.is_empty() {
+        "**meets every one**".to_string()
+    } else {
+        let names: Vec<&str> = failed.iter().map(|c| c.name()).collect();
+        format!("**misses {} of {}: {}**", failed.len(), Criterion::ALL.len(), names.join(", "))
+    };
+    let _ = writeln!(
+        s,
+        "Fidelity criteria: the IRL pedestrian {verdict} ({}; measured against the {} as in the metrics table).\n",
+        criteria.description(),
+        kind.traces()
+    );
     let _ = writeln!(s, "## Paths\n\n![paths](figures/paths.svg)\n");
     let _ = writeln!(
         s,

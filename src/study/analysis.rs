@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::fidelity::Fidelity;
 use crate::analysis::compare::{
-    compare_paths, FeatureComparison, PathComparison, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
+    compare_paths, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS, DEFAULT_RANDOM_DRAWS,
 };
 use crate::analysis::AnalysisError;
 use crate::irl::{BestIteration, IrlConfig, IrlModel, IterationRecord, LearnedReward};
@@ -112,6 +112,54 @@ pub struct Headline {
     pub procrustes_baseline_vs_real: Option<f64>,
     /// Mean disparity of each real trace to its nearest other real trace.
     pub procrustes_real_vs_real: Option<f64>,
+}
+
+/// How a set of paths compares with the real traces, in the measures the
+/// fidelity criteria read (ratios are the paths' over the real traces').
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FidelityMeasures {
+    /// Mean path length of the paths over the mean real length.
+    pub length_ratio: Option<f64>,
+    /// Mean pooled speed of the paths over the real traces'.
+    pub speed_ratio: Option<f64>,
+    /// Mean time to goal of the paths over the real traces'.
+    pub time_ratio: Option<f64>,
+    /// KS statistic of the pooled speeds, paths against real.
+    pub speed_ks: Option<f64>,
+    /// Smallest wall clearance of any path, metres.
+    pub min_clearance: Option<f64>,
+    /// Share of the paths' samples clear of every wall (clearance >= 0).
+    #[serde(default)]
+    pub clear_steps: Option<f64>,
+    /// KS statistic of the pooled wall clearances, paths against real
+    /// (absent in results written before it was measured).
+    #[serde(default)]
+    pub clearance_ks: Option<f64>,
+    /// Energy distance in shape, paths against real traces (absent in
+    /// results written before it was measured).
+    #[serde(default)]
+    pub shape_energy: Option<f64>,
+}
+
+impl FidelityMeasures {
+    /// The measures of `comparison`'s learned paths.
+    pub fn of(comparison: &PathComparison) -> Self {
+        let ratio = |learned: Option<Stats>, real: Option<Stats>| match (learned, real) {
+            (Some(l), Some(r)) if r.mean != 0.0 => Some(l.mean / r.mean),
+            _ => None,
+        };
+        let learned = &comparison.learned;
+        Self {
+            length_ratio: learned.path_length_ratio.map(|s| s.mean),
+            speed_ratio: learned.mean_speed_ratio,
+            time_ratio: ratio(learned.time_to_goal, comparison.real_spread.time_to_goal),
+            speed_ks: learned.speed_ks_pooled,
+            min_clearance: learned.min_wall_clearance.map(|s| s.min),
+            clear_steps: learned.clear_sample_share,
+            clearance_ks: learned.clearance_ks_pooled,
+            shape_energy: learned.shape_energy,
+        }
+    }
 }
 
 /// Why a study could not be analysed.

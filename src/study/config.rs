@@ -77,6 +77,14 @@ pub struct StudyConfig {
     pub baseline: BaselineConfig,
     /// Rollouts of each policy in the final comparison.
     pub compare_rollouts: u64,
+    /// Compare every IRL iteration's policy with the real traces as the
+    /// best one is compared at the end (the same rollouts), into
+    /// `iteration-fidelity.jsonl`: what another pick of the best iteration
+    /// would have delivered. A diagnostic that leaves the run unchanged
+    /// and costs the comparison's rollouts once per iteration; off by
+    /// default (and not written when off).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub iteration_fidelity: bool,
 }
 
 impl StudyConfig {
@@ -90,6 +98,7 @@ impl StudyConfig {
             irl: protocol.irl(),
             baseline: BaselineConfig { dir: None, training: TrainingOptions::default() },
             compare_rollouts: 200,
+            iteration_fidelity: false,
         }
     }
 

@@ -10,27 +10,31 @@
 
 pub mod analysis;
 pub mod config;
+pub mod criteria;
 pub mod crossval;
 pub mod demonstrations;
 pub mod fidelity;
 pub mod files;
+pub mod iterations;
 pub mod paths;
 pub mod summary;
 
 use std::path::{Path, PathBuf};
 
-pub use analysis::{AnalysisConfig, Headline, StudyAnalysis, StudyAnalysisError, StudyResults};
+pub use analysis::{AnalysisConfig, FidelityMeasures, Headline, StudyAnalysis, StudyAnalysisError, StudyResults};
 pub use config::{BaselineConfig, Protocol, StudyConfig, DEFAULT_DEMOS};
+pub use criteria::{criteria_names, Criterion, FidelityCriteria, FidelityOutcome};
 pub use crossval::{CrossValidation, CrossValidationEvent, CrossValidationSummary, FoldOutcome};
 pub use demonstrations::{read_demonstrations, ReplayedDemonstrations, SelectedTraces, EMBEDDED_DEMOS_MCAP};
 pub use fidelity::Fidelity;
 pub use files::StudyFiles;
+pub use iterations::{read_iteration_fidelity, FidelityObserver, IterationFidelity, ITERATION_FIDELITY_FILE};
 pub use summary::StudySummary;
 
 use crate::demos::replay::ReplayError;
 use crate::irl::{
     run_irl_locked, Demonstrations, EpisodeStart, EpisodeWorld, HoldOut, IrlError, IrlModel, IrlParams,
-    IrlProgressOnDisk, IrlRunError, IterationRecord, LearnedPolicy, LearnedReward, Prototypes,
+    IrlProgressOnDisk, IrlRunError, IterationObserver, IterationRecord, LearnedPolicy, LearnedReward, Prototypes,
 };
 use crate::learners::rollout::record_episodes;
 use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions, TrainingSummary};
@@ -409,29 +413,45 @@ impl Study {
             on_event(StudyEvent::IrlStarted { iterations: self.params.iterations });
         }
         let resume_irl = irl_progress != IrlProgressOnDisk::NotStarted;
-        let irl =
-            run_irl_locked(&lock, scenario, &self.demonstrations, &self.params, resume_irl, &mut |done, _, record| {
-                on_event(StudyEvent::Iteration { done, record });
-            })
-            .map_err(|e| match e {
-                // Fitting the model (K-means on the demonstrations' states)
-                // failed: name the demonstrations file.
-                IrlRunError::Irl(
-                    source @ (IrlError::TooManyPrototypes { .. } | IrlError::NoDemonstrations | IrlError::KMeans(_)),
-                ) => StudyError::Demonstrations { file: self.config.demos_path().display().to_string(), source },
-                other => other.into(),
-            })?;
+        // The comparison rollouts start where the learned pedestrian's
+        // episodes start (with demonstrated starts: the first states of all
+        // demonstrations).
+        let world = EpisodeWorld::new(scenario, self.params.episode_start, &self.demonstrations);
+        let seed = compare_seed(self.config.seed);
+        let rollouts = self.config.compare_rollouts;
+        let real = if self.config.iteration_fidelity {
+            Some(SelectedTraces::read(scenario, &self.config.demos_path())?)
+        } else {
+            None
+        };
+        let mut observer = real.as_ref().map(|real| {
+            let path = files.dir.file(ITERATION_FIDELITY_FILE);
+            FidelityObserver::new(scenario, &world, &real.set, (rollouts, seed), path)
+        });
+        let irl = run_irl_locked(
+            &lock,
+            scenario,
+            &self.demonstrations,
+            &self.params,
+            resume_irl,
+            &mut |done, _, record| on_event(StudyEvent::Iteration { done, record }),
+            observer.as_mut().map(|o| o as &mut dyn IterationObserver),
+        )
+        .map_err(|e| match e {
+            // Fitting the model (K-means on the demonstrations' states)
+            // failed: name the demonstrations file.
+            IrlRunError::Irl(
+                source @ (IrlError::TooManyPrototypes { .. } | IrlError::NoDemonstrations | IrlError::KMeans(_)),
+            ) => StudyError::Demonstrations { file: self.config.demos_path().display().to_string(), source },
+            other => other.into(),
+        })?;
         on_event(StudyEvent::IrlFinished);
 
         // Compare on fresh rollouts: the baseline acts greedily from the
         // scenario's start rule it was trained from, the IRL pedestrian
-        // with its soft policy from where its episodes started (with
-        // demonstrated starts: the first states of all demonstrations);
-        // both sets of rollouts are kept as MCAP for analysis and replay.
-        let seed = compare_seed(self.config.seed);
-        let rollouts = self.config.compare_rollouts;
+        // with its soft policy from `world`; both sets of rollouts are kept
+        // as MCAP for analysis and replay.
         let rule = EpisodeWorld::new(scenario, EpisodeStart::Scenario, &self.demonstrations);
-        let world = EpisodeWorld::new(scenario, self.params.episode_start, &self.demonstrations);
         std::fs::create_dir_all(files.baseline_dir())
             .map_err(|source| StudyError::Write { file: files.baseline_dir().display().to_string(), source })?;
         let baseline = record_rollouts(

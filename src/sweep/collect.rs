@@ -6,12 +6,12 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::measures::{Measures, TaskResult};
+use super::measures::{IterationOutcome, Measures, TaskResult};
 use super::plan::Plan;
 use super::SweepError;
 use crate::plot::{BoxPanel, BoxPlot, Figure, FigureStyle, Sample};
 use crate::store::atomic::write_bytes_atomically;
-use crate::study::{CrossValidationSummary, FoldOutcome};
+use crate::study::{criteria_names, CrossValidationSummary, FidelityCriteria, FoldOutcome};
 
 /// How a measure is written in `sweep.md`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,14 +58,14 @@ fn m(r: &TaskResult) -> &Measures {
 const COLUMNS: [Column; 17] = [
     column("success", "success", |r| Some(m(r).success_irl), Format::Percent, true),
     column("route", "route", |r| Some(m(r).route_irl), Format::Percent, true),
-    column("length_ratio", "length ratio", |r| m(r).length_ratio, Format::Fixed(2), true),
-    column("speed_ratio", "speed ratio", |r| m(r).speed_ratio, Format::Fixed(2), true),
-    column("time_ratio", "time ratio", |r| m(r).time_ratio, Format::Fixed(2), true),
-    column("speed_ks", "speed KS", |r| m(r).speed_ks, Format::Fixed(2), false),
-    column("min_clearance_m", "min clearance, m", |r| m(r).min_clearance, Format::Fixed(3), false),
-    column("clear_steps", "steps clear of walls", |r| m(r).clear_steps, Format::PercentTenths, false),
-    column("clearance_ks", "clearance KS", |r| m(r).clearance_ks, Format::Fixed(2), false),
-    column("shape_energy", "shape energy", |r| m(r).shape_energy, Format::Scientific, false),
+    column("length_ratio", "length ratio", |r| m(r).paths.length_ratio, Format::Fixed(2), true),
+    column("speed_ratio", "speed ratio", |r| m(r).paths.speed_ratio, Format::Fixed(2), true),
+    column("time_ratio", "time ratio", |r| m(r).paths.time_ratio, Format::Fixed(2), true),
+    column("speed_ks", "speed KS", |r| m(r).paths.speed_ks, Format::Fixed(2), false),
+    column("min_clearance_m", "min clearance, m", |r| m(r).paths.min_clearance, Format::Fixed(3), false),
+    column("clear_steps", "steps clear of walls", |r| m(r).paths.clear_steps, Format::PercentTenths, false),
+    column("clearance_ks", "clearance KS", |r| m(r).paths.clearance_ks, Format::Fixed(2), false),
+    column("shape_energy", "shape energy", |r| m(r).paths.shape_energy, Format::Scientific, false),
     column("procrustes_irl", "Procrustes IRL", |r| m(r).procrustes_irl, Format::Scientific, true),
     column("procrustes_baseline", "Procrustes baseline", |r| m(r).procrustes_baseline, Format::Scientific, false),
     column("procrustes_real", "Procrustes real vs real", |r| m(r).procrustes_real, Format::Scientific, false),
@@ -114,6 +114,11 @@ impl Group<'_> {
     fn values(&self, column: &Column) -> Vec<f64> {
         self.results.iter().filter_map(|r| (column.value)(r)).filter(|v| v.is_finite()).collect()
     }
+
+    /// Its tasks whose best iteration meets every fidelity criterion.
+    fn meeting_every_criterion(&self) -> usize {
+        self.results.iter().filter(|r| r.measures.criteria_failed().is_empty()).count()
+    }
 }
 
 /// What `collect` wrote.
@@ -131,6 +136,8 @@ pub struct Collected {
     pub tasks_csv: PathBuf,
     /// `crossval.csv` (a sweep with `folds`).
     pub crossval_csv: Option<PathBuf>,
+    /// `iterations.csv` (tasks run with `iteration_fidelity`).
+    pub iterations_csv: Option<PathBuf>,
     /// `sweep.md`.
     pub markdown: PathBuf,
     /// The figures.
@@ -186,6 +193,13 @@ pub fn collect(plan: &Plan, out: &Path) -> Result<Collected, SweepError> {
         out.join("tasks.csv"),
         tasks_csv(&results).map_err(|message| SweepError::Parse { path: out.join("tasks.csv"), message })?,
     )?;
+    let iterations_csv = if results.iter().any(|r| r.measures.iteration_outcomes.is_some()) {
+        let path = out.join("iterations.csv");
+        let bytes = iterations_csv(&results).map_err(|message| SweepError::Parse { path: path.clone(), message })?;
+        Some(write(path, bytes)?)
+    } else {
+        None
+    };
     let pooled = pooled_folds(plan, &results);
     let crossval_csv = if pooled.is_empty() {
         None
@@ -206,6 +220,7 @@ pub fn collect(plan: &Plan, out: &Path) -> Result<Collected, SweepError> {
         csv,
         tasks_csv,
         crossval_csv,
+        iterations_csv,
         markdown,
         figures,
     })
@@ -227,8 +242,14 @@ fn box_plot(task: &str, groups: &[Group<'_>]) -> BoxPlot {
 
 fn groups_csv(groups: &[Group<'_>]) -> Result<Vec<u8>, String> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header =
-        vec!["task".to_string(), "setting".into(), "seeds_done".into(), "seeds_planned".into(), "learned".into()];
+    let mut header = vec![
+        "task".to_string(),
+        "setting".into(),
+        "seeds_done".into(),
+        "seeds_planned".into(),
+        "learned".into(),
+        "every_criterion".into(),
+    ];
     for c in &COLUMNS {
         for s in ["min", "median", "max"] {
             header.push(format!("{}_{s}", c.key));
@@ -243,6 +264,7 @@ fn groups_csv(groups: &[Group<'_>]) -> Result<Vec<u8>, String> {
             g.results.len().to_string(),
             g.planned.to_string(),
             learned.to_string(),
+            g.meeting_every_criterion().to_string(),
         ];
         for c in &COLUMNS {
             match spread(&g.values(c)) {
@@ -259,14 +281,14 @@ fn tasks_csv(results: &[TaskResult]) -> Result<Vec<u8>, String> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = ["index", "name", "task", "setting", "seed", "learned"].map(String::from).to_vec();
     header.extend(COLUMNS.iter().map(|c| c.key.to_string()));
-    header.extend(["resumed_from", "host"].map(String::from));
+    header.extend(["resumed_from", "host", "criteria_failed"].map(String::from));
     w.write_record(&header).map_err(|e| e.to_string())?;
     for r in results {
         let learned = r.measures.irl_learned.map_or(String::new(), |l| l.to_string());
         let mut row =
             vec![r.index.to_string(), r.name.clone(), r.task.clone(), r.setting.clone(), r.seed.to_string(), learned];
         row.extend(COLUMNS.iter().map(|c| (c.value)(r).map_or(String::new(), |v| v.to_string())));
-        row.extend([r.resumed_from.to_string(), r.host.clone()]);
+        row.extend([r.resumed_from.to_string(), r.host.clone(), criteria_names(&r.measures.criteria_failed())]);
         w.write_record(&row).map_err(|e| e.to_string())?;
     }
     w.into_inner().map_err(|e| e.to_string())
@@ -304,8 +326,8 @@ fn markdown(
     for c in &COLUMNS {
         let _ = write!(s, " {} |", c.header);
     }
-    let _ = writeln!(s, " verdict |");
-    let _ = writeln!(s, "|{}", "---|".repeat(COLUMNS.len() + 4));
+    let _ = writeln!(s, " verdict | every criterion |");
+    let _ = writeln!(s, "|{}", "---|".repeat(COLUMNS.len() + 5));
     for g in groups {
         let _ = write!(s, "| {} | {} | {}/{} |", g.task, g.setting, g.results.len(), g.planned);
         for c in &COLUMNS {
@@ -316,7 +338,16 @@ fn markdown(
         }
         let with_verdict = g.results.iter().filter(|r| r.measures.irl_learned.is_some()).count();
         let learned = g.results.iter().filter(|r| r.measures.irl_learned == Some(true)).count();
-        let _ = writeln!(s, " {learned}/{with_verdict} learned |");
+        let _ =
+            writeln!(s, " {learned}/{with_verdict} learned | {}/{} |", g.meeting_every_criterion(), g.results.len());
+    }
+    let _ = writeln!(
+        s,
+        "\nEvery criterion: {} (the best iteration's; tasks.csv names the criteria each task misses).",
+        FidelityCriteria::default().description()
+    );
+    if groups.iter().any(|g| g.results.iter().any(|r| r.measures.iteration_outcomes.is_some())) {
+        s.push_str(&iterations_markdown(groups));
     }
     if !missing.is_empty() {
         let _ = writeln!(s, "\nNot finished ({}): {}.", missing.len(), missing.join(", "));
@@ -330,6 +361,101 @@ fn markdown(
         }
     }
     s
+}
+
+/// The section on the runs that measured every iteration
+/// (`iteration_fidelity`): how often the picked iteration meets every
+/// criterion against how often some iteration of the run does (the most
+/// any pick could deliver).
+fn iterations_markdown(groups: &[Group<'_>]) -> String {
+    let mut s = String::from(
+        "\n## Every iteration\n\nRuns that compared every iteration's policy with the real traces \
+         (`iteration_fidelity`; iterations.csv has every iteration). A pick can do no better than the runs in \
+         which some iteration meets every criterion.\n\n| recording | setting | runs | picked meets every criterion \
+         | some iteration does | iterations that do, median share |\n|---|---|---|---|---|---|\n",
+    );
+    for g in groups {
+        let runs: Vec<&[IterationOutcome]> =
+            g.results.iter().filter_map(|r| r.measures.iteration_outcomes.as_deref()).collect();
+        if runs.is_empty() {
+            continue;
+        }
+        let meets = |o: &IterationOutcome| o.criteria_failed.is_empty();
+        let picked = runs.iter().filter(|run| run.iter().any(|o| o.picked && meets(o))).count();
+        let some = runs.iter().filter(|run| run.iter().any(meets)).count();
+        let shares: Vec<f64> =
+            runs.iter().map(|run| run.iter().filter(|o| meets(o)).count() as f64 / run.len().max(1) as f64).collect();
+        let share = spread(&shares).map_or("-".into(), |(_, median, _)| formatted(median, Format::Percent));
+        let _ = writeln!(s, "| {} | {} | {} | {picked} | {some} | {share} |", g.task, g.setting, runs.len());
+    }
+    s
+}
+
+/// `iterations.csv`: one row per iteration of every run that measured
+/// them all.
+fn iterations_csv(results: &[TaskResult]) -> Result<Vec<u8>, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let header = [
+        "name",
+        "task",
+        "setting",
+        "seed",
+        "iteration",
+        "picked",
+        "holdout_walk_score",
+        "holdout_procrustes",
+        "holdout_log_likelihood",
+        "holdout_speed_ks",
+        "gradient_norm",
+        "success",
+        "route",
+        "length_ratio",
+        "speed_ratio",
+        "time_ratio",
+        "speed_ks",
+        "min_clearance_m",
+        "clear_steps",
+        "clearance_ks",
+        "shape_energy",
+        "procrustes",
+        "procrustes_baseline",
+        "criteria_failed",
+    ];
+    w.write_record(header).map_err(|e| e.to_string())?;
+    let cell = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    for r in results {
+        for o in r.measures.iteration_outcomes.iter().flatten() {
+            let (f, p) = (&o.fidelity, &o.fidelity.paths);
+            let row = [
+                r.name.clone(),
+                r.task.clone(),
+                r.setting.clone(),
+                r.seed.to_string(),
+                f.iteration.to_string(),
+                o.picked.to_string(),
+                cell(o.holdout_walk_score),
+                cell(o.holdout_procrustes),
+                cell(o.holdout_log_likelihood),
+                cell(o.holdout_speed_ks),
+                o.gradient_norm.to_string(),
+                f.success.to_string(),
+                f.route.to_string(),
+                cell(p.length_ratio),
+                cell(p.speed_ratio),
+                cell(p.time_ratio),
+                cell(p.speed_ks),
+                cell(p.min_clearance),
+                cell(p.clear_steps),
+                cell(p.clearance_ks),
+                cell(p.shape_energy),
+                cell(f.procrustes),
+                cell(r.measures.procrustes_baseline),
+                criteria_names(&o.criteria_failed),
+            ];
+            w.write_record(&row).map_err(|e| e.to_string())?;
+        }
+    }
+    w.into_inner().map_err(|e| e.to_string())
 }
 
 /// The folds of one task, setting and seed of a cross-validating sweep.

@@ -9,9 +9,11 @@ use serde::{Deserialize, Serialize};
 use super::plan::PlannedTask;
 use super::task::TaskFiles;
 use super::SweepError;
-use crate::analysis::compare::Stats;
 use crate::store::atomic::write_bytes_atomically;
-use crate::study::{AnalysisConfig, Fidelity, OpenOptions, StudyAnalysis, StudyRun};
+use crate::study::{
+    read_iteration_fidelity, AnalysisConfig, Criterion, Fidelity, FidelityCriteria, FidelityMeasures, FidelityOutcome,
+    IterationFidelity, OpenOptions, StudyAnalysis, StudyError, StudyRun, ITERATION_FIDELITY_FILE,
+};
 
 /// The measures of one finished task. Everything but the wall times
 /// depends only on the task's plan entry.
@@ -25,27 +27,10 @@ pub struct Measures {
     pub success_baseline: f64,
     /// Share of baseline rollouts taking the demonstrated route to the goal.
     pub route_baseline: f64,
-    /// Mean path length of IRL paths over the mean real length.
-    pub length_ratio: Option<f64>,
-    /// Mean pooled speed of IRL paths over the real traces'.
-    pub speed_ratio: Option<f64>,
-    /// Mean time to goal of IRL paths over the real traces'.
-    pub time_ratio: Option<f64>,
-    /// KS statistic of the pooled speeds, IRL against real.
-    pub speed_ks: Option<f64>,
-    /// Smallest wall clearance of any IRL path, metres.
-    pub min_clearance: Option<f64>,
-    /// Share of the IRL paths' samples clear of every wall (clearance >= 0).
-    #[serde(default)]
-    pub clear_steps: Option<f64>,
-    /// KS statistic of the pooled wall clearances, IRL against real
-    /// (absent in results written before it was measured).
-    #[serde(default)]
-    pub clearance_ks: Option<f64>,
-    /// Energy distance in shape, IRL paths against real traces (absent in
-    /// results written before it was measured).
-    #[serde(default)]
-    pub shape_energy: Option<f64>,
+    /// The IRL paths against the real traces (length, speed and time
+    /// ratios, speed KS, wall clearances, shape energy).
+    #[serde(flatten)]
+    pub paths: FidelityMeasures,
     /// Mean Procrustes disparity of IRL paths to their nearest real trace.
     pub procrustes_irl: Option<f64>,
     /// The same for the baseline's paths.
@@ -64,6 +49,57 @@ pub struct Measures {
     pub best_iteration: u32,
     /// IRL iterations run.
     pub iterations: u32,
+    /// The demonstrated route the route shares count (absent without one,
+    /// and in results written before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demonstrated_route: Option<String>,
+    /// Every iteration's policy against the real traces, with what the
+    /// pick saw of it (a study run with `iteration_fidelity`; absent
+    /// otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iteration_outcomes: Option<Vec<IterationOutcome>>,
+}
+
+/// One iteration of a task's run: what the pick of the best iteration saw
+/// of it (its record's held-out measures) and what it would have delivered
+/// (its policy on the comparison rollouts against the real traces).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IterationOutcome {
+    /// Whether the run picked it as its best.
+    pub picked: bool,
+    /// Its walk score against the held-out demonstrations.
+    pub holdout_walk_score: Option<f64>,
+    /// Its rollouts' shape distance to the held-out demonstrations.
+    pub holdout_procrustes: Option<f64>,
+    /// Its held-out log-likelihood per step.
+    pub holdout_log_likelihood: Option<f64>,
+    /// Its rollouts' speed KS against the held-out demonstrations.
+    pub holdout_speed_ks: Option<f64>,
+    /// Its ||f_demo - f_pi||.
+    pub gradient_norm: f64,
+    /// Its policy against the real traces.
+    pub fidelity: IterationFidelity,
+    /// The criteria it misses ([`FidelityCriteria`]'s defaults, its shape
+    /// held against the task's baseline).
+    pub criteria_failed: Vec<Criterion>,
+}
+
+impl Measures {
+    /// The best iteration's outcome, for the criteria.
+    pub fn outcome(&self) -> FidelityOutcome<'_> {
+        FidelityOutcome {
+            success: self.success_irl,
+            route: self.demonstrated_route.as_ref().map(|_| self.route_irl),
+            paths: &self.paths,
+            procrustes: self.procrustes_irl,
+            procrustes_baseline: self.procrustes_baseline,
+        }
+    }
+
+    /// The criteria the best iteration misses.
+    pub fn criteria_failed(&self) -> Vec<Criterion> {
+        FidelityCriteria::default().failed(&self.outcome())
+    }
 }
 
 /// `result.json`: a task's measures and how it ran.
@@ -97,13 +133,6 @@ pub struct TaskResult {
     pub host: String,
 }
 
-fn ratio(learned: Option<Stats>, real: Option<Stats>) -> Option<f64> {
-    match (learned, real) {
-        (Some(l), Some(r)) if r.mean != 0.0 => Some(l.mean / r.mean),
-        _ => None,
-    }
-}
-
 impl Measures {
     /// Computes the measures of the finished study in `run_dir`.
     pub fn of_run(run_dir: &Path, task: &str) -> Result<Self, SweepError> {
@@ -113,20 +142,12 @@ impl Measures {
         let analysis = StudyAnalysis::compute(&run.results(&real.set), &AnalysisConfig::default())
             .map_err(|e| SweepError::Analysis { task: task.to_string(), message: e.to_string() })?;
         let h = &analysis.headline;
-        let irl = &analysis.irl_vs_real;
         Ok(Self {
             success_irl: h.success_irl,
             route_irl: h.route_share_irl,
             success_baseline: h.success_baseline,
             route_baseline: h.route_share_baseline,
-            length_ratio: irl.learned.path_length_ratio.map(|s| s.mean),
-            speed_ratio: irl.learned.mean_speed_ratio,
-            time_ratio: ratio(irl.learned.time_to_goal, irl.real_spread.time_to_goal),
-            speed_ks: irl.learned.speed_ks_pooled,
-            min_clearance: irl.learned.min_wall_clearance.map(|s| s.min),
-            clear_steps: irl.learned.clear_sample_share,
-            clearance_ks: irl.learned.clearance_ks_pooled,
-            shape_energy: irl.learned.shape_energy,
+            paths: FidelityMeasures::of(&analysis.irl_vs_real),
             procrustes_irl: h.procrustes_irl_vs_real,
             procrustes_baseline: h.procrustes_baseline_vs_real,
             procrustes_real: h.procrustes_real_vs_real,
@@ -136,8 +157,57 @@ impl Measures {
             irl_learned: h.irl_learned,
             best_iteration: h.best_iteration,
             iterations: run.summary.irl.iterations,
+            demonstrated_route: h.route.clone(),
+            iteration_outcomes: iteration_outcomes(&run, h.procrustes_baseline_vs_real, h.route.is_some())
+                .map_err(study)?,
         })
     }
+}
+
+/// The iterations of `run` with their fidelity, when the run measured it.
+fn iteration_outcomes(
+    run: &StudyRun,
+    procrustes_baseline: Option<f64>,
+    has_route: bool,
+) -> Result<Option<Vec<IterationOutcome>>, StudyError> {
+    let path = run.files.dir.file(ITERATION_FIDELITY_FILE);
+    let Some(rows) = read_iteration_fidelity(&path)? else {
+        return Ok(None);
+    };
+    let iterations: Vec<u32> = rows.iter().map(|r| r.iteration).collect();
+    if !iterations.iter().copied().eq(run.records.iter().map(|r| r.iteration)) {
+        return Err(StudyError::Parse {
+            file: path.display().to_string(),
+            message: format!("it measures iterations {iterations:?}, the run recorded {}", run.records.len()),
+        });
+    }
+    let criteria = FidelityCriteria::default();
+    let best = run.summary.irl.best.iteration;
+    let outcomes = run
+        .records
+        .iter()
+        .zip(rows)
+        .map(|(record, fidelity)| {
+            let outcome = FidelityOutcome {
+                success: fidelity.success,
+                route: has_route.then_some(fidelity.route),
+                paths: &fidelity.paths,
+                procrustes: fidelity.procrustes,
+                procrustes_baseline,
+            };
+            IterationOutcome {
+                picked: record.iteration == best,
+                holdout_walk_score: record.holdout_walk_score,
+                holdout_procrustes: record.holdout_procrustes,
+                holdout_log_likelihood: record.holdout_log_likelihood,
+                holdout_speed_ks: record.holdout_speed_ks,
+                gradient_norm: record.gradient_norm,
+                criteria_failed: criteria.failed(&outcome),
+                fidelity,
+            }
+        })
+        .collect();
+    Ok(Some(outcomes))
 }
 
 impl TaskResult {

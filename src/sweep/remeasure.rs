@@ -60,6 +60,7 @@ fn changed_keys(old: &Measures, new: &Measures) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::study::FidelityMeasures;
 
     #[test]
     fn the_changed_measures_are_named() {
@@ -71,7 +72,8 @@ mod tests {
             "irl_learned": true, "best_iteration": 3, "iterations": 30
         }))
         .unwrap();
-        let new = Measures { shape_energy: Some(0.01), speed_ks: Some(0.2), ..old.clone() };
+        let paths = FidelityMeasures { shape_energy: Some(0.01), speed_ks: Some(0.2), ..old.paths.clone() };
+        let new = Measures { paths, ..old.clone() };
         assert_eq!(changed_keys(&old, &new), vec!["shape_energy".to_string(), "speed_ks".to_string()]);
         assert!(changed_keys(&old, &old).is_empty());
     }

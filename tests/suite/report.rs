@@ -219,11 +219,17 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
     let fills = colours(&svg, "polygon", "fill");
     assert!(path_colours.iter().all(|c| !fills.contains(*c)), "{path_colours:?} vs {fills:?}");
 
-    let best = {
-        let summary: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-        summary["headline"]["best_iteration"].as_u64().unwrap()
-    };
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let best = summary["headline"]["best_iteration"].as_u64().unwrap();
+    // The fidelity criteria it meets or misses, as the numbers say.
+    let line = report.lines().find(|l| l.starts_with("Fidelity criteria: the IRL pedestrian **")).expect(&report);
+    let verdict = &line[line.find("**").unwrap() + 2..line.rfind("**").unwrap()];
+    let arrived = summary["headline"]["success_irl"].as_f64().unwrap() >= 0.98;
+    assert_eq!(verdict.contains("arrival"), !arrived, "{line}");
+    let shape = |key: &str| summary["headline"][key].as_f64().unwrap();
+    let closer = shape("procrustes_irl_vs_real") <= shape("procrustes_baseline_vs_real");
+    assert_eq!(verdict.contains("shape"), !closer, "{line}");
+    assert!(verdict == "meets every one" || verdict.starts_with("misses "), "{line}");
     let (texts, svg) = svg_texts(&figures.join("convergence-gradient.svg"));
     assert!(has(&texts, "||f_demo - f_pi||") && has(&texts, "standard error of f_pi"), "{texts:?}");
     assert!(texts.contains(&format!("best iteration {best}")), "{texts:?}");

@@ -163,3 +163,46 @@ fn the_pick_tolerance_is_the_noise_of_the_held_out_walks_where_it_is_larger() {
         assert_eq!(summary.irl.pick_tolerance, Some(0.01), "seed {seed}, off");
     }
 }
+
+/// `iteration_fidelity` compares every iteration's policy with the real
+/// traces as the final comparison compares the best one: one line per
+/// iteration, the best iteration's line the study's own measures, and the
+/// run itself as without it.
+#[test]
+fn iteration_fidelity_measures_every_iteration_as_the_best_one_is_measured() {
+    use pedirl::study::{read_iteration_fidelity, AnalysisConfig, FidelityMeasures, StudyAnalysis};
+    let plain = StudyConfig { irl: IrlConfig { iterations: 3, ..tiny(None).irl }, ..tiny(None) };
+    let observed = StudyConfig { iteration_fidelity: true, ..plain.clone() };
+    let dir = tempfile::tempdir().unwrap();
+    let run = |config: &StudyConfig, name: &str| {
+        let out = dir.path().join(name);
+        let (summary, _lock) = Study::new(config.clone(), false).unwrap().run(&out, false, &mut |_| {}).unwrap();
+        (out, summary)
+    };
+    let (plain_dir, plain_summary) = run(&plain, "plain");
+    let (out, summary) = run(&observed, "observed");
+    assert!(read_iteration_fidelity(&plain_dir.join("iteration-fidelity.jsonl")).unwrap().is_none());
+    let rows = read_iteration_fidelity(&out.join("iteration-fidelity.jsonl")).unwrap().expect("written");
+    assert_eq!(rows.iter().map(|r| r.iteration).collect::<Vec<_>>(), vec![0, 1, 2]);
+
+    // The run is the same.
+    let opened = StudyRun::open(&out, &OpenOptions::default()).unwrap();
+    let plain_run = StudyRun::open(&plain_dir, &OpenOptions::default()).unwrap();
+    let without_time = |run: &StudyRun| {
+        run.records.iter().cloned().map(|r| pedirl::irl::IterationRecord { wall_time_s: 0.0, ..r }).collect::<Vec<_>>()
+    };
+    assert_eq!(without_time(&opened), without_time(&plain_run));
+    assert_eq!(summary.irl.best, plain_summary.irl.best);
+    assert_eq!(summary.irl_best, plain_summary.irl_best);
+
+    // The best iteration's line is the final comparison's measures.
+    let real = opened.real().unwrap();
+    let analysis = StudyAnalysis::compute(&opened.results(&real.set), &AnalysisConfig::default()).unwrap();
+    let best = &rows[summary.irl.best.iteration as usize];
+    assert_eq!(best.paths, FidelityMeasures::of(&analysis.irl_vs_real));
+    assert_eq!(best.procrustes, analysis.headline.procrustes_irl_vs_real);
+    assert_eq!(best.success, analysis.headline.success_irl);
+    assert_eq!(best.route, analysis.headline.route_share_irl);
+    // The iterations differ (the lines are not one measurement repeated).
+    assert!(rows.windows(2).any(|w| w[0].paths != w[1].paths), "{rows:?}");
+}

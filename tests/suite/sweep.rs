@@ -187,6 +187,67 @@ fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
     assert_eq!(restored, original);
 }
 
+/// `collect` names the fidelity criteria each task misses (tasks.csv),
+/// counts the tasks meeting every one (sweep.csv, sweep.md), and with
+/// `iteration_fidelity` lists every iteration with what it would have
+/// delivered (iterations.csv), the picked one's row the task's own.
+#[test]
+fn a_sweep_with_iteration_fidelity_lists_every_iteration_and_the_criteria() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let text = format!(
+        "seeds = [1]\n[settings]\niteration_fidelity = true\ncompare_rollouts = 8\nirl.iterations = 3\n\
+         irl.first_episodes = 120\nirl.episodes = 40\nirl.rollouts = 4\nirl.prototypes.count = 10\n\
+         baseline.training.episodes = 150\n{}",
+        maze_task(dir.path())
+    );
+    plan(dir.path(), "iterations", &text, &out).success();
+    pedirl().arg("sweep").arg("run").arg(&out).assert().success();
+    let collected = pedirl().arg("sweep").arg("collect").arg(&out).assert().success();
+    assert!(String::from_utf8_lossy(&collected.get_output().stdout).contains("iterations.csv"));
+    let rows = |file: &str| {
+        let mut reader = csv::Reader::from_path(out.join(file)).unwrap();
+        let headers = reader.headers().unwrap().clone();
+        let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+        (headers, rows)
+    };
+    let field = |(headers, row): (&csv::StringRecord, &csv::StringRecord), name: &str| {
+        row[headers.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))].to_string()
+    };
+    let (task_headers, tasks) = rows("tasks.csv");
+    let task = (&task_headers, &tasks[0]);
+    let (iteration_headers, iterations) = rows("iterations.csv");
+    assert_eq!(iterations.len(), 3, "one row per iteration");
+    let picked: Vec<_> = iterations.iter().filter(|r| field((&iteration_headers, r), "picked") == "true").collect();
+    assert_eq!(picked.len(), 1);
+    let picked = (&iteration_headers, picked[0]);
+    assert_eq!(field(picked, "iteration"), field(task, "best_iteration"));
+    for (mine, theirs) in [
+        ("success", "success"),
+        ("route", "route"),
+        ("length_ratio", "length_ratio"),
+        ("speed_ks", "speed_ks"),
+        ("clear_steps", "clear_steps"),
+        ("procrustes", "procrustes_irl"),
+        ("procrustes_baseline", "procrustes_baseline"),
+        ("criteria_failed", "criteria_failed"),
+    ] {
+        assert_eq!(field(picked, mine), field(task, theirs), "{mine}: the picked iteration is the task's best");
+    }
+    // The criteria named are the ones the numbers miss.
+    let number = |name: &str| field(task, name).parse::<f64>().unwrap();
+    let failed = field(task, "criteria_failed");
+    let named = |criterion: &str| failed.split(';').any(|c| c == criterion);
+    assert_eq!(named("arrival"), number("success") < 0.98, "{failed}");
+    assert_eq!(named("speed_ks"), number("speed_ks") > 0.2, "{failed}");
+    assert_eq!(named("shape"), number("procrustes_irl") > number("procrustes_baseline"), "{failed}");
+    let (group_headers, groups) = rows("sweep.csv");
+    let every = field((&group_headers, &groups[0]), "every_criterion");
+    assert_eq!(every, if failed.is_empty() { "1" } else { "0" });
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert!(md.contains("## Every iteration") && md.contains("| maze | default | 1 |"), "{md}");
+}
+
 /// With `folds = k` every seed runs once per fold, and `collect` pools
 /// the folds as `pedirl crossval` does: the same settings give the same
 /// pooled likelihoods.
