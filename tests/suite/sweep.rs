@@ -246,6 +246,12 @@ fn a_sweep_with_iteration_fidelity_lists_every_iteration_and_the_criteria() {
     assert_eq!(every, if failed.is_empty() { "1" } else { "0" });
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     assert!(md.contains("## Every iteration") && md.contains("| maze | default | 1 |"), "{md}");
+    // docs/pick.py replays the run's own pick on iterations.csv (it exits
+    // non-zero when its rule picks another iteration than the run did).
+    let replay = Std::new("python3").arg(repo("docs/pick.py")).arg(out.join("iterations.csv")).output().unwrap();
+    let stdout = String::from_utf8_lossy(&replay.stdout).into_owned();
+    assert!(replay.status.success(), "{stdout}{}", String::from_utf8_lossy(&replay.stderr));
+    assert!(stdout.contains("1 runs, 1 recordings") && stdout.contains("| some iteration"), "{stdout}");
 }
 
 /// With `folds = k` every seed runs once per fold, and `collect` pools
@@ -360,6 +366,7 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("noise-tolerance.toml", "50 tasks (5 tasks x 1 setting x 10 seeds)"),
         ("held-out-starts.toml", "20 tasks (2 tasks x 1 setting x 10 seeds)"),
         ("held-out-starts-corridors.toml", "15 tasks (3 tasks x 1 setting x 5 seeds)"),
+        ("iteration-fidelity.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = plan(file, file.trim_end_matches(".toml"));
