@@ -22,6 +22,7 @@ import sys
 from collections import defaultdict
 
 TOLERANCE = 0.01  # irl.walk_score_tolerance of the defaults
+TOLERANCES = [0.0, 0.005, 0.01, 0.015, 0.02, 0.03]  # tried in place of it
 
 
 def number(text):
@@ -140,6 +141,17 @@ def main(path):
         total = sum(v[0] for v in per.values())
         cells = " | ".join(f"{per[t][0]}/{per[t][1]}" for t in tasks)
         print(f"| {rule} | {total}/{len(runs)} | {cells} |")
+    print("\nThe tolerance within which walk scores tie, by what breaks the ties (runs meeting every criterion):\n")
+    breakers = {
+        "held-out shape": lambda it: minus(it["shape"]),
+        "held-out log-likelihood": lambda it: or_low(it["ll"]),
+        "later iteration": lambda it: it["iteration"],
+    }
+    print("| tolerance | " + " | ".join(breakers) + " |")
+    print("|---" * (len(breakers) + 1) + "|")
+    for tolerance in TOLERANCES:
+        cells = [sum(meets(sequential(its, walk, b, tolerance)) for its in runs.values()) for b in breakers.values()]
+        print(f"| {tolerance} | " + " | ".join(f"{c}/{len(runs)}" for c in cells) + " |")
     shares = [sum(meets(it) for it in its) / len(its) for its in runs.values()]
     print(f"\nIterations meeting every criterion, share per run: median {statistics.median(shares):.2f}, "
           f"min {min(shares):.2f}, max {max(shares):.2f}")

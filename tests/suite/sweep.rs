@@ -367,6 +367,7 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("held-out-starts.toml", "20 tasks (2 tasks x 1 setting x 10 seeds)"),
         ("held-out-starts-corridors.toml", "15 tasks (3 tasks x 1 setting x 5 seeds)"),
         ("iteration-fidelity.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
+        ("iteration-fidelity-seeds-5-9.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = plan(file, file.trim_end_matches(".toml"));
