@@ -29,20 +29,7 @@ impl IrlFiles {
     /// Reads every record of `iterations.jsonl`; fails on an empty file.
     pub fn load_records(&self) -> Result<Vec<IterationRecord>, IrlRunError> {
         let path = self.iterations_jsonl();
-        let file = std::fs::File::open(&path).map_err(io_at(&path))?;
-        let mut records = Vec::new();
-        for (i, line) in BufReader::new(file).lines().enumerate() {
-            let line = line.map_err(io_at(&path))?;
-            if line.trim().is_empty() {
-                continue;
-            }
-            let record = serde_json::from_str(&line).map_err(|e| IrlRunError::Parse {
-                file: path.display().to_string(),
-                line: Some(i + 1),
-                message: format!("not an iteration record: {e}"),
-            })?;
-            records.push(record);
-        }
+        let records = read_json_lines(&path, "an iteration record")?;
         if records.is_empty() {
             return Err(IrlRunError::Parse {
                 file: path.display().to_string(),
@@ -52,6 +39,26 @@ impl IrlFiles {
         }
         Ok(records)
     }
+}
+
+/// Reads a JSON-lines file of `what` (each non-empty line one value); a
+/// line that does not parse is named with its number.
+pub(crate) fn read_json_lines<T: DeserializeOwned>(path: &Path, what: &str) -> Result<Vec<T>, IrlRunError> {
+    let file = std::fs::File::open(path).map_err(io_at(path))?;
+    let mut values = Vec::new();
+    for (i, line) in BufReader::new(file).lines().enumerate() {
+        let line = line.map_err(io_at(path))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let value = serde_json::from_str(&line).map_err(|e| IrlRunError::Parse {
+            file: path.display().to_string(),
+            line: Some(i + 1),
+            message: format!("not {what}: {e}"),
+        })?;
+        values.push(value);
+    }
+    Ok(values)
 }
 
 /// Reads and parses one JSON file.

@@ -29,6 +29,7 @@ pub use demonstrations::{Demonstration, Demonstrations};
 pub use expectations::{estimate_policy, EpisodeWorld, FeatureExpectations, PolicyEstimate};
 pub use features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands, ACTION_FEATURES};
 pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
+pub(crate) use load::read_json_lines;
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
 pub use records::{speed_agreement, BestIteration, IrlSummary, IterationRecord, PickRule};

@@ -594,6 +594,16 @@ fn policy_settings(model: &IrlModel, params: &IrlParams, record: &IterationRecor
     PolicySettings { iteration: record.iteration, temperature: params.temperature(), pace: model.pace.clone() }
 }
 
+/// `rows` as the text of the JSON-lines file `path`, one value per line.
+pub(crate) fn json_lines<T: Serialize>(rows: &[T], path: &Path) -> Result<String, IrlRunError> {
+    let mut text = String::new();
+    for row in rows {
+        text.push_str(&serde_json::to_string(row).map_err(|e| io_at(path)(std::io::Error::other(e)))?);
+        text.push('\n');
+    }
+    Ok(text)
+}
+
 /// Maps an I/O error on `path` to [`IrlRunError::Io`] naming the file.
 pub(crate) fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> IrlRunError {
     let file = path.display().to_string();
@@ -613,9 +623,8 @@ fn optional(value: Option<f64>) -> String {
 fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(), IrlRunError> {
     let mut csv = String::from(CSV_HEADER);
     csv.push('\n');
-    let mut jsonl = String::new();
     let jsonl_path = files.iterations_jsonl();
-    let encode_error = |e: serde_json::Error| io_at(&jsonl_path)(std::io::Error::other(e));
+    let jsonl = json_lines(records, &jsonl_path)?;
     for r in records {
         csv.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
@@ -637,8 +646,6 @@ fn write_iterations(files: &IrlFiles, records: &[IterationRecord]) -> Result<(),
             optional(r.holdout_procrustes),
             optional(r.holdout_speed_ks)
         ));
-        jsonl.push_str(&serde_json::to_string(r).map_err(encode_error)?);
-        jsonl.push('\n');
     }
     let write = |path: PathBuf, text: &str| write_bytes_atomically(&path, text.as_bytes()).map_err(io_at(&path));
     write(files.iterations_csv(), &csv)?;

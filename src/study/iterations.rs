@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use super::analysis::FidelityMeasures;
 use crate::analysis::compare::{compare_paths, DEFAULT_POINTS};
-use crate::irl::run::io_at;
+use crate::irl::read_json_lines;
+use crate::irl::run::{io_at, json_lines};
 use crate::irl::{EpisodeWorld, IrlModel, IrlRunError, IterationObserver, IterationRecord, PolicySettings};
 use crate::learners::rollout::record_episodes;
 use crate::learners::Softmax;
@@ -46,52 +47,38 @@ pub const ITERATION_FIDELITY_FILE: RunFile = RunFile::new("iteration-fidelity.js
 
 /// Reads `iteration-fidelity.jsonl` (`Ok(None)` when there is none).
 pub fn read_iteration_fidelity(path: &Path) -> Result<Option<Vec<IterationFidelity>>, IrlRunError> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(text) => text,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(io_at(path)(e)),
-    };
-    text.lines()
-        .enumerate()
-        .filter(|(_, line)| !line.trim().is_empty())
-        .map(|(n, line)| {
-            serde_json::from_str(line).map_err(|e| IrlRunError::Parse {
-                file: path.display().to_string(),
-                line: Some(n + 1),
-                message: e.to_string(),
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map(Some)
+    match std::fs::metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        _ => read_json_lines(path, "an iteration's fidelity").map(Some),
+    }
 }
 
 /// The observer that measures every iteration's policy as the study's
 /// final comparison measures the best one: the same rollouts (count,
 /// starts, seed) against the same real traces.
 pub struct FidelityObserver<'a> {
-    /// The scenario.
-    pub scenario: &'a Scenario,
+    scenario: &'a Scenario,
     /// Where the comparison rollouts start (before the walkers' paces).
-    pub world: &'a EpisodeWorld,
-    /// The real traces.
-    pub real: &'a TrajectorySet,
-    /// Rollouts per iteration.
-    pub rollouts: u64,
-    /// Their seed (the final comparison's).
-    pub seed: u64,
+    world: &'a EpisodeWorld,
+    real: &'a TrajectorySet,
+    /// Rollouts per iteration, and their seed (the final comparison's).
+    rollouts: u64,
+    seed: u64,
     /// `iteration-fidelity.jsonl`.
-    pub path: PathBuf,
+    path: PathBuf,
     /// The rows so far.
     rows: Vec<IterationFidelity>,
 }
 
 impl<'a> FidelityObserver<'a> {
-    /// An observer writing to `path`.
+    /// An observer rolling out `rollouts` episodes per iteration with
+    /// `seed` from `world` in `scenario`, against `real`, writing to `path`.
     pub fn new(
         scenario: &'a Scenario,
         world: &'a EpisodeWorld,
         real: &'a TrajectorySet,
-        (rollouts, seed): (u64, u64),
+        rollouts: u64,
+        seed: u64,
         path: PathBuf,
     ) -> Self {
         Self { scenario, world, real, rollouts, seed, path, rows: Vec::new() }
@@ -99,12 +86,7 @@ impl<'a> FidelityObserver<'a> {
 
     /// Writes the rows so far, replacing the file.
     fn write(&self) -> Result<(), IrlRunError> {
-        let mut text = String::new();
-        for row in &self.rows {
-            let line = serde_json::to_string(row).map_err(|e| io_at(&self.path)(std::io::Error::other(e)))?;
-            text.push_str(&line);
-            text.push('\n');
-        }
+        let text = json_lines(&self.rows, &self.path)?;
         write_bytes_atomically(&self.path, text.as_bytes()).map_err(io_at(&self.path))
     }
 }
@@ -190,7 +172,7 @@ mod tests {
         let world = EpisodeWorld::new(&scenario, crate::irl::EpisodeStart::Scenario, &demos);
         let real = TrajectorySet { trajectories: Vec::new(), frame_rate: None, description: String::new() };
         let path = dir.path().join(ITERATION_FIDELITY_FILE.name());
-        let mut observer = FidelityObserver::new(&scenario, &world, &real, (1, 0), path.clone());
+        let mut observer = FidelityObserver::new(&scenario, &world, &real, 1, 0, path.clone());
         observer.rows = (0..4).map(row).collect();
         observer.write().unwrap();
         assert_eq!(read_iteration_fidelity(&path).unwrap().unwrap().len(), 4, "one line per row, read back");

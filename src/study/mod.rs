@@ -426,7 +426,7 @@ impl Study {
         };
         let mut observer = real.as_ref().map(|real| {
             let path = files.dir.file(ITERATION_FIDELITY_FILE);
-            FidelityObserver::new(scenario, &world, &real.set, (rollouts, seed), path)
+            FidelityObserver::new(scenario, &world, &real.set, rollouts, seed, path)
         });
         let irl = run_irl_locked(
             &lock,
