@@ -96,6 +96,20 @@ impl IterationObserver for FidelityObserver<'_> {
         // A resumed run measures again from its checkpoint on.
         self.rows = if first == 0 { Vec::new() } else { read_iteration_fidelity(&self.path)?.unwrap_or_default() };
         self.rows.retain(|row| row.iteration < first);
+        // The iterations before the checkpoint cannot be measured again (their
+        // Q-functions are gone), so a run that began without the option
+        // cannot take it up halfway; refused before anything is written.
+        if !self.rows.iter().map(|row| row.iteration).eq(0..first) {
+            return Err(IrlRunError::Observer {
+                iteration: first,
+                message: format!(
+                    "{} does not hold iterations 0-{} (the run began without iteration_fidelity?); \
+                     their policies are gone, so start the run afresh in a new directory to measure every iteration",
+                    self.path.display(),
+                    first - 1
+                ),
+            });
+        }
         self.write()
     }
 
@@ -179,6 +193,15 @@ mod tests {
         // Killed after iteration 3 was measured but checkpointed after 2.
         observer.starting(2).unwrap();
         assert_eq!(read_iteration_fidelity(&path).unwrap().unwrap(), vec![row(0), row(1)]);
+        // A checkpoint past what was measured: refused, the file untouched.
+        let error = observer.starting(3).unwrap_err().to_string();
+        assert!(
+            error.contains("does not hold iterations 0-2") && error.contains("iteration-fidelity.jsonl"),
+            "{error}"
+        );
+        assert_eq!(read_iteration_fidelity(&path).unwrap().unwrap(), vec![row(0), row(1)]);
+        std::fs::remove_file(&path).unwrap();
+        assert!(observer.starting(1).is_err(), "a resumed run that never measured is refused");
         observer.starting(0).unwrap();
         assert_eq!(read_iteration_fidelity(&path).unwrap().unwrap(), Vec::new(), "a fresh run starts empty");
         // A damaged line is named.
