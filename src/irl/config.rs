@@ -352,6 +352,11 @@ pub enum TieBreak {
     /// shapes still differ between iterations. The fast and full
     /// protocols' (docs/irl.md, change 19).
     PathShape,
+    /// The smaller KS statistic between the rollouts' speeds and the
+    /// held-out demonstrations' (`holdout_speed_ks`): of iterations that walk
+    /// alike by arrival, length and walls, the one whose pace is the
+    /// people's (docs/irl.md, "Which iteration to pick").
+    SpeedKs,
 }
 
 /// Where IRL's episodes start.

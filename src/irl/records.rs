@@ -150,12 +150,44 @@ impl PickRule {
         Self { tolerance: config.walk_score_tolerance.max(noise), tie_break: config.walk_score_tie_break }
     }
 
-    /// How much `tie_break` prefers an iteration, higher is better; an
-    /// iteration without the measure ranks below every one with it.
-    fn preference(self, holdout_log_likelihood: Option<f64>, holdout_procrustes: Option<f64>) -> f64 {
+    /// How much `tie_break` prefers an iteration with these held-out
+    /// measures, higher is better; an iteration without the measure ranks
+    /// below every one with it.
+    fn preference(self, held_out: HeldOutMeasures) -> f64 {
+        let smaller = |d: Option<f64>| d.map_or(f64::NEG_INFINITY, |d| -d);
         match self.tie_break {
-            TieBreak::Likelihood => holdout_log_likelihood.unwrap_or(f64::NEG_INFINITY),
-            TieBreak::PathShape => holdout_procrustes.map_or(f64::NEG_INFINITY, |d| -d),
+            TieBreak::Likelihood => held_out.log_likelihood.unwrap_or(f64::NEG_INFINITY),
+            TieBreak::PathShape => smaller(held_out.procrustes),
+            TieBreak::SpeedKs => smaller(held_out.speed_ks),
+        }
+    }
+}
+
+/// What a tie break can rank an iteration by: its measures against the
+/// held-out demonstrations.
+#[derive(Debug, Clone, Copy)]
+struct HeldOutMeasures {
+    log_likelihood: Option<f64>,
+    procrustes: Option<f64>,
+    speed_ks: Option<f64>,
+}
+
+impl From<&IterationRecord> for HeldOutMeasures {
+    fn from(r: &IterationRecord) -> Self {
+        Self {
+            log_likelihood: r.holdout_log_likelihood,
+            procrustes: r.holdout_procrustes,
+            speed_ks: r.holdout_speed_ks,
+        }
+    }
+}
+
+impl From<&BestIteration> for HeldOutMeasures {
+    fn from(b: &BestIteration) -> Self {
+        Self {
+            log_likelihood: b.holdout_log_likelihood,
+            procrustes: b.holdout_procrustes,
+            speed_ks: b.holdout_speed_ks,
         }
     }
 }
@@ -205,8 +237,8 @@ impl BestIteration {
         match (record.holdout_walk_score, self.holdout_walk_score) {
             (Some(score), Some(best)) => {
                 let top = earlier.iter().filter_map(|r| r.holdout_walk_score).fold(score, f64::max);
-                let preferred = rule.preference(record.holdout_log_likelihood, record.holdout_procrustes);
-                let best_preferred = rule.preference(self.holdout_log_likelihood, self.holdout_procrustes);
+                let preferred = rule.preference(record.into());
+                let best_preferred = rule.preference(self.into());
                 score > best + tolerance
                     || (score >= top - tolerance
                         && (preferred > best_preferred || (preferred == best_preferred && outranks(score, best))))
@@ -408,6 +440,32 @@ mod tests {
             }
         }
         assert_eq!(kept, Some(best));
+    }
+
+    #[test]
+    fn with_the_speed_ks_tie_break_ties_go_to_the_closest_speeds() {
+        let paced = |iteration, walk, shape, ks| IterationRecord {
+            holdout_procrustes: Some(shape),
+            holdout_speed_ks: ks,
+            ..record(iteration, Some(walk), 1.0, Some(-9.0))
+        };
+        let records = [
+            paced(4, 0.999, 4e-4, Some(0.24)),
+            paced(12, 0.995, 9e-4, Some(0.11)),
+            paced(20, 0.992, 3e-4, Some(0.15)),
+            paced(25, 0.97, 2e-4, Some(0.05)),
+            paced(29, 0.998, 1e-4, None),
+        ];
+        let rule = PickRule { tolerance: 0.01, tie_break: TieBreak::SpeedKs };
+        assert_eq!(
+            BestIteration::select(&records, rule).unwrap().iteration,
+            12,
+            "within 0.01 of 0.999, the closest speeds"
+        );
+        let shape = PickRule { tolerance: 0.01, tie_break: TieBreak::PathShape };
+        assert_eq!(BestIteration::select(&records, shape).unwrap().iteration, 29, "the same ties by shape");
+        // Its serde name, as a sweep's --set gives it.
+        assert_eq!(serde_json::from_str::<TieBreak>("\"speed_ks\"").unwrap(), TieBreak::SpeedKs);
     }
 
     #[test]

@@ -129,6 +129,7 @@ pub(super) fn render(report: &Report<'_>) -> String {
                 TieBreak::PathShape => {
                     "the rollouts' path shape (mean Procrustes distance to the nearest held-out demonstration)"
                 }
+                TieBreak::SpeedKs => "the rollouts' speeds (KS statistic against the held-out demonstrations' speeds)",
             };
             let within = if tolerance > irl.walk_score_tolerance {
                 format!(
