@@ -252,6 +252,14 @@ pub struct IrlConfig {
     /// route share picks, so it does not matter.
     #[serde(default)]
     pub walk_score_tie_break: TieBreak,
+    /// The pick compares each iteration's walk score averaged over this
+    /// many iterations ending at it (fewer at the start): one iteration
+    /// whose rollouts happen to walk the held-out length no longer wins
+    /// alone, while the iteration picked is still one whose Q-function the
+    /// run keeps. 1 (the serde default, and not written then) compares
+    /// each iteration's own score (docs/irl.md, "Which iteration to pick").
+    #[serde(default = "default_walk_score_window", skip_serializing_if = "is_one")]
+    pub walk_score_window: u32,
     /// Revisiting where the policy got stuck: the share of the forward
     /// learner's Soft Q episodes that start at the last state of a rollout
     /// of f_pi (of any earlier iteration of the run) that did not reach the
@@ -278,6 +286,14 @@ fn is_zero_metres(x: &f64) -> bool {
 }
 
 /// [`IrlConfig::lane_share`]'s default: the clearance sensed fully.
+fn default_walk_score_window() -> u32 {
+    1
+}
+
+fn is_one(n: &u32) -> bool {
+    *n == 1
+}
+
 fn default_lane_share() -> f64 {
     crate::world::LaneModel::FULL_SHARE
 }
@@ -471,6 +487,7 @@ impl IrlConfig {
             // closer to the people's paths than the others
             // (docs/irl.md, change 19).
             walk_score_tie_break: TieBreak::PathShape,
+            walk_score_window: 1,
             revisit_stuck: 0.0,
             seed: 0,
         }
@@ -529,6 +546,7 @@ impl IrlConfig {
             walk_score_noise_tolerance: false,
             walk_score_held_out_starts: false,
             walk_score_tie_break: TieBreak::Likelihood,
+            walk_score_window: 1,
             revisit_stuck: 0.0,
             soft_q: SoftQConfig {
                 gamma: SoftQConfig::default().gamma,
@@ -618,6 +636,9 @@ impl IrlConfig {
         }
         if !(0.0..=1.0).contains(&self.revisit_stuck) {
             return bad(format!("revisit_stuck must be a share in [0, 1], got {}", self.revisit_stuck));
+        }
+        if self.walk_score_window == 0 {
+            return bad("walk_score_window must be at least 1 iteration (1 compares each iteration's own score)".into());
         }
         if !(0.0..1.0).contains(&self.walk_score_tolerance) {
             return bad(format!(

@@ -130,6 +130,11 @@ pub struct BestIteration {
     pub holdout_speed_ks: Option<f64>,
 }
 
+/// `walk_score_window` as a count of records.
+fn window_of(config: &IrlConfig) -> usize {
+    usize::try_from(config.walk_score_window).unwrap_or(usize::MAX)
+}
+
 /// How the best iteration is picked among iterations with walk scores:
 /// ties within `tolerance` of the highest walk score go to `tie_break`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -138,6 +143,9 @@ pub struct PickRule {
     pub tolerance: f64,
     /// What decides a tie.
     pub tie_break: TieBreak,
+    /// Walk scores are averaged over this many iterations ending at each
+    /// (`walk_score_window`; 1: each iteration's own).
+    pub window: usize,
 }
 
 impl PickRule {
@@ -147,7 +155,24 @@ impl PickRule {
     /// `walk_score_noise_tolerance`, the tolerance is at least that.
     pub fn of(config: &IrlConfig, length_error: Option<f64>) -> Self {
         let noise = if config.walk_score_noise_tolerance { length_error.unwrap_or(0.0) } else { 0.0 };
-        Self { tolerance: config.walk_score_tolerance.max(noise), tie_break: config.walk_score_tie_break }
+        Self {
+            tolerance: config.walk_score_tolerance.max(noise),
+            tie_break: config.walk_score_tie_break,
+            window: window_of(config),
+        }
+    }
+
+    /// The walk score the rule compares for `records[index]`: its own
+    /// averaged with those of the `window - 1` iterations before it that
+    /// have one (None without its own).
+    fn walk_score(self, records: &[&IterationRecord], index: usize) -> Option<f64> {
+        records[index].holdout_walk_score?;
+        let scores: Vec<f64> = records[index.saturating_sub(self.window.max(1) - 1)..=index]
+            .iter()
+            .filter_map(|r| r.holdout_walk_score)
+            .collect();
+        // One score is itself exactly, as without a window.
+        Some(if scores.len() == 1 { scores[0] } else { scores.iter().sum::<f64>() / scores.len() as f64 })
     }
 
     /// How much `tie_break` prefers an iteration with these held-out
@@ -203,8 +228,10 @@ impl BestIteration {
     /// lies within `tolerance` of the highest walk score, and the run never
     /// needs an iteration it has passed (only the best's Q-function is
     /// kept). With `tolerance` 0 this is the exact maximum with its ties
-    /// broken the same way. Without walk scores (no hold-out): the route
-    /// share.
+    /// broken the same way. With a `window` above 1 the walk scores
+    /// compared are averages over that many iterations ending at each
+    /// ([`IrlConfig::walk_score_window`]). Without walk scores (no
+    /// hold-out): the route share.
     pub fn select(records: &[IterationRecord], rule: PickRule) -> Option<Self> {
         let mut best: Option<Self> = None;
         for (i, record) in records.iter().enumerate() {
@@ -234,9 +261,17 @@ impl BestIteration {
         let outranks =
             |score: f64, best: f64| score > best || (score == best && record.gradient_norm < self.gradient_norm);
         let tolerance = rule.tolerance;
-        match (record.holdout_walk_score, self.holdout_walk_score) {
+        let records: Vec<&IterationRecord> = earlier.iter().chain(std::iter::once(record)).collect();
+        let scores: Vec<Option<f64>> = (0..records.len()).map(|i| rule.walk_score(&records, i)).collect();
+        let current = scores[records.len() - 1];
+        // The best so far is one of the earlier records.
+        let best_score = match earlier.iter().position(|r| r.iteration == self.iteration) {
+            Some(i) => scores[i],
+            None => self.holdout_walk_score,
+        };
+        match (current, best_score) {
             (Some(score), Some(best)) => {
-                let top = earlier.iter().filter_map(|r| r.holdout_walk_score).fold(score, f64::max);
+                let top = scores.iter().flatten().copied().fold(score, f64::max);
                 let preferred = rule.preference(record.into());
                 let best_preferred = rule.preference(self.into());
                 score > best + tolerance
@@ -296,6 +331,7 @@ impl IrlSummary {
         PickRule {
             tolerance: self.pick_tolerance.unwrap_or(self.config.walk_score_tolerance),
             tie_break: self.config.walk_score_tie_break,
+            window: window_of(&self.config),
         }
     }
 }
@@ -306,11 +342,11 @@ mod tests {
 
     impl PickRule {
         /// The exact maximum of the walk score, ties to the likelihood.
-        const EXACT: Self = Self { tolerance: 0.0, tie_break: TieBreak::Likelihood };
+        const EXACT: Self = Self { tolerance: 0.0, tie_break: TieBreak::Likelihood, window: 1 };
 
         /// Ties within `tolerance` to the likelihood.
         fn likelihood(tolerance: f64) -> Self {
-            Self { tolerance, tie_break: TieBreak::Likelihood }
+            Self { tolerance, tie_break: TieBreak::Likelihood, window: 1 }
         }
     }
 
@@ -416,7 +452,7 @@ mod tests {
             shaped(28, 0.993, -8.1, Some(9e-4)),
             shaped(29, 0.993, -7.0, None),
         ];
-        let rule = PickRule { tolerance: 0.01, tie_break: TieBreak::PathShape };
+        let rule = PickRule { tolerance: 0.01, tie_break: TieBreak::PathShape, window: 1 };
         let best = BestIteration::select(&records, rule).unwrap();
         assert_eq!(best.iteration, 20, "within 0.01 of 0.999, the nearest shape");
         assert_eq!(best.holdout_procrustes, Some(3e-4));
@@ -456,16 +492,53 @@ mod tests {
             paced(25, 0.97, 2e-4, Some(0.05)),
             paced(29, 0.998, 1e-4, None),
         ];
-        let rule = PickRule { tolerance: 0.01, tie_break: TieBreak::SpeedKs };
+        let rule = PickRule { tolerance: 0.01, tie_break: TieBreak::SpeedKs, window: 1 };
         assert_eq!(
             BestIteration::select(&records, rule).unwrap().iteration,
             12,
             "within 0.01 of 0.999, the closest speeds"
         );
-        let shape = PickRule { tolerance: 0.01, tie_break: TieBreak::PathShape };
+        let shape = PickRule { tolerance: 0.01, tie_break: TieBreak::PathShape, window: 1 };
         assert_eq!(BestIteration::select(&records, shape).unwrap().iteration, 29, "the same ties by shape");
         // Its serde name, as a sweep's --set gives it.
         assert_eq!(serde_json::from_str::<TieBreak>("\"speed_ks\"").unwrap(), TieBreak::SpeedKs);
+    }
+
+    #[test]
+    fn a_window_averages_the_walk_scores_of_the_iterations_before() {
+        let shaped = |iteration, walk: f64, shape| IterationRecord {
+            holdout_procrustes: Some(shape),
+            ..record(iteration, Some(walk), 1.0, Some(-9.0))
+        };
+        // Iteration 2 happens to walk the held-out length once; 5-7 do it
+        // every time, a little less closely.
+        let walks = [0.2, 0.5, 0.999, 0.6, 0.9, 0.985, 0.986, 0.987];
+        let records: Vec<IterationRecord> =
+            walks.iter().enumerate().map(|(i, &w)| shaped(i as u32, w, if i == 2 { 1e-4 } else { 5e-4 })).collect();
+        let plain = PickRule { tolerance: 0.01, tie_break: TieBreak::PathShape, window: 1 };
+        assert_eq!(BestIteration::select(&records, plain).unwrap().iteration, 2, "the single spike");
+        let window = PickRule { window: 3, ..plain };
+        let best = BestIteration::select(&records, window).unwrap();
+        assert_eq!(best.iteration, 7, "averaged over 3: (0.985 + 0.986 + 0.987) / 3 against 0.566 at iteration 2");
+        assert_eq!(best.holdout_walk_score, Some(0.987), "the summary keeps the iteration's own score");
+        // What the run keeps equals what select picks.
+        let mut kept: Option<BestIteration> = None;
+        for (i, r) in records.iter().enumerate() {
+            if kept.as_ref().is_none_or(|b| b.better(r, &records[..i], window)) {
+                kept = Some(BestIteration::of(r));
+            }
+        }
+        assert_eq!(kept, Some(best));
+        // A window of 1 is each iteration's own score: the scores at hand.
+        let scores: Vec<&IterationRecord> = records.iter().collect();
+        assert_eq!(plain.walk_score(&scores, 5), Some(0.985));
+        assert_eq!(window.walk_score(&scores, 0), Some(0.2), "fewer at the start");
+        let mut config = IrlConfig::fast();
+        assert_eq!(PickRule::of(&config, None).window, 1);
+        config.walk_score_window = 0;
+        assert!(config.validate().unwrap_err().to_string().contains("walk_score_window"));
+        let json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        assert!(json.get("walk_score_window").is_none(), "not written when 1: {json}");
     }
 
     #[test]

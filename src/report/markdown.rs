@@ -144,9 +144,13 @@ pub(super) fn render(report: &Report<'_>) -> String {
         } else {
             String::new()
         };
+        let window = match irl.walk_score_window {
+            1 => String::new(),
+            n => format!(", averaged over the {n} iterations ending at each"),
+        };
         format!(
             "the highest walk score against the held-out demonstrations: the share of rollouts arriving by the \
-             demonstrated route times the agreement of their path length{walls}{speeds}{ties}"
+             demonstrated route times the agreement of their path length{walls}{speeds}{window}{ties}"
         )
     } else {
         format!("highest share of rollouts on the demonstrated route `{route}` to the goal")
