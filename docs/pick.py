@@ -12,8 +12,12 @@ runs in which some iteration does (the most any pick could deliver).
 
     python3 docs/pick.py docs/sweeps/iteration-fidelity-result/iterations.csv
 
-The first rule is the defaults' (docs/irl.md, change 19); the script checks
-that it picks the iteration each run picked. Only the standard library.
+The first rule is the defaults' (docs/irl.md, change 20), the second the
+defaults' before it (change 19); the script checks that one of them picks
+the iteration each run picked, and names it. It ends with what the
+defaults' rule delivers on each recording (min / median / max over the
+runs), the numbers of a sweep run with the defaults. Only the standard
+library.
 """
 
 import csv
@@ -23,6 +27,9 @@ from collections import defaultdict
 
 TOLERANCE = 0.01  # irl.walk_score_tolerance of the defaults
 TOLERANCES = [0.0, 0.005, 0.01, 0.015, 0.02, 0.03]  # tried in place of it
+# What a pick delivers, the columns of iterations.csv against the real traces.
+MEASURES = ["success", "route", "length_ratio", "speed_ratio", "time_ratio", "speed_ks", "clear_steps", "procrustes",
+            "procrustes_baseline"]
 
 
 def number(text):
@@ -34,6 +41,7 @@ def read(path):
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
             it = {
+                "measures": {k: number(row[k]) for k in MEASURES},
                 "iteration": int(row["iteration"]),
                 "picked": row["picked"] == "true",
                 "walk": number(row["holdout_walk_score"]),
@@ -101,12 +109,14 @@ def smoothed(its, width):
 
 
 RULES = {
-    "defaults: walk score, ties within 0.01 to the held-out shape": lambda its: sequential(
+    "defaults: walk score, ties within 0.01 to the held-out speed KS": lambda its: sequential(
+        its, walk, lambda it: minus(it["ks"]), TOLERANCE
+    ),
+    "change 19: ties to the held-out shape": lambda its: sequential(
         its, walk, lambda it: minus(it["shape"]), TOLERANCE
     ),
     "ties to the held-out log-likelihood": lambda its: sequential(its, walk, lambda it: or_low(it["ll"]), TOLERANCE),
     "ties to the later iteration": lambda its: sequential(its, walk, lambda it: it["iteration"], TOLERANCE),
-    "ties to the held-out speed KS": lambda its: sequential(its, walk, lambda it: minus(it["ks"]), TOLERANCE),
     "walk score times 1 - held-out speed KS, ties to the shape": lambda its: sequential(
         its, walk_times_speed, lambda it: minus(it["shape"]), TOLERANCE
     ),
@@ -122,12 +132,16 @@ def main(path):
     runs = read(path)
     tasks = sorted({its[0]["task"] for its in runs.values()})
     meets = lambda it: it is not None and not it["failed"]
-    # The defaults' rule must be the run's own.
-    default = next(iter(RULES.values()))
-    mismatched = [name for name, its in runs.items() if not default(its)["picked"]]
-    if mismatched:
-        sys.exit(f"the defaults' rule picks otherwise than the runs did in {len(mismatched)}: {mismatched}")
-    print(f"{len(runs)} runs, {len(tasks)} recordings; runs whose pick meets every criterion:\n")
+    # The runs were made with the defaults' rule or change 19's: one of them
+    # must be each run's own.
+    own = None
+    for rule, pick in list(RULES.items())[:2]:
+        if all(pick(its)["picked"] for its in runs.values()):
+            own = rule
+            break
+    if own is None:
+        sys.exit("neither the defaults' rule nor change 19's picks what every run picked")
+    print(f"{len(runs)} runs, {len(tasks)} recordings, picked by '{own}'; runs whose pick meets every criterion:\n")
     header = "| rule | all | " + " | ".join(tasks) + " |"
     print(header)
     print("|---" * (len(tasks) + 2) + "|")
@@ -161,13 +175,26 @@ def main(path):
         for c in picked["failed"]:
             misses[c] += 1
     print("Criteria the defaults' picks miss:", dict(sorted(misses.items())) or "none")
-    print("\nRuns whose pick misses while some iteration meets every criterion:")
+    print("\nRuns whose pick misses while some iteration meets every criterion (the runs' own picks):")
     for name, its in sorted(runs.items()):
         picked = next(it for it in its if it["picked"])
         good = [it["iteration"] for it in its if meets(it)]
         if not meets(picked) and good:
             print(f"  {name}: picked {picked['iteration']} (misses {';'.join(picked['failed'])}); "
                   f"every criterion at {good}")
+
+
+    default = next(iter(RULES.values()))
+    print("\nWhat the defaults' rule picks, per recording: min / median / max over the runs\n")
+    print("| recording | every criterion | " + " | ".join(MEASURES) + " |")
+    print("|---" * (len(MEASURES) + 2) + "|")
+    for task in tasks:
+        picks = [default(its) for its in runs.values() if its[0]["task"] == task]
+        cells = []
+        for m in MEASURES:
+            values = sorted(p["measures"][m] for p in picks if p["measures"][m] is not None)
+            cells.append(f"{values[0]:.3g} / {statistics.median(values):.3g} / {values[-1]:.3g}" if values else "")
+        print(f"| {task} | {sum(meets(p) for p in picks)}/{len(picks)} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

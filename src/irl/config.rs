@@ -366,12 +366,12 @@ pub enum TieBreak {
     /// their nearest held-out demonstration (`holdout_procrustes`): once
     /// iterations walk alike by arrival, length and walls, their paths'
     /// shapes still differ between iterations. The fast and full
-    /// protocols' (docs/irl.md, change 19).
+    /// protocols' in change 19 (docs/irl.md).
     PathShape,
     /// The smaller KS statistic between the rollouts' speeds and the
     /// held-out demonstrations' (`holdout_speed_ks`): of iterations that walk
     /// alike by arrival, length and walls, the one whose pace is the
-    /// people's (docs/irl.md, "Which iteration to pick").
+    /// people's. The fast and full protocols' (docs/irl.md, change 20).
     SpeedKs,
 }
 
@@ -482,11 +482,11 @@ impl IrlConfig {
             // held-out walks' noise").
             walk_score_noise_tolerance: false,
             walk_score_held_out_starts: false,
-            // Near ties go to the path shape against the held-out
-            // demonstrations: the likeliest of the near ties walked no
-            // closer to the people's paths than the others
-            // (docs/irl.md, change 19).
-            walk_score_tie_break: TieBreak::PathShape,
+            // Near ties go to the speeds against the held-out
+            // demonstrations: on seeds not used to choose it, the shape
+            // (change 19) still picked early iterations whose later ones
+            // walked like the people (docs/irl.md, change 20).
+            walk_score_tie_break: TieBreak::SpeedKs,
             walk_score_window: 1,
             revisit_stuck: 0.0,
             seed: 0,
@@ -812,9 +812,10 @@ mod tests {
     }
 
     #[test]
-    fn change_19_breaks_ties_by_the_path_shape_in_fast_and_full_and_not_in_the_study() {
+    fn change_20_breaks_ties_by_the_speeds_in_fast_and_full_and_not_in_the_study() {
         for config in [IrlConfig::fast(), IrlConfig::full()] {
-            assert_eq!(config.walk_score_tie_break, TieBreak::PathShape);
+            assert_eq!(config.walk_score_tie_break, TieBreak::SpeedKs);
+            assert_eq!(config.walk_score_window, 1);
             config.validate().unwrap();
         }
         assert_eq!(IrlConfig::study().walk_score_tie_break, TieBreak::Likelihood);

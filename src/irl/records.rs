@@ -428,7 +428,11 @@ mod tests {
         // length by chance, later ones walk closer in shape 2% off the
         // held-out walks' mean length.
         let records = [shaped(4, 0.988, 4.3e-3), shaped(12, 0.9968, 1.5e-2), shaped(21, 0.9862, 3.2e-3)];
-        let config = IrlConfig { walk_score_noise_tolerance: true, ..IrlConfig::fast() };
+        let config = IrlConfig {
+            walk_score_noise_tolerance: true,
+            walk_score_tie_break: TieBreak::PathShape,
+            ..IrlConfig::fast()
+        };
         assert_eq!(PickRule::of(&config, Some(0.004)).tolerance, 0.01, "the noise below the tolerance keeps it");
         assert_eq!(PickRule::of(&config, None).tolerance, 0.01);
         let noisy = PickRule::of(&config, Some(0.0118));

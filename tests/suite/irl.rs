@@ -681,6 +681,27 @@ fn irl_with_the_path_shape_tie_break_picks_by_the_held_out_shape_and_resumes_bit
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 
+/// With a window the pick compares walk scores averaged over the
+/// iterations before: the run keeps what the rule picks from its records,
+/// and a resumed run, whose earlier records come from iterations.jsonl,
+/// picks as an uninterrupted one.
+#[test]
+fn irl_with_a_walk_score_window_picks_by_its_rule_and_resumes_bit_identically() {
+    let config = IrlConfig { walk_score_window: 2, ..small_config() };
+    let scenario = common::open_room();
+    let mut demos = straight_demos(&scenario, 4);
+    // Walk scores need the demonstrated lengths.
+    for d in &mut demos.demos {
+        d.path_length = Some(d.path.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum());
+    }
+    let (_, held_out) = demos.split(config.holdout, config.seed);
+    let (_dir, summary, records) = run_recorded(&scenario, &demos, &config);
+    let walks: Vec<_> = records.iter().map(|r| (r.holdout_walk_score, r.success_rate)).collect();
+    assert!(walks.iter().filter(|w| w.0.is_some()).count() >= 2, "walk scores to average: {walks:?}");
+    assert_picked_by_its_rule(&config, &held_out, summary, &records);
+    runs_reproducibly_and_resumes_bit_identically_on(config, &scenario, &demos);
+}
+
 /// With `irl.walk_score_held_out_starts` the training is the same, and what
 /// is rated against the held-out walks comes from other rollouts (from the
 /// held-out walks' starts): the held-out shape differs in some iteration,
@@ -780,17 +801,21 @@ fn run_recorded(
 
 fn runs_reproducibly_and_resumes_bit_identically(config: IrlConfig) {
     let scenario = common::open_room();
-    let demos = straight_demos(&scenario, 4);
+    runs_reproducibly_and_resumes_bit_identically_on(config, &scenario, &straight_demos(&scenario, 4));
+}
+
+/// [`runs_reproducibly_and_resumes_bit_identically`] on `demos` in `scenario`.
+fn runs_reproducibly_and_resumes_bit_identically_on(config: IrlConfig, scenario: &Scenario, demos: &Demonstrations) {
     let params = config.check().unwrap();
 
     let straight = tempfile::tempdir().unwrap();
-    let full = run_irl(&scenario, &demos, &params, straight.path(), false, &mut |_, _, _| {}).unwrap();
+    let full = run_irl(scenario, demos, &params, straight.path(), false, &mut |_, _, _| {}).unwrap();
     assert_eq!(full.iterations, 3);
 
     let broken = tempfile::tempdir().unwrap();
     let dir = broken.path().to_path_buf();
     let killed = std::panic::catch_unwind(|| {
-        let _ = run_irl(&scenario, &demos, &params, &dir, false, &mut |done, _, _| {
+        let _ = run_irl(scenario, demos, &params, &dir, false, &mut |done, _, _| {
             if done == 2 {
                 panic!("simulated kill after iteration 2");
             }
@@ -799,7 +824,7 @@ fn runs_reproducibly_and_resumes_bit_identically(config: IrlConfig) {
     assert!(killed.is_err());
     common::wait_until_unlocked(broken.path());
     assert!(broken.path().join("checkpoint.json").exists());
-    let resumed = run_irl(&scenario, &demos, &params, broken.path(), true, &mut |_, _, _| {}).unwrap();
+    let resumed = run_irl(scenario, demos, &params, broken.path(), true, &mut |_, _, _| {}).unwrap();
     assert_eq!(resumed.resumed_from, 1, "the kill came before iteration 2's checkpoint");
 
     // Everything but wall-clock times is identical.
