@@ -13,8 +13,8 @@ runs in which some iteration does (the most any pick could deliver).
     python3 docs/pick.py docs/sweeps/iteration-fidelity-result/iterations.csv
 
 The first rule is the defaults' (docs/irl.md, change 20), the second the
-defaults' before it (change 19); the script checks that one of them picks
-the iteration each run picked, and names it. It ends with what the
+defaults' before it (change 19); the script checks that one of the rules
+picks the iteration each run picked, and names it. It ends with what the
 defaults' rule delivers on each recording (min / median / max over the
 runs), the numbers of a sweep run with the defaults. Only the standard
 library.
@@ -109,19 +109,17 @@ def smoothed(its, width):
 
 
 RULES = {
-    "defaults: walk score, ties within 0.01 to the held-out speed KS": lambda its: sequential(
-        its, walk, lambda it: minus(it["ks"]), TOLERANCE
+    "defaults: walk score over 3 iterations, ties within 0.01 to the held-out shape": lambda its: sequential(
+        smoothed(its, 3), walk, lambda it: minus(it["shape"]), TOLERANCE
     ),
-    "change 19: ties to the held-out shape": lambda its: sequential(
+    "change 19: each iteration's own walk score, ties to the held-out shape": lambda its: sequential(
         its, walk, lambda it: minus(it["shape"]), TOLERANCE
     ),
+    "ties to the held-out speed KS": lambda its: sequential(its, walk, lambda it: minus(it["ks"]), TOLERANCE),
     "ties to the held-out log-likelihood": lambda its: sequential(its, walk, lambda it: or_low(it["ll"]), TOLERANCE),
     "ties to the later iteration": lambda its: sequential(its, walk, lambda it: it["iteration"], TOLERANCE),
     "walk score times 1 - held-out speed KS, ties to the shape": lambda its: sequential(
         its, walk_times_speed, lambda it: minus(it["shape"]), TOLERANCE
-    ),
-    "walk score over 3 iterations, ties to the shape": lambda its: sequential(
-        smoothed(its, 3), walk, lambda it: minus(it["shape"]), TOLERANCE
     ),
     "the exact highest walk score": lambda its: sequential(its, walk, lambda it: 0.0, 0.0),
     "the last iteration": lambda its: its[-1],
@@ -132,15 +130,11 @@ def main(path):
     runs = read(path)
     tasks = sorted({its[0]["task"] for its in runs.values()})
     meets = lambda it: it is not None and not it["failed"]
-    # The runs were made with the defaults' rule or change 19's: one of them
-    # must be each run's own.
-    own = None
-    for rule, pick in list(RULES.items())[:2]:
-        if all(pick(its)["picked"] for its in runs.values()):
-            own = rule
-            break
+    # The rule the runs were made with (the defaults', change 19's or one
+    # tried with --set) must be among these, and pick what each run picked.
+    own = next((rule for rule, pick in RULES.items() if all(pick(its)["picked"] for its in runs.values())), None)
     if own is None:
-        sys.exit("neither the defaults' rule nor change 19's picks what every run picked")
+        sys.exit("none of the rules picks what every run picked")
     print(f"{len(runs)} runs, {len(tasks)} recordings, picked by '{own}'; runs whose pick meets every criterion:\n")
     header = "| rule | all | " + " | ".join(tasks) + " |"
     print(header)
@@ -155,6 +149,18 @@ def main(path):
         total = sum(v[0] for v in per.values())
         cells = " | ".join(f"{per[t][0]}/{per[t][1]}" for t in tasks)
         print(f"| {rule} | {total}/{len(runs)} | {cells} |")
+    # Every criterion is a pass or a miss; how close the picks come to the
+    # people's paths is not, and a rule can trade it for another criterion.
+    print("\nHow close in shape each rule's picks walk: the Procrustes distance to the nearest real path over the "
+          "baseline's, median (mean) over the runs; and the picks among iterations 0-5:\n")
+    print("| rule | Procrustes / baseline's | picks of iterations 0-5 |")
+    print("|---|---|---|")
+    for rule, pick in RULES.items():
+        picks = [pick(its) for its in runs.values()]
+        ratios = [p["measures"]["procrustes"] / p["measures"]["procrustes_baseline"] for p in picks
+                  if p["measures"]["procrustes"] is not None and p["measures"]["procrustes_baseline"]]
+        early = sum(p["iteration"] <= 5 for p in picks)
+        print(f"| {rule} | {statistics.median(ratios):.3f} ({statistics.mean(ratios):.3f}) | {early} |")
     print("\nThe tolerance within which walk scores tie, by what breaks the ties (runs meeting every criterion):\n")
     breakers = {
         "held-out shape": lambda it: minus(it["shape"]),

@@ -256,8 +256,9 @@ pub struct IrlConfig {
     /// many iterations ending at it (fewer at the start): one iteration
     /// whose rollouts happen to walk the held-out length no longer wins
     /// alone, while the iteration picked is still one whose Q-function the
-    /// run keeps. 1 (the serde default, and not written then) compares
-    /// each iteration's own score (docs/irl.md, "Which iteration to pick").
+    /// run keeps. 3 in the fast and full protocols (docs/irl.md, change
+    /// 20); 1 (`--study`, the serde default, and not written then)
+    /// compares each iteration's own score.
     #[serde(default = "default_walk_score_window", skip_serializing_if = "is_one")]
     pub walk_score_window: u32,
     /// Revisiting where the policy got stuck: the share of the forward
@@ -366,12 +367,13 @@ pub enum TieBreak {
     /// their nearest held-out demonstration (`holdout_procrustes`): once
     /// iterations walk alike by arrival, length and walls, their paths'
     /// shapes still differ between iterations. The fast and full
-    /// protocols' in change 19 (docs/irl.md).
+    /// protocols' (docs/irl.md, change 19).
     PathShape,
     /// The smaller KS statistic between the rollouts' speeds and the
     /// held-out demonstrations' (`holdout_speed_ks`): of iterations that walk
     /// alike by arrival, length and walls, the one whose pace is the
-    /// people's. The fast and full protocols' (docs/irl.md, change 20).
+    /// people's. Tried and left (docs/irl.md, change 20: it costs the
+    /// paths' shape).
     SpeedKs,
 }
 
@@ -482,12 +484,17 @@ impl IrlConfig {
             // held-out walks' noise").
             walk_score_noise_tolerance: false,
             walk_score_held_out_starts: false,
-            // Near ties go to the speeds against the held-out
-            // demonstrations: on seeds not used to choose it, the shape
-            // (change 19) still picked early iterations whose later ones
-            // walked like the people (docs/irl.md, change 20).
-            walk_score_tie_break: TieBreak::SpeedKs,
-            walk_score_window: 1,
+            // Near ties go to the path shape against the held-out
+            // demonstrations: the likeliest of the near ties walked no
+            // closer to the people's paths than the others
+            // (docs/irl.md, change 19).
+            walk_score_tie_break: TieBreak::PathShape,
+            // Walk scores averaged over 3 iterations: on seeds not used to
+            // choose it, one iteration's score alone still picked early
+            // iterations whose later ones walked like the people, and ties
+            // to the speeds instead cost the paths' shape (docs/irl.md,
+            // change 20).
+            walk_score_window: 3,
             revisit_stuck: 0.0,
             seed: 0,
         }
@@ -812,18 +819,24 @@ mod tests {
     }
 
     #[test]
-    fn change_20_breaks_ties_by_the_speeds_in_fast_and_full_and_not_in_the_study() {
+    fn changes_19_and_20_break_ties_by_the_path_shape_of_a_3_iteration_walk_score_in_fast_and_full_only() {
         for config in [IrlConfig::fast(), IrlConfig::full()] {
-            assert_eq!(config.walk_score_tie_break, TieBreak::SpeedKs);
-            assert_eq!(config.walk_score_window, 1);
+            assert_eq!(config.walk_score_tie_break, TieBreak::PathShape);
+            assert_eq!(config.walk_score_window, 3);
             config.validate().unwrap();
         }
         assert_eq!(IrlConfig::study().walk_score_tie_break, TieBreak::Likelihood);
-        // Run files written before change 19 pick as they did.
+        assert_eq!(IrlConfig::study().walk_score_window, 1);
+        // Run files written before changes 19 and 20 pick as they did.
         let mut json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        assert_eq!(json["walk_score_window"], serde_json::json!(3), "written when not 1");
         json.as_object_mut().unwrap().remove("walk_score_tie_break");
+        json.as_object_mut().unwrap().remove("walk_score_window");
         let old = serde_json::from_value::<IrlConfig>(json).unwrap();
-        assert_eq!(old, IrlConfig { walk_score_tie_break: TieBreak::Likelihood, ..IrlConfig::fast() });
+        assert_eq!(
+            old,
+            IrlConfig { walk_score_tie_break: TieBreak::Likelihood, walk_score_window: 1, ..IrlConfig::fast() }
+        );
         // Without a hold-out there are no walk scores to tie, and the route
         // share picks, whatever breaks ties.
         IrlConfig { holdout: HoldOut::Share(0.0), ..IrlConfig::fast() }.validate().unwrap();

@@ -428,11 +428,7 @@ mod tests {
         // length by chance, later ones walk closer in shape 2% off the
         // held-out walks' mean length.
         let records = [shaped(4, 0.988, 4.3e-3), shaped(12, 0.9968, 1.5e-2), shaped(21, 0.9862, 3.2e-3)];
-        let config = IrlConfig {
-            walk_score_noise_tolerance: true,
-            walk_score_tie_break: TieBreak::PathShape,
-            ..IrlConfig::fast()
-        };
+        let config = IrlConfig { walk_score_noise_tolerance: true, walk_score_window: 1, ..IrlConfig::fast() };
         assert_eq!(PickRule::of(&config, Some(0.004)).tolerance, 0.01, "the noise below the tolerance keeps it");
         assert_eq!(PickRule::of(&config, None).tolerance, 0.01);
         let noisy = PickRule::of(&config, Some(0.0118));
@@ -538,10 +534,10 @@ mod tests {
         assert_eq!(plain.walk_score(&scores, 5), Some(0.985));
         assert_eq!(window.walk_score(&scores, 0), Some(0.2), "fewer at the start");
         let mut config = IrlConfig::fast();
-        assert_eq!(PickRule::of(&config, None).window, 1);
+        assert_eq!(PickRule::of(&config, None).window, 3);
         config.walk_score_window = 0;
         assert!(config.validate().unwrap_err().to_string().contains("walk_score_window"));
-        let json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        let json = serde_json::to_value(IrlConfig::study()).unwrap();
         assert!(json.get("walk_score_window").is_none(), "not written when 1: {json}");
     }
 

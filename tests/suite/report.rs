@@ -169,9 +169,13 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
     }
     assert!(report.contains("## Metrics") && report.contains("| Procrustes to nearest synthetic"), "{report}");
     // It names how the best iteration was picked, as the run was set up
-    // (the fast protocol: walls counted, near ties to the path shape).
+    // (the fast protocol: walls counted, averaged over 3 iterations, near
+    // ties to the path shape).
     assert!(
-        report.contains("times the share of their steps clear of walls; walk scores within 0.01 of the highest"),
+        report.contains(
+            "times the share of their steps clear of walls, averaged over the 3 iterations ending at each; walk \
+             scores within 0.01 of the highest"
+        ),
         "{report}"
     );
     assert!(report.contains("which the rollouts' path shape (mean Procrustes distance"), "{report}");
