@@ -246,12 +246,14 @@ fn a_sweep_with_iteration_fidelity_lists_every_iteration_and_the_criteria() {
     assert_eq!(every, if failed.is_empty() { "1" } else { "0" });
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     assert!(md.contains("## Every iteration") && md.contains("| maze | default | 1 |"), "{md}");
-    // docs/pick.py replays the run's own pick on iterations.csv (it exits
-    // non-zero when its rule picks another iteration than the run did).
+    // docs/pick.py replays the run's own pick on iterations.csv: the
+    // defaults' rule, which it names (it exits non-zero when none of its
+    // rules picks what the run did).
     let replay = Std::new("python3").arg(repo("docs/pick.py")).arg(out.join("iterations.csv")).output().unwrap();
     let stdout = String::from_utf8_lossy(&replay.stdout).into_owned();
     assert!(replay.status.success(), "{stdout}{}", String::from_utf8_lossy(&replay.stderr));
     assert!(stdout.contains("1 runs, 1 recordings") && stdout.contains("| some iteration"), "{stdout}");
+    assert!(stdout.contains("picked by 'defaults:"), "{stdout}");
 }
 
 /// With `folds = k` every seed runs once per fold, and `collect` pools
