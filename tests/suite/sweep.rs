@@ -370,11 +370,19 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("held-out-starts-corridors.toml", "15 tasks (3 tasks x 1 setting x 5 seeds)"),
         ("iteration-fidelity.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
         ("iteration-fidelity-seeds-5-9.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
+        ("iteration-fidelity-seeds-15-19.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
+        ("change-19.toml", "80 tasks (8 tasks x 1 setting x 10 seeds)"),
+        ("eth-out-change-19.toml", "10 tasks (1 task x 1 setting x 10 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = plan(file, file.trim_end_matches(".toml"));
         assert!(stdout.contains(&format!("planned {tasks}")), "{file}: {stdout}");
     }
+    // The defaults' files plan change 20's pick; the files of results run
+    // before it pin its window of 1 (which a run file leaves out).
+    let config = |name: &str| std::fs::read_to_string(dir.path().join(name).join("tasks/000-maze-default-s0/config.toml")).unwrap();
+    assert!(config("plan").contains("walk_score_window = 3"), "{}", config("plan"));
+    assert!(!config("change-19").contains("walk_score_window"), "{}", config("change-19"));
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
