@@ -380,7 +380,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
     }
     // The defaults' files plan change 20's pick; the files of results run
     // before it pin its window of 1 (which a run file leaves out).
-    let config = |name: &str| std::fs::read_to_string(dir.path().join(name).join("tasks/000-maze-default-s0/config.toml")).unwrap();
+    let config = |name: &str| {
+        std::fs::read_to_string(dir.path().join(name).join("tasks/000-maze-default-s0/config.toml")).unwrap()
+    };
     assert!(config("plan").contains("walk_score_window = 3"), "{}", config("plan"));
     assert!(!config("change-19").contains("walk_score_window"), "{}", config("change-19"));
 }
