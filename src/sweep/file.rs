@@ -1,8 +1,10 @@
 //! The sweep file (TOML, docs/sweeps.md): the tasks (a scenario and its
 //! demonstrations, or an import step from a raw recording), the seeds,
 //! the settings every task shares, and the settings to vary, as a grid of
-//! values and as named variants. Paths are relative to the file's folder
-//! and may name environment variables (`${PEDIRL_HERMES_DIR}`,
+//! values and as named variants. The tasks may come from other sweep
+//! files (`include_tasks`), so that sweeps of one set of recordings share
+//! one task list. Paths are relative to the folder of the file they are
+//! written in and may name environment variables (`${PEDIRL_HERMES_DIR}`,
 //! `${PEDIRL_HERMES_DIR:-../data}`).
 
 use std::path::{Path, PathBuf};
@@ -37,7 +39,14 @@ pub struct SweepFile {
     /// Named variants: each adds its own settings (combined with the grid).
     #[serde(default, rename = "variant")]
     pub variants: Vec<Variant>,
-    /// The tasks.
+    /// Sweep files whose tasks come first, in this order (only their
+    /// tasks: their seeds and settings are not taken).
+    #[serde(default)]
+    pub include_tasks: Vec<String>,
+    /// Keep only these tasks (included or own), in this order.
+    #[serde(default)]
+    pub only_tasks: Option<Vec<String>>,
+    /// The file's own tasks, after the included ones.
     #[serde(default, rename = "task")]
     pub tasks: Vec<TaskSpec>,
 }
@@ -85,34 +94,23 @@ pub struct ImportSpec {
     pub options: Option<String>,
 }
 
-/// A sweep file read from disk, with where it was read from.
-#[derive(Debug, Clone)]
-pub struct LoadedSweep {
-    /// The file (as given).
+/// Where a part of a sweep was written: errors name the file, and its
+/// relative paths resolve against the file's folder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Origin {
+    /// The file (as given, or as included).
     pub path: PathBuf,
-    /// Its folder, absolute: relative paths in the file resolve against it.
+    /// Its folder, absolute.
     pub base: PathBuf,
-    /// The contents.
-    pub file: SweepFile,
 }
 
-impl LoadedSweep {
-    /// Reads and parses `path`.
-    pub fn load(path: &Path) -> Result<Self, SweepError> {
-        let read = |source| SweepError::Read { path: path.to_path_buf(), source };
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|f| std::io::Read::read_to_end(&mut std::io::Read::take(f, MAX_SWEEP_BYTES + 1), &mut bytes))
-            .map_err(read)?;
-        let invalid = |message: String| SweepError::File { file: path.display().to_string(), message };
-        if bytes.len() as u64 > MAX_SWEEP_BYTES {
-            return Err(invalid(format!("larger than {MAX_SWEEP_BYTES} bytes, too large for a sweep file")));
-        }
-        let text = String::from_utf8(bytes).map_err(|e| invalid(format!("not UTF-8 text ({e})")))?;
-        let file: SweepFile = toml::from_str(&text).map_err(|e| invalid(e.to_string()))?;
-        let absolute = std::path::absolute(path).map_err(read)?;
+impl Origin {
+    /// The origin of the file at `path`.
+    fn of(path: &Path) -> Result<Self, SweepError> {
+        let absolute =
+            std::path::absolute(path).map_err(|source| SweepError::Read { path: path.to_path_buf(), source })?;
         let base = absolute.parent().map(Path::to_path_buf).unwrap_or_default();
-        Ok(Self { path: path.to_path_buf(), base, file })
+        Ok(Self { path: path.to_path_buf(), base })
     }
 
     /// An error about this file naming `key`.
@@ -137,6 +135,118 @@ impl LoadedSweep {
             Err(self.error(key, format!("{} does not exist (from \"{raw}\")", path.display())))
         }
     }
+}
+
+/// A task with the file it was written in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedTask {
+    /// The task as written.
+    pub spec: TaskSpec,
+    /// The file it was written in (the sweep file or an included one).
+    pub origin: Origin,
+    /// Its position among that file's own `[[task]]`s (named in errors).
+    pub position: usize,
+}
+
+impl LoadedTask {
+    /// The key of `field` of this task, for errors.
+    pub fn key(&self, field: &str) -> String {
+        format!("task[{}] ({}).{field}", self.position, self.spec.name)
+    }
+}
+
+/// A sweep file read from disk, with where it was read from and its
+/// tasks, included ones first.
+#[derive(Debug, Clone)]
+pub struct LoadedSweep {
+    /// The file and its folder.
+    pub origin: Origin,
+    /// The contents.
+    pub file: SweepFile,
+    /// The tasks to plan: the included files' (in `include_tasks` order),
+    /// then the file's own, kept to `only_tasks` when given.
+    pub tasks: Vec<LoadedTask>,
+}
+
+impl LoadedSweep {
+    /// Reads and parses `path` and the files it includes tasks from.
+    pub fn load(path: &Path) -> Result<Self, SweepError> {
+        Self::load_included(path, &mut Vec::new())
+    }
+
+    /// [`Self::load`], with the absolute paths of the files including this
+    /// one, to refuse a file that includes itself.
+    fn load_included(path: &Path, including: &mut Vec<PathBuf>) -> Result<Self, SweepError> {
+        let origin = Origin::of(path)?;
+        let file = read_file(path)?;
+        // Canonical, so that `../sweeps/a.toml` is seen to be `a.toml`.
+        let canonical =
+            std::fs::canonicalize(path).map_err(|source| SweepError::Read { path: path.to_path_buf(), source })?;
+        including.push(canonical);
+        let mut tasks = Vec::new();
+        for (position, raw) in file.include_tasks.iter().enumerate() {
+            let key = format!("include_tasks[{position}]");
+            let included = origin.existing_file(raw, &key)?;
+            let canonical = std::fs::canonicalize(&included)
+                .map_err(|source| SweepError::Read { path: included.clone(), source })?;
+            if including.contains(&canonical) {
+                return Err(origin.error(&key, format!("{raw} is already including this file: the files include each other in a loop")));
+            }
+            tasks.extend(Self::load_included(&included, including)?.tasks);
+        }
+        including.pop();
+        let own = file.tasks.iter().enumerate();
+        tasks.extend(own.map(|(position, spec)| LoadedTask { spec: spec.clone(), origin: origin.clone(), position }));
+        if let Some(only) = &file.only_tasks {
+            tasks = keep_only(tasks, only).map_err(|m| origin.error("only_tasks", m))?;
+        }
+        Ok(Self { origin, file, tasks })
+    }
+
+    /// The file (as given).
+    pub fn path(&self) -> &Path {
+        &self.origin.path
+    }
+
+    /// An error about this file naming `key`.
+    pub fn error(&self, key: &str, message: impl std::fmt::Display) -> SweepError {
+        self.origin.error(key, message)
+    }
+}
+
+/// Reads and parses the sweep file at `path`.
+fn read_file(path: &Path) -> Result<SweepFile, SweepError> {
+    let read = |source| SweepError::Read { path: path.to_path_buf(), source };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| std::io::Read::read_to_end(&mut std::io::Read::take(f, MAX_SWEEP_BYTES + 1), &mut bytes))
+        .map_err(read)?;
+    let invalid = |message: String| SweepError::File { file: path.display().to_string(), message };
+    if bytes.len() as u64 > MAX_SWEEP_BYTES {
+        return Err(invalid(format!("larger than {MAX_SWEEP_BYTES} bytes, too large for a sweep file")));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| invalid(format!("not UTF-8 text ({e})")))?;
+    toml::from_str(&text).map_err(|e| invalid(e.to_string()))
+}
+
+/// The tasks named in `only`, in its order; a name listed twice or naming
+/// no task is an error.
+fn keep_only(tasks: Vec<LoadedTask>, only: &[String]) -> Result<Vec<LoadedTask>, String> {
+    if only.is_empty() {
+        return Err("empty list: name at least one task, or leave only_tasks out".to_string());
+    }
+    let mut kept = Vec::with_capacity(only.len());
+    for (position, name) in only.iter().enumerate() {
+        if only[..position].contains(name) {
+            return Err(format!("task `{name}` is listed twice"));
+        }
+        let task = tasks.iter().find(|t| &t.spec.name == name).ok_or_else(|| {
+            let known: Vec<&str> = tasks.iter().map(|t| t.spec.name.as_str()).collect();
+            format!("no task `{name}` (the tasks are: {})", known.join(", "))
+        })?;
+        kept.push(task.clone());
+    }
+    Ok(kept)
 }
 
 /// Expands `${NAME}` and `${NAME:-default}` in `text` with `lookup`; an
@@ -187,6 +297,77 @@ mod tests {
         assert_eq!(expand_env("plain/path", &env).unwrap(), "plain/path");
         assert!(expand_env("${NONE}/a", &env).unwrap_err().contains("NONE"));
         assert!(expand_env("${DATA", &env).is_err());
+    }
+
+    /// Writes `text` as `dir/name` (making its folder).
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let path = dir.join(name);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    fn names(sweep: &LoadedSweep) -> Vec<&str> {
+        sweep.tasks.iter().map(|t| t.spec.name.as_str()).collect()
+    }
+
+    #[test]
+    fn included_tasks_come_first_and_resolve_against_their_own_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        write(root, "shared/c.toml", "seeds = [9]\n[[task]]\nname = \"c\"\ndemos = \"c.mcap\"\n");
+        write(
+            root,
+            "shared/b.toml",
+            "seeds = [8]\ninclude_tasks = [\"c.toml\"]\n[[task]]\nname = \"b\"\ndemos = \"b.mcap\"\n",
+        );
+        let a = write(
+            root,
+            "a.toml",
+            "seeds = [0]\ninclude_tasks = [\"shared/b.toml\"]\n[[task]]\nname = \"a\"\ndemos = \"a.mcap\"\n",
+        );
+        let sweep = LoadedSweep::load(&a).unwrap();
+        assert_eq!(names(&sweep), ["c", "b", "a"], "the included files' tasks first, depth first");
+        assert_eq!(sweep.file.seeds, [0], "only the tasks are included");
+        let shared = std::fs::canonicalize(root.join("shared")).unwrap();
+        let c = &sweep.tasks[0];
+        assert_eq!(std::fs::canonicalize(&c.origin.base).unwrap(), shared);
+        assert_eq!(c.origin.resolve("c.mcap", "demos").unwrap(), c.origin.base.join("c.mcap"));
+        let err = c.origin.existing_file("c.mcap", &c.key("demos")).unwrap_err().to_string();
+        assert!(err.contains("c.toml") && err.contains("task[0] (c).demos"), "the included file is named: {err}");
+        assert_eq!(sweep.tasks[2].origin.base, std::path::absolute(root).unwrap());
+    }
+
+    #[test]
+    fn only_tasks_keeps_the_named_tasks_in_its_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let tasks = "[[task]]\nname = \"x\"\n[[task]]\nname = \"y\"\n[[task]]\nname = \"z\"\n";
+        write(dir.path(), "all.toml", &format!("seeds = [0]\n{tasks}"));
+        let some = |only: &str| {
+            let text = format!("seeds = [0]\ninclude_tasks = [\"all.toml\"]\nonly_tasks = {only}\n");
+            LoadedSweep::load(&write(dir.path(), "some.toml", &text))
+        };
+        assert_eq!(names(&some("[\"z\", \"x\"]").unwrap()), ["z", "x"]);
+        for (only, expected) in
+            [("[\"w\"]", "no task `w` (the tasks are: x, y, z)"), ("[\"x\", \"x\"]", "listed twice"), ("[]", "empty list")]
+        {
+            let err = some(only).unwrap_err().to_string();
+            assert!(err.contains("some.toml") && err.contains("only_tasks") && err.contains(expected), "{err}");
+        }
+    }
+
+    #[test]
+    fn files_including_each_other_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = write(dir.path(), "a.toml", "seeds = [0]\ninclude_tasks = [\"sub/b.toml\"]\n");
+        write(dir.path(), "sub/b.toml", "seeds = [0]\ninclude_tasks = [\"../a.toml\"]\n");
+        let err = LoadedSweep::load(&a).unwrap_err().to_string();
+        assert!(err.contains("b.toml") && err.contains("include_tasks[0]") && err.contains("loop"), "{err}");
+        let own = write(dir.path(), "own.toml", "seeds = [0]\ninclude_tasks = [\"./own.toml\"]\n");
+        assert!(LoadedSweep::load(&own).unwrap_err().to_string().contains("loop"));
+        let missing = write(dir.path(), "missing.toml", "seeds = [0]\ninclude_tasks = [\"gone.toml\"]\n");
+        let err = LoadedSweep::load(&missing).unwrap_err().to_string();
+        assert!(err.contains("missing.toml") && err.contains("include_tasks[0]") && err.contains("gone.toml"), "{err}");
     }
 
     #[test]

@@ -2,12 +2,12 @@
 //! and the plan file `tasks.json` that holds them. Every check a sweep
 //! file needs happens here, before anything runs.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::file::LoadedSweep;
+use super::file::{LoadedSweep, Origin};
 use super::task::TaskFiles;
 use super::SweepError;
 use crate::demos::import::TraceFormat;
@@ -130,8 +130,8 @@ impl Plan {
                 return Err(sweep.error("seeds", format!("seed {seed} is listed twice")));
             }
         }
-        if file.tasks.is_empty() {
-            return Err(sweep.error("task", "no [[task]]: the sweep has nothing to run"));
+        if sweep.tasks.is_empty() {
+            return Err(sweep.error("task", "no [[task]] and no include_tasks: the sweep has nothing to run"));
         }
         let mut shared = Vec::new();
         leaves(&file.settings, "", &mut shared);
@@ -151,46 +151,48 @@ impl Plan {
             }
         };
 
-        let mut names = BTreeSet::new();
+        let mut names = BTreeMap::new();
         let mut tasks = Vec::new();
-        for (position, spec) in file.tasks.iter().enumerate() {
-            let key = |field: &str| format!("task[{position}] ({}).{field}", spec.name);
+        for loaded in &sweep.tasks {
+            let (spec, origin) = (&loaded.spec, &loaded.origin);
+            let key = |field: &str| loaded.key(field);
             if spec.name.trim().is_empty() {
-                return Err(sweep.error(&format!("task[{position}].name"), "empty task name"));
+                return Err(origin.error(&format!("task[{}].name", loaded.position), "empty task name"));
             }
-            if !names.insert(spec.name.clone()) {
-                return Err(sweep.error(&key("name"), format!("duplicate task name `{}`", spec.name)));
+            if let Some(first) = names.insert(spec.name.clone(), &origin.path) {
+                let also = if *first == origin.path { String::new() } else { format!(" (also in {})", first.display()) };
+                return Err(origin.error(&key("name"), format!("duplicate task name `{}`{also}", spec.name)));
             }
             let scenario = match &spec.scenario {
-                Some(raw) => Some(scenario_path(sweep, raw, &key("scenario"))?),
+                Some(raw) => Some(scenario_path(origin, raw, &key("scenario"))?),
                 None => None,
             };
             let import = match &spec.import {
                 Some(import) => {
                     if spec.demos.is_some() {
-                        return Err(sweep.error(&key("demos"), "give either `demos` or `import`, not both"));
+                        return Err(origin.error(&key("demos"), "give either `demos` or `import`, not both"));
                     }
                     Some(ImportStep {
                         format: import.format,
-                        file: sweep.existing_file(&import.file, &key("import.file"))?,
+                        file: origin.existing_file(&import.file, &key("import.file"))?,
                         scenario: scenario.clone(),
                         options: import
                             .options
                             .as_deref()
-                            .map(|raw| sweep.existing_file(raw, &key("import.options")))
+                            .map(|raw| origin.existing_file(raw, &key("import.options")))
                             .transpose()?,
                     })
                 }
                 None => None,
             };
             let demos = match (&spec.demos, &import) {
-                (Some(raw), _) => Some(sweep.existing_file(raw, &key("demos"))?),
+                (Some(raw), _) => Some(origin.existing_file(raw, &key("demos"))?),
                 (None, Some(_)) => None,
                 (None, None) => {
                     let default = std::path::absolute(DEFAULT_DEMOS)
                         .map_err(|source| SweepError::Read { path: DEFAULT_DEMOS.into(), source })?;
                     if !default.is_file() {
-                        return Err(sweep.error(
+                        return Err(origin.error(
                             &key("demos"),
                             format!("absent, and the default {} does not exist here", default.display()),
                         ));
@@ -224,8 +226,8 @@ impl Plan {
                 }
             }
         }
-        let sweep_file =
-            std::path::absolute(&sweep.path).map_err(|source| SweepError::Read { path: sweep.path.clone(), source })?;
+        let path = sweep.path();
+        let sweep_file = std::path::absolute(path).map_err(|source| SweepError::Read { path: path.into(), source })?;
         Ok(Self { version: PLAN_VERSION, sweep_file, root: root.to_path_buf(), tasks })
     }
 
@@ -303,10 +305,10 @@ fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
     seen
 }
 
-/// A scenario: a file (resolved against the sweep file's folder) or a
-/// shipped scenario's name.
-fn scenario_path(sweep: &LoadedSweep, raw: &str, key: &str) -> Result<PathBuf, SweepError> {
-    let path = sweep.resolve(raw, key)?;
+/// A scenario: a file (resolved against the folder of the sweep file it
+/// is written in) or a shipped scenario's name.
+fn scenario_path(origin: &Origin, raw: &str, key: &str) -> Result<PathBuf, SweepError> {
+    let path = origin.resolve(raw, key)?;
     if path.is_file() {
         return Ok(path);
     }
@@ -315,7 +317,7 @@ fn scenario_path(sweep: &LoadedSweep, raw: &str, key: &str) -> Result<PathBuf, S
     {
         return Ok(bare.to_path_buf());
     }
-    Err(sweep.error(key, format!("{} does not exist and `{raw}` is no shipped scenario", path.display())))
+    Err(origin.error(key, format!("{} does not exist and `{raw}` is no shipped scenario", path.display())))
 }
 
 /// Refuses reserved keys and keys the study does not know, naming them.
@@ -444,13 +446,16 @@ fn study_message(e: &crate::study::StudyError) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::file::SweepFile;
+    use crate::sweep::file::{LoadedTask, SweepFile};
 
     fn sweep(text: &str) -> LoadedSweep {
         let demos = concat!(env!("CARGO_MANIFEST_DIR"), "/data/maze-demos.mcap");
         let text = format!("{text}\n[[task]]\nname = \"maze\"\ndemos = \"{demos}\"\n");
         let file: SweepFile = toml::from_str(&text).unwrap();
-        LoadedSweep { path: "s.toml".into(), base: env!("CARGO_MANIFEST_DIR").into(), file }
+        let origin = Origin { path: "s.toml".into(), base: env!("CARGO_MANIFEST_DIR").into() };
+        let tasks = file.tasks.iter().enumerate();
+        let tasks = tasks.map(|(position, spec)| LoadedTask { spec: spec.clone(), origin: origin.clone(), position });
+        LoadedSweep { tasks: tasks.collect(), origin, file }
     }
 
     #[test]

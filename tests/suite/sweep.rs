@@ -116,6 +116,13 @@ fn bad_sweep_files_are_refused_naming_the_file_and_key() {
     refused(&format!("seeds = [0]\nfolds = 3\n[settings]\nirl.holdout = 0.3\n{maze_abs}"), "folds");
     // A key the sweep sets itself.
     refused(&format!("seeds = [0]\n[settings]\nseed = 3\n{maze_abs}"), "settings.seed");
+    // Tasks included from a file that is not there, or from the file
+    // itself; a kept task that no file has.
+    refused(&format!("seeds = [0]\ninclude_tasks = [\"gone.toml\"]\n{maze_abs}"), "include_tasks[0]");
+    refused("seeds = [0]\ninclude_tasks = [\"bad.toml\"]\n", "loop");
+    refused(&format!("seeds = [0]\nonly_tasks = [\"maze\", \"uo-050\"]\n{maze_abs}"), "no task `uo-050`");
+    // No task at all.
+    refused("seeds = [0]\n", "no [[task]] and no include_tasks");
 }
 
 #[test]
@@ -378,13 +385,45 @@ fn the_recordings_sweep_of_the_docs_plans() {
         let stdout = plan(file, file.trim_end_matches(".toml"));
         assert!(stdout.contains(&format!("planned {tasks}")), "{file}: {stdout}");
     }
-    // The defaults' files plan change 20's pick; the files of results run
-    // before it pin its window of 1 (which a run file leaves out).
-    let config = |name: &str| {
-        std::fs::read_to_string(dir.path().join(name).join("tasks/000-maze-default-s0/config.toml")).unwrap()
-    };
-    assert!(config("plan").contains("walk_score_window = 3"), "{}", config("plan"));
-    assert!(!config("change-19").contains("walk_score_window"), "{}", config("change-19"));
+    // Every sweep file of the docs plans. The defaults' files plan change
+    // 20's pick; every file whose results ran before it pins its window of
+    // 1 (which a run file leaves out), so that it plans the configurations
+    // of its committed results.
+    let defaults = [
+        "recordings",
+        "recordings-seeds-5-9",
+        "opposite-flows",
+        "opposite-flows-full",
+        "eth-out",
+        "full",
+        "crossval",
+        // Every-iteration runs: the training does not depend on the pick,
+        // and docs/pick.py replays every rule on them.
+        "iteration-fidelity",
+        "iteration-fidelity-seeds-5-9",
+        "iteration-fidelity-rest-5-9",
+        "iteration-fidelity-seeds-10-14",
+        "iteration-fidelity-seeds-15-19",
+    ];
+    let mut files: Vec<String> = std::fs::read_dir(repo("docs/sweeps"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.ends_with(".toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 50, "{files:?}");
+    for file in &files {
+        let name = file.trim_end_matches(".toml");
+        let out = format!("all-{name}");
+        plan(file, &out);
+        let tasks = dir.path().join(&out).join("tasks");
+        for task in std::fs::read_dir(&tasks).unwrap() {
+            let config = std::fs::read_to_string(task.unwrap().path().join("config.toml")).unwrap();
+            let window = config.contains("walk_score_window = 3");
+            assert_eq!(window, defaults.contains(&name), "{file}: change 20's window planned: {window}");
+            assert!(window || !config.contains("walk_score_window"), "{file}: {config}");
+        }
+    }
 }
 
 /// Whether a Slurm cluster answers (`sinfo` lists a usable node); without
