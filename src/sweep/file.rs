@@ -190,7 +190,10 @@ impl LoadedSweep {
             let canonical = std::fs::canonicalize(&included)
                 .map_err(|source| SweepError::Read { path: included.clone(), source })?;
             if including.contains(&canonical) {
-                return Err(origin.error(&key, format!("{raw} is already including this file: the files include each other in a loop")));
+                return Err(origin.error(
+                    &key,
+                    format!("{raw} is already including this file: the files include each other in a loop"),
+                ));
             }
             tasks.extend(Self::load_included(&included, including)?.tasks);
         }
@@ -348,9 +351,11 @@ mod tests {
             LoadedSweep::load(&write(dir.path(), "some.toml", &text))
         };
         assert_eq!(names(&some("[\"z\", \"x\"]").unwrap()), ["z", "x"]);
-        for (only, expected) in
-            [("[\"w\"]", "no task `w` (the tasks are: x, y, z)"), ("[\"x\", \"x\"]", "listed twice"), ("[]", "empty list")]
-        {
+        for (only, expected) in [
+            ("[\"w\"]", "no task `w` (the tasks are: x, y, z)"),
+            ("[\"x\", \"x\"]", "listed twice"),
+            ("[]", "empty list"),
+        ] {
             let err = some(only).unwrap_err().to_string();
             assert!(err.contains("some.toml") && err.contains("only_tasks") && err.contains(expected), "{err}");
         }

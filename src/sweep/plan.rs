@@ -160,7 +160,8 @@ impl Plan {
                 return Err(origin.error(&format!("task[{}].name", loaded.position), "empty task name"));
             }
             if let Some(first) = names.insert(spec.name.clone(), &origin.path) {
-                let also = if *first == origin.path { String::new() } else { format!(" (also in {})", first.display()) };
+                let also =
+                    if *first == origin.path { String::new() } else { format!(" (also in {})", first.display()) };
                 return Err(origin.error(&key("name"), format!("duplicate task name `{}`{also}", spec.name)));
             }
             let scenario = match &spec.scenario {
