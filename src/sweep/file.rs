@@ -174,8 +174,8 @@ impl LoadedSweep {
         Self::load_included(path, &mut Vec::new())
     }
 
-    /// [`Self::load`], with the absolute paths of the files including this
-    /// one, to refuse a file that includes itself.
+    /// [`Self::load`], with the canonical paths of the files including
+    /// this one, to refuse files that include each other in a loop.
     fn load_included(path: &Path, including: &mut Vec<PathBuf>) -> Result<Self, SweepError> {
         let origin = Origin::of(path)?;
         let file = read_file(path)?;

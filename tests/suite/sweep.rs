@@ -385,10 +385,10 @@ fn the_recordings_sweep_of_the_docs_plans() {
         let stdout = plan(file, file.trim_end_matches(".toml"));
         assert!(stdout.contains(&format!("planned {tasks}")), "{file}: {stdout}");
     }
-    // Every sweep file of the docs plans. The defaults' files plan change
-    // 20's pick; every file whose results ran before it pins its window of
-    // 1 (which a run file leaves out), so that it plans the configurations
-    // of its committed results.
+    // Every sweep file of the docs plans. The defaults' files, and those
+    // run since, plan change 20's pick; every file whose results ran before
+    // it pins its window of 1 (which a run file leaves out), so that it
+    // plans the configurations of its committed results.
     let defaults = [
         "recordings",
         "recordings-seeds-5-9",
@@ -404,6 +404,8 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "iteration-fidelity-rest-5-9",
         "iteration-fidelity-seeds-10-14",
         "iteration-fidelity-seeds-15-19",
+        // Run with change 20's defaults.
+        "learning-rate",
     ];
     let mut files: Vec<String> = std::fs::read_dir(repo("docs/sweeps"))
         .unwrap()
