@@ -380,6 +380,8 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("iteration-fidelity-seeds-15-19.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
         ("change-19.toml", "80 tasks (8 tasks x 1 setting x 10 seeds)"),
         ("eth-out-change-19.toml", "10 tasks (1 task x 1 setting x 10 seeds)"),
+        ("learning-rate.toml", "40 tasks (4 tasks x 2 settings x 5 seeds)"),
+        ("seeds-20-24.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = plan(file, file.trim_end_matches(".toml"));
@@ -404,8 +406,10 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "iteration-fidelity-rest-5-9",
         "iteration-fidelity-seeds-10-14",
         "iteration-fidelity-seeds-15-19",
+        "iteration-fidelity-eth-out-20-24",
         // Run with change 20's defaults.
         "learning-rate",
+        "seeds-20-24",
     ];
     let mut files: Vec<String> = std::fs::read_dir(repo("docs/sweeps"))
         .unwrap()
