@@ -410,6 +410,7 @@ fn the_recordings_sweep_of_the_docs_plans() {
         // Run with change 20's defaults.
         "learning-rate",
         "seeds-20-24",
+        "exploring-radius",
     ];
     let mut files: Vec<String> = std::fs::read_dir(repo("docs/sweeps"))
         .unwrap()
