@@ -149,6 +149,12 @@ pub struct LoadedTask {
 }
 
 impl LoadedTask {
+    /// The own `[[task]]`s of `file`, written in `origin`.
+    pub fn own(file: &SweepFile, origin: &Origin) -> Vec<Self> {
+        let own = file.tasks.iter().enumerate();
+        own.map(|(position, spec)| Self { spec: spec.clone(), origin: origin.clone(), position }).collect()
+    }
+
     /// The key of `field` of this task, for errors.
     pub fn key(&self, field: &str) -> String {
         format!("task[{}] ({}).{field}", self.position, self.spec.name)
@@ -171,35 +177,31 @@ pub struct LoadedSweep {
 impl LoadedSweep {
     /// Reads and parses `path` and the files it includes tasks from.
     pub fn load(path: &Path) -> Result<Self, SweepError> {
-        Self::load_included(path, &mut Vec::new())
+        Self::load_included(path, canonical(path)?, &mut Vec::new())
     }
 
-    /// [`Self::load`], with the canonical paths of the files including
-    /// this one, to refuse files that include each other in a loop.
-    fn load_included(path: &Path, including: &mut Vec<PathBuf>) -> Result<Self, SweepError> {
+    /// [`Self::load`] of the file at `path`, whose canonical path is
+    /// `canonical`, with the canonical paths of the files including it, to
+    /// refuse files that include each other in a loop.
+    fn load_included(path: &Path, canonical: PathBuf, including: &mut Vec<PathBuf>) -> Result<Self, SweepError> {
         let origin = Origin::of(path)?;
         let file = read_file(path)?;
-        // Canonical, so that `../sweeps/a.toml` is seen to be `a.toml`.
-        let canonical =
-            std::fs::canonicalize(path).map_err(|source| SweepError::Read { path: path.to_path_buf(), source })?;
         including.push(canonical);
         let mut tasks = Vec::new();
         for (position, raw) in file.include_tasks.iter().enumerate() {
             let key = format!("include_tasks[{position}]");
             let included = origin.existing_file(raw, &key)?;
-            let canonical = std::fs::canonicalize(&included)
-                .map_err(|source| SweepError::Read { path: included.clone(), source })?;
-            if including.contains(&canonical) {
+            let included_canonical = self::canonical(&included)?;
+            if including.contains(&included_canonical) {
                 return Err(origin.error(
                     &key,
                     format!("{raw} is already including this file: the files include each other in a loop"),
                 ));
             }
-            tasks.extend(Self::load_included(&included, including)?.tasks);
+            tasks.extend(Self::load_included(&included, included_canonical, including)?.tasks);
         }
         including.pop();
-        let own = file.tasks.iter().enumerate();
-        tasks.extend(own.map(|(position, spec)| LoadedTask { spec: spec.clone(), origin: origin.clone(), position }));
+        tasks.extend(LoadedTask::own(&file, &origin));
         if let Some(only) = &file.only_tasks {
             tasks = keep_only(tasks, only).map_err(|m| origin.error("only_tasks", m))?;
         }
@@ -215,6 +217,12 @@ impl LoadedSweep {
     pub fn error(&self, key: &str, message: impl std::fmt::Display) -> SweepError {
         self.origin.error(key, message)
     }
+}
+
+/// `path` made canonical, so that `../sweeps/a.toml` is seen to be
+/// `a.toml`.
+fn canonical(path: &Path) -> Result<PathBuf, SweepError> {
+    std::fs::canonicalize(path).map_err(|source| SweepError::Read { path: path.to_path_buf(), source })
 }
 
 /// Reads and parses the sweep file at `path`.

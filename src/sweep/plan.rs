@@ -454,9 +454,7 @@ mod tests {
         let text = format!("{text}\n[[task]]\nname = \"maze\"\ndemos = \"{demos}\"\n");
         let file: SweepFile = toml::from_str(&text).unwrap();
         let origin = Origin { path: "s.toml".into(), base: env!("CARGO_MANIFEST_DIR").into() };
-        let tasks = file.tasks.iter().enumerate();
-        let tasks = tasks.map(|(position, spec)| LoadedTask { spec: spec.clone(), origin: origin.clone(), position });
-        LoadedSweep { tasks: tasks.collect(), origin, file }
+        LoadedSweep { tasks: LoadedTask::own(&file, &origin), origin, file }
     }
 
     #[test]

@@ -357,10 +357,21 @@ fn the_recordings_sweep_of_the_docs_plans() {
             .success();
         String::from_utf8_lossy(&assert.get_output().stdout).into_owned()
     };
-    let stdout = plan("recordings.toml", "plan");
+    // Every sweep file of the docs plans, each once, into a folder of its
+    // name; what planning it printed, by file.
+    let mut files: Vec<String> = std::fs::read_dir(repo("docs/sweeps"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.ends_with(".toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 50, "{files:?}");
+    let printed: std::collections::BTreeMap<&str, String> =
+        files.iter().map(|file| (file.as_str(), plan(file, file.trim_end_matches(".toml")))).collect();
+    let stdout = &printed["recordings.toml"];
     assert!(stdout.contains("planned 40 tasks (8 tasks x 1 setting x 5 seeds)"), "{stdout}");
     let tasks: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("plan/tasks.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("recordings/tasks.json")).unwrap()).unwrap();
     assert_eq!(tasks["tasks"].as_array().unwrap().len(), 40);
     // Each sweep file of the docs, and what planning it prints.
     let planned = [
@@ -384,13 +395,13 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("seeds-20-24.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
-        let stdout = plan(file, file.trim_end_matches(".toml"));
+        let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
         assert!(stdout.contains(&format!("planned {tasks}")), "{file}: {stdout}");
     }
-    // Every sweep file of the docs plans. The defaults' files, and those
-    // run since, plan change 20's pick; every file whose results ran before
-    // it pins its window of 1 (which a run file leaves out), so that it
-    // plans the configurations of its committed results.
+    // The defaults' files, and those run since, plan change 20's pick;
+    // every file whose results ran before it pins its window of 1 (which a
+    // run file leaves out), so that it plans the configurations of its
+    // committed results.
     let defaults = [
         "recordings",
         "recordings-seeds-5-9",
@@ -412,19 +423,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "seeds-20-24",
         "exploring-radius",
     ];
-    let mut files: Vec<String> = std::fs::read_dir(repo("docs/sweeps"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|name| name.ends_with(".toml"))
-        .collect();
-    files.sort();
-    assert!(files.len() >= 50, "{files:?}");
     for file in &files {
         let name = file.trim_end_matches(".toml");
-        let out = format!("all-{name}");
-        plan(file, &out);
-        let tasks = dir.path().join(&out).join("tasks");
-        for task in std::fs::read_dir(&tasks).unwrap() {
+        for task in std::fs::read_dir(dir.path().join(name).join("tasks")).unwrap() {
             let config = std::fs::read_to_string(task.unwrap().path().join("config.toml")).unwrap();
             let window = config.contains("walk_score_window = 3");
             assert_eq!(window, defaults.contains(&name), "{file}: change 20's window planned: {window}");
