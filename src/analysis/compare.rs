@@ -34,6 +34,15 @@ pub const DEFAULT_POINTS: usize = 50;
 /// so the sway between steps cancels.
 pub const DEFAULT_SPEED_WINDOW: f64 = 1.0;
 
+/// A learned path counts as unlike any real walk when its Procrustes
+/// disparity to the nearest real trace exceeds this many times the largest
+/// disparity of a real trace to its nearest other, by default: ten times
+/// the farthest any real walker is from the nearest other one lies far
+/// outside the people's own variety, and a few such paths move the mean
+/// disparity by more than the typical path does (docs/irl.md, "The
+/// comparison's own draw").
+pub const DEFAULT_UNLIKE_FACTOR: f64 = 10.0;
+
 /// Random vectors averaged for P_random, by default.
 pub const DEFAULT_RANDOM_DRAWS: usize = 1000;
 
@@ -45,11 +54,15 @@ pub struct ComparisonConfig {
     /// Window of the individual speed, seconds (see [`windowed_speeds`]):
     /// each trajectory uses the frame step closest to it.
     pub speed_window: f64,
+    /// Paths further from every real trace than this many times the real
+    /// traces' largest disparity to their nearest other are unlike any
+    /// real walk ([`LearnedSummary::unlike_any_real_share`]).
+    pub unlike_factor: f64,
 }
 
 impl Default for ComparisonConfig {
     fn default() -> Self {
-        Self { points: DEFAULT_POINTS, speed_window: DEFAULT_SPEED_WINDOW }
+        Self { points: DEFAULT_POINTS, speed_window: DEFAULT_SPEED_WINDOW, unlike_factor: DEFAULT_UNLIKE_FACTOR }
     }
 }
 
@@ -79,6 +92,13 @@ impl ComparisonConfig {
             return Err(AnalysisError::InvalidParameter {
                 what: "the speed window (seconds)",
                 value: self.speed_window,
+            });
+        }
+        if !(self.unlike_factor.is_finite() && self.unlike_factor >= 1.0) {
+            return Err(AnalysisError::BelowLeast {
+                what: "the factor of paths unlike any real walk (--unlike-factor)",
+                least: 1.0,
+                value: self.unlike_factor,
             });
         }
         Ok(())
@@ -203,6 +223,15 @@ pub struct RealSpread {
     pub frechet_nearest_other: Option<Stats>,
     /// Per real trace, the DTW distance to its nearest other trace.
     pub dtw_nearest_other: Option<Stats>,
+    /// The Procrustes disparity beyond which a path is unlike any real
+    /// walk: [`ComparisonConfig::unlike_factor`] times the largest of
+    /// [`Self::procrustes_nearest_other`] (`None` with one trace).
+    pub unlike_threshold: Option<f64>,
+    /// Share of the real traces at odd positions (file order) further than
+    /// [`Self::unlike_threshold`] from every trace at even positions, as
+    /// [`LearnedSummary::unlike_any_real_share`] measures the learned
+    /// paths against all real traces (`None` with fewer than two traces).
+    pub unlike_any_share_halves: Option<f64>,
 }
 
 /// Summary over the learned paths.
@@ -252,6 +281,11 @@ pub struct LearnedSummary {
     pub frechet_nearest_real: Option<Stats>,
     /// DTW distance to the nearest real trace.
     pub dtw_nearest_real: Option<Stats>,
+    /// Share of the learned paths unlike any real walk: further than
+    /// [`RealSpread::unlike_threshold`] from every real trace (`None`
+    /// without a threshold or paths). The mean Procrustes disparity moves
+    /// with a few such paths; this says how many there are.
+    pub unlike_any_real_share: Option<f64>,
 }
 
 /// Share of paths per route (route name, or "none"), for both sets.
@@ -388,7 +422,7 @@ pub fn compare_paths_with(
     let real_length = mean(&real_p.iter().map(|r| polyline_length(&r.positions)).collect::<Vec<_>>())
         .ok_or(AnalysisError::Empty { what: "the set of usable real traces" })?;
 
-    let real_spread = real_spread(&real_p, &mean_real, real_length, scenario)?;
+    let real_spread = real_spread(&real_p, &mean_real, real_length, scenario, config.unlike_factor)?;
 
     let mut paths = Vec::with_capacity(learned_p.len());
     for l in &learned_p {
@@ -436,6 +470,9 @@ pub fn compare_paths_with(
         shape_energy: shape_energy_distance(&resampled(&learned_p), &real_paths)?,
         frechet_nearest_real: Stats::of(paths.iter().map(|p| p.frechet_nearest_real)),
         dtw_nearest_real: Stats::of(paths.iter().map(|p| p.dtw_nearest_real)),
+        unlike_any_real_share: real_spread.unlike_threshold.filter(|_| !paths.is_empty()).map(|threshold| {
+            share(paths.iter().filter(|p| p.procrustes_nearest_real > threshold).count(), paths.len())
+        }),
     };
     let real_routes: Vec<Option<&str>> = real_p.iter().map(|r| classify(&routes, &r.positions)).collect();
     let route_shares = route_shares(&real_routes, &paths, &routes);
@@ -523,9 +560,12 @@ fn real_spread(
     mean_real: &[Point],
     real_length: f64,
     scenario: &Scenario,
+    unlike_factor: f64,
 ) -> Result<RealSpread, AnalysisError> {
     let n = real.len();
     let mut nearest = vec![f64::INFINITY; n];
+    // Per trace at an odd position, its nearest trace at an even one.
+    let mut nearest_even = vec![f64::INFINITY; n];
     let mut frechet = vec![f64::INFINITY; n];
     let mut dtw_nearest = vec![f64::INFINITY; n];
     let mut pairwise = Vec::with_capacity(n * n.saturating_sub(1) / 2);
@@ -534,6 +574,10 @@ fn real_spread(
             let (a, b) = (&real[i].resampled, &real[j].resampled);
             let d = procrustes(a, b, false)?.disparity;
             pairwise.push(d);
+            if i % 2 != j % 2 {
+                let odd = if i % 2 == 1 { i } else { j };
+                nearest_even[odd] = nearest_even[odd].min(d);
+            }
             nearest[i] = nearest[i].min(d);
             nearest[j] = nearest[j].min(d);
             // Both distances are symmetric: one pass serves both traces.
@@ -554,10 +598,16 @@ fn real_spread(
     let even = pooled(real.iter().step_by(2));
     let odd = pooled(real.iter().skip(1).step_by(2));
     let reach = real.iter().filter_map(|r| time_to_goal(&r.trajectory, &scenario.goal)).collect::<Vec<_>>();
+    // With one trace there is no other: the INFINITY placeholders are
+    // dropped by `Stats::of`.
+    let procrustes_nearest_other = Stats::of(nearest);
+    let unlike_threshold = procrustes_nearest_other.map(|s| unlike_factor * s.max);
+    let unlike_any_share_halves = unlike_threshold.map(|threshold| {
+        let odd = nearest_even.iter().skip(1).step_by(2);
+        share(odd.clone().filter(|&&d| d > threshold).count(), odd.count())
+    });
     Ok(RealSpread {
-        // With one trace there is no other: the INFINITY placeholders are
-        // dropped by `Stats::of`.
-        procrustes_nearest_other: Stats::of(nearest),
+        procrustes_nearest_other,
         procrustes_pairwise: Stats::of(pairwise),
         procrustes_to_mean: Stats::of(to_mean),
         path_length: Stats::of(real.iter().map(|r| polyline_length(&r.positions))),
@@ -581,6 +631,8 @@ fn real_spread(
         )?,
         frechet_nearest_other: Stats::of(frechet),
         dtw_nearest_other: Stats::of(dtw_nearest),
+        unlike_threshold,
+        unlike_any_share_halves,
     })
 }
 
@@ -707,6 +759,40 @@ mod tests {
         // Real halves: near and far (even) against middle twice (odd): the
         // middle lies between the two, half the even samples below it.
         assert_eq!(c.real_spread.clearance_ks_halves, Some(0.5));
+    }
+
+    #[test]
+    fn paths_far_from_every_real_walk_are_counted_as_unlike_any() {
+        let scenario = Scenario::default_maze().unwrap();
+        // Gently bent walks along the maze's lower corridor, and a zigzag
+        // through it that no walker takes.
+        let bent = |a: f64| -> Vec<Point> { (0..7).map(|k| [4.5 + k as f64, 1.2 + a * (k as f64).powi(2)]).collect() };
+        let zigzag: Vec<Point> = (0..7).map(|k| [4.5 + k as f64, if k % 2 == 0 { 0.6 } else { 1.8 }]).collect();
+        let (a1, a2, a3) = (bent(0.01), bent(0.02), bent(0.03));
+        let real = set(&[&a1, &a2, &a3, &a2]);
+        let c = compare_paths(&scenario, &real, &set(&[&a2, &zigzag]), 11).unwrap();
+        let r = &c.real_spread;
+        let farthest = r.procrustes_nearest_other.unwrap().max;
+        assert!(farthest > 0.0);
+        assert_eq!(r.unlike_threshold, Some(DEFAULT_UNLIKE_FACTOR * farthest));
+        // The bent walk is a real one; the zigzag lies beyond the threshold.
+        assert!(c.paths[1].procrustes_nearest_real > r.unlike_threshold.unwrap());
+        assert_eq!(c.learned.unlike_any_real_share, Some(0.5));
+        // Real halves (0.02 twice against 0.01 and 0.03): each odd walk is
+        // within the threshold of an even one.
+        assert_eq!(r.unlike_any_share_halves, Some(0.0));
+        // A factor as large as the zigzag's distance allows counts none.
+        let lenient = ComparisonConfig {
+            unlike_factor: 2.0 * c.paths[1].procrustes_nearest_real / farthest,
+            ..ComparisonConfig::with_points(11)
+        };
+        let c = compare_paths_with(&scenario, &real, &set(&[&a2, &zigzag]), &lenient).unwrap();
+        assert_eq!(c.learned.unlike_any_real_share, Some(0.0));
+        // One real trace has no nearest other: no threshold, no share.
+        let one = compare_paths(&scenario, &set(&[&a1]), &set(&[&zigzag]), 11).unwrap();
+        assert_eq!((one.real_spread.unlike_threshold, one.learned.unlike_any_real_share), (None, None));
+        let below_one = ComparisonConfig { unlike_factor: 0.5, ..ComparisonConfig::with_points(11) };
+        assert!(compare_paths_with(&scenario, &real, &set(&[&a2]), &below_one).is_err());
     }
 
     /// `path` resampled to the comparison's point count.

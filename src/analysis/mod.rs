@@ -76,6 +76,16 @@ pub enum AnalysisError {
         /// The value given.
         value: f64,
     },
+    /// A setting of a measure lies below its least value.
+    #[error("{what} must be finite and at least {least}, got {value}")]
+    BelowLeast {
+        /// Which setting.
+        what: &'static str,
+        /// The least value it takes.
+        least: f64,
+        /// The value given.
+        value: f64,
+    },
     /// The SVD did not converge (only possible for pathological input).
     #[error("the singular value decomposition did not converge")]
     Svd,

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use pedirl::analysis::compare::{
     compare_paths_with, ComparisonConfig, FeatureComparison, PathComparison, Stats, DEFAULT_POINTS,
-    DEFAULT_RANDOM_DRAWS, DEFAULT_SPEED_WINDOW,
+    DEFAULT_RANDOM_DRAWS, DEFAULT_SPEED_WINDOW, DEFAULT_UNLIKE_FACTOR,
 };
 use pedirl::analysis::metrics::{MAX_PATH_POINTS, MIN_PATH_POINTS};
 use pedirl::irl::IrlFiles;
@@ -50,6 +50,11 @@ pub struct CompareArgs {
     /// fps); each trajectory uses the frame step closest to it.
     #[arg(long, default_value_t = DEFAULT_SPEED_WINDOW)]
     speed_window: f64,
+    /// A learned path is unlike any real walk when it lies further from
+    /// every real trace than this many times the largest Procrustes
+    /// disparity of a real trace to its nearest other (at least 1).
+    #[arg(long, default_value_t = DEFAULT_UNLIKE_FACTOR)]
+    unlike_factor: f64,
     /// IRL run directory (with model.json and iterations.jsonl): P of the
     /// best iteration's f_pi against f_demo, and P_random.
     #[arg(long)]
@@ -133,7 +138,11 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             selected.set
         };
         let learned = read_trajectories(learned_path)?;
-        let config = ComparisonConfig { points: args.points, speed_window: args.speed_window };
+        let config = ComparisonConfig {
+            points: args.points,
+            speed_window: args.speed_window,
+            unlike_factor: args.unlike_factor,
+        };
         let comparison = compare_paths_with(&scenario, &real, &learned, &config)
             .with_context(|| format!("comparing {} with {}", learned_path.display(), real_path.display()))?;
         report.real_file = Some(real_path.display().to_string());
@@ -289,6 +298,7 @@ fn print_table(c: &PathComparison) -> Result<(), super::StdoutError> {
         ("mean speed ratio (real: halves)", s.mean_speed_ratio, r.mean_speed_ratio_halves),
         ("pooled clearance KS (real: halves)", s.clearance_ks_pooled, r.clearance_ks_halves),
         ("shape energy distance (real: halves)", s.shape_energy, r.shape_energy_halves),
+        ("unlike any real walk (real: halves)", s.unlike_any_real_share, r.unlike_any_share_halves),
         ("reached the goal (share)", Some(s.goal_share), Some(r.goal_share)),
     ];
     for (name, learned, real) in scalars {

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
+use pedirl::analysis::compare::DEFAULT_UNLIKE_FACTOR;
 use pedirl::store::lock::DirLock;
 
 use pedirl::report::write_study_report;
@@ -88,6 +89,14 @@ pub fn print_headline(h: &Headline) -> Result<(), super::StdoutError> {
         opt(h.procrustes_irl_vs_real),
         opt(h.procrustes_baseline_vs_real),
         opt(h.procrustes_real_vs_real)
+    );
+    let percent = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
+    outln!(
+        "  paths unlike any real walk (further than {} times the farthest real walk from its nearest other): \
+         IRL {}, baseline {}",
+        DEFAULT_UNLIKE_FACTOR,
+        percent(h.unlike_any_real_irl),
+        percent(h.unlike_any_real_baseline)
     );
     Ok(())
 }

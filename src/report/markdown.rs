@@ -97,6 +97,12 @@ fn metric_rows(baseline: &PathComparison, irl: &PathComparison, kind: TraceKind)
             irl.learned.shape_energy.map_or("-".into(), number),
             real.shape_energy_halves.map_or("-".into(), number),
         ),
+        row(
+            &format!("paths unlike any {k} walk ({k}: one half against the other)"),
+            baseline.learned.unlike_any_real_share.map_or("-".into(), percent_tenths),
+            irl.learned.unlike_any_real_share.map_or("-".into(), percent_tenths),
+            real.unlike_any_share_halves.map_or("-".into(), percent_tenths),
+        ),
         both(
             &format!("Frechet to nearest {k} (m) ({k}: nearest other)"),
             &|c| c.learned.frechet_nearest_real,
@@ -269,6 +275,13 @@ pub(super) fn render(report: &Report<'_>) -> String {
         "| path Procrustes to nearest {k} trace (mean) | {} | {} |",
         opt(h.procrustes_baseline_vs_real),
         opt(h.procrustes_irl_vs_real)
+    );
+    let share = |v: Option<f64>| v.map_or("-".to_string(), percent_tenths);
+    let _ = writeln!(
+        s,
+        "| paths unlike any {k} walk (share) | {} | {} |",
+        share(h.unlike_any_real_baseline),
+        share(h.unlike_any_real_irl)
     );
     let _ = writeln!(
         s,

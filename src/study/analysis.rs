@@ -112,6 +112,15 @@ pub struct Headline {
     pub procrustes_baseline_vs_real: Option<f64>,
     /// Mean disparity of each real trace to its nearest other real trace.
     pub procrustes_real_vs_real: Option<f64>,
+    /// Share of the IRL paths unlike any real walk (see
+    /// [`crate::analysis::compare::LearnedSummary::unlike_any_real_share`]):
+    /// how many strays the mean Procrustes disparity above carries
+    /// (absent in summaries written before it was measured).
+    #[serde(default)]
+    pub unlike_any_real_irl: Option<f64>,
+    /// The same for the baseline's paths.
+    #[serde(default)]
+    pub unlike_any_real_baseline: Option<f64>,
 }
 
 /// How a set of paths compares with the real traces, in the measures the
@@ -139,6 +148,11 @@ pub struct FidelityMeasures {
     /// results written before it was measured).
     #[serde(default)]
     pub shape_energy: Option<f64>,
+    /// Share of the paths unlike any real walk (see
+    /// [`crate::analysis::compare::LearnedSummary::unlike_any_real_share`];
+    /// absent in results written before it was measured).
+    #[serde(default)]
+    pub unlike_any_real: Option<f64>,
 }
 
 impl FidelityMeasures {
@@ -158,6 +172,7 @@ impl FidelityMeasures {
             clear_steps: learned.clear_sample_share,
             clearance_ks: learned.clearance_ks_pooled,
             shape_energy: learned.shape_energy,
+            unlike_any_real: learned.unlike_any_real_share,
         }
     }
 }
@@ -292,6 +307,8 @@ impl StudyAnalysis {
             procrustes_irl_vs_real: irl_vs_real.learned.procrustes_nearest_real.map(|s| s.mean),
             procrustes_baseline_vs_real: baseline_vs_real.learned.procrustes_nearest_real.map(|s| s.mean),
             procrustes_real_vs_real: irl_vs_real.real_spread.procrustes_nearest_other.map(|s| s.mean),
+            unlike_any_real_irl: irl_vs_real.learned.unlike_any_real_share,
+            unlike_any_real_baseline: baseline_vs_real.learned.unlike_any_real_share,
         };
         Ok(Self { best, baseline_vs_real, irl_vs_real, features, headline })
     }

@@ -179,6 +179,7 @@ mod tests {
             clear_steps: Some(1.0),
             clearance_ks: Some(0.1),
             shape_energy: Some(0.01),
+            unlike_any_real: Some(0.0),
         }
     }
 

@@ -174,6 +174,7 @@ mod tests {
             clear_steps: None,
             clearance_ks: None,
             shape_energy: None,
+            unlike_any_real: None,
         };
         IterationFidelity { iteration, success: 1.0, route: 0.5, paths, procrustes: Some(1e-3) }
     }

@@ -55,7 +55,7 @@ fn m(r: &TaskResult) -> &Measures {
 }
 
 /// The measures of the tables, in order.
-const COLUMNS: [Column; 17] = [
+const COLUMNS: [Column; 18] = [
     column("success", "success", |r| Some(m(r).success_irl), Format::Percent, true),
     column("route", "route", |r| Some(m(r).route_irl), Format::Percent, true),
     column("length_ratio", "length ratio", |r| m(r).paths.length_ratio, Format::Fixed(2), true),
@@ -66,6 +66,7 @@ const COLUMNS: [Column; 17] = [
     column("clear_steps", "steps clear of walls", |r| m(r).paths.clear_steps, Format::PercentTenths, false),
     column("clearance_ks", "clearance KS", |r| m(r).paths.clearance_ks, Format::Fixed(2), false),
     column("shape_energy", "shape energy", |r| m(r).paths.shape_energy, Format::Scientific, false),
+    column("unlike_any_real", "unlike any real walk", |r| m(r).paths.unlike_any_real, Format::PercentTenths, false),
     column("procrustes_irl", "Procrustes IRL", |r| m(r).procrustes_irl, Format::Scientific, true),
     column("procrustes_baseline", "Procrustes baseline", |r| m(r).procrustes_baseline, Format::Scientific, false),
     column("procrustes_real", "Procrustes real vs real", |r| m(r).procrustes_real, Format::Scientific, false),
@@ -417,6 +418,7 @@ fn iterations_csv(results: &[TaskResult]) -> Result<Vec<u8>, String> {
         "clear_steps",
         "clearance_ks",
         "shape_energy",
+        "unlike_any_real",
         "procrustes",
         "procrustes_baseline",
         "criteria_failed",
@@ -448,6 +450,7 @@ fn iterations_csv(results: &[TaskResult]) -> Result<Vec<u8>, String> {
                 cell(p.clear_steps),
                 cell(p.clearance_ks),
                 cell(p.shape_energy),
+                cell(p.unlike_any_real),
                 cell(f.procrustes),
                 cell(r.measures.procrustes_baseline),
                 criteria_names(&o.criteria_failed),

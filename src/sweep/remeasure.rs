@@ -1,6 +1,7 @@
 //! Measuring finished tasks again: a measure added to `pedirl compare`
-//! after a sweep ran (the clearance KS, the shape energy) is filled in
-//! from the tasks' run folders without running any study again.
+//! after a sweep ran (the clearance KS, the shape energy, the paths unlike
+//! any real walk) is filled in from the tasks' run folders without running
+//! any study again.
 
 use std::collections::BTreeMap;
 

@@ -447,6 +447,26 @@ fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
     // walls by chance, and the table says how far.
     assert!(spread["clearance_ks_halves"].as_f64().unwrap() > 0.0, "{spread}");
     assert!(text.contains("pooled clearance KS (real: halves)"), "{text}");
+    // Each copy lies on its real walk, so none is unlike every real walk;
+    // the threshold is ten times the farthest real walk's disparity.
+    assert_eq!(learned["unlike_any_real_share"].as_f64(), Some(0.0));
+    let threshold = spread["unlike_threshold"].as_f64().unwrap();
+    assert!((threshold - 10.0 * spread["procrustes_nearest_other"]["max"].as_f64().unwrap()).abs() < 1e-15);
+    assert!(text.contains("unlike any real walk (real: halves)"), "{text}");
+    let below = pedirl()
+        .args([
+            "compare",
+            "--real",
+            "data/maze-demos.mcap",
+            "--learned",
+            "data/maze-demos.mcap",
+            "--unlike-factor",
+            "0.5",
+        ])
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&below.get_output().stderr).to_string();
+    assert!(err.contains("--unlike-factor") && err.contains("at least 1"), "{err}");
 }
 
 #[test]

@@ -297,6 +297,8 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
         "procrustes_real_vs_real",
         "procrustes_irl_vs_real",
         "procrustes_baseline_vs_real",
+        "unlike_any_real_irl",
+        "unlike_any_real_baseline",
     ] {
         let v = h[field].as_f64().unwrap_or_else(|| panic!("headline.{field} in {h}"));
         assert!((0.0..=1.0).contains(&v), "headline.{field} = {v}");
@@ -306,6 +308,21 @@ fn run_writes_the_report_figures_summary_and_rollouts_and_report_reproduces_them
     assert_eq!(h["success_baseline"], summary["baseline"]["success_rate"]);
     assert_eq!(h["success_irl"], summary["irl_best"]["success_rate"]);
     assert!(h["p"].as_f64().unwrap() < h["p_random"].as_f64().unwrap() * 10.0, "P is a disparity like P_random");
+    // The paths unlike any real walk are `pedirl compare`'s count on the
+    // same rollouts, for both learners.
+    assert!(stdout.contains("paths unlike any real walk"), "{stdout}");
+    assert!(report.contains("| paths unlike any synthetic walk (share) |"), "{report}");
+    for (file, field) in
+        [("best/rollouts.mcap", "unlike_any_real_irl"), ("baseline/rollouts.mcap", "unlike_any_real_baseline")]
+    {
+        let compared = pedirl()
+            .args(["compare", "--json", "--real", "data/maze-demos.mcap", "--learned"])
+            .arg(out.join(file))
+            .assert()
+            .success();
+        let compared: serde_json::Value = serde_json::from_slice(&compared.get_output().stdout).unwrap();
+        assert_eq!(h[field], compared["paths"]["learned"]["unlike_any_real_share"], "{file}");
+    }
 
     for file in ["baseline/rollouts.mcap", "best/rollouts.mcap"] {
         let set = read_trajectories(&out.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));

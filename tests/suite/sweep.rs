@@ -393,6 +393,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("eth-out-change-19.toml", "10 tasks (1 task x 1 setting x 10 seeds)"),
         ("learning-rate.toml", "40 tasks (4 tasks x 2 settings x 5 seeds)"),
         ("seeds-20-24.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
+        ("table-rows.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
+        ("walkable-path-20-24.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
+        ("exploring-share.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
@@ -422,6 +425,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "learning-rate",
         "seeds-20-24",
         "exploring-radius",
+        "table-rows",
+        "walkable-path-20-24",
+        "exploring-share",
     ];
     for file in &files {
         let name = file.trim_end_matches(".toml");
