@@ -257,9 +257,11 @@ pub struct IrlConfig {
     /// whose rollouts happen to walk the held-out length no longer wins
     /// alone, while the iteration picked is still one whose Q-function the
     /// run keeps. 3 in the fast and full protocols (docs/irl.md, change
-    /// 20); 1 (`--study`, the serde default, and not written then)
-    /// compares each iteration's own score.
-    #[serde(default = "default_walk_score_window", skip_serializing_if = "is_one")]
+    /// 20); 1 (`--study`, and the serde default for run files written
+    /// before change 20) compares each iteration's own score. Always
+    /// written, so a file that pins 1 reads back as 1 and not as a
+    /// protocol's default.
+    #[serde(default = "default_walk_score_window")]
     pub walk_score_window: u32,
     /// Revisiting where the policy got stuck: the share of the forward
     /// learner's Soft Q episodes that start at the last state of a rollout
@@ -289,10 +291,6 @@ fn is_zero_metres(x: &f64) -> bool {
 /// [`IrlConfig::lane_share`]'s default: the clearance sensed fully.
 fn default_walk_score_window() -> u32 {
     1
-}
-
-fn is_one(n: &u32) -> bool {
-    *n == 1
 }
 
 fn default_lane_share() -> f64 {

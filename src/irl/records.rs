@@ -538,7 +538,9 @@ mod tests {
         config.walk_score_window = 0;
         assert!(config.validate().unwrap_err().to_string().contains("walk_score_window"));
         let json = serde_json::to_value(IrlConfig::study()).unwrap();
-        assert!(json.get("walk_score_window").is_none(), "not written when 1: {json}");
+        // Written even when 1, so a sweep file pinning 1 on the fast
+        // protocol (whose default is 3) reads back as 1.
+        assert_eq!(json["walk_score_window"], serde_json::json!(1), "written when 1: {json}");
     }
 
     #[test]

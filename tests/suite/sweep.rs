@@ -129,10 +129,14 @@ fn bad_sweep_files_are_refused_naming_the_file_and_key() {
 fn a_sweep_runs_locally_skips_what_is_done_and_collects() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sweep");
-    // Two grid values x two seeds of the maze, the tiniest protocol.
+    // Two grid values x two seeds of the maze, the tiniest protocol. It
+    // pins a setting to the value that is the serde default but not the
+    // fast protocol's (walk_score_window 1 against 3): the task's
+    // config.toml must still read back as planned, or the task refuses.
     let text = format!(
         "seeds = [3, 4]\n[settings]\ncompare_rollouts = 5\nirl.iterations = 2\nirl.first_episodes = 120\n\
          irl.episodes = 40\nirl.rollouts = 4\nirl.prototypes.count = 10\nbaseline.training.episodes = 150\n\
+         irl.walk_score_window = 1\n\
          [grid]\nirl.learning_rate = [0.3, 0.6]\n{}",
         maze_task(dir.path())
     );
@@ -435,7 +439,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
             let config = std::fs::read_to_string(task.unwrap().path().join("config.toml")).unwrap();
             let window = config.contains("walk_score_window = 3");
             assert_eq!(window, defaults.contains(&name), "{file}: change 20's window planned: {window}");
-            assert!(window || !config.contains("walk_score_window"), "{file}: {config}");
+            // Older files pin 1 on the fast protocol: it must be written,
+            // or the task would read back as fast's 3 and refuse to run.
+            assert!(window || config.contains("walk_score_window = 1"), "{file}: {config}");
         }
     }
 }
