@@ -400,15 +400,15 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("table-rows.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
         ("walkable-path-20-24.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
         ("exploring-share.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
+        ("holdout-none.toml", "10 tasks (2 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
         assert!(stdout.contains(&format!("planned {tasks}")), "{file}: {stdout}");
     }
     // The defaults' files, and those run since, plan change 20's pick;
-    // every file whose results ran before it pins its window of 1 (which a
-    // run file leaves out), so that it plans the configurations of its
-    // committed results.
+    // every file whose results ran before it pins its window of 1, so
+    // that it plans the configurations of its committed results.
     let defaults = [
         "recordings",
         "recordings-seeds-5-9",
@@ -432,6 +432,7 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "table-rows",
         "walkable-path-20-24",
         "exploring-share",
+        "holdout-none",
     ];
     for file in &files {
         let name = file.trim_end_matches(".toml");
