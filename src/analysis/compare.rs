@@ -119,12 +119,18 @@ pub struct Skipped {
 pub struct PathMetrics {
     /// Trajectory id (episode index for rollouts).
     pub id: u64,
+    /// First position, metres: where a stray started.
+    pub start: Point,
     /// Route taken, by the scenario's route gates.
     pub route: Option<String>,
     /// Smallest Procrustes disparity to a real trace.
     pub procrustes_nearest_real: f64,
     /// Id of that real trace.
     pub nearest_real_id: u64,
+    /// Whether [`Self::procrustes_nearest_real`] lies beyond
+    /// [`RealSpread::unlike_threshold`] (`None` without a threshold):
+    /// the paths [`LearnedSummary::unlike_any_real_share`] counts.
+    pub unlike_any_real: Option<bool>,
     /// Procrustes disparity to the point-wise mean of the real traces.
     pub procrustes_mean_real: f64,
     /// Path length, metres.
@@ -438,9 +444,11 @@ pub fn compare_paths_with(
         }
         paths.push(PathMetrics {
             id: l.trajectory.id,
+            start: *l.positions.first().ok_or(AnalysisError::Empty { what: "a learned path" })?,
             route: classify(&routes, &l.positions).map(str::to_string),
             procrustes_nearest_real: nearest.0,
             nearest_real_id: nearest.1,
+            unlike_any_real: real_spread.unlike_threshold.map(|threshold| nearest.0 > threshold),
             procrustes_mean_real: procrustes(&mean_real, &l.resampled, false)?.disparity,
             path_length: polyline_length(&l.positions),
             path_length_ratio: path_length_ratio(&l.positions, real_length)?,
@@ -470,9 +478,10 @@ pub fn compare_paths_with(
         shape_energy: shape_energy_distance(&resampled(&learned_p), &real_paths)?,
         frechet_nearest_real: Stats::of(paths.iter().map(|p| p.frechet_nearest_real)),
         dtw_nearest_real: Stats::of(paths.iter().map(|p| p.dtw_nearest_real)),
-        unlike_any_real_share: real_spread.unlike_threshold.filter(|_| !paths.is_empty()).map(|threshold| {
-            share(paths.iter().filter(|p| p.procrustes_nearest_real > threshold).count(), paths.len())
-        }),
+        unlike_any_real_share: real_spread
+            .unlike_threshold
+            .filter(|_| !paths.is_empty())
+            .map(|_| share(paths.iter().filter(|p| p.unlike_any_real == Some(true)).count(), paths.len())),
     };
     let real_routes: Vec<Option<&str>> = real_p.iter().map(|r| classify(&routes, &r.positions)).collect();
     let route_shares = route_shares(&real_routes, &paths, &routes);
@@ -778,6 +787,9 @@ mod tests {
         // The bent walk is a real one; the zigzag lies beyond the threshold.
         assert!(c.paths[1].procrustes_nearest_real > r.unlike_threshold.unwrap());
         assert_eq!(c.learned.unlike_any_real_share, Some(0.5));
+        // Each path says whether it is one, and where it started.
+        assert_eq!((c.paths[0].unlike_any_real, c.paths[1].unlike_any_real), (Some(false), Some(true)));
+        assert_eq!((c.paths[0].start, c.paths[1].start), (a2[0], zigzag[0]));
         // Real halves (0.02 twice against 0.01 and 0.03): each odd walk is
         // within the threshold of an even one.
         assert_eq!(r.unlike_any_share_halves, Some(0.0));
@@ -791,6 +803,7 @@ mod tests {
         // One real trace has no nearest other: no threshold, no share.
         let one = compare_paths(&scenario, &set(&[&a1]), &set(&[&zigzag]), 11).unwrap();
         assert_eq!((one.real_spread.unlike_threshold, one.learned.unlike_any_real_share), (None, None));
+        assert_eq!(one.paths[0].unlike_any_real, None);
         let below_one = ComparisonConfig { unlike_factor: 0.5, ..ComparisonConfig::with_points(11) };
         assert!(compare_paths_with(&scenario, &real, &set(&[&a2]), &below_one).is_err());
     }

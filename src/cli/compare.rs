@@ -254,7 +254,7 @@ fn print_report(report: &CompareReport) -> Result<(), super::StdoutError> {
 /// The metrics, learned paths beside the real traces measured the same way
 /// (the distances of each real trace to its nearest other one).
 fn print_table(c: &PathComparison) -> Result<(), super::StdoutError> {
-    const NAME: usize = 34;
+    const NAME: usize = 36;
     const COLUMN: usize = 10;
     let s = &c.learned;
     let r = &c.real_spread;
@@ -303,6 +303,31 @@ fn print_table(c: &PathComparison) -> Result<(), super::StdoutError> {
     ];
     for (name, learned, real) in scalars {
         outln!("  {name:<NAME$} {:>COLUMN$} {:>w$} | {:>COLUMN$}", cell(learned), "", cell(real), w = 3 * COLUMN + 2);
+    }
+    print_unlike(c)
+}
+
+/// Paths unlike any real walk listed in the text output; `--json` has
+/// every path.
+const LISTED_UNLIKE: usize = 10;
+
+/// Which learned paths are unlike any real walk, and where each started:
+/// the few that can move the mean disparity more than all the others.
+fn print_unlike(c: &PathComparison) -> Result<(), super::StdoutError> {
+    let unlike: Vec<_> = c.paths.iter().filter(|p| p.unlike_any_real == Some(true)).collect();
+    if unlike.is_empty() {
+        return Ok(());
+    }
+    outln!(
+        "  paths unlike any real walk: {} of {} (id: start x, y in m; Procrustes to nearest real)",
+        unlike.len(),
+        c.paths.len()
+    );
+    for p in unlike.iter().take(LISTED_UNLIKE) {
+        outln!("    {}: {:.2}, {:.2}; {}", p.id, p.start[0], p.start[1], number(p.procrustes_nearest_real));
+    }
+    if unlike.len() > LISTED_UNLIKE {
+        outln!("    and {} more (--json lists every path)", unlike.len() - LISTED_UNLIKE);
     }
     Ok(())
 }

@@ -469,6 +469,54 @@ fn compare_of_the_demonstrations_with_themselves_finds_zero_distances() {
     assert!(err.contains("--unlike-factor") && err.contains("at least 1"), "{err}");
 }
 
+/// A barely trained policy's paths are unlike any real walk, and
+/// `compare` names each one with where it started, in the text as in the
+/// JSON.
+#[test]
+fn compare_lists_the_paths_unlike_any_real_walk_with_their_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    pedirl().args(["train", "--episodes", "30", "--eval-episodes", "1", "--out"]).arg(dir.path()).assert().success();
+    let mcap = dir.path().join("rollout.mcap");
+    pedirl()
+        .args(["rollout", "--episodes", "12", "--starts", "data/maze-demos.mcap", "--policy"])
+        .arg(dir.path().join("q.bin"))
+        .arg("--out")
+        .arg(&mcap)
+        .assert()
+        .success();
+    let json = dir.path().join("compare.json");
+    let out = pedirl()
+        .args(["compare", "--real", "data/maze-demos.mcap", "--learned"])
+        .arg(&mcap)
+        .arg("--out")
+        .arg(&json)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let paths = report["paths"]["paths"].as_array().unwrap();
+    let unlike: Vec<&serde_json::Value> = paths.iter().filter(|p| p["unlike_any_real"] == true).collect();
+    assert!(!unlike.is_empty(), "a policy of 30 episodes walks like nobody: {text}");
+    let share = report["paths"]["learned"]["unlike_any_real_share"].as_f64().unwrap();
+    assert_eq!(share, unlike.len() as f64 / paths.len() as f64);
+    let threshold = report["paths"]["real_spread"]["unlike_threshold"].as_f64().unwrap();
+    for p in paths {
+        let beyond = p["procrustes_nearest_real"].as_f64().unwrap() > threshold;
+        assert_eq!(p["unlike_any_real"], beyond, "{p}");
+    }
+    assert!(text.contains(&format!("paths unlike any real walk: {} of {}", unlike.len(), paths.len())), "{text}");
+    // Each listed with its start, where the demonstrations start.
+    let demos = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap");
+    let scenario = pedirl::scenario::Scenario::default_maze().unwrap();
+    let starts =
+        pedirl::study::ReplayedDemonstrations::load(&scenario, &demos).unwrap().demonstrations(&scenario).starts();
+    for p in unlike.iter().take(10) {
+        let (x, y) = (p["start"][0].as_f64().unwrap(), p["start"][1].as_f64().unwrap());
+        assert!(text.contains(&format!("    {}: {x:.2}, {y:.2}; ", p["id"])), "{p} in {text}");
+        assert!(starts.iter().any(|s| (s.position[0] - x).abs() < 1e-6 && (s.position[1] - y).abs() < 1e-6), "{p}");
+    }
+}
+
 #[test]
 fn compare_needs_learned_paths_or_an_irl_run_and_reads_an_irl_run() {
     pedirl().args(["compare"]).assert().failure();
