@@ -9,7 +9,7 @@ use clap::Args;
 use pedirl::analysis::compare::DEFAULT_UNLIKE_FACTOR;
 use pedirl::store::lock::DirLock;
 
-use pedirl::report::write_study_report;
+use pedirl::report::{format_share, write_study_report};
 use pedirl::study::{Headline, OpenOptions, StudyRun};
 
 #[derive(Debug, Args)]
@@ -90,13 +90,12 @@ pub fn print_headline(h: &Headline) -> Result<(), super::StdoutError> {
         opt(h.procrustes_baseline_vs_real),
         opt(h.procrustes_real_vs_real)
     );
-    let percent = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
     outln!(
         "  paths unlike any real walk (further than {} times the farthest real walk from its nearest other): \
          IRL {}, baseline {}",
         DEFAULT_UNLIKE_FACTOR,
-        percent(h.unlike_any_real_irl),
-        percent(h.unlike_any_real_baseline)
+        format_share(h.unlike_any_real_irl),
+        format_share(h.unlike_any_real_baseline)
     );
     Ok(())
 }

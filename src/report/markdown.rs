@@ -35,6 +35,11 @@ fn percent_tenths(v: f64) -> String {
     format!("{:.1}%", 100.0 * v)
 }
 
+/// A share with one decimal, or "-" where it was not measured.
+pub fn share_or_dash(v: Option<f64>) -> String {
+    v.map_or("-".to_string(), percent_tenths)
+}
+
 /// Rows of the metrics table: name, baseline, IRL, demonstrations (named
 /// by their kind).
 fn metric_rows(baseline: &PathComparison, irl: &PathComparison, kind: TraceKind) -> Vec<[String; 4]> {
@@ -99,9 +104,9 @@ fn metric_rows(baseline: &PathComparison, irl: &PathComparison, kind: TraceKind)
         ),
         row(
             &format!("paths unlike any {k} walk ({k}: one half against the other)"),
-            baseline.learned.unlike_any_real_share.map_or("-".into(), percent_tenths),
-            irl.learned.unlike_any_real_share.map_or("-".into(), percent_tenths),
-            real.unlike_any_share_halves.map_or("-".into(), percent_tenths),
+            share_or_dash(baseline.learned.unlike_any_real_share),
+            share_or_dash(irl.learned.unlike_any_real_share),
+            share_or_dash(real.unlike_any_share_halves),
         ),
         both(
             &format!("Frechet to nearest {k} (m) ({k}: nearest other)"),
@@ -276,12 +281,11 @@ pub(super) fn render(report: &Report<'_>) -> String {
         opt(h.procrustes_baseline_vs_real),
         opt(h.procrustes_irl_vs_real)
     );
-    let share = |v: Option<f64>| v.map_or("-".to_string(), percent_tenths);
     let _ = writeln!(
         s,
         "| paths unlike any {k} walk (share) | {} | {} |",
-        share(h.unlike_any_real_baseline),
-        share(h.unlike_any_real_irl)
+        share_or_dash(h.unlike_any_real_baseline),
+        share_or_dash(h.unlike_any_real_irl)
     );
     let _ = writeln!(
         s,

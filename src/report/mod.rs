@@ -27,6 +27,7 @@ use crate::trajectory::TrajectorySet;
 pub use crossval::{crossval_markdown, write_crossval_report};
 pub use distributions::PathMeasures;
 pub use markdown::number as format_metric;
+pub use markdown::share_or_dash as format_share;
 pub use reward_map::{reward_grid, travel_headings, RewardMapConfig};
 
 /// What the demonstrations are, as the report names them: the traces'

@@ -89,9 +89,7 @@ fn rollout_starts_from_the_demonstrations_first_states_when_told() {
     let dir = tempfile::tempdir().unwrap();
     pedirl().args(["train", "--episodes", "30", "--eval-episodes", "1", "--out"]).arg(dir.path()).assert().success();
     let demos = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap");
-    let scenario = pedirl::scenario::Scenario::default_maze().unwrap();
-    let starts =
-        pedirl::study::ReplayedDemonstrations::load(&scenario, &demos).unwrap().demonstrations(&scenario).starts();
+    let starts = maze_demo_starts();
     assert!(!starts.is_empty());
     let firsts = |extra: &[&std::ffi::OsStr]| {
         let mcap = dir.path().join("rollout.mcap");
@@ -108,9 +106,18 @@ fn rollout_starts_from_the_demonstrations_first_states_when_told() {
         set.trajectories.iter().map(|t| t.samples[0].position).collect::<Vec<_>>()
     };
     let demonstrated = firsts(&["--starts".as_ref(), demos.as_os_str()]);
-    assert!(demonstrated.iter().all(|p| starts.iter().any(|s| s.position == *p)), "{demonstrated:?}");
+    assert!(demonstrated.iter().all(|p| starts.contains(p)), "{demonstrated:?}");
     let by_rule = firsts(&[]);
-    assert!(by_rule.iter().all(|p| starts.iter().all(|s| s.position != *p)), "{by_rule:?}");
+    assert!(by_rule.iter().all(|p| !starts.contains(p)), "{by_rule:?}");
+}
+
+/// Where the shipped maze demonstrations start, as the simulator replays
+/// them (the starts `rollout --starts` uses).
+fn maze_demo_starts() -> Vec<[f64; 2]> {
+    let demos = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap");
+    let scenario = pedirl::scenario::Scenario::default_maze().unwrap();
+    let replayed = pedirl::study::ReplayedDemonstrations::load(&scenario, &demos).unwrap();
+    replayed.demonstrations(&scenario).starts().iter().map(|s| s.position).collect()
 }
 
 #[test]
@@ -506,14 +513,11 @@ fn compare_lists_the_paths_unlike_any_real_walk_with_their_starts() {
     }
     assert!(text.contains(&format!("paths unlike any real walk: {} of {}", unlike.len(), paths.len())), "{text}");
     // Each listed with its start, where the demonstrations start.
-    let demos = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/maze-demos.mcap");
-    let scenario = pedirl::scenario::Scenario::default_maze().unwrap();
-    let starts =
-        pedirl::study::ReplayedDemonstrations::load(&scenario, &demos).unwrap().demonstrations(&scenario).starts();
+    let starts = maze_demo_starts();
     for p in unlike.iter().take(10) {
         let (x, y) = (p["start"][0].as_f64().unwrap(), p["start"][1].as_f64().unwrap());
         assert!(text.contains(&format!("    {}: {x:.2}, {y:.2}; ", p["id"])), "{p} in {text}");
-        assert!(starts.iter().any(|s| (s.position[0] - x).abs() < 1e-6 && (s.position[1] - y).abs() < 1e-6), "{p}");
+        assert!(starts.iter().any(|s| (s[0] - x).abs() < 1e-6 && (s[1] - y).abs() < 1e-6), "{p}");
     }
 }
 
