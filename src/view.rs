@@ -533,7 +533,7 @@ pub fn record_study(
     let scenario = &run.scenario;
     let learned = run.learned_policy()?;
     let baseline_q = run.baseline_q()?;
-    let demo_paths = demonstration_paths(&demos.replay, scenario, &run.reward);
+    let demo_paths = demonstration_paths(&demos.replay, scenario, &run.reward, learned.settings.pace.as_ref());
     // The episodes start as the study's comparison rollouts did.
     let demonstrations = demos.demonstrations(scenario);
     let rule = EpisodeWorld::new(scenario, EpisodeStart::Scenario, &demonstrations);

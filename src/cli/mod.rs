@@ -15,6 +15,7 @@ mod import;
 mod irl;
 mod replay;
 mod report;
+mod returns;
 mod rollout;
 mod run;
 mod scenario;
@@ -66,6 +67,9 @@ enum Command {
     /// Compare learned paths with real traces (Procrustes, speed, Frechet,
     /// DTW, ...) and an IRL run's feature expectations with f_demo.
     Compare(compare::CompareArgs),
+    /// Each demonstrated walk's return under an IRL run's learned reward
+    /// against the learned pedestrian's walks from the same start.
+    Returns(returns::ReturnsArgs),
     /// The whole study: baseline, IRL, report, rollouts and replay, with
     /// the headline numbers (default maze and demonstrations).
     Run(run::RunArgs),
@@ -102,6 +106,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Rollout(args) => rollout::run(args),
         Command::Irl(args) => irl::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Returns(args) => returns::run(args),
         Command::Run(args) => run::run(args),
         Command::Crossval(args) => crossval::run(args),
         Command::Report(args) => report::run(args),

@@ -26,6 +26,8 @@ const HOLDOUT_STREAM: u64 = 0x0401_d0a7;
 /// the scenario route it took and where it started.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Demonstration {
+    /// Id of the recorded trajectory it replays.
+    pub trajectory_id: u64,
     /// States, s_0 first.
     pub states: Vec<StateVector>,
     /// The nearest of the 81 actions explaining each step from a state to
@@ -90,6 +92,31 @@ impl Demonstration {
         let preferred = Stats::of(self.states.iter().filter_map(|s| s.nearest_wall_distance().map(f64::from)))?.median;
         Some(WalkPreference { entry, preferred })
     }
+
+    /// This walk as its walker senses it against `pace` (see
+    /// [`Demonstrations::sensed_by`]).
+    pub fn sensed_by(&self, pace: &PaceModel) -> Self {
+        let walk_pace = self.walk_pace().map_or(pace.reference(), |w| w.preferred);
+        // A walk's lane is measured only for a model that has lanes.
+        let clearance = pace.lane.as_ref().and_then(|_| self.walk_lane()).map(|w| w.preferred);
+        let senses = pace.senses(walk_pace, clearance);
+        // With destinations, a walk that reached the goal heads for its
+        // own, by the model's rule.
+        let end = pace.destination.as_ref().and_then(|model| self.destination(model.beyond));
+        let states = match end {
+            Some(end) if self.visited.len() == self.states.len() => self
+                .states
+                .iter()
+                .zip(&self.visited)
+                .map(|(s, v)| {
+                    let (direction, distance) = bearing(v.position, end);
+                    senses.sense(&s.towards(v.heading, direction, distance))
+                })
+                .collect(),
+            _ => self.states.iter().map(|s| senses.sense(s)).collect(),
+        };
+        Self { states, ..self.clone() }
+    }
 }
 
 /// The demonstrations IRL learns from, in the order of the replay.
@@ -123,6 +150,7 @@ impl Demonstrations {
             if !states.is_empty() {
                 let actions = demo.actions.iter().take(states.len()).copied().collect();
                 demos.push(Demonstration {
+                    trajectory_id: demo.trajectory_id,
                     states,
                     actions,
                     route: demo.stats.route.clone(),
@@ -172,33 +200,7 @@ impl Demonstrations {
         let Some(pace) = pace else {
             return Cow::Borrowed(self);
         };
-        let demos = self
-            .demos
-            .iter()
-            .map(|demo| {
-                let walk_pace = demo.walk_pace().map_or(pace.reference(), |w| w.preferred);
-                // A walk's lane is measured only for a model that has lanes.
-                let clearance = pace.lane.as_ref().and_then(|_| demo.walk_lane()).map(|w| w.preferred);
-                let senses = pace.senses(walk_pace, clearance);
-                // With destinations, a walk that reached the goal heads for
-                // its own, by the model's rule.
-                let end = pace.destination.as_ref().and_then(|model| demo.destination(model.beyond));
-                let states = match end {
-                    Some(end) if demo.visited.len() == demo.states.len() => demo
-                        .states
-                        .iter()
-                        .zip(&demo.visited)
-                        .map(|(s, v)| {
-                            let (direction, distance) = bearing(v.position, end);
-                            senses.sense(&s.towards(v.heading, direction, distance))
-                        })
-                        .collect(),
-                    _ => demo.states.iter().map(|s| senses.sense(s)).collect(),
-                };
-                Demonstration { states, ..demo.clone() }
-            })
-            .collect();
-        Cow::Owned(Self { demos })
+        Cow::Owned(Self { demos: self.demos.iter().map(|demo| demo.sensed_by(pace)).collect() })
     }
 
     /// Number of demonstrations.
@@ -240,6 +242,13 @@ impl Demonstrations {
     /// shuffled order, so the k folds partition the demonstrations (a fold
     /// is empty only when `k > n`).
     pub fn split(&self, holdout: HoldOut, seed: u64) -> (Self, Self) {
+        let (fitted, held_out) = self.split_indices(holdout, seed);
+        (self.subset(&fitted), self.subset(&held_out))
+    }
+
+    /// The positions [`Self::split`] puts into (fitted, held out), each
+    /// ascending.
+    pub fn split_indices(&self, holdout: HoldOut, seed: u64) -> (Vec<usize>, Vec<usize>) {
         let n = self.demos.len();
         let held = match holdout {
             HoldOut::Share(share) => {
@@ -257,7 +266,7 @@ impl Demonstrations {
         let mut fitted: Vec<usize> = order[..held.start].iter().chain(&order[held.end..]).copied().collect();
         held_out.sort_unstable();
         fitted.sort_unstable();
-        (self.subset(&fitted), self.subset(&held_out))
+        (fitted, held_out)
     }
 
     /// (state, demonstrated action) pairs of every step.

@@ -8,8 +8,9 @@
 //! features and the linear reward, [`expectations`] estimates discounted
 //! feature expectations, [`model`] holds what is fitted and learned,
 //! [`solver`] is the forward problem's seam, [`step`] one pure iteration,
-//! [`records`] what iterations measure, and [`run`] the checkpointed
-//! driver with its files.
+//! [`records`] what iterations measure, [`returns`] the learned reward's
+//! return of each demonstrated walk against the policy's own walks, and
+//! [`run`] the checkpointed driver with its files.
 
 pub mod config;
 pub mod demonstrations;
@@ -20,6 +21,7 @@ mod load;
 pub mod model;
 pub mod prototypes;
 pub mod records;
+pub mod returns;
 pub mod run;
 pub mod solver;
 pub mod step;
@@ -33,6 +35,7 @@ pub(crate) use load::read_json_lines;
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings, POLICY_FILE, POLICY_Q_FILE};
 pub use prototypes::{PrototypeConfig, Prototypes, StateNormaliser};
 pub use records::{speed_agreement, BestIteration, IrlSummary, IterationRecord, PickRule};
+pub use returns::{compare_returns, ReturnComparison, ReturnsConfig, WalkReturns};
 pub use run::{run_irl, run_irl_locked, IrlFiles, IrlProgressOnDisk, IrlRunError, IterationObserver};
 pub use solver::{ForwardSolution, ForwardSolver, SoftQSolver};
 pub use step::IrlProblem;

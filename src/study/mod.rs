@@ -33,8 +33,9 @@ pub use summary::StudySummary;
 
 use crate::demos::replay::ReplayError;
 use crate::irl::{
-    run_irl_locked, Demonstrations, EpisodeStart, EpisodeWorld, HoldOut, IrlError, IrlModel, IrlParams,
-    IrlProgressOnDisk, IrlRunError, IterationObserver, IterationRecord, LearnedPolicy, LearnedReward, Prototypes,
+    compare_returns, run_irl_locked, Demonstrations, EpisodeStart, EpisodeWorld, HoldOut, IrlError, IrlModel,
+    IrlParams, IrlProgressOnDisk, IrlRunError, IterationObserver, IterationRecord, LearnedPolicy, LearnedReward,
+    Prototypes, ReturnComparison, ReturnsConfig,
 };
 use crate::learners::rollout::record_episodes;
 use crate::learners::session::{train_sarsa, RunFiles, SessionError, TrainingOptions, TrainingSummary};
@@ -674,6 +675,25 @@ impl StudyRun {
     /// The best iteration's learned policy.
     pub fn learned_policy(&self) -> Result<LearnedPolicy, StudyError> {
         Ok(LearnedPolicy::load(&self.files.irl().best_dir(), &self.scenario.q_spec())?)
+    }
+
+    /// Each demonstrated walk's return under the learned reward against
+    /// the learned pedestrian's walks from its start (see
+    /// [`compare_returns`]), the demonstrations `demos` replayed as
+    /// [`Self::replayed_demonstrations`] gives them, split as the fit split
+    /// them.
+    pub fn walk_returns(
+        &self,
+        demos: &ReplayedDemonstrations,
+        config: ReturnsConfig,
+    ) -> Result<ReturnComparison, StudyError> {
+        let learned = self.learned_policy()?;
+        let irl = &self.summary.irl.config;
+        let demonstrations = demos.demonstrations(&self.scenario);
+        let world = EpisodeWorld::new(&self.scenario, irl.episode_start, &demonstrations);
+        let (_, held_out) = demonstrations.split_indices(irl.holdout, irl.seed);
+        let gamma = irl.soft_q.gamma;
+        Ok(compare_returns(&world, &learned, &self.reward, &demonstrations, &held_out, gamma, config)?)
     }
 
     /// The results the analysis and the report work on, with `real` (see

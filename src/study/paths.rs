@@ -3,20 +3,29 @@
 //! step that ended there (for the rerun view's reward plots).
 
 use crate::demos::replay::ReplaySet;
-use crate::irl::{EpisodeWorld, LearnedReward};
+use crate::irl::{Demonstrations, EpisodeWorld, LearnedReward};
 use crate::learners::rollout::{run_policy_episode, EpisodeRecorder};
 use crate::learners::{Policy, Reward};
 use crate::qfunction::QFunction;
 use crate::scenario::Scenario;
 use crate::seeds::episode_seed;
 use crate::trajectory::{Trajectory, TrajectorySample};
-use crate::world::Env;
+use crate::world::{Env, PaceModel};
 
 /// The replayed demonstrations up to where they first enter the goal (a
 /// simulated episode ends there, and IRL cuts demonstrations the same
-/// way), with their observed speed and the learned reward of each step.
-pub fn demonstration_paths(replay: &ReplaySet, scenario: &Scenario, reward: &LearnedReward) -> Vec<Trajectory> {
+/// way), with their observed speed and the learned reward of each step,
+/// paid on the states as each walker senses them against `pace` (the
+/// learned policy's paces, as IRL fitted the reward on them).
+pub fn demonstration_paths(
+    replay: &ReplaySet,
+    scenario: &Scenario,
+    reward: &LearnedReward,
+    pace: Option<&PaceModel>,
+) -> Vec<Trajectory> {
     let r = reward.reward();
+    let demonstrations = Demonstrations::from_replay(replay, scenario);
+    let sensed = demonstrations.sensed_by(pace);
     replay
         .demos
         .iter()
@@ -24,6 +33,7 @@ pub fn demonstration_paths(replay: &ReplaySet, scenario: &Scenario, reward: &Lea
             let steps = demo.agents.len().min(demo.times.len());
             let end =
                 demo.agents[..steps].iter().position(|a| scenario.goal.contains(a.position)).map_or(steps, |k| k + 1);
+            let walk = sensed.demos.iter().find(|d| d.trajectory_id == demo.trajectory_id);
             let samples = (0..end)
                 .map(|k| {
                     let agent = demo.agents[k];
@@ -31,10 +41,10 @@ pub fn demonstration_paths(replay: &ReplaySet, scenario: &Scenario, reward: &Lea
                     // bonus when it enters the goal.
                     let step_reward = k
                         .checked_sub(1)
-                        .and_then(|j| Some((demo.state_vector(j)?, demo.actions.get(j)?)))
+                        .and_then(|j| Some((walk?.states.get(j)?, walk?.actions.get(j)?)))
                         .map(|(s, &a)| {
                             let bonus = if scenario.goal.contains(agent.position) { reward.goal_bonus } else { 0.0 };
-                            r.reward(&s, a) + bonus
+                            r.reward(s, a) + bonus
                         });
                     TrajectorySample {
                         heading: Some(agent.heading),

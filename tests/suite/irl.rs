@@ -55,6 +55,7 @@ fn straight_demos_at(scenario: &Scenario, count: usize, speed_of: impl Fn(usize)
         // has something to count; the last one steps into the goal.
         let actions = (0..states.len()).map(|t| Action::from_index((7 * t + k) % 81).unwrap()).collect();
         demos.demos.push(Demonstration {
+            trajectory_id: k as u64,
             states,
             actions,
             route: None,

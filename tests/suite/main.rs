@@ -26,6 +26,7 @@ mod qfunction_file;
 mod recordings;
 mod replay;
 mod report;
+mod returns;
 mod scenario_validation;
 mod stdout;
 mod study;
