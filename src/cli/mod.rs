@@ -153,6 +153,9 @@ pub(crate) mod limits {
     /// an hour each is already a working day, and 1e20 s overflowed the
     /// timer.
     pub const MAX_BENCH_SECONDS: f64 = 3600.0;
+    /// `returns --rollouts-per-start`: every rollout may run to the step
+    /// limit, and 10,000 from each of a few hundred starts take hours.
+    pub const MAX_ROLLOUTS_PER_START: u64 = 10_000;
 }
 
 /// clap parser of a whole number in `[MIN, MAX]`, naming the range.

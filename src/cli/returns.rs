@@ -11,10 +11,6 @@ use pedirl::irl::returns::{ReturnsConfig, WalkReturns, DEFAULT_ROLLOUTS_PER_STAR
 use pedirl::report::format_metric as number;
 use pedirl::study::{OpenOptions, StudyFiles, StudyRun};
 
-/// Largest `--rollouts-per-start`: every start's rollouts run to the step
-/// limit at worst, and 10,000 from each of a few hundred starts is hours.
-const MAX_ROLLOUTS_PER_START: u64 = 10_000;
-
 #[derive(Debug, Args)]
 pub struct ReturnsArgs {
     /// Study run directory written by `pedirl run` or `pedirl irl`
@@ -29,7 +25,7 @@ pub struct ReturnsArgs {
     demos: Option<PathBuf>,
     /// Walks of the learned policy from each demonstrated start.
     #[arg(long, default_value_t = DEFAULT_ROLLOUTS_PER_START,
-          value_parser = super::count::<u64, 1, MAX_ROLLOUTS_PER_START>)]
+          value_parser = super::count::<u64, 1, { super::limits::MAX_ROLLOUTS_PER_START }>)]
     rollouts_per_start: u64,
     /// Seed of those walks' pace draws and choices.
     #[arg(long, default_value_t = 0)]
