@@ -3,7 +3,7 @@
 //! against IRL's own f_demo and against the rewards the rerun view draws
 //! along the demonstrations.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use assert_cmd::Command;
 use serde_json::Value;
@@ -11,23 +11,10 @@ use serde_json::Value;
 use pedirl::study::paths::demonstration_paths;
 use pedirl::study::{OpenOptions, StudyRun};
 
+use crate::common::tiny_irl_run;
+
 fn pedirl() -> Command {
     Command::cargo_bin("pedirl").expect("binary is built")
-}
-
-/// A tiny finished study on the default maze (the fast protocol's
-/// features: walkers with paces, the goal, action and wall features), in
-/// `dir/irl`.
-fn tiny_run(dir: &Path) -> PathBuf {
-    let out = dir.join("irl");
-    pedirl()
-        .args(["irl", "--iterations", "2", "--first-episodes", "60", "--episodes", "30", "--rollouts", "4"])
-        .args(["--baseline-episodes", "40", "--compare-rollouts", "2", "--prototypes", "16"])
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success();
-    out
 }
 
 fn read_json(path: &Path) -> Value {
@@ -46,7 +33,7 @@ fn number(v: &Value) -> f64 {
 #[test]
 fn the_fitted_walks_returns_average_to_the_learned_reward_of_f_demo() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let run = tiny_run(dir.path());
+    let run = tiny_irl_run(dir.path());
     let json = returns_json(&run, &["--rollouts-per-start", "3"]);
     let model = read_json(&run.join("model.json"));
     let reward = read_json(&run.join("best/reward.json"));
@@ -100,7 +87,7 @@ fn the_fitted_walks_returns_average_to_the_learned_reward_of_f_demo() {
 #[test]
 fn the_view_pays_the_demonstrations_the_reward_of_their_sensed_states() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let run_dir = tiny_run(dir.path());
+    let run_dir = tiny_irl_run(dir.path());
     let run = StudyRun::open(&run_dir, &OpenOptions::default()).expect("a finished run");
     let demos = run.replayed_demonstrations().expect("demonstrations");
     let pace = run.model.pace.as_ref();

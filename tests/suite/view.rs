@@ -26,19 +26,6 @@ mod with_rerun {
 
     use super::*;
 
-    /// A tiny finished IRL run on the default maze, in `dir/irl`.
-    fn tiny_run(dir: &Path) -> PathBuf {
-        let out = dir.join("irl");
-        pedirl()
-            .args(["irl", "--iterations", "2", "--first-episodes", "40", "--episodes", "20", "--rollouts", "4"])
-            .args(["--baseline-episodes", "40", "--compare-rollouts", "2", "--prototypes", "16"])
-            .arg("--out")
-            .arg(&out)
-            .assert()
-            .success();
-        out
-    }
-
     const EPISODES: u64 = 3;
 
     /// The rerun command line to check files with: `PEDIRL_RERUN_CLI`, else
@@ -99,7 +86,7 @@ mod with_rerun {
     #[test]
     fn view_writes_a_recording_that_rerun_reads_back() {
         let dir = tempfile::tempdir().unwrap();
-        let run = tiny_run(dir.path());
+        let run = crate::common::tiny_irl_run(dir.path());
         let out = pedirl().arg("view").arg(&run).args(["--episodes", &EPISODES.to_string()]).assert().success();
         let stdout = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
         let file = run.join("replay.rrd");

@@ -24,6 +24,22 @@ pub fn wait_until_unlocked(dir: &Path) {
     }
 }
 
+/// A tiny finished study on the default maze in `dir/irl` (`pedirl irl`
+/// with the fast protocol's features: walkers with paces, the goal,
+/// action and wall features; a few seconds).
+pub fn tiny_irl_run(dir: &Path) -> PathBuf {
+    let out = dir.join("irl");
+    assert_cmd::Command::cargo_bin("pedirl")
+        .expect("binary is built")
+        .args(["irl", "--iterations", "2", "--first-episodes", "40", "--episodes", "20", "--rollouts", "4"])
+        .args(["--baseline-episodes", "40", "--compare-rollouts", "2", "--prototypes", "16"])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    out
+}
+
 /// Path of a file under tests/fixtures.
 pub fn fixture(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(rel)
