@@ -191,6 +191,15 @@ pub struct IrlConfig {
     /// How far from the visited state an exploring start may lie, metres.
     #[serde(default = "default_exploring_radius")]
     pub exploring_radius: f64,
+    /// Balanced starts: the forward learner's episodes that start at a
+    /// demonstration's first state draw it in proportion to one over the
+    /// number of demonstrated starts within this many metres, so that a
+    /// walk that began where few did is trained from as often as a crowd's
+    /// ([`StartStates::balanced`](crate::world::spec::StartStates::balanced)).
+    /// f_pi and the comparison keep the demonstrations' own start
+    /// distribution. 0 (the default) turns it off.
+    #[serde(default, skip_serializing_if = "is_zero_metres")]
+    pub start_balance_radius: f64,
     /// The walk score that picks the best iteration also counts walls: it
     /// is multiplied by the share of the iteration's rollout steps that end
     /// clear of every wall ([`clear_step_share`](super::records::clear_step_share);
@@ -469,6 +478,7 @@ impl IrlConfig {
             // iterations of 5 of 10 seeds (docs/irl.md, change 16).
             exploring_starts: 0.2,
             exploring_radius: default_exploring_radius(),
+            start_balance_radius: 0.0,
             // The best iteration: the walk score counts walls and ties
             // within 0.01 go to the held-out log-likelihood; the exact
             // maximum picked iterations 2-5 in 4 of 80 runs, whose
@@ -658,6 +668,12 @@ impl IrlConfig {
             return bad(format!(
                 "exploring_radius must be a positive distance in metres, got {}",
                 self.exploring_radius
+            ));
+        }
+        if !(self.start_balance_radius.is_finite() && self.start_balance_radius >= 0.0) {
+            return bad(format!(
+                "start_balance_radius must be a distance in metres, 0 or more, got {}",
+                self.start_balance_radius
             ));
         }
         if self.exploring_starts > 0.0 && self.episode_start != EpisodeStart::Demonstrated {
@@ -886,5 +902,22 @@ mod tests {
             assert!(message.contains(field), "{message}");
         }
         assert!(with(0.0, 1.0, EpisodeStart::Scenario).validate().is_ok(), "off, any start");
+    }
+
+    #[test]
+    fn balanced_starts_are_off_by_default_unwritten_and_checked() {
+        for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
+            assert_eq!(config.start_balance_radius, 0.0);
+            // Off, the key is not written: settings files and fingerprints of
+            // runs from before it stay as they were.
+            assert!(serde_json::to_value(&config).unwrap().get("start_balance_radius").is_none());
+        }
+        let with = |radius: f64| IrlConfig { start_balance_radius: radius, ..IrlConfig::fast() };
+        assert!(with(1.0).validate().is_ok());
+        assert_eq!(serde_json::to_value(with(1.0)).unwrap()["start_balance_radius"], 1.0);
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let message = with(bad).validate().unwrap_err().to_string();
+            assert!(message.contains("start_balance_radius"), "{message}");
+        }
     }
 }

@@ -400,7 +400,11 @@ pub fn run_irl_locked(
     let held_out_speeds = held_out.speed_reference(scenario.simulation.dt, DEFAULT_SPEED_WINDOW);
     // Only the forward learner starts exploring; f_pi's rollouts start as
     // `world` says.
-    let training = world.world.clone().exploring(&fitted.visited(), config.exploring_starts, config.exploring_radius);
+    let training = world.world.clone().balancing_starts(config.start_balance_radius).exploring(
+        &fitted.visited(),
+        config.exploring_starts,
+        config.exploring_radius,
+    );
     let mut env = Env::new(&training);
     let fresh = || QFunction::filled(&q_spec, config.soft_q.initial_value());
     // Only the step control rejects steps, so only it needs a copy kept.

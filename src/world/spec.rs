@@ -243,20 +243,56 @@ impl ExploringStarts {
     }
 }
 
-/// A non-empty list of start states.
+/// A non-empty list of start states, drawn uniformly or, balanced, each
+/// with its own weight.
 #[derive(Debug, Clone, PartialEq)]
-pub struct StartStates(Arc<[AgentState]>);
+pub struct StartStates {
+    states: Arc<[AgentState]>,
+    /// Running sums of the weights, the last 1 (`None`: uniform).
+    cumulative: Option<Arc<[f64]>>,
+}
 
 impl StartStates {
     /// The list, or `None` when it is empty.
     pub fn new(states: &[AgentState]) -> Option<Self> {
-        (!states.is_empty()).then(|| Self(states.into()))
+        (!states.is_empty()).then(|| Self { states: states.into(), cumulative: None })
     }
 
     /// The state drawn by `draw`, a uniform number in `[0, 1)`.
     pub fn pick(&self, draw: f64) -> AgentState {
-        let last = self.0.len() - 1;
-        self.0[((draw * self.0.len() as f64) as usize).min(last)]
+        let last = self.states.len() - 1;
+        match &self.cumulative {
+            None => self.states[((draw * self.states.len() as f64) as usize).min(last)],
+            Some(cumulative) => self.states[cumulative.partition_point(|&c| c <= draw).min(last)],
+        }
+    }
+
+    /// These states, each drawn in proportion to one over the number of
+    /// them (itself included) within `radius` metres: starts where few
+    /// walks began are drawn as often as a whole crowd's. Unchanged for a
+    /// radius that is not positive.
+    pub fn balanced(&self, radius: f64) -> Self {
+        if radius.is_nan() || radius <= 0.0 {
+            return self.clone();
+        }
+        let weights: Vec<f64> = self
+            .states
+            .iter()
+            .map(|a| {
+                let near = self.states.iter().filter(|b| crate::geometry::bearing(a.position, b.position).1 <= radius);
+                1.0 / near.count() as f64
+            })
+            .collect();
+        let total: f64 = weights.iter().sum();
+        let mut sum = 0.0;
+        let cumulative: Arc<[f64]> = weights
+            .iter()
+            .map(|w| {
+                sum += w / total;
+                sum
+            })
+            .collect();
+        Self { states: self.states.clone(), cumulative: Some(cumulative) }
     }
 }
 
@@ -308,6 +344,16 @@ impl WorldSpec {
     pub fn starting_from(mut self, states: &[AgentState]) -> Self {
         if let Some(states) = StartStates::new(states) {
             self.start = StartDistribution::States(states);
+        }
+        self
+    }
+
+    /// This world with its start states balanced (see
+    /// [`StartStates::balanced`]); unchanged without start states or a
+    /// positive radius.
+    pub fn balancing_starts(mut self, radius: f64) -> Self {
+        if let StartDistribution::States(starts) = &self.start {
+            self.start = StartDistribution::States(starts.balanced(radius));
         }
         self
     }
@@ -378,6 +424,29 @@ mod tests {
 
     fn wall(a: Point, b: Point) -> Wall {
         Wall { a, b, thickness: 0.1 }
+    }
+
+    /// Balanced starts: three starts within a metre of each other and one
+    /// alone; the lone one is drawn as often as the three together.
+    #[test]
+    fn balanced_starts_draw_a_lone_start_as_often_as_a_crowd() {
+        let at = |x: f64| AgentState { position: [x, 0.0], speed: 1.0, heading: 0.0 };
+        let starts = StartStates::new(&[at(0.0), at(0.5), at(0.9), at(5.0)]).unwrap();
+        let draws = 10_000;
+        let lone = |states: &StartStates| {
+            (0..draws).filter(|&k| states.pick((k as f64 + 0.5) / draws as f64).position[0] == 5.0).count()
+        };
+        assert_eq!(lone(&starts), draws / 4, "uniform");
+        assert_eq!(lone(&starts.balanced(1.0)), draws / 2, "balanced");
+        // Each of the crowd's three gets a third of the other half.
+        let balanced = starts.balanced(1.0);
+        let first = (0..draws).filter(|&k| balanced.pick((k as f64 + 0.5) / draws as f64).position[0] == 0.0).count();
+        assert!((first as f64 - draws as f64 / 6.0).abs() <= 1.0, "{first}");
+        // A radius below every spacing is uniform again; none is off.
+        assert_eq!(lone(&starts.balanced(0.1)), draws / 4);
+        assert_eq!(starts.balanced(0.0), starts);
+        assert_eq!(balanced.pick(0.0).position[0], 0.0);
+        assert_eq!(balanced.pick(0.999_999).position[0], 5.0);
     }
 
     /// Exploring starts: drawn by the seed, in their share of the episodes,

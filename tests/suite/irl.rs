@@ -620,6 +620,31 @@ fn irl_with_exploring_starts_runs_reproducibly_and_resumes_bit_identically() {
     runs_reproducibly_and_resumes_bit_identically(config);
 }
 
+/// The same with balanced starts: the forward learner draws each
+/// demonstrated start by one over the starts near it, which changes the
+/// learner only where the starts are unevenly crowded.
+#[test]
+fn irl_with_balanced_starts_runs_reproducibly_and_resumes_bit_identically() {
+    let scenario = common::open_room();
+    // Starts 6.4 cm apart along a line.
+    let demos = straight_demos(&scenario, 4);
+    let run = |radius: f64| {
+        let dir = tempfile::tempdir().unwrap();
+        let config = IrlConfig { start_balance_radius: radius, ..small_config() };
+        let summary =
+            run_irl(&scenario, &demos, &config.check().unwrap(), dir.path(), false, &mut |_, _, _| {}).unwrap();
+        (summary.best, std::fs::read(dir.path().join("best/q.bin")).unwrap())
+    };
+    let plain = run(0.0);
+    // Within a metre every start has all the others near it: equal weights,
+    // the plain run bit for bit.
+    assert_eq!(run(1.0), plain, "evenly crowded starts train as before");
+    // Within 10 cm the fitted starts at the ends of the line have one
+    // neighbour fewer than those between them.
+    assert_ne!(run(0.1), plain, "uneven starts change the learner");
+    runs_reproducibly_and_resumes_bit_identically(IrlConfig { start_balance_radius: 0.1, ..small_config() });
+}
+
 /// The same with revisiting where rollouts got stuck: the stuck states are
 /// part of the checkpoint, so a resumed run starts the same episodes from
 /// them.

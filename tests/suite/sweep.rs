@@ -401,6 +401,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("walkable-path-20-24.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
         ("exploring-share.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
         ("holdout-none.toml", "10 tasks (2 tasks x 1 setting x 5 seeds)"),
+        ("balanced-starts.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
+        ("balanced-starts-more-seeds.toml", "20 tasks (2 tasks x 1 setting x 10 seeds)"),
+        ("balanced-starts-hermes.toml", "25 tasks (5 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
@@ -433,6 +436,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "walkable-path-20-24",
         "exploring-share",
         "holdout-none",
+        "balanced-starts",
+        "balanced-starts-more-seeds",
+        "balanced-starts-hermes",
     ];
     for file in &files {
         let name = file.trim_end_matches(".toml");
