@@ -93,6 +93,12 @@ impl Demonstration {
         Some(WalkPreference { entry, preferred })
     }
 
+    /// Every state with the action taken in it, where one explains it
+    /// (`None` for a last state the walk ends in): the steps f_demo sums.
+    pub fn states_with_actions(&self) -> impl Iterator<Item = (&StateVector, Option<Action>)> {
+        self.states.iter().enumerate().map(|(k, state)| (state, self.actions.get(k).copied()))
+    }
+
     /// This walk as its walker senses it against `pace` (see
     /// [`Demonstrations::sensed_by`]).
     pub fn sensed_by(&self, pace: &PaceModel) -> Self {

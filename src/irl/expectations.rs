@@ -68,8 +68,8 @@ impl FeatureExpectations {
             .iter()
             .map(|demo| {
                 let mut sum = DiscountedSum::new(features, gamma);
-                for (k, state) in demo.states.iter().enumerate() {
-                    sum.push(state, demo.actions.get(k).copied());
+                for (state, action) in demo.states_with_actions() {
+                    sum.push(state, action);
                 }
                 if demo.reached_goal {
                     sum.reach_goal();

@@ -83,10 +83,27 @@ pub struct ReturnParts {
     pub speeds: f64,
 }
 
+/// Reads one part of a [`ReturnParts`].
+type PartField = fn(&ReturnParts) -> f64;
+
+/// Each part's name and field, in the order of the fields.
+const PARTS: [(&str, PartField); 5] = [
+    ("places", |p| p.places),
+    ("time", |p| p.time),
+    ("actions", |p| p.actions),
+    ("walls", |p| p.walls),
+    ("speeds", |p| p.speeds),
+];
+
 impl ReturnParts {
+    /// The parts from their values, in the order of [`PARTS`].
+    fn from_values([places, time, actions, walls, speeds]: [f64; PARTS.len()]) -> Self {
+        Self { places, time, actions, walls, speeds }
+    }
+
     /// The whole return.
     pub fn total(&self) -> f64 {
-        self.places + self.time + self.actions + self.walls + self.speeds
+        PARTS.iter().map(|(_, field)| field(self)).sum()
     }
 
     /// `theta_i f_i` of every feature, each added to its part.
@@ -116,36 +133,17 @@ impl ReturnParts {
     /// The mean of `parts` part by part (zero for none).
     fn mean(parts: &[Self]) -> Self {
         let n = parts.len().max(1) as f64;
-        let sum = |part: fn(&Self) -> f64| parts.iter().map(part).sum::<f64>() / n;
-        Self {
-            places: sum(|p| p.places),
-            time: sum(|p| p.time),
-            actions: sum(|p| p.actions),
-            walls: sum(|p| p.walls),
-            speeds: sum(|p| p.speeds),
-        }
+        Self::from_values(PARTS.map(|(_, field)| parts.iter().map(field).sum::<f64>() / n))
     }
 
     /// `self - other`, part by part.
     pub fn less(&self, other: &Self) -> Self {
-        Self {
-            places: self.places - other.places,
-            time: self.time - other.time,
-            actions: self.actions - other.actions,
-            walls: self.walls - other.walls,
-            speeds: self.speeds - other.speeds,
-        }
+        Self::from_values(PARTS.map(|(_, field)| field(self) - field(other)))
     }
 
     /// The parts with their names, in the order of the fields.
-    pub fn named(&self) -> [(&'static str, f64); 5] {
-        [
-            ("places", self.places),
-            ("time", self.time),
-            ("actions", self.actions),
-            ("walls", self.walls),
-            ("speeds", self.speeds),
-        ]
+    pub fn named(&self) -> [(&'static str, f64); PARTS.len()] {
+        PARTS.map(|(name, field)| (name, field(self)))
     }
 }
 
@@ -219,14 +217,11 @@ impl ReturnComparison {
     /// walks).
     pub fn median_gap_parts(&self) -> Option<ReturnParts> {
         let gaps: Vec<ReturnParts> = self.walks.iter().map(|w| w.real_parts.less(&w.policy_parts)).collect();
-        let median = |part: fn(&ReturnParts) -> f64| Stats::of(gaps.iter().map(part)).map(|s| s.median);
-        Some(ReturnParts {
-            places: median(|p| p.places)?,
-            time: median(|p| p.time)?,
-            actions: median(|p| p.actions)?,
-            walls: median(|p| p.walls)?,
-            speeds: median(|p| p.speeds)?,
-        })
+        let mut medians = [0.0; PARTS.len()];
+        for (median, (_, field)) in medians.iter_mut().zip(PARTS) {
+            *median = Stats::of(gaps.iter().map(field))?.median;
+        }
+        Some(ReturnParts::from_values(medians))
     }
 }
 
@@ -350,8 +345,8 @@ pub fn compare_returns(
 /// paid the arrival when it reaches the goal.
 fn demonstrated_return(demo: &Demonstration, reward: &LearnedReward, gamma: f64) -> ReturnParts {
     let mut walk = WalkReturn::new(reward, gamma);
-    for (k, state) in demo.states.iter().enumerate() {
-        walk.push(state, demo.actions.get(k).copied());
+    for (state, action) in demo.states_with_actions() {
+        walk.push(state, action);
     }
     walk.finish(demo.reached_goal)
 }
