@@ -134,6 +134,26 @@ fn check_output(out: &Path, inputs: &[Option<&Path>]) -> anyhow::Result<()> {
     Ok(pedirl::store::output::check_not_input(out, &inputs)?)
 }
 
+/// [`check_output`] for a command that reads a finished study in
+/// `run_dir`: `out` may be none of `inputs` and no file of the run
+/// directory, its `best/` or its `baseline/`, but for `own` (the file the
+/// command writes there by default).
+fn check_not_a_study_input(
+    out: &Path,
+    run_dir: &Path,
+    inputs: &[Option<&Path>],
+    own: Option<&Path>,
+) -> anyhow::Result<()> {
+    let files = pedirl::study::StudyFiles::new(run_dir);
+    let mut study_files = Vec::new();
+    for dir in [run_dir.to_path_buf(), files.irl().best_dir(), files.baseline_dir()] {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        study_files.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_file() && Some(p.as_path()) != own));
+    }
+    let all: Vec<Option<&Path>> = inputs.iter().copied().chain(study_files.iter().map(|p| Some(p.as_path()))).collect();
+    check_output(out, &all)
+}
+
 /// Limits of the command line's count and duration flags (library limits
 /// live with their validators); each is far above any real use and far
 /// below what exhausts memory or time. Listed in docs/robustness.md.

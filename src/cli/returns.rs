@@ -9,7 +9,7 @@ use clap::Args;
 
 use pedirl::irl::returns::{ReturnsConfig, WalkReturns, DEFAULT_ROLLOUTS_PER_START};
 use pedirl::report::format_metric as number;
-use pedirl::study::{OpenOptions, StudyFiles, StudyRun};
+use pedirl::study::{OpenOptions, StudyRun};
 
 #[derive(Debug, Args)]
 pub struct ReturnsArgs {
@@ -40,11 +40,8 @@ pub struct ReturnsArgs {
 
 pub fn run(args: ReturnsArgs) -> anyhow::Result<()> {
     if let Some(out) = &args.out {
-        let files = StudyFiles::new(&args.run_dir);
-        let best = files.irl().best_dir();
-        let inputs = [args.scenario.clone(), args.demos.clone(), Some(files.summary()), Some(best.join("reward.json"))];
-        let inputs: Vec<Option<&std::path::Path>> = inputs.iter().map(Option::as_deref).collect();
-        super::check_output(out, &inputs)?;
+        let inputs = [args.scenario.as_deref(), args.demos.as_deref()];
+        super::check_not_a_study_input(out, &args.run_dir, &inputs, None)?;
     }
     let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
     let demos = run.replayed_demonstrations()?;

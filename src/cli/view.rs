@@ -84,16 +84,9 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
 /// and `baseline/`) other than its own `replay.rrd`.
 #[cfg(feature = "rerun")]
 fn check_not_a_run_input(out: &std::path::Path, args: &ViewArgs) -> anyhow::Result<()> {
-    use pedirl::study::StudyFiles;
-
-    let files = StudyFiles::new(&args.run_dir);
-    let mut inputs: Vec<PathBuf> = args.scenario.iter().chain(&args.demos).cloned().collect();
-    for dir in [args.run_dir.clone(), files.irl().best_dir(), files.baseline_dir()] {
-        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
-        inputs.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_file() && *p != files.replay()));
-    }
-    let inputs: Vec<Option<&std::path::Path>> = inputs.iter().map(|p| Some(p.as_path())).collect();
-    super::check_output(out, &inputs)
+    let replay = pedirl::study::StudyFiles::new(&args.run_dir).replay();
+    let inputs = [args.scenario.as_deref(), args.demos.as_deref()];
+    super::check_not_a_study_input(out, &args.run_dir, &inputs, Some(&replay))
 }
 
 #[cfg(not(feature = "rerun"))]

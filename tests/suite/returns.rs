@@ -73,6 +73,17 @@ fn the_fitted_walks_returns_average_to_the_learned_reward_of_f_demo() {
     assert_eq!(returns_json(&run, &["--rollouts-per-start", "3"]), json);
     assert_ne!(returns_json(&run, &["--rollouts-per-start", "3", "--seed", "1"])["walks"], json["walks"]);
 
+    // --out onto a file the comparison is read from is refused before any
+    // work, and the file is left as it was.
+    for input in ["model.json", "best/q.bin", "baseline/q.bin"] {
+        let file = run.join(input);
+        let before = std::fs::read(&file).expect("the run's file");
+        let out = pedirl().arg("returns").arg(&run).arg("--out").arg(&file).assert().failure();
+        let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+        assert!(err.contains(&file.display().to_string()), "{input}: {err}");
+        assert_eq!(std::fs::read(&file).expect("still there"), before, "{input} untouched");
+    }
+
     // The table names every walk and sums them up.
     let out = pedirl().arg("returns").arg(&run).args(["--rollouts-per-start", "2"]).assert().success();
     let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
