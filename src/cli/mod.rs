@@ -134,6 +134,31 @@ fn check_output(out: &Path, inputs: &[Option<&Path>]) -> anyhow::Result<()> {
     Ok(pedirl::store::output::check_not_input(out, &inputs)?)
 }
 
+/// Where a command that reads a finished study finds its scenario and
+/// demonstrations when they are not where its summary.json recorded them.
+#[derive(Debug, clap::Args)]
+struct StudyInputs {
+    /// Scenario TOML file (default: the one recorded in summary.json).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Demonstrations (pedirl MCAP; default: the ones recorded in
+    /// summary.json).
+    #[arg(long)]
+    demos: Option<PathBuf>,
+}
+
+impl StudyInputs {
+    /// The files given, for [`check_not_a_study_input`].
+    fn paths(&self) -> [Option<&Path>; 2] {
+        [self.scenario.as_deref(), self.demos.as_deref()]
+    }
+
+    /// How [`pedirl::study::StudyRun::open`] reads them.
+    fn open_options(&self) -> pedirl::study::OpenOptions {
+        pedirl::study::OpenOptions { scenario: self.scenario.clone(), demos: self.demos.clone() }
+    }
+}
+
 /// [`check_output`] for a command that reads a finished study in
 /// `run_dir`: `out` may be none of `inputs` and no file of the run
 /// directory, its `best/` or its `baseline/`, but for `own` (the file the

@@ -9,20 +9,15 @@ use clap::Args;
 
 use pedirl::irl::returns::{ReturnsConfig, WalkReturns, DEFAULT_ROLLOUTS_PER_START};
 use pedirl::report::format_metric as number;
-use pedirl::study::{OpenOptions, StudyRun};
+use pedirl::study::StudyRun;
 
 #[derive(Debug, Args)]
 pub struct ReturnsArgs {
     /// Study run directory written by `pedirl run` or `pedirl irl`
-    /// (summary.json, irl/best/, baseline/).
+    /// (summary.json, best/, baseline/).
     run_dir: PathBuf,
-    /// Scenario TOML file (default: the one recorded in summary.json).
-    #[arg(long)]
-    scenario: Option<PathBuf>,
-    /// Demonstrations (pedirl MCAP; default: the ones recorded in
-    /// summary.json).
-    #[arg(long)]
-    demos: Option<PathBuf>,
+    #[command(flatten)]
+    inputs: super::StudyInputs,
     /// Walks of the learned policy from each demonstrated start.
     #[arg(long, default_value_t = DEFAULT_ROLLOUTS_PER_START,
           value_parser = super::count::<u64, 1, { super::limits::MAX_ROLLOUTS_PER_START }>)]
@@ -40,10 +35,9 @@ pub struct ReturnsArgs {
 
 pub fn run(args: ReturnsArgs) -> anyhow::Result<()> {
     if let Some(out) = &args.out {
-        let inputs = [args.scenario.as_deref(), args.demos.as_deref()];
-        super::check_not_a_study_input(out, &args.run_dir, &inputs, None)?;
+        super::check_not_a_study_input(out, &args.run_dir, &args.inputs.paths(), None)?;
     }
-    let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
+    let run = StudyRun::open(&args.run_dir, &args.inputs.open_options())?;
     let demos = run.replayed_demonstrations()?;
     for note in demos.notes() {
         noteln!("{note}");

@@ -24,13 +24,8 @@ pub struct ViewArgs {
     /// PATH, from `pip install rerun-sdk==0.36.3`).
     #[arg(long)]
     spawn: bool,
-    /// Scenario TOML file (default: the one recorded in summary.json).
-    #[arg(long)]
-    scenario: Option<PathBuf>,
-    /// Demonstrations (pedirl MCAP; default: the ones recorded in
-    /// summary.json).
-    #[arg(long)]
-    demos: Option<PathBuf>,
+    #[command(flatten)]
+    inputs: super::StudyInputs,
     /// Episodes of the baseline and of the IRL policy to run and draw.
     #[arg(long, default_value_t = DEFAULT_EPISODES)]
     episodes: u64,
@@ -41,12 +36,12 @@ pub struct ViewArgs {
 
 #[cfg(feature = "rerun")]
 pub fn run(args: ViewArgs) -> anyhow::Result<()> {
-    use pedirl::study::{OpenOptions, StudyRun};
+    use pedirl::study::StudyRun;
 
     if let Some(out) = &args.out {
         check_not_a_run_input(out, &args)?;
     }
-    let run = StudyRun::open(&args.run_dir, &OpenOptions { scenario: args.scenario, demos: args.demos })?;
+    let run = StudyRun::open(&args.run_dir, &args.inputs.open_options())?;
     // The default recording goes into the run directory: locked, so that a
     // run still writing there is refused and what a killed one left is
     // removed.
@@ -85,8 +80,7 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
 #[cfg(feature = "rerun")]
 fn check_not_a_run_input(out: &std::path::Path, args: &ViewArgs) -> anyhow::Result<()> {
     let replay = pedirl::study::StudyFiles::new(&args.run_dir).replay();
-    let inputs = [args.scenario.as_deref(), args.demos.as_deref()];
-    super::check_not_a_study_input(out, &args.run_dir, &inputs, Some(&replay))
+    super::check_not_a_study_input(out, &args.run_dir, &args.inputs.paths(), Some(&replay))
 }
 
 #[cfg(not(feature = "rerun"))]
