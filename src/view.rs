@@ -533,12 +533,12 @@ pub fn record_study(
     let scenario = &run.scenario;
     let learned = run.learned_policy()?;
     let baseline_q = run.baseline_q()?;
-    let demo_paths = demonstration_paths(&demos.replay, scenario, &run.reward, learned.settings.pace.as_ref());
-    // The episodes start as the study's comparison rollouts did.
     let demonstrations = demos.demonstrations(scenario);
+    let pace = learned.settings.pace.as_ref();
+    let demo_paths = demonstration_paths(&demos.replay, &demonstrations, scenario, &run.reward, pace);
+    // The episodes start as the study's comparison rollouts did.
     let rule = EpisodeWorld::new(scenario, EpisodeStart::Scenario, &demonstrations);
-    let world = EpisodeWorld::new(scenario, run.summary.irl.config.episode_start, &demonstrations)
-        .with_pace(learned.settings.pace.as_ref());
+    let world = EpisodeWorld::new(scenario, run.summary.irl.config.episode_start, &demonstrations).with_pace(pace);
     let baseline_runner = RewardedEpisodes { world: &rule, reward: &run.reward, episodes, seed };
     let irl_runner = RewardedEpisodes { world: &world, ..baseline_runner };
     let baseline = baseline_runner.paths(&baseline_q, &Greedy, "baseline (greedy)");

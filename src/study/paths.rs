@@ -15,16 +15,17 @@ use crate::world::{Env, PaceModel};
 /// The replayed demonstrations up to where they first enter the goal (a
 /// simulated episode ends there, and IRL cuts demonstrations the same
 /// way), with their observed speed and the learned reward of each step,
-/// paid on the states as each walker senses them against `pace` (the
-/// learned policy's paces, as IRL fitted the reward on them).
+/// paid on the states of `demonstrations` (IRL's view of `replay`,
+/// [`Demonstrations::from_replay`]) as each walker senses them against
+/// `pace` (the learned policy's paces, as IRL fitted the reward on them).
 pub fn demonstration_paths(
     replay: &ReplaySet,
+    demonstrations: &Demonstrations,
     scenario: &Scenario,
     reward: &LearnedReward,
     pace: Option<&PaceModel>,
 ) -> Vec<Trajectory> {
     let r = reward.reward();
-    let demonstrations = Demonstrations::from_replay(replay, scenario);
     let sensed = demonstrations.sensed_by(pace);
     replay
         .demos

@@ -106,8 +106,9 @@ fn the_view_pays_the_demonstrations_the_reward_of_their_sensed_states() {
     let json = returns_json(&run_dir, &["--rollouts-per-start", "1"]);
     let gamma = run.summary.irl.config.soft_q.gamma;
     let goal = run.reward.features.goal_index().map_or(0.0, |i| run.reward.theta.0[i]);
-    let paths = demonstration_paths(&demos.replay, &run.scenario, &run.reward, pace);
-    let plain = demonstration_paths(&demos.replay, &run.scenario, &run.reward, None);
+    let demonstrations = demos.demonstrations(&run.scenario);
+    let paths = demonstration_paths(&demos.replay, &demonstrations, &run.scenario, &run.reward, pace);
+    let plain = demonstration_paths(&demos.replay, &demonstrations, &run.scenario, &run.reward, None);
     let mut compared = 0;
     for walk in json["walks"].as_array().expect("walks") {
         let id = walk["trajectory_id"].as_u64().expect("id");
