@@ -197,8 +197,11 @@ pub struct IrlConfig {
     /// walk that began where few did is trained from as often as a crowd's
     /// ([`StartStates::balanced`](crate::world::spec::StartStates::balanced)).
     /// f_pi and the comparison keep the demonstrations' own start
-    /// distribution. 0 (the default) turns it off.
-    #[serde(default, skip_serializing_if = "is_zero_metres")]
+    /// distribution. 1 m in the fast and full protocols (docs/irl.md,
+    /// change 21); 0 turns it off (`--study`, and the serde default for
+    /// run files written before change 21). Always written, so a file that
+    /// pins 0 reads back as 0 and not as a protocol's default.
+    #[serde(default)]
     pub start_balance_radius: f64,
     /// The walk score that picks the best iteration also counts walls: it
     /// is multiplied by the share of the iteration's rollout steps that end
@@ -478,7 +481,14 @@ impl IrlConfig {
             // iterations of 5 of 10 seeds (docs/irl.md, change 16).
             exploring_starts: 0.2,
             exploring_radius: default_exploring_radius(),
-            start_balance_radius: 0.0,
+            // Each demonstrated start drawn in proportion to one over the
+            // fitted starts within 1 m: where a few walkers started away
+            // from the crowd, the learner trained from their starts so
+            // rarely that it missed their ways (the reward prefers them),
+            // and its paths from there strayed from every real one
+            // (docs/irl.md, change 21). Starts all within 1 m of each
+            // other (the maze, most HERMES corridors) train as before.
+            start_balance_radius: 1.0,
             // The best iteration: the walk score counts walls and ties
             // within 0.01 go to the held-out log-likelihood; the exact
             // maximum picked iterations 2-5 in 4 of 80 runs, whose
@@ -555,6 +565,7 @@ impl IrlConfig {
             destination_beyond: 0.0,
             episode_start: EpisodeStart::Scenario,
             exploring_starts: 0.0,
+            start_balance_radius: 0.0,
             walk_score_walls: false,
             walk_score_speed: false,
             walk_score_tolerance: 0.0,
@@ -905,16 +916,21 @@ mod tests {
     }
 
     #[test]
-    fn balanced_starts_are_off_by_default_unwritten_and_checked() {
-        for config in [IrlConfig::fast(), IrlConfig::full(), IrlConfig::study()] {
-            assert_eq!(config.start_balance_radius, 0.0);
-            // Off, the key is not written: settings files and fingerprints of
-            // runs from before it stay as they were.
-            assert!(serde_json::to_value(&config).unwrap().get("start_balance_radius").is_none());
+    fn change_21_balances_the_starts_within_a_metre_in_fast_and_full_only() {
+        for config in [IrlConfig::fast(), IrlConfig::full()] {
+            assert_eq!(config.start_balance_radius, 1.0);
+            config.validate().unwrap();
         }
+        assert_eq!(IrlConfig::study().start_balance_radius, 0.0);
+        // Always written: a settings file that pins 0 on the fast protocol
+        // reads back as 0, not as the protocol's 1.
+        let off = IrlConfig { start_balance_radius: 0.0, ..IrlConfig::fast() };
+        assert_eq!(serde_json::to_value(&off).unwrap()["start_balance_radius"], 0.0);
+        // Run files written before change 21 train as they did.
+        let mut json = serde_json::to_value(IrlConfig::fast()).unwrap();
+        json.as_object_mut().unwrap().remove("start_balance_radius");
+        assert_eq!(serde_json::from_value::<IrlConfig>(json).unwrap(), off);
         let with = |radius: f64| IrlConfig { start_balance_radius: radius, ..IrlConfig::fast() };
-        assert!(with(1.0).validate().is_ok());
-        assert_eq!(serde_json::to_value(with(1.0)).unwrap()["start_balance_radius"], 1.0);
         for bad in [-1.0, f64::NAN, f64::INFINITY] {
             let message = with(bad).validate().unwrap_err().to_string();
             assert!(message.contains("start_balance_radius"), "{message}");

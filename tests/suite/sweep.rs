@@ -404,15 +404,41 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("balanced-starts.toml", "20 tasks (4 tasks x 1 setting x 5 seeds)"),
         ("balanced-starts-more-seeds.toml", "20 tasks (2 tasks x 1 setting x 10 seeds)"),
         ("balanced-starts-hermes.toml", "25 tasks (5 tasks x 1 setting x 5 seeds)"),
+        ("change-20.toml", "80 tasks (8 tasks x 1 setting x 10 seeds)"),
+        ("seeds-20-24-change-20.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
+        ("full-change-20.toml", "8 tasks (8 tasks x 1 setting x 1 seed)"),
     ];
     for (file, tasks) in planned {
         let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
         assert!(stdout.contains(&format!("planned {tasks}")), "{file}: {stdout}");
     }
-    // The defaults' files, and those run since, plan change 20's pick;
+    // The files run with change 20's pick or later plan its window of 3;
     // every file whose results ran before it pins its window of 1, so
     // that it plans the configurations of its committed results.
-    let defaults = [
+    let window_of_3 = [
+        "change-20",
+        "eth-out-change-20",
+        "opposite-flows-change-20",
+        "seeds-20-24-change-20",
+        "full-change-20",
+        "opposite-flows-full-change-20",
+        "iteration-fidelity",
+        "iteration-fidelity-seeds-5-9",
+        "iteration-fidelity-rest-5-9",
+        "iteration-fidelity-seeds-10-14",
+        "iteration-fidelity-seeds-15-19",
+        "iteration-fidelity-eth-out-20-24",
+        "learning-rate",
+        "exploring-radius",
+        "table-rows",
+        "walkable-path-20-24",
+        "exploring-share",
+        "holdout-none",
+    ];
+    // The defaults' files, run again with change 21's balanced starts,
+    // and those that tried them; every other file pins them off (0), as
+    // its results ran.
+    let balanced = [
         "recordings",
         "recordings-seeds-5-9",
         "opposite-flows",
@@ -420,22 +446,8 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "eth-out",
         "full",
         "crossval",
-        // Every-iteration runs: the training does not depend on the pick,
-        // and docs/pick.py replays every rule on them.
-        "iteration-fidelity",
-        "iteration-fidelity-seeds-5-9",
-        "iteration-fidelity-rest-5-9",
-        "iteration-fidelity-seeds-10-14",
-        "iteration-fidelity-seeds-15-19",
-        "iteration-fidelity-eth-out-20-24",
-        // Run with change 20's defaults.
-        "learning-rate",
         "seeds-20-24",
-        "exploring-radius",
-        "table-rows",
-        "walkable-path-20-24",
-        "exploring-share",
-        "holdout-none",
+        "seeds-15-19",
         "balanced-starts",
         "balanced-starts-more-seeds",
         "balanced-starts-hermes",
@@ -445,10 +457,14 @@ fn the_recordings_sweep_of_the_docs_plans() {
         for task in std::fs::read_dir(dir.path().join(name).join("tasks")).unwrap() {
             let config = std::fs::read_to_string(task.unwrap().path().join("config.toml")).unwrap();
             let window = config.contains("walk_score_window = 3");
-            assert_eq!(window, defaults.contains(&name), "{file}: change 20's window planned: {window}");
+            let since_20 = window_of_3.contains(&name) || balanced.contains(&name);
+            assert_eq!(window, since_20, "{file}: change 20's window planned: {window}");
             // Older files pin 1 on the fast protocol: it must be written,
             // or the task would read back as fast's 3 and refuse to run.
             assert!(window || config.contains("walk_score_window = 1"), "{file}: {config}");
+            let radius = config.contains("start_balance_radius = 1.0");
+            assert_eq!(radius, balanced.contains(&name), "{file}: change 21's balanced starts planned: {radius}");
+            assert!(radius || config.contains("start_balance_radius = 0.0"), "{file}: {config}");
         }
     }
 }
