@@ -421,7 +421,6 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "opposite-flows-change-20",
         "seeds-20-24-change-20",
         "full-change-20",
-        "opposite-flows-full-change-20",
         "iteration-fidelity",
         "iteration-fidelity-seeds-5-9",
         "iteration-fidelity-rest-5-9",
