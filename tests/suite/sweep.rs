@@ -421,6 +421,8 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "opposite-flows-change-20",
         "seeds-20-24-change-20",
         "full-change-20",
+        // Every-iteration runs of change 20's training: docs/pick.py
+        // replays every pick rule on them.
         "iteration-fidelity",
         "iteration-fidelity-seeds-5-9",
         "iteration-fidelity-rest-5-9",
