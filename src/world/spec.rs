@@ -269,8 +269,9 @@ impl StartStates {
 
     /// These states, each drawn in proportion to one over the number of
     /// them (itself included) within `radius` metres: starts where few
-    /// walks began are drawn as often as a whole crowd's. Unchanged for a
-    /// radius that is not positive.
+    /// walks began are drawn as often as a whole crowd's. Unchanged (drawn
+    /// uniformly, as before) for a radius that is not positive or when
+    /// every weight is the same.
     pub fn balanced(&self, radius: f64) -> Self {
         if radius.is_nan() || radius <= 0.0 {
             return self.clone();
@@ -283,6 +284,13 @@ impl StartStates {
                 1.0 / near.count() as f64
             })
             .collect();
+        // Equal weights are the uniform draw; keeping it (rather than
+        // cumulative sums that round at the boundaries) makes runs whose
+        // starts all lie within the radius those without balancing, by
+        // construction.
+        if weights.iter().all(|&w| w == weights[0]) {
+            return self.clone();
+        }
         let total: f64 = weights.iter().sum();
         let mut sum = 0.0;
         let cumulative: Arc<[f64]> = weights
@@ -444,6 +452,7 @@ mod tests {
         assert!((first as f64 - draws as f64 / 6.0).abs() <= 1.0, "{first}");
         // A radius below every spacing is uniform again; none is off.
         assert_eq!(lone(&starts.balanced(0.1)), draws / 4);
+        assert_eq!(starts.balanced(0.1), starts, "equal weights stay the uniform draw");
         assert_eq!(starts.balanced(0.0), starts);
         assert_eq!(balanced.pick(0.0).position[0], 0.0);
         assert_eq!(balanced.pick(0.999_999).position[0], 5.0);
