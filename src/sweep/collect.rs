@@ -55,17 +55,20 @@ fn m(r: &TaskResult) -> &Measures {
 }
 
 /// The measures of the tables, in order.
-const COLUMNS: [Column; 18] = [
+const COLUMNS: [Column; 21] = [
     column("success", "success", |r| Some(m(r).success_irl), Format::Percent, true),
     column("route", "route", |r| Some(m(r).route_irl), Format::Percent, true),
     column("length_ratio", "length ratio", |r| m(r).paths.length_ratio, Format::Fixed(2), true),
     column("speed_ratio", "speed ratio", |r| m(r).paths.speed_ratio, Format::Fixed(2), true),
     column("time_ratio", "time ratio", |r| m(r).paths.time_ratio, Format::Fixed(2), true),
     column("speed_ks", "speed KS", |r| m(r).paths.speed_ks, Format::Fixed(2), false),
+    column("speed_ks_real", "speed KS real halves", |r| m(r).speed_ks_real, Format::Fixed(2), false),
     column("min_clearance_m", "min clearance, m", |r| m(r).paths.min_clearance, Format::Fixed(3), false),
     column("clear_steps", "steps clear of walls", |r| m(r).paths.clear_steps, Format::PercentTenths, false),
     column("clearance_ks", "clearance KS", |r| m(r).paths.clearance_ks, Format::Fixed(2), false),
+    column("clearance_ks_real", "clearance KS real halves", |r| m(r).clearance_ks_real, Format::Fixed(2), false),
     column("shape_energy", "shape energy", |r| m(r).paths.shape_energy, Format::Scientific, false),
+    column("shape_energy_real", "shape energy real halves", |r| m(r).shape_energy_real, Format::Scientific, false),
     column("unlike_any_real", "unlike any real walk", |r| m(r).paths.unlike_any_real, Format::PercentTenths, false),
     column("procrustes_irl", "Procrustes IRL", |r| m(r).procrustes_irl, Format::Scientific, true),
     column("procrustes_baseline", "Procrustes baseline", |r| m(r).procrustes_baseline, Format::Scientific, false),

@@ -37,6 +37,17 @@ pub struct Measures {
     pub procrustes_baseline: Option<f64>,
     /// Real traces to their nearest other real trace.
     pub procrustes_real: Option<f64>,
+    /// The real walkers' own spread in the speed KS: two halves of them
+    /// (alternately in file order) against each other (absent in results
+    /// written before it was recorded).
+    #[serde(default)]
+    pub speed_ks_real: Option<f64>,
+    /// The same for the clearance KS.
+    #[serde(default)]
+    pub clearance_ks_real: Option<f64>,
+    /// The same for the shape energy.
+    #[serde(default)]
+    pub shape_energy_real: Option<f64>,
     /// The study's P(f_demo, f_pi) of the best iteration.
     pub p: f64,
     /// P_random.
@@ -142,6 +153,7 @@ impl Measures {
         let analysis = StudyAnalysis::compute(&run.results(&real.set), &AnalysisConfig::default())
             .map_err(|e| SweepError::Analysis { task: task.to_string(), message: e.to_string() })?;
         let h = &analysis.headline;
+        let real = &analysis.irl_vs_real.real_spread;
         Ok(Self {
             success_irl: h.success_irl,
             route_irl: h.route_share_irl,
@@ -151,6 +163,9 @@ impl Measures {
             procrustes_irl: h.procrustes_irl_vs_real,
             procrustes_baseline: h.procrustes_baseline_vs_real,
             procrustes_real: h.procrustes_real_vs_real,
+            speed_ks_real: real.speed_ks_halves,
+            clearance_ks_real: real.clearance_ks_halves,
+            shape_energy_real: real.shape_energy_halves,
             p: h.p,
             p_random: h.p_random,
             log_likelihood_calibrated: h.log_likelihood_irl_calibrated,

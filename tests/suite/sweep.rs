@@ -252,6 +252,20 @@ fn a_sweep_with_iteration_fidelity_lists_every_iteration_and_the_criteria() {
     assert_eq!(named("arrival"), number("success") < 0.98, "{failed}");
     assert_eq!(named("speed_ks"), number("speed_ks") > 0.2, "{failed}");
     assert_eq!(named("shape"), number("procrustes_irl") > number("procrustes_baseline"), "{failed}");
+    // Beside the measures, the real walkers' own spread: `pedirl
+    // compare`'s two halves of them against each other.
+    let run = out.join("tasks").join(field(task, "name")).join("run");
+    let compared = pedirl().arg("compare").arg("--irl").arg(&run).arg("--json").assert().success();
+    let report: serde_json::Value = serde_json::from_slice(&compared.get_output().stdout).unwrap();
+    for (column, key) in [
+        ("speed_ks_real", "speed_ks_halves"),
+        ("clearance_ks_real", "clearance_ks_halves"),
+        ("shape_energy_real", "shape_energy_halves"),
+    ] {
+        let halves = report["paths"]["real_spread"][key].as_f64().unwrap_or_else(|| panic!("no {key}"));
+        assert!(halves > 0.0, "{key}: two halves of 30 walkers differ");
+        assert_eq!(number(column), halves, "{column} is compare's {key}");
+    }
     let (group_headers, groups) = rows("sweep.csv");
     let every = field((&group_headers, &groups[0]), "every_criterion");
     assert_eq!(every, if failed.is_empty() { "1" } else { "0" });
