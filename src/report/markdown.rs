@@ -315,11 +315,16 @@ pub(super) fn render(report: &Report<'_>) -> String {
         "**meets every one**".to_string()
     } else {
         let names: Vec<&str> = failed.iter().map(|c| c.name()).collect();
-        format!("**misses {} of {}: {}**", failed.len(), Criterion::ALL.len(), names.join(", "))
+        let missed: Vec<String> = failed
+            .iter()
+            .map(|&c| missed_by(c, &outcome, report.irl_vs_real.real_spread.speed_ks_halves, kind.traces()))
+            .collect();
+        format!("**misses {} of {}: {}** ({})", failed.len(), Criterion::ALL.len(), names.join(", "), missed.join("; "))
     };
     let _ = writeln!(
         s,
-        "Fidelity criteria: the IRL pedestrian {verdict} ({}; measured against the {} as in the metrics table).\n",
+        "Fidelity criteria: the IRL pedestrian {verdict}. The criteria: {}; measured against the {} as in the \
+         metrics table.\n",
         criteria.description(),
         kind.traces()
     );
@@ -531,4 +536,99 @@ fn lane_line(lane: &LaneModel) -> String {
          the clearance they keep (body edge to the nearest wall) within {:.2}-{:.2} m, {line}.",
         lane.line.range[0], lane.line.range[1]
     )
+}
+
+/// What a missed criterion measured, for the report's criteria line; the
+/// speed KS with the real walkers' own (`speed_ks_halves`: two halves of
+/// them against each other), since that criterion's line is fixed while
+/// the walkers' spread is not.
+fn missed_by(
+    criterion: Criterion,
+    outcome: &FidelityOutcome<'_>,
+    speed_ks_halves: Option<f64>,
+    traces: &str,
+) -> String {
+    let or_dash = |v: Option<f64>, f: fn(f64) -> String| v.map_or("-".to_string(), f);
+    let paths = outcome.paths;
+    match criterion {
+        Criterion::Arrival => format!("{} arrive", percent_tenths(outcome.success)),
+        Criterion::Route => format!("{} by the route", or_dash(outcome.route, percent_tenths)),
+        Criterion::Length => format!("length ratio {}", or_dash(paths.length_ratio, number)),
+        Criterion::Speed => format!("speed ratio {}", or_dash(paths.speed_ratio, number)),
+        Criterion::Time => format!("time ratio {}", or_dash(paths.time_ratio, number)),
+        Criterion::SpeedKs => match speed_ks_halves {
+            Some(halves) => format!(
+                "speed KS {}, where two halves of the {traces} differ by {halves:.3}",
+                or_dash(paths.speed_ks, three_decimals)
+            ),
+            None => format!("speed KS {}", or_dash(paths.speed_ks, three_decimals)),
+        },
+        Criterion::Walls => format!("{} of the steps clear of walls", or_dash(paths.clear_steps, percent_tenths)),
+        Criterion::Shape => format!(
+            "Procrustes {} against the baseline's {}",
+            or_dash(outcome.procrustes, three_digits),
+            or_dash(outcome.procrustes_baseline, three_digits)
+        ),
+    }
+}
+
+fn three_decimals(v: f64) -> String {
+    format!("{v:.3}")
+}
+
+/// Three significant digits: two disparities that are near (a missed
+/// shape is often a near tie) stay told apart.
+fn three_digits(v: f64) -> String {
+    format!("{v:.2e}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missed_criterion_names_what_it_measured() {
+        let paths = FidelityMeasures {
+            length_ratio: Some(1.2),
+            speed_ratio: Some(0.85),
+            time_ratio: Some(1.3),
+            speed_ks: Some(0.23011),
+            min_clearance: Some(-0.01),
+            clear_steps: Some(0.9849),
+            clearance_ks: None,
+            shape_energy: None,
+            unlike_any_real: None,
+        };
+        let outcome = FidelityOutcome {
+            success: 0.975,
+            route: Some(0.9),
+            paths: &paths,
+            procrustes: Some(3.541e-3),
+            procrustes_baseline: Some(3.478e-3),
+        };
+        let failed = FidelityCriteria::default().failed(&outcome);
+        assert_eq!(failed, Criterion::ALL.to_vec(), "every criterion missed");
+        let said: Vec<String> =
+            failed.iter().map(|&c| missed_by(c, &outcome, Some(0.31784), "synthetic walks")).collect();
+        assert_eq!(
+            said,
+            [
+                "97.5% arrive",
+                "90.0% by the route",
+                "length ratio 1.2000",
+                "speed ratio 0.8500",
+                "time ratio 1.3000",
+                "speed KS 0.230, where two halves of the synthetic walks differ by 0.318",
+                "98.5% of the steps clear of walls",
+                "Procrustes 3.54e-3 against the baseline's 3.48e-3",
+            ]
+        );
+        assert_eq!(missed_by(Criterion::SpeedKs, &outcome, None, "real traces"), "speed KS 0.230");
+        let unmeasured = FidelityOutcome { route: None, procrustes: None, ..outcome };
+        assert_eq!(missed_by(Criterion::Route, &unmeasured, None, "real traces"), "- by the route");
+        assert_eq!(
+            missed_by(Criterion::Shape, &unmeasured, None, "real traces"),
+            "Procrustes - against the baseline's 3.48e-3"
+        );
+    }
 }
