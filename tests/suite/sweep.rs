@@ -421,6 +421,7 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("change-20.toml", "80 tasks (8 tasks x 1 setting x 10 seeds)"),
         ("seeds-20-24-change-20.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
         ("full-change-20.toml", "8 tasks (8 tasks x 1 setting x 1 seed)"),
+        ("destination-balanced.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
@@ -466,6 +467,7 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "balanced-starts",
         "balanced-starts-more-seeds",
         "balanced-starts-hermes",
+        "destination-balanced",
     ];
     for file in &files {
         let name = file.trim_end_matches(".toml");
