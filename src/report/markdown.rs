@@ -552,18 +552,18 @@ fn missed_by(
     let paths = outcome.paths;
     match criterion {
         Criterion::Arrival => format!("{} arrive", percent_tenths(outcome.success)),
-        Criterion::Route => format!("{} by the route", or_dash(outcome.route, percent_tenths)),
+        Criterion::Route => format!("{} by the route", share_or_dash(outcome.route)),
         Criterion::Length => format!("length ratio {}", or_dash(paths.length_ratio, number)),
         Criterion::Speed => format!("speed ratio {}", or_dash(paths.speed_ratio, number)),
         Criterion::Time => format!("time ratio {}", or_dash(paths.time_ratio, number)),
-        Criterion::SpeedKs => match speed_ks_halves {
-            Some(halves) => format!(
-                "speed KS {}, where two halves of the {traces} differ by {halves:.3}",
-                or_dash(paths.speed_ks, three_decimals)
-            ),
-            None => format!("speed KS {}", or_dash(paths.speed_ks, three_decimals)),
-        },
-        Criterion::Walls => format!("{} of the steps clear of walls", or_dash(paths.clear_steps, percent_tenths)),
+        Criterion::SpeedKs => {
+            let ks = or_dash(paths.speed_ks, three_decimals);
+            match speed_ks_halves {
+                Some(halves) => format!("speed KS {ks}, where two halves of the {traces} differ by {halves:.3}"),
+                None => format!("speed KS {ks}"),
+            }
+        }
+        Criterion::Walls => format!("{} of the steps clear of walls", share_or_dash(paths.clear_steps)),
         Criterion::Shape => format!(
             "Procrustes {} against the baseline's {}",
             or_dash(outcome.procrustes, three_digits),
