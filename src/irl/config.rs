@@ -57,6 +57,12 @@ pub struct IrlConfig {
     pub prototypes: PrototypeConfig,
     /// RBF width; `None` derives it from the prototype spacing.
     pub sigma: Option<f64>,
+    /// Without `sigma`, the RBF width as a multiple of the mean distance
+    /// from a prototype to its nearest neighbour (`None`:
+    /// [`DEFAULT_SIGMA_PER_SPACING`](super::DEFAULT_SIGMA_PER_SPACING)).
+    /// Not written when absent, so run files keep their fingerprint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_per_spacing: Option<f64>,
     /// Add the constant bias feature (see [`RewardFeatures::bias`](super::RewardFeatures::bias)).
     pub bias_feature: bool,
     /// Add the goal feature (see [`RewardFeatures::goal`](super::RewardFeatures::goal)):
@@ -438,6 +444,7 @@ impl IrlConfig {
             rollouts: 200,
             prototypes: PrototypeConfig::default(),
             sigma: None,
+            sigma_per_spacing: None,
             bias_feature: true,
             goal_feature: true,
             action_features: true,
@@ -698,6 +705,16 @@ impl IrlConfig {
         if let Some(sigma) = self.sigma {
             if !(sigma.is_finite() && sigma > 0.0) {
                 return bad(format!("sigma must be positive, got {sigma}"));
+            }
+        }
+        if let Some(per_spacing) = self.sigma_per_spacing {
+            if !(per_spacing.is_finite() && per_spacing > 0.0) {
+                return bad(format!("sigma_per_spacing must be positive, got {per_spacing}"));
+            }
+            if self.sigma.is_some() {
+                return bad("sigma and sigma_per_spacing both set: give the width (sigma) or its multiple of the \
+                            prototype spacing (sigma_per_spacing)"
+                    .into());
             }
         }
         if let Some(rule) = &self.early_stop {

@@ -29,7 +29,9 @@ pub mod step;
 pub use config::{EpisodeStart, HoldOut, IrlConfig, IrlParams, TieBreak};
 pub use demonstrations::{Demonstration, Demonstrations};
 pub use expectations::{estimate_policy, EpisodeWorld, FeatureExpectations, PolicyEstimate};
-pub use features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands, ACTION_FEATURES};
+pub use features::{
+    LinearReward, RewardFeatures, RewardWeights, SpeedBands, ACTION_FEATURES, DEFAULT_SIGMA_PER_SPACING,
+};
 pub use likelihood::{best_log_likelihood, calibrated_log_likelihood, log_likelihood, uniform_per_step, LogLikelihood};
 pub(crate) use load::read_json_lines;
 pub use model::{IrlModel, LearnedPolicy, LearnedReward, PolicySettings, POLICY_FILE, POLICY_Q_FILE};

@@ -74,7 +74,8 @@ impl IrlModel {
         };
         let prototypes = Prototypes::fit_normalised(&all, normaliser, &config.prototypes)?;
         let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();
-        let features = RewardFeatures::new(prototypes, config.sigma, config.bias_feature)
+        let sigma = config.sigma.or_else(|| config.sigma_per_spacing.map(|k| k * prototypes.mean_nearest_distance()));
+        let features = RewardFeatures::new(prototypes, sigma, config.bias_feature)
             .with_goal_feature(config.goal_feature)
             .with_action_features(config.action_features)
             .with_wall_feature(config.wall_feature.then_some(config.wall_margin))

@@ -6,7 +6,7 @@ use crate::common;
 use pedirl::actions::Action;
 use pedirl::irl::{
     estimate_policy, EpisodeStart, EpisodeWorld, FeatureExpectations, IrlError, IrlModel, PrototypeConfig, Prototypes,
-    RewardFeatures, ACTION_FEATURES,
+    RewardFeatures, ACTION_FEATURES, DEFAULT_SIGMA_PER_SPACING,
 };
 use pedirl::irl::{run_irl, Demonstration, Demonstrations, HoldOut, IrlConfig, IrlRunError};
 use pedirl::irl::{speed_agreement, BestIteration, IrlSummary, IterationRecord, PickRule, TieBreak};
@@ -181,6 +181,34 @@ fn speed_bands_are_fitted_on_the_demonstrated_speeds_and_counted_in_f_demo() {
     assert_eq!(none.features.len() + 3, model.features.len());
     let one_speed = IrlModel::fit(&straight_demos(&scenario, 6), 0, &config).expect("fits");
     assert_eq!(one_speed.features.speed_bands, None);
+}
+
+#[test]
+fn the_rbf_width_follows_the_prototype_spacing_by_the_multiple_given() {
+    let scenario = common::open_room();
+    let demos = straight_demos_at(&scenario, 6, |k| 0.9 + 0.15 * k as f64);
+    let config = IrlConfig { prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() }, ..small_config() };
+    let default = IrlModel::fit(&demos, 0, &config).expect("fits");
+    let spacing = default.features.prototypes.mean_nearest_distance();
+    assert!(spacing > 0.0);
+    assert_eq!(default.features.sigma, DEFAULT_SIGMA_PER_SPACING * spacing);
+    // The same multiple written out is the default, bit for bit.
+    let pinned = IrlConfig { sigma_per_spacing: Some(DEFAULT_SIGMA_PER_SPACING), ..config.clone() };
+    assert_eq!(IrlModel::fit(&demos, 0, &pinned).expect("fits"), default);
+    let narrow = IrlModel::fit(&demos, 0, &IrlConfig { sigma_per_spacing: Some(1.5), ..config.clone() }).expect("fits");
+    assert_eq!(narrow.features.prototypes, default.features.prototypes);
+    assert_eq!(narrow.features.sigma, 1.5 * spacing);
+    assert_ne!(narrow.f_demo, default.f_demo, "a narrower width changes the features");
+    // Absent, it is not written, so run files keep their fingerprint.
+    let json = serde_json::to_value(&config).unwrap();
+    assert!(json.get("sigma_per_spacing").is_none(), "{json}");
+    // A width and a multiple at once, or a multiple that is not positive, are refused.
+    let both = IrlConfig { sigma: Some(1.0), sigma_per_spacing: Some(1.5), ..config.clone() };
+    assert!(both.check().unwrap_err().to_string().contains("sigma and sigma_per_spacing both set"));
+    for bad in [0.0, -1.0, f64::NAN] {
+        let err = IrlConfig { sigma_per_spacing: Some(bad), ..config.clone() }.check().unwrap_err();
+        assert!(err.to_string().contains("sigma_per_spacing must be positive"), "{err}");
+    }
 }
 
 /// Speed of the paced test walkers: six at 0.9 to 1.65 m/s.
