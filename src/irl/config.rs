@@ -63,6 +63,13 @@ pub struct IrlConfig {
     /// Not written when absent, so run files keep their fingerprint.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_per_spacing: Option<f64>,
+    /// Without `sigma`, the largest RBF width (normalised units: standard
+    /// deviations of the demonstrated states), applied after
+    /// `sigma_per_spacing`; `None`: no cap. A width beyond the
+    /// demonstrations' own spread no longer tells their lanes apart.
+    /// Not written when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_max: Option<f64>,
     /// Add the constant bias feature (see [`RewardFeatures::bias`](super::RewardFeatures::bias)).
     pub bias_feature: bool,
     /// Add the goal feature (see [`RewardFeatures::goal`](super::RewardFeatures::goal)):
@@ -445,6 +452,7 @@ impl IrlConfig {
             prototypes: PrototypeConfig::default(),
             sigma: None,
             sigma_per_spacing: None,
+            sigma_max: None,
             bias_feature: true,
             goal_feature: true,
             action_features: true,
@@ -714,6 +722,16 @@ impl IrlConfig {
             if self.sigma.is_some() {
                 return bad("sigma and sigma_per_spacing both set: give the width (sigma) or its multiple of the \
                             prototype spacing (sigma_per_spacing)"
+                    .into());
+            }
+        }
+        if let Some(max) = self.sigma_max {
+            if !(max.is_finite() && max > 0.0) {
+                return bad(format!("sigma_max must be positive, got {max}"));
+            }
+            if self.sigma.is_some() {
+                return bad("sigma and sigma_max both set: sigma_max caps only the width derived from the prototype \
+                            spacing"
                     .into());
             }
         }

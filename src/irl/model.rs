@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::config::IrlConfig;
 use super::demonstrations::Demonstrations;
 use super::expectations::FeatureExpectations;
-use super::features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands};
+use super::features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands, DEFAULT_SIGMA_PER_SPACING};
 use super::prototypes::{Prototypes, StateNormaliser};
 use super::run::{io_at, IrlRunError};
 use super::IrlError;
@@ -74,8 +74,12 @@ impl IrlModel {
         };
         let prototypes = Prototypes::fit_normalised(&all, normaliser, &config.prototypes)?;
         let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();
-        let sigma = config.sigma.or_else(|| config.sigma_per_spacing.map(|k| k * prototypes.mean_nearest_distance()));
-        let features = RewardFeatures::new(prototypes, sigma, config.bias_feature)
+        let sigma = config.sigma.unwrap_or_else(|| {
+            let per_spacing = config.sigma_per_spacing.unwrap_or(DEFAULT_SIGMA_PER_SPACING);
+            let derived = per_spacing * prototypes.mean_nearest_distance();
+            config.sigma_max.map_or(derived, |max| derived.min(max))
+        });
+        let features = RewardFeatures::new(prototypes, Some(sigma), config.bias_feature)
             .with_goal_feature(config.goal_feature)
             .with_action_features(config.action_features)
             .with_wall_feature(config.wall_feature.then_some(config.wall_margin))

@@ -184,7 +184,7 @@ fn speed_bands_are_fitted_on_the_demonstrated_speeds_and_counted_in_f_demo() {
 }
 
 #[test]
-fn the_rbf_width_follows_the_prototype_spacing_by_the_multiple_given() {
+fn the_rbf_width_follows_the_prototype_spacing_by_the_multiple_given_up_to_its_cap() {
     let scenario = common::open_room();
     let demos = straight_demos_at(&scenario, 6, |k| 0.9 + 0.15 * k as f64);
     let config = IrlConfig { prototypes: PrototypeConfig { count: 4, ..PrototypeConfig::default() }, ..small_config() };
@@ -199,15 +199,26 @@ fn the_rbf_width_follows_the_prototype_spacing_by_the_multiple_given() {
     assert_eq!(narrow.features.prototypes, default.features.prototypes);
     assert_eq!(narrow.features.sigma, 1.5 * spacing);
     assert_ne!(narrow.f_demo, default.f_demo, "a narrower width changes the features");
-    // Absent, it is not written, so run files keep their fingerprint.
+    // A cap above the derived width changes nothing; below it, it is the width.
+    let above = IrlConfig { sigma_max: Some(2.0 * default.features.sigma), ..config.clone() };
+    assert_eq!(IrlModel::fit(&demos, 0, &above).expect("fits"), default);
+    let capped =
+        IrlModel::fit(&demos, 0, &IrlConfig { sigma_max: Some(0.5 * default.features.sigma), ..config.clone() })
+            .expect("fits");
+    assert_eq!(capped.features.sigma, 0.5 * default.features.sigma);
+    // Absent, neither is written, so run files keep their fingerprint.
     let json = serde_json::to_value(&config).unwrap();
-    assert!(json.get("sigma_per_spacing").is_none(), "{json}");
+    assert!(json.get("sigma_per_spacing").is_none() && json.get("sigma_max").is_none(), "{json}");
     // A width and a multiple at once, or a multiple that is not positive, are refused.
     let both = IrlConfig { sigma: Some(1.0), sigma_per_spacing: Some(1.5), ..config.clone() };
     assert!(both.check().unwrap_err().to_string().contains("sigma and sigma_per_spacing both set"));
+    let both = IrlConfig { sigma: Some(1.0), sigma_max: Some(1.5), ..config.clone() };
+    assert!(both.check().unwrap_err().to_string().contains("sigma and sigma_max both set"));
     for bad in [0.0, -1.0, f64::NAN] {
         let err = IrlConfig { sigma_per_spacing: Some(bad), ..config.clone() }.check().unwrap_err();
         assert!(err.to_string().contains("sigma_per_spacing must be positive"), "{err}");
+        let err = IrlConfig { sigma_max: Some(bad), ..config.clone() }.check().unwrap_err();
+        assert!(err.to_string().contains("sigma_max must be positive"), "{err}");
     }
 }
 

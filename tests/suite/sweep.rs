@@ -422,6 +422,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("seeds-20-24-change-20.toml", "60 tasks (12 tasks x 1 setting x 5 seeds)"),
         ("full-change-20.toml", "8 tasks (8 tasks x 1 setting x 1 seed)"),
         ("destination-balanced.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
+        ("rbf-width.toml", "90 tasks (9 tasks x 2 settings x 5 seeds)"),
+        ("rbf-width-between.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
+        ("rbf-width-cap.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
@@ -468,6 +471,9 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "balanced-starts-more-seeds",
         "balanced-starts-hermes",
         "destination-balanced",
+        "rbf-width",
+        "rbf-width-between",
+        "rbf-width-cap",
     ];
     for file in &files {
         let name = file.trim_end_matches(".toml");
