@@ -715,24 +715,17 @@ impl IrlConfig {
                 return bad(format!("sigma must be positive, got {sigma}"));
             }
         }
-        if let Some(per_spacing) = self.sigma_per_spacing {
-            if !(per_spacing.is_finite() && per_spacing > 0.0) {
-                return bad(format!("sigma_per_spacing must be positive, got {per_spacing}"));
+        // Both shape only the width derived from the prototype spacing.
+        for (key, value) in [("sigma_per_spacing", self.sigma_per_spacing), ("sigma_max", self.sigma_max)] {
+            let Some(value) = value else { continue };
+            if !(value.is_finite() && value > 0.0) {
+                return bad(format!("{key} must be positive, got {value}"));
             }
             if self.sigma.is_some() {
-                return bad("sigma and sigma_per_spacing both set: give the width (sigma) or its multiple of the \
-                            prototype spacing (sigma_per_spacing)"
-                    .into());
-            }
-        }
-        if let Some(max) = self.sigma_max {
-            if !(max.is_finite() && max > 0.0) {
-                return bad(format!("sigma_max must be positive, got {max}"));
-            }
-            if self.sigma.is_some() {
-                return bad("sigma and sigma_max both set: sigma_max caps only the width derived from the prototype \
-                            spacing"
-                    .into());
+                return bad(format!(
+                    "sigma and {key} both set: {key} shapes only the width derived from the prototype spacing, \
+                     sigma is the width itself"
+                ));
             }
         }
         if let Some(rule) = &self.early_stop {

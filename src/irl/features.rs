@@ -48,6 +48,14 @@ fn action_indicators(action: Action) -> [Option<usize>; 2] {
 /// the working window for all three sizes.
 pub const DEFAULT_SIGMA_PER_SPACING: f64 = 2.0;
 
+/// The RBF width derived from the prototypes' spacing: `per_spacing` times
+/// the mean distance from a prototype to its nearest neighbour, at most
+/// `max` (normalised units).
+pub fn spacing_width(prototypes: &Prototypes, per_spacing: f64, max: Option<f64>) -> f64 {
+    let derived = per_spacing * prototypes.mean_nearest_distance();
+    max.map_or(derived, |max| derived.min(max))
+}
+
 /// RBF features on fixed prototypes. Deserialising rebuilds the cached
 /// prototype layout, so a read model computes the same rewards as the one
 /// written.
@@ -195,7 +203,7 @@ impl RewardFeatures {
     /// Features with width `sigma`, or the default derived from the
     /// prototype spacing when `None`.
     pub fn new(prototypes: Prototypes, sigma: Option<f64>, bias: bool) -> Self {
-        let sigma = sigma.unwrap_or_else(|| DEFAULT_SIGMA_PER_SPACING * prototypes.mean_nearest_distance());
+        let sigma = sigma.unwrap_or_else(|| spacing_width(&prototypes, DEFAULT_SIGMA_PER_SPACING, None));
         let flat = prototypes.centres.iter().flatten().copied().collect();
         Self {
             prototypes,

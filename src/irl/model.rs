@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 use super::config::IrlConfig;
 use super::demonstrations::Demonstrations;
 use super::expectations::FeatureExpectations;
-use super::features::{LinearReward, RewardFeatures, RewardWeights, SpeedBands, DEFAULT_SIGMA_PER_SPACING};
+use super::features::{
+    spacing_width, LinearReward, RewardFeatures, RewardWeights, SpeedBands, DEFAULT_SIGMA_PER_SPACING,
+};
 use super::prototypes::{Prototypes, StateNormaliser};
 use super::run::{io_at, IrlRunError};
 use super::IrlError;
@@ -75,9 +77,7 @@ impl IrlModel {
         let prototypes = Prototypes::fit_normalised(&all, normaliser, &config.prototypes)?;
         let speeds: Vec<f64> = all.iter().map(|s| f64::from(s.speed())).collect();
         let sigma = config.sigma.unwrap_or_else(|| {
-            let per_spacing = config.sigma_per_spacing.unwrap_or(DEFAULT_SIGMA_PER_SPACING);
-            let derived = per_spacing * prototypes.mean_nearest_distance();
-            config.sigma_max.map_or(derived, |max| derived.min(max))
+            spacing_width(&prototypes, config.sigma_per_spacing.unwrap_or(DEFAULT_SIGMA_PER_SPACING), config.sigma_max)
         });
         let features = RewardFeatures::new(prototypes, Some(sigma), config.bias_feature)
             .with_goal_feature(config.goal_feature)
