@@ -425,6 +425,11 @@ fn the_recordings_sweep_of_the_docs_plans() {
         ("rbf-width.toml", "90 tasks (9 tasks x 2 settings x 5 seeds)"),
         ("rbf-width-between.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
         ("rbf-width-cap.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
+        ("rbf-width-cap-seeds-5-9.toml", "45 tasks (9 tasks x 1 setting x 5 seeds)"),
+        ("rbf-width-cap-opposite-flows.toml", "30 tasks (3 tasks x 1 setting x 10 seeds)"),
+        ("rbf-width-cap-values.toml", "90 tasks (9 tasks x 2 settings x 5 seeds)"),
+        ("rbf-width-cap-full.toml", "40 tasks (8 tasks x 1 setting x 5 seeds)"),
+        ("full-eth-seeds-1-4.toml", "4 tasks (1 task x 1 setting x 4 seeds)"),
     ];
     for (file, tasks) in planned {
         let stdout = printed.get(file).unwrap_or_else(|| panic!("{file} is no sweep file of docs/sweeps"));
@@ -474,6 +479,11 @@ fn the_recordings_sweep_of_the_docs_plans() {
         "rbf-width",
         "rbf-width-between",
         "rbf-width-cap",
+        "rbf-width-cap-seeds-5-9",
+        "rbf-width-cap-opposite-flows",
+        "rbf-width-cap-values",
+        "rbf-width-cap-full",
+        "full-eth-seeds-1-4",
     ];
     for file in &files {
         let name = file.trim_end_matches(".toml");
